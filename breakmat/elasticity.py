@@ -22,6 +22,24 @@ Stress from the normalised elastic strain Z
     :math:`g_s = 3(1-K_0)/(2(1+2K_0))` (a constant secant Poisson's ratio :math:`K_0/(1+K_0)`),
     :math:`\sigma = -p\,I + \mathrm{dev}\,\sigma`. No tension: :math:`Z_v \le 0` gives zero stress.
 
+Material stability (second-order work)
+    With :math:`\mathrm{d}p = \tfrac32 (p/Z_v)\,\mathrm{d}Z_v` and :math:`\mathrm{d}G_s =
+    \tfrac12 (G_s/Z_v)\,\mathrm{d}Z_v`, write :math:`\mathrm{dev}Z = N\hat n` (:math:`|\hat n| = 1`)
+    and :math:`\mathrm{d}(\mathrm{dev}Z) = x\hat n + y_\perp`. The second-order work is
+
+    .. math:: \mathrm{d}\sigma:\mathrm{d}Z = \tfrac32\frac{p}{Z_v}\mathrm{d}Z_v^2
+              + \frac{G_s N}{Z_v}\,\mathrm{d}Z_v\,x + 2G_s(x^2 + |y_\perp|^2),
+
+    positive definite if and only if :math:`\rho = N/Z_v < \rho_c = \sqrt{12/g_s}`, whatever the
+    direction of :math:`\mathrm{dev}Z` (:func:`stable_shear_ratio`; :math:`\rho_c` = 4.90, i.e.
+    :math:`q/p = \sqrt{72 g_s}` = 6.0, for :math:`K_0` = 0.4). Beyond it the law softens in
+    shear as :math:`Z_v` falls (:math:`G_s \propto Z_v^{1/2}`) faster than the bulk stiffness
+    can carry: a boundary-value problem loses uniqueness there (localisation) and a global Newton
+    solve stalls. Oedometric and isotropic states have :math:`\rho` = 0.82 and 0; the top corner of
+    a rough-walled oedometer reaches :math:`\rho` > 100 (``tests/test_stability.py``). The paper's
+    model has no frictional limit on q/p that would keep states inside :math:`\rho_c`; neither
+    this law nor THEORY adds one.
+
 Bulk modulus (34)
     :math:`K = 3p^{1/3}/(5\Theta(e)\eta)`, tangent with respect to the natural volumetric strain.
 """
@@ -132,6 +150,24 @@ def stress_from_Z(Z, theta0, g_s, layout: Layout, tangent: bool = True):
         C[..., k, k] = G
     C = np.where(pos[..., None, None], C, 0.0)
     return sig, C, p, Zv
+
+
+def stable_shear_ratio(g_s: float) -> float:
+    """rho_c = sqrt(12/g_s): the stress-from-Z law has positive second-order work dsigma:dZ for
+    every dZ if and only if rho = |dev Z|/Z_v < rho_c (see Material stability above)."""
+    return float(np.sqrt(12.0 / g_s))
+
+
+def shear_ratio(Z):
+    """rho = |dev Z| / Z_v per point (tensor norm; engineering shear in ``Z``); inf where
+    Z_v <= 0 and dev Z != 0, 0 for Z = 0."""
+    Z = np.asarray(Z, dtype=float)
+    Zv = -Z[..., :3].sum(-1)
+    dev = Z[..., :3] + Zv[..., None] / 3.0
+    N = np.sqrt((dev * dev).sum(-1) + 0.5 * (Z[..., 3:] ** 2).sum(-1))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        rho = np.where(Zv > 0, N / np.where(Zv > 0, Zv, 1.0), np.where(N > 0, np.inf, 0.0))
+    return rho
 
 
 def invariants(stress):

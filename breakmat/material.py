@@ -74,7 +74,11 @@ No tension
     stress is never floored. The factor is small on purpose: with the full seating tangent
     (factor 1) a few separated Gauss points at the top corner of a rough oedometer ring made
     Newton converge only linearly and stall (a 16 x 12 mesh failed at 4.4 kPa; with 1e-3 every
-    step takes 4 iterations).
+    step takes 4 iterations up to 80 kPa). Those corner points also leave the stable range of the
+    elastic law, rho = |dev Z|/Z_v >= sqrt(12/g_s) (:mod:`breakmat.elasticity`, Material
+    stability); the output field ``stability`` is rho over that limit. No tangent choice cures
+    that (line search, bounded or smoothed shear laws and viscous stabilisation were tried; see
+    the README's known limit).
 
 Implementation (throughput)
     :meth:`ShenLiu2019.update` groups the points by breakage path and processes each group in
@@ -103,6 +107,8 @@ from .elasticity import (
     hertz_h,
     invariants,
     shear_factor,
+    shear_ratio,
+    stable_shear_ratio,
     stress_from_Z,
 )
 from .errors import BreakageError
@@ -1025,10 +1031,13 @@ class ShenLiu2019:
 
     def output_fields(self, state: BreakageState, stress=None) -> dict:
         """Scalar fields per point: p, q (Pa), e, lam_min, D, S (1/m), eta, K (Pa), B_r (Einav),
-        B_r_einav, B_r_hardin.
+        B_r_einav, B_r_hardin, stability.
 
         K is the elastic bulk modulus (34) at the current state; B_r is Einav's relative breakage
         against the ultimate fractal gradation (D_u = 2.6) from the initial gradation.
+        ``stability`` is rho / rho_c = (|dev Z| / Z_v) / sqrt(12 / g_s): at 1 and above the
+        elastic law has lost positive second-order work (:mod:`breakmat.elasticity`, Material
+        stability); separated points (Z_v <= 0) with shear give inf.
         """
         sig = self.stress(state) if stress is None else np.asarray(stress)
         p, q = invariants(sig)
@@ -1054,6 +1063,7 @@ class ShenLiu2019:
             "S": s / self.params.r_max,
             "eta": eta,
             "K": K,
+            "stability": shear_ratio(state.Z) / stable_shear_ratio(self.g_s),
         }
         return out
 

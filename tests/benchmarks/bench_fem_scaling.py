@@ -25,7 +25,10 @@ with a rough wall a few points at the top of the ring go into tension, where She
 returns zero stress with a non-zero (elastic) tangent (finite differences give zero), so
 Newton converges only linearly; seated at 1 kPa the first steps did not converge in 60
 iterations even at rtol 1e-5. From 20k DOFs on the rough pre-load still stalls (cycling at a
-residual of 1e-4 - 1e-3 of the force scale, also with a backtracking line search): after
+residual of 1e-4 - 1e-3 of the force scale, also with a backtracking line search), because the
+corner points leave the stable range of the elastic law (``breakmat.elasticity``, Material
+stability; at 20k DOFs seated at 100 kPa, with the default 8 cuts, the stall comes at 669 kPa
+with 30 points past the limit, rho / rho_c up to 5e4, and 16 separated): after
 ``--preload-cuts`` = 1 cut the case is reported with the cost per iteration of the
 iterations that ran (before breakage) and no iterations per step. At the sizes of ``--solvers-at`` the same measured steps are repeated from the
 same pre-loaded solution with every available linear solver.
