@@ -92,6 +92,11 @@ Implementation (throughput)
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
+import os
+import threading
+from concurrent.futures import ThreadPoolExecutor, wait
 from dataclasses import dataclass, fields
 
 import numpy as np
@@ -109,6 +114,49 @@ from .errors import BreakageError
 from .gradation import Gradation, einav_breakage, hardin_breakage
 from .micro import theta_1
 from .params import Parameters
+
+THREADS_ENV = "BREAKMAT_NUM_THREADS"
+_THREADS_OVERRIDE: contextvars.ContextVar = contextvars.ContextVar("breakmat_threads", default=None)
+_POOL_LOCK = threading.Lock()
+
+
+def _check_threads(value, name: str = "threads") -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise ValueError(f"{name} must be an integer >= 1; got {value!r}")
+    return int(value)
+
+
+def default_threads(fallback: int = 1) -> int:
+    """Worker threads of an object built without ``threads`` (:class:`ShenLiu2019`, and the
+    FE host's ``fem.forms.FastAssembler``).
+
+    The value set by :func:`default_threads_override` in this thread, else the environment
+    variable ``BREAKMAT_NUM_THREADS`` (an integer >= 1), else ``fallback``: 1 for the material
+    (see Implementation in the module docstring: two threads made the update slower).
+    """
+    over = _THREADS_OVERRIDE.get()
+    if over is not None:
+        return over
+    env = os.environ.get(THREADS_ENV)
+    if env is not None and env.strip():
+        try:
+            value = int(env)
+        except ValueError:
+            value = env
+        return _check_threads(value, f"environment variable {THREADS_ENV}")
+    return _check_threads(fallback, "fallback")
+
+
+@contextlib.contextmanager
+def default_threads_override(threads: int):
+    """Within the ``with`` block (and this thread), objects built without ``threads`` (see
+    :func:`default_threads`) get ``threads``; e.g. 1 in the worker processes of a parallel
+    sweep, so that they do not oversubscribe the cores."""
+    token = _THREADS_OVERRIDE.set(_check_threads(threads))
+    try:
+        yield
+    finally:
+        _THREADS_OVERRIDE.reset(token)
 
 
 @dataclass(frozen=True)
@@ -257,6 +305,11 @@ class ShenLiu2019:
     tension_tangent : float
         Factor (>= 0) of the seating elastic tangent returned at points in tension (see "No
         tension" in the module docstring); 0 returns the exact (zero) tangent.
+    threads : int, optional
+        Worker threads over which :meth:`update` spreads its blocks (an integer >= 1; 1 runs
+        them in this thread). Default :func:`default_threads`: ``BREAKMAT_NUM_THREADS`` if set,
+        else 1. The result does not depend on it (bitwise); the pool is created on first use
+        and kept (a pickled or copied material makes its own).
     """
 
     def __init__(
@@ -269,6 +322,7 @@ class ShenLiu2019:
         max_iter: int = 100,
         block_size: int = 8192,
         tension_tangent: float = 1e-3,
+        threads: int | None = None,
     ):
         if not isinstance(params, Parameters):
             raise ValueError(f"params must be a breakmat.Parameters; got {type(params).__name__}")
@@ -284,6 +338,8 @@ class ShenLiu2019:
         if not (np.isfinite(tension_tangent) and tension_tangent >= 0):
             raise ValueError(f"tension_tangent must be a finite number >= 0; got {tension_tangent!r}")
         self.tension_tangent = float(tension_tangent)
+        self._pool = None
+        self.threads = default_threads() if threads is None else threads
         self._floor = None
         self.paths: list[BreakagePath] = []
         self._min_tables: dict[int, list] = {}
@@ -293,6 +349,15 @@ class ShenLiu2019:
         self.g_s = shear_factor(params.k0)
         # ln of c G_f / (Theta_1 r_max): the yield threshold of ((1+e) p)^(5/3) Q
         self.log_kappa = float(np.log(params.c * params.G_f / (self.theta_1 * params.r_max)))
+
+    @property
+    def threads(self) -> int:
+        """Worker threads of :meth:`update` (validated on assignment)."""
+        return self._threads
+
+    @threads.setter
+    def threads(self, value):
+        self._threads = _check_threads(value)
 
     # ------------------------------------------------------------------ paths and state
 
@@ -420,23 +485,7 @@ class ShenLiu2019:
             groups = [(int(pid[0]), None)]
         else:
             groups = [(int(k), np.flatnonzero(pid == k)) for k in np.unique(pid)]
-        bs = self.block_size
-        failed = []
-        for k, idx in groups:
-            path = self.paths[k]
-            count = n if idx is None else idx.size
-            for lo in range(0, count, bs):
-                if idx is None:  # contiguous block: views in, views out
-                    sl = slice(lo, min(count, lo + bs))
-                    self._block(
-                        path, [x[sl] for x in inputs], [o[sl] for o in out], lo, shape, failed
-                    )
-                else:
-                    ii = idx[lo : lo + bs]
-                    tmp = [np.empty((ii.size,) + o.shape[1:], dtype=o.dtype) for o in out]
-                    self._block(path, [x[ii] for x in inputs], tmp, ii, shape, failed)
-                    for o, v in zip(out, tmp, strict=True):
-                        o[ii] = v
+        failed = self._run_blocks(groups, n, inputs, out, shape)
         if failed:
             flat = np.unique(np.concatenate([f[0] for f in failed]))
             idx = np.stack(np.unravel_index(flat, shape), -1) if shape else np.zeros((1, 0), int)
@@ -459,6 +508,74 @@ class ShenLiu2019:
             ultimate=state.ultimate,
         )
         return sig.reshape(shape + (nc,)), tangent.reshape(shape + (nc, nc)), new
+
+    def _run_blocks(self, groups, n, inputs, out, shape) -> list:
+        """Run :meth:`_block` on every block of every path group; the blocks' ``failed`` lists,
+        concatenated in block order.
+
+        The blocks are those of the serial loop (``block_size`` points per path group, in order)
+        whatever the number of threads: each block reads its own inputs and writes a disjoint
+        part of ``out``, so the result is bitwise the same with any ``threads``. With more than
+        one block and ``threads`` > 1 they run on the material's thread pool (numpy releases
+        the GIL inside its loops).
+        """
+        bs = self.block_size
+        jobs = []
+        for k, idx in groups:
+            path = self.paths[k]
+            count = n if idx is None else idx.size
+            for lo in range(0, count, bs):
+                jobs.append((path, idx, lo, min(count, lo + bs)))
+        lists = [[] for _ in jobs]
+
+        def run(j):
+            path, idx, lo, hi = jobs[j]
+            if idx is None:  # contiguous block: views in, views out
+                sl = slice(lo, hi)
+                self._block(
+                    path, [x[sl] for x in inputs], [o[sl] for o in out], lo, shape, lists[j]
+                )
+            else:
+                ii = idx[lo:hi]
+                tmp = [np.empty((ii.size,) + o.shape[1:], dtype=o.dtype) for o in out]
+                self._block(path, [x[ii] for x in inputs], tmp, ii, shape, lists[j])
+                for o, v in zip(out, tmp, strict=True):
+                    o[ii] = v
+
+        if self.threads == 1 or len(jobs) < 2:
+            for j in range(len(jobs)):
+                run(j)
+        else:
+            # the lazily built per-path caches are filled here, not raced for by the workers
+            self._floor_tangent()
+            for path in {id(p): p for p, *_ in jobs}.values():
+                path.cubics  # noqa: B018
+                self._tables(path)
+            futures = [self._executor().submit(run, j) for j in range(len(jobs))]
+            wait(futures)  # every block has finished before anything is raised or returned
+            for f in futures:
+                f.result()
+        return [f for lst in lists for f in lst]
+
+    def _executor(self) -> ThreadPoolExecutor:
+        """The material's thread pool (``threads`` workers), created on first use and kept; a
+        new one after a fork or a change of ``threads``."""
+        pool = self._pool
+        if pool is None or pool[0] != os.getpid() or pool[1] != self.threads:
+            with _POOL_LOCK:
+                pool = self._pool
+                if pool is None or pool[0] != os.getpid() or pool[1] != self.threads:
+                    if pool is not None and pool[0] == os.getpid():
+                        pool[2].shutdown(wait=False)
+                    ex = ThreadPoolExecutor(self.threads, thread_name_prefix="breakmat")
+                    pool = self._pool = (os.getpid(), self.threads, ex)
+        return pool[2]
+
+    def __getstate__(self):
+        # a thread pool does not pickle (or copy): the copy makes its own on first use
+        state = self.__dict__.copy()
+        state["_pool"] = None
+        return state
 
     def _block(self, path: BreakagePath, inputs, out, base, shape, failed):
         """The update of one block of points on one breakage path (see :meth:`update`).
@@ -1058,4 +1175,4 @@ class ShenLiu2019:
         return out
 
 
-__all__ = ["ShenLiu2019", "BreakageState"]
+__all__ = ["ShenLiu2019", "BreakageState", "default_threads", "default_threads_override"]

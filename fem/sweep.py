@@ -349,17 +349,27 @@ def _oedometer_run(base: dict, overrides: dict):
     return row, t
 
 
-def run_one(kind: str, base: dict, overrides: dict):
+def run_one(kind: str, base: dict, overrides: dict, threads: int | None = None):
     """One run of a study: ``(row, table)``; never raises (a failure is the row's status).
 
     ``row`` holds the result columns (:data:`RESULT_COLUMNS`), ``table`` the run's table (None
-    when the run failed). This is the function the Dask workers call.
+    when the run failed). This is the function the Dask workers call, with ``threads`` = 1:
+    the material and the FE assembly of the run then use one thread each
+    (:func:`breakmat.material.default_threads_override`), so that the worker processes, one per
+    core, do not oversubscribe the cores. None keeps the defaults (the serial backend).
     """
+    from breakmat.material import default_threads_override
+
     start = time.perf_counter()
     row = {c: float("nan") for c in RESULT_COLUMNS[:-1]}
     table = None
     try:
-        part, table = (_point_run if kind == "point" else _oedometer_run)(base, overrides)
+        runner = _point_run if kind == "point" else _oedometer_run
+        if threads is None:
+            part, table = runner(base, overrides)
+        else:
+            with default_threads_override(threads):
+                part, table = runner(base, overrides)
         row.update({k: float(v) for k, v in part.items()})
         row["status"] = "ok"
     except Exception as exc:  # a failed run is a result, not the end of the study
@@ -441,7 +451,7 @@ def _dask(tasks, scheduler, n_workers):
         client = Client(scheduler, timeout="30s")
     try:
         futures = {
-            client.submit(run_one, kind, base, ov, pure=False): i
+            client.submit(run_one, kind, base, ov, threads=1, pure=False): i
             for i, (kind, base, ov) in enumerate(tasks)
         }
         for fut in as_completed(futures):

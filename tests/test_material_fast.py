@@ -116,3 +116,82 @@ def test_empty_point_sets():
         stress, tangent, new = mat.update(np.zeros(shape + (4,)), state)
         assert stress.shape == shape + (4,) and tangent.shape == shape + (4, 4)
         assert new.t.shape == shape
+
+
+def _states_equal(a, b):
+    return all(
+        np.array_equal(getattr(a, f), getattr(b, f))
+        for f in ("Z", "strain", "t", "lam_min", "D", "saturated", "path_id")
+    )
+
+
+def test_result_does_not_depend_on_threads():
+    """Blocks on a thread pool (several paths, so index-subset blocks too): bitwise the serial
+    result, and the inputs are left alone."""
+    mat, st, eps = mixed_problem(n=300, seed=5)
+    assert np.unique(st.path_id).size > 1 and np.any(st.strain[:, :3].sum(-1) != 0)
+    mat.block_size = 16
+    mat.threads = 1
+    ref = mat.update(eps, st)
+    assert 0 < np.count_nonzero(ref[2].t > st.t) < eps.shape[0]
+    assert np.any(ref[2].Z[:, :3].sum(-1) >= 0)  # some points in tension
+    eps0, Z0, t0 = eps.copy(), st.Z.copy(), st.t.copy()
+    for threads in (2, 3):
+        mat.threads = threads
+        got = mat.update(eps, st)
+        assert np.array_equal(got[0], ref[0]) and np.array_equal(got[1], ref[1]), threads
+        assert _states_equal(got[2], ref[2]), threads
+    assert mat._pool is not None  # the pool was used
+    assert np.array_equal(eps, eps0) and np.array_equal(st.Z, Z0) and np.array_equal(st.t, t0)
+
+
+def test_non_convergence_under_threads_reports_the_same_points():
+    mat, st, eps = mixed_problem(n=40, seed=3)
+    found = []
+    for threads in (1, 2, 3):
+        tight = material(max_iter=1, block_size=6, threads=threads)
+        with pytest.raises(bm.BreakageError) as info:
+            tight.update(eps, st)
+        found.append((info.value.indices.tolist(), str(info.value)))
+    assert found[0][0] and found[1] == found[0] and found[2] == found[0]
+
+
+def test_threaded_material_pickles_and_copies():
+    import copy
+    import pickle
+
+    mat, st, eps = mixed_problem(n=50, seed=7)
+    mat.block_size, mat.threads = 8, 2
+    ref = mat.update(eps, st)  # creates the pool
+    for other in (pickle.loads(pickle.dumps(mat)), copy.deepcopy(mat)):
+        assert other.threads == 2 and other._pool is None
+        got = other.update(eps, st)
+        assert np.array_equal(got[0], ref[0]) and np.array_equal(got[1], ref[1])
+        assert _states_equal(got[2], ref[2])
+
+
+@pytest.mark.parametrize("bad", [0, -1, 1.5, True, "2", None])
+def test_threads_is_validated(bad):
+    with pytest.raises(ValueError, match=r"threads must be an integer >= 1; got " + repr(bad)):
+        if bad is None:  # assignment after construction is validated too
+            bm.ShenLiu2019(P).threads = None
+        else:
+            bm.ShenLiu2019(P, threads=bad)
+
+
+def test_default_threads_env_and_override(monkeypatch):
+    from breakmat.material import THREADS_ENV, default_threads, default_threads_override
+
+    monkeypatch.delenv(THREADS_ENV, raising=False)
+    assert bm.ShenLiu2019(P).threads == 1 and default_threads(2) == 2
+    monkeypatch.setenv(THREADS_ENV, "3")
+    assert bm.ShenLiu2019(P).threads == 3 and default_threads(2) == 3
+    with default_threads_override(1):
+        assert bm.ShenLiu2019(P).threads == 1 and default_threads(2) == 1
+    assert bm.ShenLiu2019(P, threads=2).threads == 2
+    monkeypatch.setenv(THREADS_ENV, "many")
+    with pytest.raises(ValueError, match="environment variable BREAKMAT_NUM_THREADS must be an integer >= 1; got 'many'"):
+        bm.ShenLiu2019(P)
+    monkeypatch.setenv(THREADS_ENV, "0")
+    with pytest.raises(ValueError, match="BREAKMAT_NUM_THREADS must be an integer >= 1; got 0"):
+        bm.ShenLiu2019(P)

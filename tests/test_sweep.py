@@ -197,3 +197,16 @@ def test_cli_without_a_study_runs_the_embedded_example(tmp_path, capsys):
         assert ratio == pytest.approx(2.0**0.6, rel=1e-9)
         # breakage moves D up towards the ultimate gradation
         assert float(by[(80.0, D)]["D_final"]) > D
+
+
+def test_run_one_threads_sets_the_default_of_the_run(monkeypatch):
+    """The Dask workers call run_one(..., threads=1): the run's material and assembly then use
+    one thread each (processes, one per core, already fill the cores)."""
+    from breakmat.material import THREADS_ENV, default_threads
+
+    monkeypatch.delenv(THREADS_ENV, raising=False)
+    monkeypatch.setattr(sweep, "_point_run", lambda b, o: ({"D_final": default_threads(5)}, {}))
+    assert sweep.run_one("point", {}, {}, threads=1)[0]["D_final"] == 1
+    assert sweep.run_one("point", {}, {})[0]["D_final"] == 5
+    assert default_threads(5) == 5  # the override ends with the run
+

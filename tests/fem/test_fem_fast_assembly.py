@@ -82,3 +82,57 @@ def test_unknown_assembly_names_the_value(setup):
     fast, _, _ = setup
     with pytest.raises(ValueError, match=r"assembly must be one of \['fast', 'skfem'\]; got 'x'"):
         make_assembler(fast.basis, "x")
+
+
+def test_threads_give_the_serial_result_bitwise(setup):
+    fast, _, d = setup
+    serial = FastAssembler(fast.basis, threads=1)
+    ref = (serial.strain(d["u"]), serial.internal_force(d["stress"]), serial.stiffness(d["tangent"]))
+    for threads in (2, 3):
+        a = FastAssembler(fast.basis, threads=threads)
+        assert len(a._ranges(fast.basis.nelems)) == threads
+        assert np.array_equal(a.strain(d["u"]), ref[0])
+        assert np.array_equal(a.internal_force(d["stress"]), ref[1])
+        K = a.stiffness(d["tangent"])
+        assert np.array_equal(K.data, ref[2].data)
+        assert np.array_equal(K.indices, ref[2].indices) and np.array_equal(K.indptr, ref[2].indptr)
+    a.threads = 2  # re-split on assignment
+    assert len(a._gather_parts()) == 2
+    assert np.array_equal(a.stiffness(d["tangent"]).data, ref[2].data)
+
+
+def test_gather_equals_bincount_of_the_element_matrices(setup):
+    """K.data is the sum of the element-matrix entries on each entry, in element order."""
+    fast, _, d = setup
+    Ke = fast.element_stiffness(d["tangent"])
+    nel, nb, _ = Ke.shape
+    rows = np.broadcast_to(fast.dofs[:, :, None], (nel, nb, nb)).ravel()
+    cols = np.broadcast_to(fast.dofs[:, None, :], (nel, nb, nb)).ravel()
+    # the entry of (row, col) in K.data: indptr[row] + position of col in that row
+    slot = np.array(
+        [fast.indptr[r] + np.searchsorted(fast.indices[fast.indptr[r] : fast.indptr[r + 1]], c)
+         for r, c in zip(rows, cols, strict=True)]
+    )
+    expect = np.bincount(slot, weights=Ke.ravel(), minlength=fast.nnz)
+    assert np.array_equal(fast.stiffness(d["tangent"]).data, expect)
+
+
+@pytest.mark.parametrize("bad", [0, -2, 2.0, True])
+def test_assembler_threads_is_validated(setup, bad):
+    fast, _, _ = setup
+    with pytest.raises(ValueError, match=r"threads must be an integer >= 1; got " + repr(bad)):
+        FastAssembler(fast.basis, threads=bad)
+
+
+def test_assembler_default_threads(setup, monkeypatch):
+    import os
+
+    from breakmat.material import THREADS_ENV, default_threads_override
+
+    fast, _, _ = setup
+    monkeypatch.delenv(THREADS_ENV, raising=False)
+    assert FastAssembler(fast.basis).threads == min(2, os.cpu_count() or 1)
+    monkeypatch.setenv(THREADS_ENV, "3")
+    assert FastAssembler(fast.basis).threads == 3
+    with default_threads_override(1):
+        assert FastAssembler(fast.basis).threads == 1
