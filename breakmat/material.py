@@ -88,6 +88,17 @@ Implementation (throughput)
     nodes after that in windows of 2, 4, 8, ... on the points still walking, gathers each point's
     Hermite piece once, and iterates the safeguarded Newton on the shrinking set of unconverged
     points. No Python loop runs over points.
+
+    Threads: with ``threads`` > 1 the blocks (the same blocks as with one thread, so the result
+    is bitwise the same) run on a thread pool kept by the material, relying on numpy releasing
+    the GIL inside its loops. On the 2-core machine of the benchmarks this did not pay: one
+    update of 90,000 points of the FE oedometer at 80k DOFs, every point breaking, took 102 ms
+    with one thread and 135 ms with two (block_size 8192; 97 ms with blocks of 22,500; best of
+    ~10 calls with the other core idle), and two threads each updating one half of the points
+    used as much CPU time as wall time, i.e. ran one at a time: a block is ~1000 numpy calls
+    of 5-50 us on 8192 points, and handing the GIL over between two threads at every call
+    costs about as much as the call. Hence the default of 1 (``BREAKMAT_NUM_THREADS`` or
+    :func:`default_threads_override` set another).
 """
 
 from __future__ import annotations

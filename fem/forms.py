@@ -167,9 +167,11 @@ class FastAssembler:
     same operations as with one thread, so the result does not depend on ``threads``
     (bitwise). Default :func:`breakmat.material.default_threads` with fallback
     ``min(2, os.cpu_count())``: ``BREAKMAT_NUM_THREADS`` if set. Measured at 80k DOFs
-    (10,000 elements, 2 cores, idle machine): the stiffness 39 ms with one thread against
-    21 ms with two (``tests/benchmarks/bench_fem_scaling.py`` reports the whole assembly
-    inside the Newton loop).
+    (10,000 elements, 2 cores, best of ~10 calls with the other core idle): the stiffness
+    44 ms with one thread (element matrices 24 ms, gather 14 ms) against 28 ms with two
+    (15 ms and 11 ms: the gather is bound by memory bandwidth), the strain 5.3 against 4.0
+    ms, the internal force 7.0 against 5.1 ms; ``tests/benchmarks/bench_fem_scaling.py``
+    reports the whole assembly inside the Newton loop.
 
     Every matrix shares the same ``indptr`` and ``indices`` arrays, so the linear solvers can
     reuse index work done on the pattern (:class:`fem.solver.Condensation`).

@@ -3,7 +3,7 @@
 Not collected by pytest (``tests/benchmarks`` is ignored). Run:
 
     python tests/benchmarks/bench_fem_scaling.py [--out DIR] [--sizes 25,50,100,158]
-        [--walls smooth,rough] [--solvers-at 50,100] [--rtol 1e-8]
+        [--walls smooth,rough] [--solvers-at 50,100] [--rtol 1e-8] [--threads 1:2,1:1,2:2]
 
 For each n in ``--sizes`` (an n x n mesh of ``ElementQuad2`` on the default specimen,
 2 (2n+1)^2 DOFs: 25 -> 5.2k, 50 -> 20k, 100 -> 81k, 158 -> 201k) and each wall, the default
@@ -18,7 +18,11 @@ included) split into
 - assembly (strain at the quadrature points, internal force and tangent stiffness, fast path),
 - solve (condensation + factorisation + solve, the default linear solver),
 
-the Newton iterations per step and the ratio iteration / solve. The Newton tolerance is
+the Newton iterations per step and the ratio iteration / solve. ``--threads`` lists thread
+settings ``M:A`` (or ``N`` for ``N:N``): M threads of the material update
+(``ShenLiu2019.threads``) and A of the assembly (``FastAssembler.threads``); the measured steps
+are repeated from the same pre-loaded solution for each, in one run, one table row each; the
+plot shows the first (default ``1:2``, the defaults of both on 2 cores). The Newton tolerance is
 ``--rtol`` (default 1e-8, not the config's 1e-10), with ``--max-iter`` 60 and ``--max-stall``
 10, and the rough wall is seated at ``--rough-p0`` = 100 kPa instead of the config's 1 kPa:
 with a rough wall a few points at the top of the ring go into tension, where ShenLiu2019
@@ -169,6 +173,11 @@ def main(argv=None):
     ap.add_argument("--rough-p0", type=float, default=1e5)
     ap.add_argument("--preload-cuts", type=int, default=1)
     ap.add_argument(
+        "--threads",
+        default="1:2,1:1,2:2",
+        help="thread settings M:A (material:assembly) or N, comma separated",
+    )
+    ap.add_argument(
         "--replot", action="store_true", help="only redraw the PNG from DIR/fem_scaling.csv"
     )
     args = ap.parse_args(argv)
@@ -180,17 +189,24 @@ def main(argv=None):
                 {k: (v if k == "wall" else float(v)) for k, v in r.items()}
                 for r in csv.DictReader(fh)
             ]
+        if rows and "material_threads" in rows[0]:
+            m0, a0 = rows[0]["material_threads"], rows[0]["assembly_threads"]
+            rows = [r for r in rows if (r["material_threads"], r["assembly_threads"]) == (m0, a0)]
         plot(rows, out / "fem_scaling.png")
         print(f"wrote {out / 'fem_scaling.png'}")
         return
+    specs = []
+    for spec in (x for x in args.threads.split(",") if x):
+        m, _, a = spec.partition(":")
+        specs.append((int(m), int(a or m)))
     sizes = [int(s) for s in args.sizes.split(",") if s]
     solvers_at = {int(s) for s in args.solvers_at.split(",") if s}
     walls = [w for w in args.walls.split(",") if w]
     rows, solver_rows = [], []
     print(f"load average before: {os.getloadavg()}", flush=True)
     print(
-        f"{'wall':6s} {'n':>4s} {'DOFs':>7s} {'update':>8s} {'assembly':>9s} {'solve':>8s} "
-        f"{'iter':>8s} {'its/step':>8s} {'ratio':>6s}  (ms per iteration)",
+        f"{'wall':6s} {'n':>4s} {'DOFs':>7s} {'thr':>4s} {'update':>8s} {'assembly':>9s} "
+        f"{'solve':>8s} {'iter':>8s} {'its/step':>8s} {'ratio':>6s}  (ms per iteration)",
         flush=True,
     )
     for wall in walls:
@@ -200,6 +216,8 @@ def main(argv=None):
                 n, wall, args.rtol, args.max_iter, args.max_stall, p0
             )
             base = oed.solver
+            oed.material.threads, base.assembler.threads = specs[0]
+            c_pre = None
             # the pre-load is not timed: a loose tolerance gets it through the low-stress
             # steps of the rough wall, where Newton converges only linearly
             opts = base.options
@@ -222,30 +240,39 @@ def main(argv=None):
             else:
                 base.options = opts
                 c_pre = c
-                _, m = measure(oed, base, c_pre, measured)
-            it = m["update"] + m["assembly"] + m["solve"]
-            row = {
-                "wall": wall,
-                "n": n,
-                "dofs": oed.basis.N,
-                "update_ms": 1e3 * m["update"],
-                "assembly_ms": 1e3 * m["assembly"],
-                "solve_ms": 1e3 * m["solve"],
-                "iteration_ms": 1e3 * it,
-                "iters_per_step": m["iters_per_step"],
-                "ratio": it / m["solve"],
-                "cuts": m["cuts"],
-                "dD": m["dD"],
-                "setup_s": t_build,
-            }
-            rows.append(row)
-            print(
-                f"{wall:6s} {n:4d} {row['dofs']:7d} {row['update_ms']:8.1f} "
-                f"{row['assembly_ms']:9.1f} {row['solve_ms']:8.1f} {row['iteration_ms']:8.1f} "
-                f"{row['iters_per_step']:8.2f} {row['ratio']:6.2f}  cuts {m['cuts']}, "
-                f"mean dD {m['dD']:.3f}, build {t_build:.1f} s",
-                flush=True,
-            )
+            for k, (m_thr, a_thr) in enumerate(specs):
+                if c_pre is None and k:  # a failed pre-load is reported once (first setting)
+                    break
+                oed.material.threads, base.assembler.threads = m_thr, a_thr
+                if c_pre is not None:
+                    _, m = measure(oed, base, c_pre, measured)
+                it = m["update"] + m["assembly"] + m["solve"]
+                row = {
+                    "wall": wall,
+                    "n": n,
+                    "dofs": oed.basis.N,
+                    "material_threads": m_thr,
+                    "assembly_threads": a_thr,
+                    "update_ms": 1e3 * m["update"],
+                    "assembly_ms": 1e3 * m["assembly"],
+                    "solve_ms": 1e3 * m["solve"],
+                    "iteration_ms": 1e3 * it,
+                    "iters_per_step": m["iters_per_step"],
+                    "ratio": it / m["solve"],
+                    "cuts": m["cuts"],
+                    "dD": m["dD"],
+                    "setup_s": t_build,
+                }
+                rows.append(row)
+                print(
+                    f"{wall:6s} {n:4d} {row['dofs']:7d} {m_thr:>2d}:{a_thr:<1d} "
+                    f"{row['update_ms']:8.1f} {row['assembly_ms']:9.1f} {row['solve_ms']:8.1f} "
+                    f"{row['iteration_ms']:8.1f} {row['iters_per_step']:8.2f} "
+                    f"{row['ratio']:6.2f}  cuts {m['cuts']}, mean dD {m['dD']:.3f}, "
+                    f"build {t_build:.1f} s",
+                    flush=True,
+                )
+            oed.material.threads, base.assembler.threads = specs[0]
             if n in solvers_at and np.isfinite(m["iters_per_step"]):
                 for name in available_linear_solvers():
                     opts = base.options.__class__(**{**base.options.__dict__, "linear": name})
@@ -275,8 +302,11 @@ def main(argv=None):
                 w = csv.DictWriter(fh, fieldnames=list(table[0]))
                 w.writeheader()
                 w.writerows(table)
+    first = [
+        r for r in rows if (r["material_threads"], r["assembly_threads"]) == tuple(specs[0])
+    ]
     for wall in walls:
-        sub = [r for r in rows if r["wall"] == wall]
+        sub = [r for r in first if r["wall"] == wall]
         if len(sub) > 1:
             dofs = [r["dofs"] for r in sub]
             print(
@@ -288,7 +318,7 @@ def main(argv=None):
             )
     print(f"load average after: {os.getloadavg()}", flush=True)
     png = out / "fem_scaling.png"
-    plot(rows, png)
+    plot(first, png)
     print(f"wrote {png}")
 
 
