@@ -643,7 +643,7 @@ class ShenLiu2019:
             i_new = i_n.copy()
             # 1) elastic up to the yield onset: eps* = eps_n + alpha (eps - eps_n)
             eta_a, h_na = eta_n[ia], h_n[ia]
-            al = self._onset(ev_n[ia], ev[ia], Zv_n[ia], h_na, eta_a, lnQ_n[ia] - C)
+            al = self._onset(ev_n[ia], ev[ia], Zv_n[ia], h_na, eta_a, lnQ_n[ia] - C, phi_tr[ia])
             alpha[ia] = al
             onset = bool(np.any(al != 0))
             if onset:
@@ -830,14 +830,15 @@ class ShenLiu2019:
         inv = inv.ravel()
         return e_u[inv].reshape(state.shape), h_u[inv].reshape(state.shape)
 
-    def _onset(self, ev_n, ev, Zv_n, h_n, eta_n, lnQ_minus_C):
+    def _onset(self, ev_n, ev, Zv_n, h_n, eta_n, lnQ_minus_C, phi1=None):
         """Fraction alpha in [0, 1) of the step's strain at which the elastic trial reaches yield.
 
         phi_e(alpha) = ln Q_n + (5/3) ln(1+e(alpha)) + (5/2) ln Zv(alpha) - C, with the volumetric
         strain linear in alpha and Zv(alpha) = Zv_n + (h(eps_v(alpha)) - h_n)/eta_n; phi_e(1) > 0.
         alpha = 0 where the start is already at (or above) yield. Safeguarded Newton on [0, 1],
         on the shrinking set of points not yet converged, until |phi_e| <= ``yield_tol`` (or
-        the iterate or the bracket stops moving).
+        the iterate or the bracket stops moving). It starts from the secant guess
+        phi_e(0) / (phi_e(0) - phi_e(1)) when ``phi1`` = phi_e(1) is given, else from 1/2.
         """
         e0 = self.params.e0
         out = np.zeros_like(ev)
@@ -845,14 +846,22 @@ class ShenLiu2019:
         with np.errstate(divide="ignore", invalid="ignore"):
             f0 = lnQ_minus_C + (5.0 / 3.0) * np.log((1.0 + e0) * (1.0 - ev_n)) + 2.5 * np.log(Zv_n)
         f0[~(Zv_n > 0)] = -np.inf
-        idx = np.flatnonzero(f0 < 0)
+        # a start within yield_tol of the yield surface is on it (a point committed after
+        # breaking): alpha = 0 without iterating from 0.5 down to the rounding of phi
+        idx = np.flatnonzero(f0 < -self.yield_tol)
         if not idx.size:
             return out
         x0, dev = ev_n[idx], (ev - ev_n)[idx]
         zv, hn, en, lq = Zv_n[idx], h_n[idx], eta_n[idx], lnQ_minus_C[idx]
         lo = np.zeros(idx.size)
         hi = np.ones(idx.size)
-        al = np.full(idx.size, 0.5)
+        if phi1 is None:
+            al = np.full(idx.size, 0.5)
+        else:
+            f0i, f1i = f0[idx], phi1[idx]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                al = f0i / (f0i - f1i)
+            al = np.where(np.isfinite(al) & (al > 0) & (al < 1), al, 0.5)
         for _ in range(self.max_iter):
             x = x0 + al * dev
             hx, hpx = hertz_h(x)
