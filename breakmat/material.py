@@ -1125,6 +1125,7 @@ class ShenLiu2019:
         else:
             w_ti, w_ce, w_cq, w_args, w_lo, w_hi, w_t = sub(idx)
         f = None
+        w_prev = np.zeros(w_t.size)  # |Newton correction| of the previous iteration (0: none)
         for it in range(self.max_iter):
             # the iterates after the first stay in [lo, hi], inside the table: no clipping
             f, df = _phi_piece(
@@ -1143,7 +1144,12 @@ class ShenLiu2019:
             step = np.abs(tn - w_t)
             w_t = tn
             tol = self.root_tol * (1.0 + np.abs(tn))
-            small = np.abs(newton) <= tol
+            an = np.abs(newton)
+            # converged also when the next correction, predicted from the last two (quadratic
+            # convergence: e_{k+1} ~ (e_k / e_{k-1}^2) e_k^2), is below tol/10; this saves the
+            # evaluation that would only confirm it
+            with np.errstate(invalid="ignore", over="ignore"):
+                small = (an <= tol) | (an * an * an <= 0.1 * tol * w_prev * w_prev)
             if out_any:
                 small &= ~out
             fin = (np.abs(f) <= self.yield_tol) | small | (step <= tol) | (w_hi - w_lo <= tol)
@@ -1156,10 +1162,12 @@ class ShenLiu2019:
                 if not keep.size:
                     return t, phi, conv
                 idx = idx[keep]
+                an = an[keep]
                 w_ti, w_t, w_lo, w_hi, f = w_ti[keep], w_t[keep], w_lo[keep], w_hi[keep], f[keep]
                 w_ce = [c[keep] for c in w_ce]
                 w_cq = [c[keep] for c in w_cq]
                 w_args = [v[keep] for v in w_args]
+            w_prev = an
         t[idx] = w_t
         phi[idx] = f
         return t, phi, conv
