@@ -1182,7 +1182,8 @@ class ShenLiu2019:
         against the ultimate fractal gradation (D_u = 2.6) from the initial gradation.
         ``stability`` is rho / rho_c = (|dev Z| / Z_v) / sqrt(12 / g_s): at 1 and above the
         elastic law has lost positive second-order work (:mod:`breakmat.elasticity`, Material
-        stability); separated points (Z_v <= 0) with shear give inf.
+        stability); separated points (Z_v <= 0, zero stress and stiffness) give 0, so that the
+        field and its volume mean stay finite (p = 0 marks them).
         """
         sig = self.stress(state) if stress is None else np.asarray(stress)
         p, q = invariants(sig)
@@ -1208,7 +1209,9 @@ class ShenLiu2019:
             "S": s / self.params.r_max,
             "eta": eta,
             "K": K,
-            "stability": shear_ratio(state.Z) / stable_shear_ratio(self.g_s),
+            "stability": np.where(
+                -state.Z[..., :3].sum(-1) > 0, shear_ratio(state.Z), 0.0
+            ) / stable_shear_ratio(self.g_s),
         }
         return out
 

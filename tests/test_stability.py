@@ -79,10 +79,13 @@ def test_rough_ring_corner_points_pass_the_stability_limit():
     R, H = x[0].max(), x[1].max()
     hr, hz = R / 16, H / 12
     corner = (x[0] > R - 2 * hr) & (x[1] > H - 2 * hz)
+    assert np.all(np.isfinite(stab))
     assert np.sum(stab >= 1) >= 3
     assert np.all(corner[stab >= 1])
-    assert np.nanmax(np.where(np.isfinite(stab), stab, np.nan)) > 3  # far past the limit
+    assert np.max(stab) > 3  # far past the limit
     assert np.max(stab[~corner]) < 1
+    Zv = -c.state.Z[..., :3].sum(-1)
+    assert np.any(Zv <= 0) and np.all(stab[Zv <= 0] == 0)  # separated points: 0
 
     oed, c = _run("smooth", 12)
     stab = oed.material.output_fields(c.state, c.stress)["stability"]
