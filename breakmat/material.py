@@ -91,13 +91,19 @@ Implementation (throughput)
     whole block breaks); the walk skips ahead by binary lifting over range minima of Q, scans the
     nodes after that in windows of 2, 4, 8, ... on the points still walking, gathers each point's
     Hermite piece once, and iterates the safeguarded Newton on the shrinking set of unconverged
-    points. No Python loop runs over points.
+    points. No Python loop runs over points. Two shortcuts: a start within ``yield_tol`` of the
+    yield surface (a point committed after breaking) has onset alpha = 0 without iterating, and
+    the root stops when the next Newton correction predicted from the last two is below a tenth
+    of the tolerance (3.0 instead of 3.9 evaluations of phi per point). Together they took the FE
+    update at 80k DOFs (90,000 points, every point breaking) from 113 to 74 ms per Newton
+    iteration, with results equal to 5e-15; ``tests/benchmarks/bench_update.py`` gives 1.5e6
+    breaking points/s, 2.7 times the elastic call.
 
     Threads: with ``threads`` > 1 the blocks (the same blocks as with one thread, so the result
     is bitwise the same) run on a thread pool kept by the material, relying on numpy releasing
     the GIL inside its loops. On the 2-core machine of the benchmarks this did not pay: one
     update of 90,000 points of the FE oedometer at 80k DOFs, every point breaking, took 102 ms
-    with one thread and 135 ms with two (block_size 8192; 97 ms with blocks of 22,500; best of
+    with one thread and 135 ms with two (before the two shortcuts above) (block_size 8192; 97 ms with blocks of 22,500; best of
     ~10 calls with the other core idle), and two threads each updating one half of the points
     used as much CPU time as wall time, i.e. ran one at a time: a block is ~1000 numpy calls
     of 5-50 us on 8192 points, and handing the GIL over between two threads at every call
