@@ -379,9 +379,11 @@ def run(
     resume : bool
         Continue the run in ``out_dir`` from its checkpoint (implies ``checkpoint``). The
         config must equal the one the run wrote there (``<basename>.toml``; the ``[measured]``
-        section may differ); the CSV, PVD and Newton log are cut back to the checkpoint's step
-        and appended to. The result is the same, bit for bit, as that of an uninterrupted run;
-        ``table`` holds every step, ``reports`` only those of this call.
+        section and the answer-neutral ``solver.linear`` and ``solver.assembly`` may differ);
+        the CSV, PVD and Newton log are cut back to the checkpoint's step and appended to. The
+        result is the same, bit for bit, as that of an uninterrupted run (with another linear
+        solver or assembly: the same to the Newton tolerance); ``table`` holds every step,
+        ``reports`` only those of this call.
 
     Raises
     ------
@@ -519,13 +521,21 @@ def _read_resume(files: dict, cfg) -> dict:
     return read_checkpoint(files["checkpoint"])
 
 
+# keys that change how a step is solved but not its answer (beyond the Newton tolerance):
+# a resumed run may change them, e.g. to finish a long run with another linear solver
+ANSWER_NEUTRAL = {("solver", "linear"), ("solver", "assembly")}
+
+
 def _config_difference(there: dict, here: dict, ignore=("measured",)) -> str:
-    """The first key that differs, as ``key = value there, value here``; '' when none."""
+    """The first key that differs, as ``key = value there, value here``; '' when none.
+    Sections in ``ignore`` and the keys of :data:`ANSWER_NEUTRAL` are not compared."""
     for sec in sorted(set(there) | set(here)):
         if sec in ignore:
             continue
         a, b = there.get(sec, {}), here.get(sec, {})
         for key in sorted(set(a) | set(b)):
+            if (sec, key) in ANSWER_NEUTRAL:
+                continue
             if a.get(key) != b.get(key):
                 return f"{sec}.{key} = {a.get(key)!r} there, {b.get(key)!r} here"
     return ""

@@ -121,6 +121,27 @@ def test_resume_checks_the_config(tmp_path):
         run(LINEAR, None, resume=True)
 
 
+def test_resume_may_change_the_linear_solver(tmp_path):
+    """solver.linear is answer-neutral: a run interrupted under SuperLU resumes under AMG and
+    ends where an uninterrupted run ends, to the Newton tolerance; a change of solver.rtol
+    is still refused."""
+    out = tmp_path / "run"
+    with pytest.raises(KeyboardInterrupt):
+        run(LINEAR, out, progress=False, checkpoint=True, on_step=_interrupt_after(1))
+    strict = {**LINEAR, "solver": {**LINEAR.get("solver", {}), "rtol": 1e-6}}
+    with pytest.raises(ValueError, match=r"solver.rtol"):
+        run(strict, out, progress=False, resume=True)
+    amg = {**LINEAR, "solver": {**LINEAR.get("solver", {}), "linear": "amg"}}
+    res = run(amg, out, progress=False, resume=True)
+    ref = run(LINEAR, tmp_path / "ref", progress=False)
+    _assert_readable(out, "oedometer", len(ref.table["step"]))
+    for key, col in ref.table.items():
+        if key in ("newton_iterations", "cuts"):  # how the steps were solved, not the answer
+            continue
+        np.testing.assert_allclose(res.table[key], col, rtol=1e-7, atol=1e-9, err_msg=key)
+    assert np.any(np.asarray(res.table["newton_iterations"]) != ref.table["newton_iterations"])
+
+
 def test_cli_resume_without_config_file(tmp_path, capsys):
     cfg = tmp_path / "lin.toml"
     cfg.write_text(
