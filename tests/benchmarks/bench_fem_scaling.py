@@ -25,10 +25,9 @@ are repeated from the same pre-loaded solution for each, in one run, one table r
 plot shows the first (default ``1:2``, the defaults of both on 2 cores). The Newton tolerance is
 ``--rtol`` (default 1e-8, not the config's 1e-10), with ``--max-iter`` 60 and ``--max-stall``
 10, and the rough wall is seated at ``--rough-p0`` = 100 kPa instead of the config's 1 kPa:
-with a rough wall a few points at the top of the ring go into tension, where ShenLiu2019
-returns zero stress with a non-zero (elastic) tangent (finite differences give zero), so
-Newton converges only linearly; seated at 1 kPa the first steps did not converge in 60
-iterations even at rtol 1e-5. From 20k DOFs on the rough pre-load still stalls (cycling at a
+with a rough wall a few points at the top of the ring go into tension, and seated at 1 kPa
+the 5k-DOF case needs 11.3 iterations per step and a cut (3.67 and none at 100 kPa). From
+20k DOFs on the rough pre-load stalls (cycling at a
 residual of 1e-4 - 1e-3 of the force scale, also with a backtracking line search), because the
 corner points leave the stable range of the elastic law (``breakmat.elasticity``, Material
 stability; at 20k DOFs seated at 100 kPa, with the default 8 cuts, the stall comes at 669 kPa
