@@ -99,25 +99,17 @@ Implementation (throughput)
     iteration, with results equal to 5e-15; ``tests/benchmarks/bench_update.py`` gives 1.5e6
     breaking points/s, 2.7 times the elastic call.
 
-    Threads: with ``threads`` > 1 the blocks (the same blocks as with one thread, so the result
-    is bitwise the same) run on a thread pool kept by the material, relying on numpy releasing
-    the GIL inside its loops. On the 2-core machine of the benchmarks this did not pay: one
-    update of 90,000 points of the FE oedometer at 80k DOFs, every point breaking, took 102 ms
-    with one thread and 135 ms with two (before the two shortcuts above) (block_size 8192; 97 ms with blocks of 22,500; best of
-    ~10 calls with the other core idle), and two threads each updating one half of the points
-    used as much CPU time as wall time, i.e. ran one at a time: a block is ~1000 numpy calls
-    of 5-50 us on 8192 points, and handing the GIL over between two threads at every call
-    costs about as much as the call. Hence the default of 1 (``BREAKMAT_NUM_THREADS`` or
-    :func:`default_threads_override` set another).
+    Threads were tried and left out: the blocks on a thread pool (bitwise the same result) made
+    the update slower on the benchmarks' 2-core machine, 135 against 102 ms for the 90,000
+    points of the FE oedometer at 80k DOFs (best of ~10 calls, the other core idle; before the
+    two shortcuts above), and two threads each updating half of the points used as much CPU
+    time as wall time. A block is ~1000 numpy calls of 5-50 us, and handing the GIL over
+    between threads at every call costs about as much as the call. The FE host's assembly,
+    whose numpy calls are long, does run on threads (:class:`fem.forms.FastAssembler`).
 """
 
 from __future__ import annotations
 
-import contextlib
-import contextvars
-import os
-import threading
-from concurrent.futures import ThreadPoolExecutor, wait
 from dataclasses import dataclass, fields
 
 import numpy as np
@@ -137,49 +129,6 @@ from .errors import BreakageError
 from .gradation import Gradation, einav_breakage, hardin_breakage
 from .micro import theta_1
 from .params import Parameters
-
-THREADS_ENV = "BREAKMAT_NUM_THREADS"
-_THREADS_OVERRIDE: contextvars.ContextVar = contextvars.ContextVar("breakmat_threads", default=None)
-_POOL_LOCK = threading.Lock()
-
-
-def _check_threads(value, name: str = "threads") -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-        raise ValueError(f"{name} must be an integer >= 1; got {value!r}")
-    return int(value)
-
-
-def default_threads(fallback: int = 1) -> int:
-    """Worker threads of an object built without ``threads`` (:class:`ShenLiu2019`, and the
-    FE host's ``fem.forms.FastAssembler``).
-
-    The value set by :func:`default_threads_override` in this thread, else the environment
-    variable ``BREAKMAT_NUM_THREADS`` (an integer >= 1), else ``fallback``: 1 for the material
-    (see Implementation in the module docstring: two threads made the update slower).
-    """
-    over = _THREADS_OVERRIDE.get()
-    if over is not None:
-        return over
-    env = os.environ.get(THREADS_ENV)
-    if env is not None and env.strip():
-        try:
-            value = int(env)
-        except ValueError:
-            value = env
-        return _check_threads(value, f"environment variable {THREADS_ENV}")
-    return _check_threads(fallback, "fallback")
-
-
-@contextlib.contextmanager
-def default_threads_override(threads: int):
-    """Within the ``with`` block (and this thread), objects built without ``threads`` (see
-    :func:`default_threads`) get ``threads``; e.g. 1 in the worker processes of a parallel
-    sweep, so that they do not oversubscribe the cores."""
-    token = _THREADS_OVERRIDE.set(_check_threads(threads))
-    try:
-        yield
-    finally:
-        _THREADS_OVERRIDE.reset(token)
 
 
 @dataclass(frozen=True)
@@ -328,11 +277,6 @@ class ShenLiu2019:
     tension_tangent : float
         Factor (>= 0) of the seating elastic tangent returned at points in tension (see "No
         tension" in the module docstring); 0 returns the exact (zero) tangent.
-    threads : int, optional
-        Worker threads over which :meth:`update` spreads its blocks (an integer >= 1; 1 runs
-        them in this thread). Default :func:`default_threads`: ``BREAKMAT_NUM_THREADS`` if set,
-        else 1. The result does not depend on it (bitwise); the pool is created on first use
-        and kept (a pickled or copied material makes its own).
     """
 
     def __init__(
@@ -345,7 +289,6 @@ class ShenLiu2019:
         max_iter: int = 100,
         block_size: int = 8192,
         tension_tangent: float = 1e-3,
-        threads: int | None = None,
     ):
         if not isinstance(params, Parameters):
             raise ValueError(f"params must be a breakmat.Parameters; got {type(params).__name__}")
@@ -361,8 +304,6 @@ class ShenLiu2019:
         if not (np.isfinite(tension_tangent) and tension_tangent >= 0):
             raise ValueError(f"tension_tangent must be a finite number >= 0; got {tension_tangent!r}")
         self.tension_tangent = float(tension_tangent)
-        self._pool = None
-        self.threads = default_threads() if threads is None else threads
         self._floor = None
         self.paths: list[BreakagePath] = []
         self._min_tables: dict[int, list] = {}
@@ -372,15 +313,6 @@ class ShenLiu2019:
         self.g_s = shear_factor(params.k0)
         # ln of c G_f / (Theta_1 r_max): the yield threshold of ((1+e) p)^(5/3) Q
         self.log_kappa = float(np.log(params.c * params.G_f / (self.theta_1 * params.r_max)))
-
-    @property
-    def threads(self) -> int:
-        """Worker threads of :meth:`update` (validated on assignment)."""
-        return self._threads
-
-    @threads.setter
-    def threads(self, value):
-        self._threads = _check_threads(value)
 
     # ------------------------------------------------------------------ paths and state
 
@@ -533,72 +465,27 @@ class ShenLiu2019:
         return sig.reshape(shape + (nc,)), tangent.reshape(shape + (nc, nc)), new
 
     def _run_blocks(self, groups, n, inputs, out, shape) -> list:
-        """Run :meth:`_block` on every block of every path group; the blocks' ``failed`` lists,
-        concatenated in block order.
-
-        The blocks are those of the serial loop (``block_size`` points per path group, in order)
-        whatever the number of threads: each block reads its own inputs and writes a disjoint
-        part of ``out``, so the result is bitwise the same with any ``threads``. With more than
-        one block and ``threads`` > 1 they run on the material's thread pool (numpy releases
-        the GIL inside its loops).
-        """
+        """Run :meth:`_block` on every block (``block_size`` points) of every path group; the
+        points that did not converge, as (flat indices, largest residual) pairs."""
         bs = self.block_size
-        jobs = []
+        failed = []
         for k, idx in groups:
             path = self.paths[k]
             count = n if idx is None else idx.size
             for lo in range(0, count, bs):
-                jobs.append((path, idx, lo, min(count, lo + bs)))
-        lists = [[] for _ in jobs]
-
-        def run(j):
-            path, idx, lo, hi = jobs[j]
-            if idx is None:  # contiguous block: views in, views out
-                sl = slice(lo, hi)
-                self._block(
-                    path, [x[sl] for x in inputs], [o[sl] for o in out], lo, shape, lists[j]
-                )
-            else:
-                ii = idx[lo:hi]
-                tmp = [np.empty((ii.size,) + o.shape[1:], dtype=o.dtype) for o in out]
-                self._block(path, [x[ii] for x in inputs], tmp, ii, shape, lists[j])
-                for o, v in zip(out, tmp, strict=True):
-                    o[ii] = v
-
-        if self.threads == 1 or len(jobs) < 2:
-            for j in range(len(jobs)):
-                run(j)
-        else:
-            # the lazily built per-path caches are filled here, not raced for by the workers
-            self._floor_tangent()
-            for path in {id(p): p for p, *_ in jobs}.values():
-                path.cubics  # noqa: B018
-                self._tables(path)
-            futures = [self._executor().submit(run, j) for j in range(len(jobs))]
-            wait(futures)  # every block has finished before anything is raised or returned
-            for f in futures:
-                f.result()
-        return [f for lst in lists for f in lst]
-
-    def _executor(self) -> ThreadPoolExecutor:
-        """The material's thread pool (``threads`` workers), created on first use and kept; a
-        new one after a fork or a change of ``threads``."""
-        pool = self._pool
-        if pool is None or pool[0] != os.getpid() or pool[1] != self.threads:
-            with _POOL_LOCK:
-                pool = self._pool
-                if pool is None or pool[0] != os.getpid() or pool[1] != self.threads:
-                    if pool is not None and pool[0] == os.getpid():
-                        pool[2].shutdown(wait=False)
-                    ex = ThreadPoolExecutor(self.threads, thread_name_prefix="breakmat")
-                    pool = self._pool = (os.getpid(), self.threads, ex)
-        return pool[2]
-
-    def __getstate__(self):
-        # a thread pool does not pickle (or copy): the copy makes its own on first use
-        state = self.__dict__.copy()
-        state["_pool"] = None
-        return state
+                hi = min(count, lo + bs)
+                if idx is None:  # contiguous block: views in, views out
+                    sl = slice(lo, hi)
+                    self._block(
+                        path, [x[sl] for x in inputs], [o[sl] for o in out], lo, shape, failed
+                    )
+                else:
+                    ii = idx[lo:hi]
+                    tmp = [np.empty((ii.size,) + o.shape[1:], dtype=o.dtype) for o in out]
+                    self._block(path, [x[ii] for x in inputs], tmp, ii, shape, failed)
+                    for o, v in zip(out, tmp, strict=True):
+                        o[ii] = v
+        return failed
 
     def _block(self, path: BreakagePath, inputs, out, base, shape, failed):
         """The update of one block of points on one breakage path (see :meth:`update`).
@@ -1222,4 +1109,4 @@ class ShenLiu2019:
         return out
 
 
-__all__ = ["ShenLiu2019", "BreakageState", "default_threads", "default_threads_override"]
+__all__ = ["ShenLiu2019", "BreakageState"]

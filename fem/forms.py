@@ -43,6 +43,8 @@ Two assembly paths give the same vectors and matrices (to round-off, ~1e-15 rela
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import os
 import threading
 from concurrent.futures import ThreadPoolExecutor
@@ -51,9 +53,49 @@ import numpy as np
 from scipy.sparse import csr_matrix
 from skfem import BilinearForm, LinearForm
 
-from breakmat.material import default_threads
-
 TWO_PI = 2.0 * np.pi
+THREADS_ENV = "BREAKMAT_NUM_THREADS"
+_THREADS_OVERRIDE: contextvars.ContextVar = contextvars.ContextVar("breakmat_threads", default=None)
+
+
+def _check_threads(value, name: str = "threads") -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise ValueError(f"{name} must be an integer >= 1; got {value!r}")
+    return int(value)
+
+
+def default_threads(fallback: int | None = None) -> int:
+    """Worker threads of a :class:`FastAssembler` built without ``threads``.
+
+    The value set by :func:`default_threads_override` in this thread, else the environment
+    variable ``BREAKMAT_NUM_THREADS`` (an integer >= 1), else ``fallback`` (default
+    ``min(2, os.cpu_count())``).
+    """
+    over = _THREADS_OVERRIDE.get()
+    if over is not None:
+        return over
+    env = os.environ.get(THREADS_ENV)
+    if env is not None and env.strip():
+        try:
+            value = int(env)
+        except ValueError:
+            value = env
+        return _check_threads(value, f"environment variable {THREADS_ENV}")
+    if fallback is None:
+        fallback = min(2, os.cpu_count() or 1)
+    return _check_threads(fallback, "fallback")
+
+
+@contextlib.contextmanager
+def default_threads_override(threads: int):
+    """Within the ``with`` block (and this thread), assemblers built without ``threads`` (see
+    :func:`default_threads`) get ``threads``; e.g. 1 in the worker processes of a parallel
+    sweep, so that they do not oversubscribe the cores."""
+    token = _THREADS_OVERRIDE.set(_check_threads(threads))
+    try:
+        yield
+    finally:
+        _THREADS_OVERRIDE.reset(token)
 
 
 def strain_of(u, r) -> np.ndarray:
@@ -165,8 +207,8 @@ class FastAssembler:
     gather on ranges of rows, one per thread of a pool kept by the assembler (numpy and scipy
     release the GIL in these long loops); every element and every entry is computed by the
     same operations as with one thread, so the result does not depend on ``threads``
-    (bitwise). Default :func:`breakmat.material.default_threads` with fallback
-    ``min(2, os.cpu_count())``: ``BREAKMAT_NUM_THREADS`` if set. Measured at 80k DOFs
+    (bitwise). Default :func:`default_threads`: ``BREAKMAT_NUM_THREADS`` if set, else
+    ``min(2, os.cpu_count())``. Measured at 80k DOFs
     (10,000 elements, 2 cores, best of ~10 calls with the other core idle): the stiffness
     44 ms with one thread (element matrices 24 ms, gather 14 ms) against 28 ms with two
     (15 ms and 11 ms: the gather is bound by memory bandwidth), the strain 5.3 against 4.0
@@ -179,7 +221,7 @@ class FastAssembler:
 
     def __init__(self, basis, threads: int | None = None):
         self.basis = basis
-        self.threads = default_threads(min(2, os.cpu_count() or 1)) if threads is None else threads
+        self.threads = default_threads() if threads is None else threads
         r = np.asarray(basis.global_coordinates()[0])
         self.w = TWO_PI * r * np.asarray(basis.dx)
         cols = []
@@ -230,9 +272,7 @@ class FastAssembler:
 
     @threads.setter
     def threads(self, value):
-        if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-            raise ValueError(f"threads must be an integer >= 1; got {value!r}")
-        self._threads = int(value)
+        self._threads = _check_threads(value)
 
     def _ranges(self, n: int) -> list[slice]:
         """``threads`` contiguous ranges covering 0..n (fewer if n is small)."""

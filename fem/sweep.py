@@ -354,11 +354,11 @@ def run_one(kind: str, base: dict, overrides: dict, threads: int | None = None):
 
     ``row`` holds the result columns (:data:`RESULT_COLUMNS`), ``table`` the run's table (None
     when the run failed). This is the function the Dask workers call, with ``threads`` = 1:
-    the material and the FE assembly of the run then use one thread each
-    (:func:`breakmat.material.default_threads_override`), so that the worker processes, one per
-    core, do not oversubscribe the cores. None keeps the defaults (the serial backend).
+    the FE assembly of the run then uses one thread (:func:`fem.forms.default_threads_override`),
+    so that the worker processes, one per core, do not oversubscribe the cores. None keeps the
+    defaults (the serial backend).
     """
-    from breakmat.material import default_threads_override
+    from .forms import default_threads_override
 
     start = time.perf_counter()
     row = {c: float("nan") for c in RESULT_COLUMNS[:-1]}

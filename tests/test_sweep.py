@@ -200,9 +200,9 @@ def test_cli_without_a_study_runs_the_embedded_example(tmp_path, capsys):
 
 
 def test_run_one_threads_sets_the_default_of_the_run(monkeypatch):
-    """The Dask workers call run_one(..., threads=1): the run's material and assembly then use
-    one thread each (processes, one per core, already fill the cores)."""
-    from breakmat.material import THREADS_ENV, default_threads
+    """The Dask workers call run_one(..., threads=1): the run's FE assembly then uses one
+    thread (processes, one per core, already fill the cores)."""
+    from fem.forms import THREADS_ENV, default_threads
 
     monkeypatch.delenv(THREADS_ENV, raising=False)
     monkeypatch.setattr(sweep, "_point_run", lambda b, o: ({"D_final": default_threads(5)}, {}))

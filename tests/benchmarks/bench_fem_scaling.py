@@ -3,7 +3,7 @@
 Not collected by pytest (``tests/benchmarks`` is ignored). Run:
 
     python tests/benchmarks/bench_fem_scaling.py [--out DIR] [--sizes 25,50,100,158]
-        [--walls smooth,rough] [--solvers-at 50,100] [--rtol 1e-8] [--threads 1:2,1:1,2:2]
+        [--walls smooth,rough] [--solvers-at 50,100] [--rtol 1e-8] [--threads 2,1]
 
 For each n in ``--sizes`` (an n x n mesh of ``ElementQuad2`` on the default specimen,
 2 (2n+1)^2 DOFs: 25 -> 5.2k, 50 -> 20k, 100 -> 81k, 158 -> 201k) and each wall, the default
@@ -18,11 +18,12 @@ included) split into
 - assembly (strain at the quadrature points, internal force and tangent stiffness, fast path),
 - solve (condensation + factorisation + solve, the default linear solver),
 
-the Newton iterations per step and the ratio iteration / solve. ``--threads`` lists thread
-settings ``M:A`` (or ``N`` for ``N:N``): M threads of the material update
-(``ShenLiu2019.threads``) and A of the assembly (``FastAssembler.threads``); the measured steps
-are repeated from the same pre-loaded solution for each, in one run, one table row each; the
-plot shows the first (default ``1:2``, the defaults of both on 2 cores). The Newton tolerance is
+the Newton iterations per step and the ratio iteration / solve. ``--threads`` lists assembly
+thread counts (``FastAssembler.threads``); the measured steps are repeated from the same
+pre-loaded solution for each, in one run, one table row each; the plot shows the first
+(default 2, the assembler's default on 2 cores). The material update runs in the calling
+thread (threads over its blocks were measured slower; see :mod:`breakmat.material`). The
+Newton tolerance is
 ``--rtol`` (default 1e-8, not the config's 1e-10), with ``--max-iter`` 60 and ``--max-stall``
 10, and the rough wall is seated at ``--rough-p0`` = 100 kPa instead of the config's 1 kPa:
 with a rough wall a few points at the top of the ring go into tension, and seated at 1 kPa
@@ -176,8 +177,8 @@ def main(argv=None):
     ap.add_argument("--preload-cuts", type=int, default=1)
     ap.add_argument(
         "--threads",
-        default="1:2,1:1,2:2",
-        help="thread settings M:A (material:assembly) or N, comma separated",
+        default="2,1",
+        help="assembly thread counts (FastAssembler.threads), comma separated",
     )
     ap.add_argument(
         "--replot", action="store_true", help="only redraw the PNG from DIR/fem_scaling.csv"
@@ -191,16 +192,13 @@ def main(argv=None):
                 {k: (v if k == "wall" else float(v)) for k, v in r.items()}
                 for r in csv.DictReader(fh)
             ]
-        if rows and "material_threads" in rows[0]:
-            m0, a0 = rows[0]["material_threads"], rows[0]["assembly_threads"]
-            rows = [r for r in rows if (r["material_threads"], r["assembly_threads"]) == (m0, a0)]
+        if rows and "assembly_threads" in rows[0]:
+            a0 = rows[0]["assembly_threads"]
+            rows = [r for r in rows if r["assembly_threads"] == a0]
         plot(rows, out / "fem_scaling.png")
         print(f"wrote {out / 'fem_scaling.png'}")
         return
-    specs = []
-    for spec in (x for x in args.threads.split(",") if x):
-        m, _, a = spec.partition(":")
-        specs.append((int(m), int(a or m)))
+    specs = [int(x) for x in args.threads.split(",") if x]
     sizes = [int(s) for s in args.sizes.split(",") if s]
     solvers_at = {int(s) for s in args.solvers_at.split(",") if s}
     walls = [w for w in args.walls.split(",") if w]
@@ -218,7 +216,7 @@ def main(argv=None):
                 n, wall, args.rtol, args.max_iter, args.max_stall, p0
             )
             base = oed.solver
-            oed.material.threads, base.assembler.threads = specs[0]
+            base.assembler.threads = specs[0]
             c_pre = None
             # the pre-load is not timed: a loose tolerance gets it through the low-stress
             # steps of the rough wall, where Newton converges only linearly
@@ -242,10 +240,10 @@ def main(argv=None):
             else:
                 base.options = opts
                 c_pre = c
-            for k, (m_thr, a_thr) in enumerate(specs):
+            for k, a_thr in enumerate(specs):
                 if c_pre is None and k:  # a failed pre-load is reported once (first setting)
                     break
-                oed.material.threads, base.assembler.threads = m_thr, a_thr
+                base.assembler.threads = a_thr
                 if c_pre is not None:
                     _, m = measure(oed, base, c_pre, measured)
                 it = m["update"] + m["assembly"] + m["solve"]
@@ -253,7 +251,6 @@ def main(argv=None):
                     "wall": wall,
                     "n": n,
                     "dofs": oed.basis.N,
-                    "material_threads": m_thr,
                     "assembly_threads": a_thr,
                     "update_ms": 1e3 * m["update"],
                     "assembly_ms": 1e3 * m["assembly"],
@@ -267,14 +264,14 @@ def main(argv=None):
                 }
                 rows.append(row)
                 print(
-                    f"{wall:6s} {n:4d} {row['dofs']:7d} {m_thr:>2d}:{a_thr:<1d} "
+                    f"{wall:6s} {n:4d} {row['dofs']:7d} {a_thr:>4d} "
                     f"{row['update_ms']:8.1f} {row['assembly_ms']:9.1f} {row['solve_ms']:8.1f} "
                     f"{row['iteration_ms']:8.1f} {row['iters_per_step']:8.2f} "
                     f"{row['ratio']:6.2f}  cuts {m['cuts']}, mean dD {m['dD']:.3f}, "
                     f"build {t_build:.1f} s",
                     flush=True,
                 )
-            oed.material.threads, base.assembler.threads = specs[0]
+            base.assembler.threads = specs[0]
             if n in solvers_at and np.isfinite(m["iters_per_step"]):
                 for name in available_linear_solvers():
                     opts = base.options.__class__(**{**base.options.__dict__, "linear": name})
@@ -304,9 +301,7 @@ def main(argv=None):
                 w = csv.DictWriter(fh, fieldnames=list(table[0]))
                 w.writeheader()
                 w.writerows(table)
-    first = [
-        r for r in rows if (r["material_threads"], r["assembly_threads"]) == tuple(specs[0])
-    ]
+    first = [r for r in rows if r["assembly_threads"] == specs[0]]
     for wall in walls:
         sub = [r for r in first if r["wall"] == wall]
         if len(sub) > 1:

@@ -127,12 +127,22 @@ def test_assembler_threads_is_validated(setup, bad):
 def test_assembler_default_threads(setup, monkeypatch):
     import os
 
-    from breakmat.material import THREADS_ENV, default_threads_override
+    from fem.forms import THREADS_ENV, default_threads, default_threads_override
 
     fast, _, _ = setup
     monkeypatch.delenv(THREADS_ENV, raising=False)
     assert FastAssembler(fast.basis).threads == min(2, os.cpu_count() or 1)
+    assert default_threads(5) == 5
     monkeypatch.setenv(THREADS_ENV, "3")
-    assert FastAssembler(fast.basis).threads == 3
+    assert FastAssembler(fast.basis).threads == 3 and default_threads(5) == 3
     with default_threads_override(1):
         assert FastAssembler(fast.basis).threads == 1
+    assert FastAssembler(fast.basis, threads=2).threads == 2
+    monkeypatch.setenv(THREADS_ENV, "many")
+    with pytest.raises(
+        ValueError, match="environment variable BREAKMAT_NUM_THREADS must be an integer >= 1; got 'many'"
+    ):
+        FastAssembler(fast.basis)
+    monkeypatch.setenv(THREADS_ENV, "0")
+    with pytest.raises(ValueError, match="BREAKMAT_NUM_THREADS must be an integer >= 1; got 0"):
+        FastAssembler(fast.basis)
