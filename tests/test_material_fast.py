@@ -116,3 +116,25 @@ def test_empty_point_sets():
         stress, tangent, new = mat.update(np.zeros(shape + (4,)), state)
         assert stress.shape == shape + (4,) and tangent.shape == shape + (4, 4)
         assert new.t.shape == shape
+
+
+def test_breaking_points_land_on_the_yield_surface():
+    """y = Theta_1 r_max Q ((1+e) p)^(5/3) / (c G_f) - 1 from the returned stress and void ratio
+    and the path's Hermite form (``path.at``, not the power form the walk uses): 0 to 1e-12 where
+    the gradation moved (a loose stop of the root left 2.6e-7), <= 0 where it did not."""
+    from breakmat.elasticity import invariants
+
+    mat, st, eps = mixed_problem(n=2000, seed=1)
+    stress, _, new = mat.update(eps, st)
+    p, _ = invariants(stress)
+    e = mat.void_ratio(new.strain)
+    y = np.full(p.shape, -1.0)
+    for pid in np.unique(new.path_id):
+        m = (new.path_id == pid) & (p > 0)
+        Q = mat.paths[pid].at(new.t[m]).Q
+        scale = mat.params.c * mat.params.G_f
+        y[m] = mat.theta_1 * mat.params.r_max * Q * ((1 + e[m]) * p[m]) ** (5 / 3) / scale - 1
+    broke = (new.t > st.t) & ~new.saturated
+    assert broke.sum() > 300
+    assert np.max(np.abs(y[broke])) < 1e-12
+    assert np.max(y[~broke & ~new.saturated]) < 1e-12
