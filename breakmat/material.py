@@ -440,7 +440,23 @@ class ShenLiu2019:
             groups = [(int(pid[0]), None)]
         else:
             groups = [(int(k), np.flatnonzero(pid == k)) for k in np.unique(pid)]
-        failed = self._run_blocks(groups, n, inputs, out, shape)
+        bs = self.block_size
+        failed = []
+        for k, idx in groups:
+            path = self.paths[k]
+            count = n if idx is None else idx.size
+            for lo in range(0, count, bs):
+                if idx is None:  # contiguous block: views in, views out
+                    sl = slice(lo, min(count, lo + bs))
+                    self._block(
+                        path, [x[sl] for x in inputs], [o[sl] for o in out], lo, shape, failed
+                    )
+                else:
+                    ii = idx[lo : lo + bs]
+                    tmp = [np.empty((ii.size,) + o.shape[1:], dtype=o.dtype) for o in out]
+                    self._block(path, [x[ii] for x in inputs], tmp, ii, shape, failed)
+                    for o, v in zip(out, tmp, strict=True):
+                        o[ii] = v
         if failed:
             flat = np.unique(np.concatenate([f[0] for f in failed]))
             idx = np.stack(np.unravel_index(flat, shape), -1) if shape else np.zeros((1, 0), int)
@@ -463,29 +479,6 @@ class ShenLiu2019:
             ultimate=state.ultimate,
         )
         return sig.reshape(shape + (nc,)), tangent.reshape(shape + (nc, nc)), new
-
-    def _run_blocks(self, groups, n, inputs, out, shape) -> list:
-        """Run :meth:`_block` on every block (``block_size`` points) of every path group; the
-        points that did not converge, as (flat indices, largest residual) pairs."""
-        bs = self.block_size
-        failed = []
-        for k, idx in groups:
-            path = self.paths[k]
-            count = n if idx is None else idx.size
-            for lo in range(0, count, bs):
-                hi = min(count, lo + bs)
-                if idx is None:  # contiguous block: views in, views out
-                    sl = slice(lo, hi)
-                    self._block(
-                        path, [x[sl] for x in inputs], [o[sl] for o in out], lo, shape, failed
-                    )
-                else:
-                    ii = idx[lo:hi]
-                    tmp = [np.empty((ii.size,) + o.shape[1:], dtype=o.dtype) for o in out]
-                    self._block(path, [x[ii] for x in inputs], tmp, ii, shape, failed)
-                    for o, v in zip(out, tmp, strict=True):
-                        o[ii] = v
-        return failed
 
     def _block(self, path: BreakagePath, inputs, out, base, shape, failed):
         """The update of one block of points on one breakage path (see :meth:`update`).
@@ -723,7 +716,7 @@ class ShenLiu2019:
         inv = inv.ravel()
         return e_u[inv].reshape(state.shape), h_u[inv].reshape(state.shape)
 
-    def _onset(self, ev_n, ev, Zv_n, h_n, eta_n, lnQ_minus_C, phi1=None):
+    def _onset(self, ev_n, ev, Zv_n, h_n, eta_n, lnQ_minus_C, phi1):
         """Fraction alpha in [0, 1) of the step's strain at which the elastic trial reaches yield.
 
         phi_e(alpha) = ln Q_n + (5/3) ln(1+e(alpha)) + (5/2) ln Zv(alpha) - C, with the volumetric
@@ -731,7 +724,7 @@ class ShenLiu2019:
         alpha = 0 where the start is already at (or above) yield. Safeguarded Newton on [0, 1],
         on the shrinking set of points not yet converged, until |phi_e| <= ``yield_tol`` (or
         the iterate or the bracket stops moving). It starts from the secant guess
-        phi_e(0) / (phi_e(0) - phi_e(1)) when ``phi1`` = phi_e(1) is given, else from 1/2.
+        phi_e(0) / (phi_e(0) - phi_e(1)), ``phi1`` = phi_e(1) (1/2 where that is not in (0, 1)).
         """
         e0 = self.params.e0
         out = np.zeros_like(ev)
@@ -748,13 +741,10 @@ class ShenLiu2019:
         zv, hn, en, lq = Zv_n[idx], h_n[idx], eta_n[idx], lnQ_minus_C[idx]
         lo = np.zeros(idx.size)
         hi = np.ones(idx.size)
-        if phi1 is None:
-            al = np.full(idx.size, 0.5)
-        else:
-            f0i, f1i = f0[idx], phi1[idx]
-            with np.errstate(divide="ignore", invalid="ignore"):
-                al = f0i / (f0i - f1i)
-            al = np.where(np.isfinite(al) & (al > 0) & (al < 1), al, 0.5)
+        f0i, f1i = f0[idx], phi1[idx]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            al = f0i / (f0i - f1i)
+        al = np.where(np.isfinite(al) & (al > 0) & (al < 1), al, 0.5)
         for _ in range(self.max_iter):
             x = x0 + al * dev
             hx, hpx = hertz_h(x)

@@ -358,6 +358,8 @@ def run_one(kind: str, base: dict, overrides: dict, threads: int | None = None):
     so that the worker processes, one per core, do not oversubscribe the cores. None keeps the
     defaults (the serial backend).
     """
+    from contextlib import nullcontext
+
     from .forms import default_threads_override
 
     start = time.perf_counter()
@@ -365,11 +367,8 @@ def run_one(kind: str, base: dict, overrides: dict, threads: int | None = None):
     table = None
     try:
         runner = _point_run if kind == "point" else _oedometer_run
-        if threads is None:
+        with nullcontext() if threads is None else default_threads_override(threads):
             part, table = runner(base, overrides)
-        else:
-            with default_threads_override(threads):
-                part, table = runner(base, overrides)
         row.update({k: float(v) for k, v in part.items()})
         row["status"] = "ok"
     except Exception as exc:  # a failed run is a result, not the end of the study

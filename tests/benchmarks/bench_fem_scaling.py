@@ -219,7 +219,7 @@ def main(argv=None):
             base.assembler.threads = specs[0]
             c_pre = None
             # the pre-load is not timed: a loose tolerance gets it through the low-stress
-            # steps of the rough wall, where Newton converges only linearly
+            # steps of the rough wall
             opts = base.options
             base.options = dataclasses.replace(
                 opts, rtol=args.preload_rtol, max_cuts=args.preload_cuts
