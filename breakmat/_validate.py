@@ -74,3 +74,37 @@ def check_gradation(lam_min, D) -> tuple[np.ndarray, np.ndarray]:
             f"lam_min and D must broadcast together; got shapes {np.shape(lam)} and {np.shape(d)}"
         ) from exc
     return lam, d
+
+
+#: The initial gradation a material state may start from: lam_min in (LAM_MIN_FLOOR,
+#: LAM_MIN_CEILING], D in [0, 3]. The floor is the breakage path's saturation bound
+#: (:data:`breakmat.breakage.LAM_FLOOR`); above the ceiling the breakage path of a near-uniform
+#: gradation cannot always be tabulated. Every entry point (the material, the point and FE
+#: configs) checks the initial gradation with :func:`check_initial_gradation`.
+LAM_MIN_FLOOR = 1e-8
+LAM_MIN_CEILING = 0.97
+
+
+def check_initial_gradation(lam_min, D, prefix: str = "") -> tuple[np.ndarray, np.ndarray]:
+    """The initial gradation of a material state, checked against the limits above.
+
+    ``prefix`` names the place of the fields in a config (e.g. ``"gradation."``), so that the
+    message names the key, e.g. ``gradation.lam_min must lie in (1e-08, 0.97]; got 0.985``.
+    """
+    lam = as_float_array(lam_min, f"{prefix}lam_min")
+    bad = ~((lam > LAM_MIN_FLOOR) & (lam <= LAM_MIN_CEILING))
+    if np.any(bad):
+        raise ValueError(
+            f"{prefix}lam_min must lie in ({LAM_MIN_FLOOR:g}, {LAM_MIN_CEILING:g}] (the breakage "
+            f"path of a near-uniform gradation cannot always be tabulated above "
+            f"{LAM_MIN_CEILING:g}); got {_first_bad(lam, bad)}"
+        )
+    d = check_fractal_dim(D, f"{prefix}D")
+    try:
+        lam, d = np.broadcast_arrays(lam, d)
+    except ValueError as exc:
+        raise ValueError(
+            f"{prefix}lam_min and {prefix}D must broadcast together; got shapes "
+            f"{np.shape(lam)} and {np.shape(d)}"
+        ) from exc
+    return lam, d
