@@ -390,7 +390,7 @@ def _point(argv) -> int:
             {s: float(v), "lam_min": float(a), "D": float(b), "e": float(c)}
             for v, a, b, c in zip(levels, lam_l, D_l, e_l, strict=True)
         ],
-        "energy_J_per_m3": {k: float(table[k][-1]) for k in pc.CUMULATIVE + ("stored",)},
+        "energy_J_per_m3": {k: float(table[k][-1]) for k in (*table.cumulative, "stored")},
         "comparison": comparison,
         "files": {k: v.name for k, v in files.items()},
     }

@@ -3,7 +3,7 @@ r"""Material-point driver: stress, strain and mixed control paths for any materi
 Every path is a sequence of steps. In a step each strain component is either prescribed
 (``"e"``) or follows from a prescribed stress component (``"s"``); the unknown strains are found by
 Newton's method with the material's tangent, always starting from the committed state. A failed
-step (a :class:`~breakmat.errors.BreakageError` or no Newton convergence) is cut in half and
+step (a :class:`~breakmat.contract.MaterialError` or no Newton convergence) is cut in half and
 retried, up to ``max_cuts`` times, then a :class:`DriverError` names the step.
 
 Paths: :func:`isotropic`, :func:`oedometer` (axial strain or stress control, zero lateral strain),
@@ -12,19 +12,17 @@ accepts a list of targets, so load, unload and reload are one call, e.g.
 ``oedometer(mat, st, sigma_v=[690e6, 1e6, 690e6], n_steps=40)``.
 
 The result is a :class:`Table` (dict of column arrays, one row per converged step or cut substep, row 0 the
-initial state) with :meth:`Table.to_csv`. Energies, per unit volume (J/m^3):
+initial state) with :meth:`Table.to_csv`. Its columns: the strain and stress invariants, the
+material's output fields (:attr:`~breakmat.contract.Material.output_units`), the tangent bulk
+modulus ``K_tan``, and the energies per unit volume (J/m^3):
 
 - ``work``: :math:`\int\sigma:d\varepsilon` (trapezoidal), per unit reference volume;
-- ``stored``: the elastic energy (27) :math:`u = \Theta(e)\,\eta\,p^{5/3}`;
-- ``released``: elastic energy released by breakage, :math:`\int -\partial u/\partial\Gamma\,d\Gamma`,
-  evaluated along the path on the yield surface, where
-  :math:`\Theta(e)p^{5/3} = cG_f/(r_{max}Q(1+e))`, so that
-  :math:`d(\mathrm{released}) = cG_f/(r_{max}(1+e))\,(-\eta_t/Q)\,dt` (exact on hardening steps; on
-  a crushing jump the stress exceeds the yield stress, and this is a lower bound);
-- ``dissipated``: the surface dissipation (32), :math:`G_f\int dS/(1+e)`.
+- ``stored``: the material's stored energy (:meth:`~breakmat.contract.Material.stored_energy`);
+- one cumulative column per name of :attr:`~breakmat.contract.Material.energy_terms`, the sums
+  of :meth:`~breakmat.contract.Material.energy_increments` over the steps (for
+  :class:`~breakmat.material.ShenLiu2019`: ``released`` and ``dissipated``).
 
-Along the flow (42) :math:`-\eta_t/Q = s_t/2`, so ``dissipated/released = 2/c``: 2 for the printed
-``"paper"`` rule, 1 for ``"energy"``.
+The driver needs nothing of a material beyond :class:`breakmat.contract.Material`.
 """
 
 from __future__ import annotations
@@ -36,9 +34,11 @@ import tempfile
 import numpy as np
 
 from ._validate import as_float_array
+from .contract import MaterialError
 from .elasticity import invariants, strain_invariants
-from .errors import BreakageError
 
+#: Units of the driver's own columns; the material's columns carry the units of its
+#: ``output_units``, the energy terms J/m^3.
 UNITS = {
     "step": "-",
     "eps_v": "-",
@@ -47,19 +47,9 @@ UNITS = {
     "q": "Pa",
     "sigma_v": "Pa",
     "sigma_h": "Pa",
-    "e": "-",
-    "lam_min": "-",
-    "D": "-",
-    "S": "1/m",
-    "eta": "-",
-    "K": "Pa",
     "K_tan": "Pa",
-    "B_r_einav": "-",
-    "B_r_hardin": "-",
     "work": "J/m^3",
     "stored": "J/m^3",
-    "released": "J/m^3",
-    "dissipated": "J/m^3",
     "newton_iters": "-",
 }
 
@@ -68,8 +58,19 @@ class DriverError(RuntimeError):
     """A driver step failed after the allowed number of cuts."""
 
 
+class _NotConverged(Exception):
+    """The mixed-control Newton of one step failed (the step is cut)."""
+
+
 class Table(dict):
-    """Results, one row per converged step: a dict of equally long column arrays."""
+    """Results, one row per converged step: a dict of equally long column arrays, with
+    ``units`` (the unit of each column) and ``cumulative`` (the columns that sum over the
+    steps: the work and the energy terms)."""
+
+    def __init__(self, columns=(), units=None, cumulative=("work",)):
+        super().__init__(columns)
+        self.units = dict(UNITS if units is None else units)
+        self.cumulative = tuple(cumulative)
 
     def to_csv(self, path) -> None:
         """Write the table as CSV with a header line ``name [unit]``; atomic (no partial file)."""
@@ -81,7 +82,7 @@ class Table(dict):
         try:
             with os.fdopen(fd, "w", newline="") as f:
                 w = csv.writer(f)
-                w.writerow([f"{n} [{UNITS.get(n, '-')}]" for n in names])
+                w.writerow([f"{n} [{self.units.get(n, '-')}]" for n in names])
                 for row in zip(*(self[n] for n in names), strict=True):
                     w.writerow([f"{v + 0.0:.10g}" for v in row])
             os.replace(tmp, path)
@@ -114,7 +115,7 @@ def _newton(material, state, eps, control, target, tol, max_iter):
         try:
             d = np.linalg.solve(J, -r)
         except np.linalg.LinAlgError as exc:
-            raise BreakageError("singular tangent in mixed control") from exc
+            raise _NotConverged("singular tangent in mixed control") from exc
         # keep the volumetric strain admissible
         step = 1.0
         while True:
@@ -124,7 +125,7 @@ def _newton(material, state, eps, control, target, tol, max_iter):
                 break
             step *= 0.5
         eps = trial
-    raise BreakageError("mixed-control Newton did not converge", detail=f"{max_iter} iterations")
+    raise _NotConverged(f"mixed-control Newton did not converge: {max_iter} iterations")
 
 
 def mixed(
@@ -168,7 +169,7 @@ def mixed(
         raise ValueError(f"values must have shape (n_steps, {nc}); got {values.shape}")
     rec = _Recorder(material, state)
     eps_c = np.asarray(state.strain, dtype=float).copy()
-    sig_c = material.stress(state) if hasattr(material, "stress") else np.zeros(nc)
+    sig_c = material.stress(state)
     cur = np.where(control == "e", eps_c, sig_c)
     for k, goal in enumerate(values):
         sub = [(cur, goal)]
@@ -182,7 +183,7 @@ def mixed(
                 eps_n, sig_n, C_n, st_n, its = _newton(
                     material, state, guess, control, target, tol, max_iter
                 )
-            except BreakageError as exc:
+            except (MaterialError, _NotConverged) as exc:
                 cuts += 1
                 if cuts > max_cuts:
                     raise DriverError(f"step {k + 1} failed after {max_cuts} cuts: {exc}") from exc
@@ -269,11 +270,11 @@ def oedometer(
 def k0_path(material, state, sigma_v, k0=None, n_steps: int = 100, spacing: str = "log", **kw):
     """Stress path sigma_h = K0 sigma_v in stress control (all normal stresses prescribed).
 
-    ``k0`` defaults to the material's ``params.k0``. Returns ``(Table, final_state)``.
+    ``k0`` defaults to the material's ``k0``. Returns ``(Table, final_state)``.
     """
     t = _check_stress_targets("sigma_v", sigma_v)
     if k0 is None:
-        k0 = material.params.k0
+        k0 = material.k0
     if not 0 < k0 <= 1:
         raise ValueError(f"k0 must lie in (0, 1]; got {k0!r}")
     lay = material.layout
@@ -293,16 +294,15 @@ class _Recorder:
         self.mat = material
         self.rows = []
         self.work = 0.0
-        self.released = 0.0
-        self.dissipated = 0.0
+        self.terms = dict.fromkeys(material.energy_terms, 0.0)
+        self.fields = [k for k in material.output_units if k not in ("p", "q")]
         sig = material.stress(state)
         self._row(state, sig, None, 0)
 
     def add(self, st0, st1, e0, e1, s0, s1, C, its):
         self.work += float(0.5 * (s0 + s1) @ (e1 - e0))
-        rel, dis = _breakage_energy(self.mat, st0, st1)
-        self.released += rel
-        self.dissipated += dis
+        for k, v in self.mat.energy_increments(st0, st1).items():
+            self.terms[k] += float(v)
         self._row(st1, s1, C, its)
 
     def _row(self, st, sig, C, its):
@@ -325,48 +325,17 @@ class _Recorder:
             "sigma_v": float(-sig[lay.axial]),
             "sigma_h": float(-sig[lat].mean()),
         }
-        for k in ("e", "lam_min", "D", "S", "eta", "K", "B_r_einav", "B_r_hardin"):
-            if k in f:
-                row[k] = float(f[k])
+        for k in self.fields:
+            row[k] = float(f[k])
         row["K_tan"] = K_tan
-        if "eta" in f:
-            row["stored"] = float(
-                mat.theta_1 * (1.0 + f["e"]) ** (2.0 / 3.0) * f["eta"] * p ** (5 / 3)
-            )
+        row["stored"] = float(mat.stored_energy(st, sig))
         row["work"] = self.work
-        row["released"] = self.released
-        row["dissipated"] = self.dissipated
+        row.update(self.terms)
         row["newton_iters"] = its
         self.rows.append(row)
 
     def table(self) -> Table:
         keys = list(self.rows[0])
-        return Table({k: np.array([r[k] for r in self.rows]) for k in keys})
-
-
-def _breakage_energy(mat, st0, st1, nodes: int = 8):
-    """(released, dissipated) by breakage between two states of one point (module docstring)."""
-    if not hasattr(mat, "paths") or float(st1.t) <= float(st0.t):
-        return 0.0, 0.0
-    path = mat.paths[int(st0.path_id)]
-    P = mat.params
-    e1 = float(mat.void_ratio(st1.strain))
-    t0, t1 = float(st0.t), float(st1.t)
-    i0, i1 = int(path.locate(t0)), int(path.locate(t1))
-    edges = np.concatenate([[t0], path.t[i0 + 1 : i1 + 1], [t1]])
-    edges = edges[(edges >= t0) & (edges <= t1)]
-    x, w = np.polynomial.legendre.leggauss(nodes)
-    a, b = edges[:-1, None], edges[1:, None]
-    tq = (0.5 * (b - a) * (x + 1) + a).ravel()
-    wq = (0.5 * (b - a) * w).ravel()
-    pt = path.at(tq)
-    good = pt.Q > 0
-    released = (
-        P.c
-        * P.G_f
-        / (P.r_max * (1.0 + e1))
-        * float(np.sum(wq[good] * -pt.eta_t[good] / pt.Q[good]))
-    )
-    s0, s1 = path.at(np.array([t0, t1])).s
-    dissipated = P.G_f * (s1 - s0) / (P.r_max * (1.0 + e1))
-    return released, float(dissipated)
+        units = {**UNITS, **dict(self.mat.output_units), **dict.fromkeys(self.terms, "J/m^3")}
+        cols = {k: np.array([r[k] for r in self.rows]) for k in keys}
+        return Table(cols, units, ("work", *self.terms))

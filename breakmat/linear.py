@@ -29,8 +29,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._validate import as_float_array
+from .contract import Layout, get_layout
 
-LAYOUTS = {"axisymmetric": 4}
+LAYOUTS = ("axisymmetric",)
 
 
 @dataclass(frozen=True)
@@ -77,9 +78,10 @@ class LinearElastic:
         if not -1.0 < nu < 0.5:
             raise ValueError(f"nu must lie in (-1, 0.5); got {nu!r}")
         if layout not in LAYOUTS:
-            raise ValueError(f"layout must be one of {sorted(LAYOUTS)}; got {layout!r}")
-        self.E, self.nu, self.layout = E, nu, layout
-        self.ncomp = LAYOUTS[layout]
+            raise ValueError(f"layout must be one of {list(LAYOUTS)}; got {layout!r}")
+        self.E, self.nu = E, nu
+        self.layout: Layout = get_layout(layout)
+        self.ncomp = self.layout.ncomp
         self.lam = E * nu / ((1 + nu) * (1 - 2 * nu))
         self.mu = E / (2 * (1 + nu))
         self.bulk_modulus = self.lam + 2 * self.mu / 3
@@ -91,7 +93,17 @@ class LinearElastic:
         self.stiffness = c
 
     def __repr__(self) -> str:
-        return f"LinearElastic(E={self.E!r}, nu={self.nu!r}, layout={self.layout!r})"
+        return f"LinearElastic(E={self.E!r}, nu={self.nu!r}, layout={self.layout.name!r})"
+
+    #: The output fields of :meth:`output_fields` with their units.
+    output_units = {"p": "Pa", "q": "Pa", "K": "Pa"}
+    #: No process moves energy out of storage.
+    energy_terms = ()
+
+    @property
+    def k0(self) -> float:
+        """Lateral stress ratio at rest in one-dimensional compression, nu / (1 - nu)."""
+        return self.nu / (1.0 - self.nu)
 
     def initial_state(self, shape, stress=None) -> LinearElasticState:
         """Unstrained state with leading shape ``shape``.
@@ -143,6 +155,20 @@ class LinearElastic:
         stress = state.stress0 + eps @ self.stiffness.T
         tangent = np.broadcast_to(self.stiffness, eps.shape + (self.ncomp,)).copy()
         return stress, tangent, LinearElasticState(strain=eps.copy(), stress0=state.stress0)
+
+    def stress(self, state: LinearElasticState) -> np.ndarray:
+        """Stress of a committed state, Pa."""
+        return state.stress0 + state.strain @ self.stiffness.T
+
+    def stored_energy(self, state: LinearElasticState, stress=None) -> np.ndarray:
+        r"""Stored energy :math:`\sigma_0\cdot\varepsilon + \tfrac12\varepsilon\cdot
+        \mathbb{C}\varepsilon` per point, J/m^3 (its derivative is the stress)."""
+        eps = state.strain
+        return np.einsum("...i,...i->...", state.stress0 + 0.5 * eps @ self.stiffness.T, eps)
+
+    def energy_increments(self, state0, state1) -> dict[str, np.ndarray]:
+        """None: an elastic material moves no energy out of storage."""
+        return {}
 
     def output_fields(self, state: LinearElasticState, stress) -> dict[str, np.ndarray]:
         """Scalar fields per point, shape (...): ``p`` and ``q`` (Pa), ``K`` (Pa)."""

@@ -114,7 +114,7 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
-from ._validate import as_float_array, check_gradation
+from ._validate import as_float_array, check_initial_gradation
 from .breakage import LAM_FLOOR, BreakagePath, breakage_path
 from .elasticity import (
     get_layout,
@@ -344,7 +344,7 @@ class ShenLiu2019:
         sigma_h/sigma_v = k0 from the start) or ``"isotropic"``.
         """
         shape = tuple(np.atleast_1d(shape)) if np.ndim(shape) else ((int(shape),) if shape else ())
-        lam, d = check_gradation(lam_min, D)
+        lam, d = check_initial_gradation(lam_min, D)
         lam = np.broadcast_to(lam, shape).astype(float)
         d = np.broadcast_to(d, shape).astype(float)
         if np.any(lam <= self.lam_floor):
@@ -1057,33 +1057,49 @@ class ShenLiu2019:
 
     # ------------------------------------------------------------------ output
 
-    def output_fields(self, state: BreakageState, stress=None) -> dict:
-        """Scalar fields per point: p, q (Pa), e, lam_min, D, S (1/m), eta, K (Pa), B_r (Einav),
-        B_r_einav, B_r_hardin, stability.
+    #: The output fields of :meth:`output_fields` with their units (the contract's
+    #: ``output_units``).
+    output_units = {
+        "p": "Pa",
+        "q": "Pa",
+        "e": "-",
+        "lam_min": "-",
+        "D": "-",
+        "S": "1/m",
+        "eta": "-",
+        "K": "Pa",
+        "B_r_einav": "-",
+        "B_r_hardin": "-",
+        "stability": "-",
+    }
+    #: The names of :meth:`energy_increments`.
+    energy_terms = ("released", "dissipated")
 
-        K is the elastic bulk modulus (34) at the current state; B_r is Einav's relative breakage
-        against the ultimate fractal gradation (D_u = 2.6) from the initial gradation.
-        ``stability`` is rho / rho_c = (|dev Z| / Z_v) / sqrt(12 / g_s): at 1 and above the
-        elastic law has lost positive second-order work (:mod:`breakmat.elasticity`, Material
-        stability); separated points (Z_v <= 0, zero stress and stiffness) give 0, so that the
-        field and its volume mean stay finite (p = 0 marks them).
+    @property
+    def k0(self) -> float:
+        """Lateral stress ratio at rest, ``params.k0`` (THEORY section 3)."""
+        return self.params.k0
+
+    def output_fields(self, state: BreakageState, stress=None) -> dict:
+        """Scalar fields per point (:attr:`output_units`): p, q (Pa), e, lam_min, D, S (1/m),
+        eta, K (Pa), B_r_einav, B_r_hardin, stability.
+
+        K is the elastic bulk modulus (34) at the current state; B_r_einav is Einav's relative
+        breakage against the ultimate fractal gradation (D_u = 2.6) from the initial gradation,
+        B_r_hardin Hardin's. ``stability`` is rho / rho_c = (|dev Z| / Z_v) / sqrt(12 / g_s): at
+        1 and above the elastic law has lost positive second-order work
+        (:mod:`breakmat.elasticity`, Material stability); separated points (Z_v <= 0, zero
+        stress and stiffness) give 0, so that the field and its volume mean stay finite (p = 0
+        marks them).
         """
         sig = self.stress(state) if stress is None else np.asarray(stress)
         p, q = invariants(sig)
         e = self.void_ratio(state.strain)
-        eta = np.empty(state.shape)
-        s = np.empty(state.shape)
-        for pid in np.unique(state.path_id):
-            m = state.path_id == pid
-            pt = self.paths[pid].at(state.t[m])
-            eta[m], s[m] = pt.eta, pt.s
+        eta, s = self._path_values(state)
         theta_e = self.theta_1 * (1.0 + e) ** (2.0 / 3.0)
         K = 3.0 * np.cbrt(p) / (5.0 * theta_e * eta)
         br_e, br_h = self.relative_breakage(state)
-        out = {
-            "B_r": br_e,
-            "B_r_einav": br_e,
-            "B_r_hardin": br_h,
+        return {
             "p": p,
             "q": q,
             "e": e,
@@ -1092,11 +1108,77 @@ class ShenLiu2019:
             "S": s / self.params.r_max,
             "eta": eta,
             "K": K,
+            "B_r_einav": br_e,
+            "B_r_hardin": br_h,
             "stability": np.where(
                 -state.Z[..., :3].sum(-1) > 0, shear_ratio(state.Z), 0.0
             ) / stable_shear_ratio(self.g_s),
         }
-        return out
+
+    def _path_values(self, state: BreakageState) -> tuple[np.ndarray, np.ndarray]:
+        """eta and the specific surface s of the points' gradations (from their paths)."""
+        eta = np.empty(state.shape)
+        s = np.empty(state.shape)
+        for pid in np.unique(state.path_id):
+            m = state.path_id == pid
+            pt = self.paths[pid].at(state.t[m])
+            eta[m], s[m] = pt.eta, pt.s
+        return eta, s
+
+    # ------------------------------------------------------------------ energy terms
+
+    def stored_energy(self, state: BreakageState, stress) -> np.ndarray:
+        r"""The elastic energy (27) :math:`u = \Theta(e)\,\eta\,p^{5/3}` per point, J/m^3."""
+        p, _ = invariants(np.asarray(stress))
+        e = self.void_ratio(state.strain)
+        eta, _ = self._path_values(state)
+        return self.theta_1 * (1.0 + e) ** (2.0 / 3.0) * eta * p ** (5 / 3)
+
+    def energy_increments(self, state0: BreakageState, state1: BreakageState) -> dict:
+        r"""Energy released and dissipated by breakage from ``state0`` to ``state1``, J/m^3.
+
+        ``released``: the elastic energy released by breakage, :math:`\int -\partial
+        u/\partial\Gamma\,d\Gamma`, evaluated along the path on the yield surface, where
+        :math:`\Theta(e)p^{5/3} = cG_f/(r_{max}Q(1+e))`, so that :math:`d(\mathrm{released}) =
+        cG_f/(r_{max}(1+e))\,(-\eta_t/Q)\,dt` (Gauss-Legendre on every path piece; exact on
+        hardening steps; on a crushing jump the stress exceeds the yield stress, and this is a
+        lower bound). ``dissipated``: the surface dissipation (32), :math:`G_f\int dS/(1+e)`.
+        Both with the void ratio of ``state1``. Along the flow (42) :math:`-\eta_t/Q = s_t/2`,
+        so ``dissipated/released = 2/c``.
+        """
+        released = np.zeros(state1.shape)
+        dissipated = np.zeros(state1.shape)
+        e1 = self.void_ratio(state1.strain)
+        for idx in np.ndindex(state1.shape):
+            if not state1.t[idx] > state0.t[idx]:
+                continue
+            released[idx], dissipated[idx] = self._breakage_energy(
+                self.paths[int(state0.path_id[idx])], float(state0.t[idx]),
+                float(state1.t[idx]), float(e1[idx]),
+            )
+        return {"released": released, "dissipated": dissipated}
+
+    def _breakage_energy(self, path: BreakagePath, t0, t1, e1, nodes: int = 8):
+        """(released, dissipated) along ``path`` from t0 to t1 at void ratio e1 (one point)."""
+        P = self.params
+        i0, i1 = int(path.locate(t0)), int(path.locate(t1))
+        edges = np.concatenate([[t0], path.t[i0 + 1 : i1 + 1], [t1]])
+        edges = edges[(edges >= t0) & (edges <= t1)]
+        x, w = np.polynomial.legendre.leggauss(nodes)
+        a, b = edges[:-1, None], edges[1:, None]
+        tq = (0.5 * (b - a) * (x + 1) + a).ravel()
+        wq = (0.5 * (b - a) * w).ravel()
+        pt = path.at(tq)
+        good = pt.Q > 0
+        released = (
+            P.c
+            * P.G_f
+            / (P.r_max * (1.0 + e1))
+            * float(np.sum(wq[good] * -pt.eta_t[good] / pt.Q[good]))
+        )
+        s0, s1 = path.at(np.array([t0, t1])).s
+        dissipated = P.G_f * (s1 - s0) / (P.r_max * (1.0 + e1))
+        return released, float(dissipated)
 
 
 __all__ = ["ShenLiu2019", "BreakageState"]

@@ -1012,7 +1012,6 @@ def segments(cfg: PointConfig) -> list:
     return [lambda m, s, t=t: f(m, s, t) for t in cfg.targets]
 
 
-CUMULATIVE = ("work", "released", "dissipated")
 
 
 def stitch(tables: list):
@@ -1025,12 +1024,12 @@ def stitch(tables: list):
         pieces, offset = [], 0.0
         for i, t in enumerate(tables):
             col = np.asarray(t[k], dtype=float)
-            if k in CUMULATIVE:
+            if k in tables[0].cumulative:
                 col, offset = col + offset, offset + float(col[-1])
             pieces.append(col if i == 0 else col[1:])
         cols[k] = np.concatenate(pieces)
     cols["step"] = np.arange(cols["step"].size)
-    return Table(cols)
+    return Table(cols, tables[0].units, tables[0].cumulative)
 
 
 def loading_branch(stress) -> int:
