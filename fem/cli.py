@@ -134,7 +134,7 @@ def main(argv=None, prog: str = "breakmat oedometer") -> int:
         logging.basicConfig(level=logging.WARNING, format="%(name)s: %(message)s")
         logging.getLogger("fem").setLevel(logging.INFO)
     from . import plots
-    from .oedometer import run
+    from .oedometer import make_material, run
     from .solver import StepCutLimitError
 
     out = Path(args.out)
@@ -146,15 +146,16 @@ def main(argv=None, prog: str = "breakmat oedometer") -> int:
         if args.linear is not None:
             cfg = cfg.replace(solver={"linear": args.linear})
         measured = plots.read_measured(cfg.measured_csv) if cfg.measured_csv else None
-        if measured is not None and cfg.model == "linear_elastic":
+        offered = make_material(cfg)[0].output_units
+        if measured is not None and "e" not in offered:
             raise ValueError(
-                "measured.csv: material.model = 'linear_elastic' gives no void ratio to "
+                f"measured.csv: material.model = {cfg.model!r} gives no void ratio to "
                 "compare with"
             )
         sieves = _read_measured_gradations(cfg)
-        if sieves and cfg.model == "linear_elastic":
+        if sieves and not {"lam_min", "D"} <= set(offered):
             raise ValueError(
-                "measured.gradation: material.model = 'linear_elastic' gives no gradation to "
+                f"measured.gradation: material.model = {cfg.model!r} gives no gradation to "
                 "compare with"
             )
         with _sigterm_as_interrupt():

@@ -54,6 +54,7 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
+from breakmat import registry
 from breakmat.pointconfig import SLAG_GRADATION_TOML, SLAG_MATERIAL_TOML, toml_value
 
 if sys.version_info >= (3, 11):
@@ -110,22 +111,13 @@ csv = ""                # CSV of measured sigma_v and e to plot and compare with
 gradation = []          # measured sieve curves: [{{sigma_v = 138e6, csv = "sieve.csv"}}, ...]
 """
 
-MODELS = {
-    "shen_liu_2019": {
-        "required": ("E", "nu", "G_f", "c_s", "r_max", "e0"),
-        "optional": ("k0", "yield_rule", "p0"),
-    },
-    "linear_elastic": {"required": ("E", "nu"), "optional": ("p0",)},
-}
-
-
 @dataclass(frozen=True)
 class Layer:
-    """One gradation layer: elements with centroid z below ``z_top`` (m)."""
+    """One layer of the specimen: the elements with centroid z below ``z_top`` (m) start from
+    the material's initial ``fields`` (for the Shen-Liu model the gradation lam_min, D)."""
 
     z_top: float
-    lam_min: float
-    D: float
+    fields: dict
 
 
 @dataclass(frozen=True)
@@ -157,6 +149,11 @@ class OedometerConfig:
     def replace(self, **sections) -> OedometerConfig:
         """A new validated config with some sections changed, e.g. ``mesh={"nr": 4}``."""
         return from_dict(_merge(self.raw, sections))
+
+
+#: The section of the per-point initial fields in the default config (the default material's
+#: :attr:`~breakmat.registry.MaterialSpec.initial_section`).
+INITIAL_SECTION = "gradation"
 
 
 def default_dict() -> dict:
@@ -199,10 +196,10 @@ def _merge(default: dict, user: dict) -> dict:
         base = out[sec]
         if sec == "material" and table.get("model", base.get("model")) != base.get("model"):
             base = {}
-        if sec == "gradation" and "layers" in table:
-            both = sorted({"lam_min", "D"} & set(table))
+        if sec == INITIAL_SECTION and "layers" in table:
+            both = sorted(set(table) - {"layers"})
             if both:
-                raise ValueError(f"gradation: give either layers or {'/'.join(both)}, not both")
+                raise ValueError(f"{sec}: give either layers or {'/'.join(both)}, not both")
             base = {}
         out[sec] = {**base, **copy.deepcopy(table)}
     return out
@@ -230,32 +227,7 @@ def from_dict(user: dict) -> OedometerConfig:
     wall = b.choice("wall", ("smooth", "rough"))
     b.done()
 
-    mat = sec["material"]
-    model = mat.choice("model", tuple(MODELS))
-    material = {}
-    for key in MODELS[model]["required"] + MODELS[model]["optional"]:
-        if key not in mat.table:
-            if key in MODELS[model]["required"]:
-                raise ValueError(f"material.{key} is required for model {model!r}")
-            continue
-        material[key] = (
-            mat.choice(key, ("paper", "energy")) if key == "yield_rule" else (mat.number(key))
-        )
-    mat.done()
-    material = _check_material(model, material)
-
-    gr = sec["gradation"]
-    if "layers" in gr.table:
-        layers = _layers(gr.pop("layers"), height)
-    else:
-        layers = (
-            Layer(
-                height,
-                _lam(gr.number("lam_min"), "gradation.lam_min"),
-                _fd(gr.number("D"), "gradation.D"),
-            ),
-        )
-    gr.done()
+    model, material, layers = _material(raw, sec, height)
 
     ld = sec["loading"]
     control = ld.choice("control", ("pressure", "displacement"))
@@ -406,61 +378,52 @@ class _Section:
             raise ValueError(f"unknown config key {self.name}.{key} = {self.table[key]!r}")
 
 
-def _lam(v, name):
-    if not 0 < v < 1:
-        raise ValueError(f"{name} must lie in (0, 1); got {v!r}")
-    return v
+def _material(raw: dict, sec: dict, height: float) -> tuple[str, dict, tuple]:
+    """``(model, parameters, layers)``: the ``[material]`` table and the material's initial
+    section, validated by the material's own spec (:mod:`breakmat.registry`)."""
+    table = sec.pop("material").table
+    model = table.pop("model", None)
+    spec = registry.get(model)
+    material = spec.parameters(table, "material")
+    name = spec.initial_section
+    if name != INITIAL_SECTION and INITIAL_SECTION in sec:
+        if raw[INITIAL_SECTION] != default_dict()[INITIAL_SECTION]:
+            raise ValueError(f"[{INITIAL_SECTION}] is not used by material.model = {model!r}")
+        del sec[INITIAL_SECTION], raw[INITIAL_SECTION]
+    if name is None:
+        return model, material, (Layer(height, {}),)
+    table = dict(sec.pop(name).table)
+    if "layers" in table:
+        layers = _layers(spec, name, table.pop("layers"), height)
+        _Section(name, table).done()
+    else:
+        layers = (Layer(height, spec.initial_fields(table, name)),)
+    return model, material, layers
 
 
-def _fd(v, name):
-    if not 0 <= v <= 3:
-        raise ValueError(f"{name} must lie in [0, 3]; got {v!r}")
-    return v
-
-
-def _layers(value, height) -> tuple:
+def _layers(spec, name: str, value, height: float) -> tuple:
+    where = f"{name}.layers"
     if not isinstance(value, list) or not value:
-        raise ValueError(f"gradation.layers must be a non-empty list of tables; got {value!r}")
+        raise ValueError(f"{where} must be a non-empty list of tables; got {value!r}")
     layers = []
     for i, t in enumerate(value):
         if not isinstance(t, dict):
-            raise ValueError(f"gradation.layers[{i}] must be a table; got {t!r}")
-        s = _Section(f"gradation.layers[{i}]", t)
+            raise ValueError(f"{where}[{i}] must be a table; got {t!r}")
+        s = _Section(f"{where}[{i}]", t)
         z = s.number("z_top", lo=0.0)
-        lam = _lam(s.number("lam_min"), f"gradation.layers[{i}].lam_min")
-        d = _fd(s.number("D"), f"gradation.layers[{i}].D")
-        s.done()
+        fields = spec.initial_fields(s.table, f"{where}[{i}]")
         if layers and z <= layers[-1].z_top:
             raise ValueError(
-                f"gradation.layers[{i}].z_top must exceed the layer below's "
+                f"{where}[{i}].z_top must exceed the layer below's "
                 f"({layers[-1].z_top!r} m); got {z!r}"
             )
-        layers.append(Layer(z, lam, d))
+        layers.append(Layer(z, fields))
     if layers[-1].z_top < height:
         raise ValueError(
-            f"gradation.layers[{len(layers) - 1}].z_top must reach geometry.height = "
+            f"{where}[{len(layers) - 1}].z_top must reach geometry.height = "
             f"{height!r} m; got {layers[-1].z_top!r}"
         )
     return tuple(layers)
-
-
-def _check_material(model: str, material: dict) -> dict:
-    """Check the parameters with the material's own validation, prefixing the key."""
-    if model == "shen_liu_2019":
-        from breakmat.params import Parameters
-
-        try:
-            Parameters(**material)
-        except ValueError as exc:
-            raise ValueError(f"material.{exc}") from exc
-    else:
-        if not material["E"] > 0:
-            raise ValueError(f"material.E must be > 0 (Pa); got {material['E']!r}")
-        if not -1 < material["nu"] < 0.5:
-            raise ValueError(f"material.nu must lie in (-1, 0.5); got {material['nu']!r}")
-        if material.get("p0", 0.0) < 0:
-            raise ValueError(f"material.p0 must be >= 0 (Pa); got {material['p0']!r}")
-    return material
 
 
 def to_toml(raw: dict) -> str:

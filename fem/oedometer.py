@@ -40,6 +40,8 @@ from pathlib import Path
 import numpy as np
 from skfem import Basis, ElementQuad2, ElementVector, FacetBasis, LinearForm
 
+from breakmat import registry
+
 from . import config as _config
 from .forms import TWO_PI, normal_pressure_load, volume_weights
 from .mesh import cylinder_mesh, layer_index
@@ -284,46 +286,27 @@ def _attempt_line(step: int, a) -> str:
 def make_material(cfg):
     """Material and initial state (leading shape (nelems, nqp)) for a config and a mesh.
 
-    Returns ``(material, init)`` with ``init(mesh, shape) -> state``.
+    Returns ``(material, init)`` with ``init(mesh, shape) -> state``: each point starts from
+    the initial fields of its layer (:func:`layer_fields`), seated by the material's spec.
     """
-    m = dict(cfg.material)
-    if cfg.model == "linear_elastic":
-        from breakmat.linear import LinearElastic
-
-        mat = LinearElastic(m["E"], m["nu"], layout="axisymmetric")
-        p0 = m.get("p0", 0.0)
-        k0 = mat.nu / (1 - mat.nu)
-        s_zz = -3 * p0 / (1 + 2 * k0)
-        seat = np.array([k0 * s_zz, s_zz, k0 * s_zz, 0.0])
-
-        def init(mesh, shape):
-            return mat.initial_state(shape, stress=seat)
-
-        return mat, init
-    try:
-        from breakmat.material import ShenLiu2019
-    except ImportError as exc:
-        raise ValueError(
-            "material.model = 'shen_liu_2019' needs breakmat.material.ShenLiu2019, which "
-            f"cannot be imported ({exc}); use material.model = 'linear_elastic'"
-        ) from exc
-    from breakmat.params import Parameters
-
-    mat = ShenLiu2019(Parameters(**m), layout="axisymmetric")
+    spec = registry.get(cfg.model)
+    mat = spec.build(cfg.material, layout="axisymmetric")
 
     def init(mesh, shape):
-        lam, D = gradation_arrays(cfg, mesh, shape)
-        return mat.initial_state(shape, lam, D, seating="k0")
+        return spec.initial_state(mat, cfg.material, shape, layer_fields(cfg, mesh, shape))
 
     return mat, init
 
 
-def gradation_arrays(cfg, mesh, shape) -> tuple[np.ndarray, np.ndarray]:
-    """Per-point initial gradation (lam_min, D), each of ``shape`` = (nelems, nqp)."""
+def layer_fields(cfg, mesh, shape) -> dict[str, np.ndarray]:
+    """Per-point initial fields of the layers (e.g. lam_min and D), each of ``shape`` =
+    (nelems, nqp)."""
     idx = layer_index(mesh, [layer.z_top for layer in cfg.layers])
-    lam = np.array([layer.lam_min for layer in cfg.layers])[idx]
-    D = np.array([layer.D for layer in cfg.layers])[idx]
-    return (np.broadcast_to(lam[:, None], shape).copy(), np.broadcast_to(D[:, None], shape).copy())
+    out = {}
+    for name in cfg.layers[0].fields:
+        v = np.array([layer.fields[name] for layer in cfg.layers])[idx]
+        out[name] = np.broadcast_to(v[:, None], shape).copy()
+    return out
 
 
 def build(config=None) -> Oedometer:

@@ -261,7 +261,9 @@ def _allowed_keys(kind: str) -> dict:
     from . import config as _config
 
     allowed = {sec: tuple(table) for sec, table in _config.default_dict().items()}
-    model_keys = {k for m in _config.MODELS.values() for k in m["required"] + m["optional"]}
+    from breakmat import registry
+
+    model_keys = {k for name in registry.names() for k in registry.get(name).parameter_names}
     allowed["material"] = tuple(set(allowed["material"]) | model_keys)
     allowed["gradation"] = allowed["gradation"] + ("layers",)
     return allowed
@@ -337,7 +339,7 @@ def _oedometer_run(base: dict, overrides: dict):
     row = {}
     if cfg.model == "shen_liu_2019":
         row["sigma_f_Pa"] = _breakage_stress(
-            cfg.material, [(layer.lam_min, layer.D) for layer in cfg.layers]
+            cfg.material, [(layer.fields["lam_min"], layer.fields["D"]) for layer in cfg.layers]
         )
     t = run(cfg, None, progress=False).table
     nan = float("nan")

@@ -7,7 +7,7 @@ import pytest
 
 from fem import config
 from fem.mesh import cylinder_mesh, layer_index
-from fem.oedometer import gradation_arrays, programme
+from fem.oedometer import layer_fields, programme
 
 
 def test_default_config():
@@ -25,7 +25,7 @@ def test_default_config():
         "yield_rule": "paper",
         "p0": 1e3,
     }
-    assert cfg.layers == (config.Layer(0.020, 0.25, 1.0),)
+    assert cfg.layers == (config.Layer(0.020, {"lam_min": 0.25, "D": 1.0}),)
     assert cfg.control == "pressure" and cfg.targets == (690e6, 1e6)
     assert cfg.wall == "smooth"
 
@@ -71,7 +71,7 @@ spacing = "linear"
             {"material": {"model": "linear_elastic", "E": 1e6, "nu": 0.3, "G_f": 1.0}},
             r"unknown config key material\.G_f",
         ),
-        ({"gradation": {"lam_min": 1.5}}, r"gradation\.lam_min must lie in \(0, 1\)"),
+        ({"gradation": {"lam_min": 1.5}}, r"gradation\.lam_min must lie in \(1e-08, 0\.97\]"),
         ({"gradation": {"D": 3.5}}, r"gradation\.D must lie in \[0, 3\]"),
         (
             {"gradation": {"layers": [{"z_top": 0.01, "lam_min": 0.1, "D": 1.0}]}},
@@ -137,7 +137,8 @@ def test_layered_specimen():
     idx = layer_index(mesh, [la.z_top for la in cfg.layers])
     zc = mesh.p[1, mesh.t].mean(axis=0)
     np.testing.assert_array_equal(idx, (zc > 0.008).astype(int))
-    lam, D = gradation_arrays(cfg, mesh, (mesh.nelements, 9))
+    f = layer_fields(cfg, mesh, (mesh.nelements, 9))
+    lam, D = f["lam_min"], f["D"]
     assert lam.shape == (mesh.nelements, 9)
     np.testing.assert_array_equal(lam[:, 0], np.where(zc > 0.008, 0.2, 0.05))
     np.testing.assert_array_equal(D[:, 4], np.where(zc > 0.008, 0.8, 1.5))

@@ -31,6 +31,6 @@ def test_default_config_is_the_calibrated_slag():
     assert mat["e0"] == pytest.approx(cal.params.e0, rel=1e-12)
     a = mod.ASSUMED
     assert len(cfg.layers) == 1
-    assert cfg.layers[0].lam_min == pytest.approx(a.lam_min)
-    assert cfg.layers[0].D == pytest.approx(a.D)
+    assert cfg.layers[0].fields["lam_min"] == pytest.approx(a.lam_min)
+    assert cfg.layers[0].fields["D"] == pytest.approx(a.D)
     assert max(cfg.targets) == pytest.approx(690e6)

@@ -206,10 +206,10 @@ def test_cli_measured_gradation_equals_the_material_point_path(tmp_path, capsys)
     assert loading[-1] == pytest.approx(138e6, rel=1e-9)
 
     mat = bm.ShenLiu2019(bm.Parameters(**cfg.material))
-    state = mat.initial_state((), cfg.layers[0].lam_min, cfg.layers[0].D, seating="k0")
+    state = mat.initial_state((), cfg.layers[0].fields["lam_min"], cfg.layers[0].fields["D"], seating="k0")
     t, _ = driver.oedometer(mat, state, sigma_v=list(loading), n_steps=1)
     lam, D = float(t["lam_min"][-1]), float(t["D"][-1])
-    assert D > cfg.layers[0].D + 0.5  # it broke
+    assert D > cfg.layers[0].fields["D"] + 0.5  # it broke
     g = bm.Gradation(lam, D, cfg.material["r_max"])
     d = np.geomspace(g.d_min * 1.05, g.d_max, 7)
     rows = "".join(f"{a * 1e3:.17g},{100 * b:.17g}\n" for a, b in zip(d, g.passing(d), strict=True))

@@ -73,15 +73,13 @@ def test_rough_ring_breakage_material_separated_corner_points(monkeypatch, facto
     a step fails at a few kPa."""
     import functools
 
-    import breakmat.material
+    import breakmat.specs.shen_liu_2019 as spec
     from fem import config
     from fem.oedometer import build, programme
     from fem.solver import StepCutLimitError
 
-    cls = breakmat.material.ShenLiu2019
-    monkeypatch.setattr(
-        breakmat.material, "ShenLiu2019", functools.partial(cls, tension_tangent=factor)
-    )
+    cls = spec.ShenLiu2019
+    monkeypatch.setattr(spec, "ShenLiu2019", functools.partial(cls, tension_tangent=factor))
     cfg = config.load({"boundary": {"wall": "rough"}, "mesh": {"nr": 16, "nz": 12}})
     oed = build(cfg)
     assert oed.material.tension_tangent == factor

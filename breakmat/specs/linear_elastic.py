@@ -1,0 +1,47 @@
+"""Config spec of :class:`breakmat.linear.LinearElastic` (``model = "linear_elastic"``).
+
+``[material]``: E (Pa, > 0), nu (in (-1, 0.5)) and p0 (seating mean stress, Pa, >= 0, default
+0), applied as an oedometric state sigma_h = K0 sigma_v with K0 = nu/(1-nu). No initial fields.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..linear import LinearElastic
+from ._keys import number, take
+
+
+class LinearElasticSpec:
+    name = "linear_elastic"
+    parameter_names = ("E", "nu", "p0")
+    initial_section = None
+
+    def parameters(self, table, where: str = "material") -> dict:
+        raw = take(table, self.parameter_names[:2], self.parameter_names[2:], where, self.name)
+        out = {k: number(v, f"{where}.{k}") for k, v in raw.items()}
+        if not out["E"] > 0:
+            raise ValueError(f"{where}.E must be > 0 (Pa); got {out['E']!r}")
+        if not -1 < out["nu"] < 0.5:
+            raise ValueError(f"{where}.nu must lie in (-1, 0.5); got {out['nu']!r}")
+        if out.get("p0", 0.0) < 0:
+            raise ValueError(f"{where}.p0 must be >= 0 (Pa); got {out['p0']!r}")
+        return out
+
+    def initial_fields(self, table, where: str = "") -> dict:
+        take(table, (), (), where)
+        return {}
+
+    def build(self, parameters, layout: str = "axisymmetric") -> LinearElastic:
+        return LinearElastic(parameters["E"], parameters["nu"], layout=layout)
+
+    def initial_state(self, material: LinearElastic, parameters, shape, fields):
+        k0 = material.k0
+        s_zz = -3 * parameters.get("p0", 0.0) / (1 + 2 * k0)
+        seat = np.zeros(material.ncomp)
+        seat[:3] = k0 * s_zz
+        seat[material.layout.axial] = s_zz
+        return material.initial_state(shape, stress=seat)
+
+
+SPEC = LinearElasticSpec()
