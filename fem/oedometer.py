@@ -43,6 +43,7 @@ from skfem import Basis, ElementQuad2, ElementVector, FacetBasis, LinearForm
 from breakmat import registry
 
 from . import config as _config
+from .boundary import RigidPlaten, Support, TractionPlaten
 from .forms import TWO_PI, normal_pressure_load, volume_weights
 from .mesh import cylinder_mesh, layer_index
 from .output import (
@@ -133,30 +134,20 @@ class Oedometer:
             ring_z = np.setdiff1d(ring_z, self.top_z)
         ring_z = np.setdiff1d(ring_z, self.base_z)
         self.ring_z = ring_z if wall == "rough" else np.zeros(0, dtype=np.int64)
-        fixed = [self.axis_r, self.base_z, self.ring_r, self.ring_z]
-        if control == "displacement":
-            fixed.append(self.top_z)
-        fixed = np.unique(np.concatenate(fixed))
         top_fb = FacetBasis(mesh, b.elem, facets=mesh.boundaries["top"], intorder=intorder)
         self.unit_pressure = normal_pressure_load.assemble(top_fb, p=1.0)
         self.top_mean = _vertical_mean.assemble(top_fb) / self.area
-        pos = {int(d): i for i, d in enumerate(fixed)}
-        top_idx = np.array([pos[int(d)] for d in self.top_z]) if control == "displacement" else []
-        n_fixed = len(fixed)
-        H = self.height
-
-        def prescribed(t):
-            x = np.zeros(n_fixed)
-            if control == "displacement":
-                x[top_idx] = -t * H
-            return x
-
-        unit = self.unit_pressure if control == "pressure" else np.zeros(b.N)
-
-        def external(t):
-            return t * unit
-
-        self.problem = Problem(b, fixed, prescribed, external)
+        ring = np.concatenate([self.ring_r, self.ring_z])
+        terms = [
+            Support("axis", self.axis_r),
+            Support("base", self.base_z),
+            Support(f"{wall} ring", ring),
+        ]
+        if control == "displacement":
+            terms.append(RigidPlaten(self.top_z, self.height))
+        else:
+            terms.append(TractionPlaten(self.unit_pressure))
+        self.problem = Problem(b, terms)
         self.solver = NewtonSolver(self.problem, material, options)
         self.state0 = state0(self.points_shape) if callable(state0) else state0
         self.config = None  # the OedometerConfig when built by :func:`build`
@@ -179,12 +170,12 @@ class Oedometer:
         if self.control == "pressure":
             w = volume_weights(self.basis)
             t0 = float(-np.sum(w * c.stress[..., 1]) / np.sum(w)) + 0.0
-            c = Committed(t0, c.u, c.state, c.stress, c.tangent, c.f_int)
+            c = Committed(t0, c.u, c.state, c.stress, c.tangent, c.f_int, c.boundary)
         return c
 
     def response(self, c: Committed) -> dict:
         """Global response of a committed solution (see the module docstring)."""
-        react = c.f_int - self.problem.external(c.t)
+        react = c.f_int - self.problem.boundary(c.u, c.t, c.boundary)[0]
         if self.control == "displacement":
             settlement = c.t * self.height
             sigma_v = -react[self.top_z].sum() / self.area
@@ -552,8 +543,15 @@ def _restore(ck: dict, oed: Oedometer, t_values) -> tuple[Committed, int]:
         raise ValueError(
             f"cannot resume: checkpoint u has shape {ck['u'].shape}; expected ({oed.basis.N},)"
         )
+    # the oedometer's boundary terms carry no state; a stateful term must add its state here
     c = Committed(
-        float(ck["t"]), ck["u"], type(template)(**arrays), ck["stress"], ck["tangent"], ck["f_int"]
+        float(ck["t"]),
+        ck["u"],
+        type(template)(**arrays),
+        ck["stress"],
+        ck["tangent"],
+        ck["f_int"],
+        oed.problem.initial_boundary_state(),
     )
     return c, step
 

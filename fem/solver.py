@@ -1,8 +1,9 @@
 r"""Global Newton solver with commit, revert and step cutting.
 
-The problem is driven by one scalar control value ``t`` (a pressure, an axial strain, ...):
-the displacement is prescribed on the DOFs ``fixed`` as ``prescribed(t)`` and the external
-force vector is ``external(t)``. A step takes the committed solution at ``t_n`` to ``t_{n+1}``.
+The problem is driven by one scalar control value ``t`` (a pressure, an axial strain, ...).
+Its boundary terms (:mod:`fem.boundary`) prescribe the displacement on the DOFs ``fixed`` and
+add the external force :math:`f_{ext}(u, t)` with its stiffness :math:`K_b`. A step takes the
+committed solution at ``t_n`` to ``t_{n+1}``.
 
 Newton iteration (MGIS-style commit and revert)
     Every iteration starts the material from the *committed* state ``S_n``:
@@ -10,12 +11,12 @@ Newton iteration (MGIS-style commit and revert)
     1. :math:`\varepsilon_k` = strain of :math:`u_k` at the quadrature points;
     2. :math:`(\sigma_k, \mathbb{D}_k, S_k) = \text{material.update}(\varepsilon_k, S_n)`,
        one call for all points;
-    3. :math:`r_k = f_{ext}(t_{n+1}) - f_{int}(\sigma_k)`; converged when
+    3. :math:`r_k = f_{ext}(u_k, t_{n+1}) - f_{int}(\sigma_k)`; converged when
        :math:`\|r_k\|_{free} \le \text{rtol}\,\max(\|f_{int}\|, \|f_{ext}\|) + \text{atol}`
        (the norms over all DOFs include the reactions, so the scale is also right under
        displacement control);
-    4. otherwise :math:`K(\mathbb{D}_k)\,\delta u = r_k` with :math:`\delta u = 0` on the
-       fixed DOFs, :math:`u_{k+1} = u_k + \delta u`.
+    4. otherwise :math:`(K(\mathbb{D}_k) + K_b)\,\delta u = r_k` with :math:`\delta u = 0` on
+       the fixed DOFs, :math:`u_{k+1} = u_k + \delta u`.
 
     The predictor (k = 0) uses the tangent of the last converged iterate and applies the whole
     increment of the prescribed displacements.
@@ -44,7 +45,7 @@ Linear solves (``NewtonOptions.linear``, :data:`LINEAR_SOLVERS`)
     SuperLU is the default. (UMFPACK: scikit-umfpack did not build here against Debian's
     SuiteSparse 5.12, so it is not measured.) With OpenBLAS's default two threads on a busy
     machine pyamg's setup was 10x slower; SuperLU was not affected. After convergence :math:`S_{n+1} = S_k` is
-    committed. A material :class:`~breakmat.errors.BreakageError`, a non-finite residual, a
+    committed. A material :class:`~breakmat.contract.MaterialError`, a non-finite residual, a
     singular tangent, ``max_stall`` iterations in a row without a new smallest residual or
     ``max_iter`` iterations without convergence make the attempt fail: the
     committed solution is kept untouched, the increment is halved and the step tried again, up to
@@ -57,7 +58,6 @@ from __future__ import annotations
 import logging
 import math
 import time
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -65,11 +65,14 @@ import numpy as np
 from scipy.sparse import csc_matrix, csr_matrix
 from scipy.sparse.linalg import splu
 
-from breakmat.errors import BreakageError
+from breakmat.contract import MaterialError
 
+from .boundary import BoundaryTerm
 from .forms import ASSEMBLY, make_assembler
 
 logger = logging.getLogger(__name__)
+
+_NO_DOFS = np.zeros(0, dtype=np.int64)
 
 
 class NewtonFailure(RuntimeError):
@@ -180,6 +183,8 @@ class Committed:
         predictor).
     f_int : numpy.ndarray
         Internal force vector (N,), N; minus ``f_ext`` it gives the reactions.
+    boundary : tuple
+        The committed states of the problem's boundary terms, one per term.
     """
 
     t: float
@@ -188,6 +193,7 @@ class Committed:
     stress: np.ndarray
     tangent: np.ndarray
     f_int: np.ndarray
+    boundary: tuple = ()
 
 
 @dataclass
@@ -238,28 +244,61 @@ class Problem:
     ----------
     basis : skfem.Basis
         Vector basis of the displacement (axisymmetric, x[0] = r, x[1] = z).
-    fixed : numpy.ndarray
-        Indices of the DOFs with prescribed displacement.
-    prescribed : callable
-        ``prescribed(t) -> (len(fixed),)`` values on ``fixed``, m.
-    external : callable
-        ``external(t) -> (N,)`` external force vector, N.
+    terms : tuple of fem.boundary.BoundaryTerm
+        The supports, walls and loads; their prescribed DOF sets are disjoint.
+    fixed, free : numpy.ndarray
+        The DOFs that some term prescribes, and the others (sorted).
     """
 
     basis: Any
-    fixed: np.ndarray
-    prescribed: Callable[[float], np.ndarray]
-    external: Callable[[float], np.ndarray]
+    terms: tuple
+    fixed: np.ndarray = field(init=False, repr=False)
     free: np.ndarray = field(init=False, repr=False)
 
     def __post_init__(self):
-        self.fixed = np.unique(np.asarray(self.fixed, dtype=np.int64))
+        self.terms = tuple(self.terms)
+        for term in self.terms:
+            if not isinstance(term, BoundaryTerm):
+                raise TypeError(f"{term!r} does not satisfy fem.boundary.BoundaryTerm")
+        dofs = [np.asarray(term.dofs, dtype=np.int64) for term in self.terms]
+        every = np.concatenate([_NO_DOFS, *dofs])
+        self.fixed = np.unique(every)
+        if len(self.fixed) != len(every):
+            names = [t.name for t, d in zip(self.terms, dofs, strict=True) if len(d)]
+            raise ValueError(f"boundary terms {names} prescribe some DOFs twice")
         self.free = np.setdiff1d(np.arange(self.basis.N), self.fixed)
+        self._slots = [np.searchsorted(self.fixed, d) for d in dofs]
 
     @property
     def points_shape(self) -> tuple[int, int]:
         """Leading shape (nelems, nqp) of the material state."""
         return (self.basis.nelems, self.basis.X.shape[-1])
+
+    def prescribed(self, t: float) -> np.ndarray:
+        """The displacements on :attr:`fixed` at the control value ``t``, m."""
+        x = np.zeros(len(self.fixed))
+        for term, slot in zip(self.terms, self._slots, strict=True):
+            if len(slot):
+                x[slot] = term.prescribed(t)
+        return x
+
+    def initial_boundary_state(self) -> tuple:
+        """The terms' states before the first step."""
+        return tuple(term.initial_state() for term in self.terms)
+
+    def boundary(self, u: np.ndarray, t: float, states: tuple):
+        """``(f_ext, K_b, trial_states)``: the terms' summed force (N,) and stiffness (None when
+        no term has one) at ``u`` and ``t`` from their committed ``states``."""
+        f = np.zeros(self.basis.N)
+        K, trial = None, []
+        for term, st in zip(self.terms, states, strict=True):
+            fb, Kb, new = term.force(u, t, st)
+            if fb is not None:
+                f += fb
+            if Kb is not None:
+                K = Kb if K is None else K + Kb
+            trial.append(new)
+        return f, K, tuple(trial)
 
 
 class Condensation:
@@ -530,11 +569,13 @@ class NewtonSolver:
         self.counts["evaluate"] += 1
         return stress, tangent, trial, f_int
 
-    def correction(self, tangent, r, du_fixed, tol: float, eta: float, scale: float):
-        r"""Assemble :math:`K(\mathbb{D})` and solve for the Newton correction (timed)."""
+    def correction(self, tangent, r, du_fixed, tol: float, eta: float, scale: float, K_b=None):
+        r"""Assemble :math:`K(\mathbb{D}) + K_b` and solve for the Newton correction (timed)."""
         p = self.problem
         t0 = time.perf_counter()
         K = self.assembler.stiffness(tangent)
+        if K_b is not None:
+            K = K + K_b
         t1 = time.perf_counter()
         du = _solve_condensed(
             K, r, p.free, p.fixed, du_fixed, self.linear, self.condensation, eta, scale, 0.1 * tol
@@ -550,27 +591,30 @@ class NewtonSolver:
         u = np.zeros(p.basis.N)
         u[p.fixed] = p.prescribed(t0)
         stress, tangent, _, f_int = self.evaluate(u, state0)
-        return Committed(float(t0), u, state0, stress, tangent, f_int)
+        return Committed(
+            float(t0), u, state0, stress, tangent, f_int, p.initial_boundary_state()
+        )
 
     def solve_step(self, committed: Committed, t: float, log: AttemptLog | None = None):
         """One Newton attempt from ``committed`` to control value ``t``.
 
         Returns the new :class:`Committed`; raises :class:`NewtonFailure` or
-        :class:`~breakmat.errors.BreakageError`. ``committed`` is never modified.
+        :class:`~breakmat.contract.MaterialError`. ``committed`` is never modified.
         """
         p, opt = self.problem, self.options
         log = AttemptLog(committed.t, t) if log is None else log
-        f_ext = p.external(t)
+        f_ext, K_b, _ = p.boundary(committed.u, t, committed.boundary)
         u = committed.u.copy()
         du_fixed = p.prescribed(t) - u[p.fixed]
         scale0 = float(max(np.linalg.norm(committed.f_int), np.linalg.norm(f_ext)))
         tol0 = opt.rtol * scale0 + opt.atol
         cap = scale0 if scale0 > 0 else np.inf  # no force yet: relative to |b| only
         u += self.correction(
-            committed.tangent, f_ext - committed.f_int, du_fixed, tol0, opt.forcing, cap
+            committed.tangent, f_ext - committed.f_int, du_fixed, tol0, opt.forcing, cap, K_b
         )
         for k in range(1, opt.max_iter + 1):
             stress, tangent, trial, f_int = self.evaluate(u, committed.state)
+            f_ext, K_b, bc_trial = p.boundary(u, t, committed.boundary)
             r = f_ext - f_int
             res = float(np.linalg.norm(r[p.free]))
             log.scale = float(max(np.linalg.norm(f_int), np.linalg.norm(f_ext)))
@@ -578,7 +622,7 @@ class NewtonSolver:
             if not math.isfinite(res):
                 raise NewtonFailure(f"non-finite residual at iteration {k}", log.residuals)
             if res <= opt.rtol * log.scale + opt.atol:
-                return Committed(float(t), u, trial, stress, tangent, f_int)
+                return Committed(float(t), u, trial, stress, tangent, f_int, bc_trial)
             best = int(np.argmin(log.residuals))
             if len(log.residuals) - 1 - best >= opt.max_stall:
                 raise NewtonFailure(
@@ -590,7 +634,7 @@ class NewtonSolver:
                 break
             tol = opt.rtol * log.scale + opt.atol
             eta = min(opt.forcing, res / cap)
-            u += self.correction(tangent, r, np.zeros(len(p.fixed)), tol, eta, cap)
+            u += self.correction(tangent, r, np.zeros(len(p.fixed)), tol, eta, cap, K_b)
         raise NewtonFailure(
             f"no convergence in {opt.max_iter} iterations: residual {res:.3e} N > "
             f"rtol*scale + atol = {opt.rtol * log.scale + opt.atol:.3e} N",
@@ -616,7 +660,7 @@ class NewtonSolver:
             report.attempts.append(log)
             try:
                 new = self.solve_step(committed, target, log)
-            except (NewtonFailure, BreakageError) as exc:
+            except (NewtonFailure, MaterialError) as exc:
                 log.error = f"{type(exc).__name__}: {exc}"
                 logger.info(
                     "attempt t %.6g -> %.6g failed (%s); residuals %s",

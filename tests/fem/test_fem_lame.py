@@ -14,6 +14,7 @@ import pytest
 from skfem import Basis, ElementQuad2, ElementVector, FacetBasis
 
 from breakmat.linear import LinearElastic
+from fem.boundary import Support, TractionPlaten
 from fem.forms import normal_pressure_load
 from fem.mesh import rectangle_mesh
 from fem.solver import NewtonSolver, Problem
@@ -35,7 +36,7 @@ def solve(nr):
     fixed = np.concatenate([basis.get_dofs("bottom").all("u^2"), basis.get_dofs("top").all("u^2")])
     fb = FacetBasis(mesh, basis.elem, facets=mesh.boundaries["inner"], intorder=4)
     unit = normal_pressure_load.assemble(fb, p=1.0)
-    prob = Problem(basis, fixed, lambda t: np.zeros(len(fixed)), lambda t: t * unit)
+    prob = Problem(basis, (Support("fixed", fixed), TractionPlaten(unit)))
     mat = LinearElastic(E, NU)
     solver = NewtonSolver(prob, mat)
     c0 = solver.initial(mat.initial_state(prob.points_shape))
