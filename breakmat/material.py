@@ -105,7 +105,7 @@ Implementation (throughput)
     two shortcuts above), and two threads each updating half of the points used as much CPU
     time as wall time. A block is ~1000 numpy calls of 5-50 us, and handing the GIL over
     between threads at every call costs about as much as the call. The FE host's assembly,
-    whose numpy calls are long, does run on threads (:class:`fem.forms.FastAssembler`).
+    whose numpy calls are long, does run on threads (:class:`fem.assembly.FastAssembler`).
 """
 
 from __future__ import annotations

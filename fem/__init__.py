@@ -1,9 +1,12 @@
 """fem: a scikit-fem host for breakmat materials (axisymmetric boundary-value problems).
 
-Modules: :mod:`fem.mesh` (geometry, boundaries, layers), :mod:`fem.forms` (axisymmetric weak
-forms), :mod:`fem.solver` (Newton, commit/revert, step cutting), :mod:`fem.oedometer` (the
-oedometer problem and :func:`fem.oedometer.run`), :mod:`fem.output` (VTU/PVD/CSV),
-:mod:`fem.config` (TOML schema) and :mod:`fem.cli` (the ``breakmat oedometer`` command).
+Modules, from the bottom up: :mod:`fem.mesh` (geometry, boundaries, layers), :mod:`fem.forms`
+(axisymmetric weak forms), :mod:`fem.assembly` (their assembly), :mod:`fem.linalg` (the linear
+solves), :mod:`fem.boundary` (supports, walls and platens as boundary terms),
+:mod:`fem.solver` (Newton, commit/revert, step cutting), :mod:`fem.config` (TOML schema),
+:mod:`fem.output` (VTU/PVD/CSV, checkpoints), :mod:`fem.oedometer` (the oedometer problem and
+:func:`fem.oedometer.run`), and the application modules :mod:`fem.plots` and :mod:`fem.cli`
+(the ``breakmat oedometer`` command). See ``docs/architecture.md``.
 """
 
 from .cli import main as cli_main

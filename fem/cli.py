@@ -24,7 +24,7 @@ from pathlib import Path
 
 
 def build_parser(prog: str = "breakmat oedometer") -> argparse.ArgumentParser:
-    from .solver import LINEAR_SOLVERS
+    from .linalg import LINEAR_SOLVERS
 
     ap = argparse.ArgumentParser(
         prog=prog,
@@ -149,8 +149,7 @@ def main(argv=None, prog: str = "breakmat oedometer") -> int:
         offered = make_material(cfg)[0].output_units
         if measured is not None and "e" not in offered:
             raise ValueError(
-                f"measured.csv: material.model = {cfg.model!r} gives no void ratio to "
-                "compare with"
+                f"measured.csv: material.model = {cfg.model!r} gives no void ratio to compare with"
             )
         sieves = _read_measured_gradations(cfg)
         if sieves and not {"lam_min", "D"} <= set(offered):

@@ -111,6 +111,7 @@ csv = ""                # CSV of measured sigma_v and e to plot and compare with
 gradation = []          # measured sieve curves: [{{sigma_v = 138e6, csv = "sieve.csv"}}, ...]
 """
 
+
 @dataclass(frozen=True)
 class Layer:
     """One layer of the specimen: the elements with centroid z below ``z_top`` (m) start from

@@ -356,13 +356,13 @@ def run_one(kind: str, base: dict, overrides: dict, threads: int | None = None):
 
     ``row`` holds the result columns (:data:`RESULT_COLUMNS`), ``table`` the run's table (None
     when the run failed). This is the function the Dask workers call, with ``threads`` = 1:
-    the FE assembly of the run then uses one thread (:func:`fem.forms.default_threads_override`),
+    the FE assembly of the run then uses one thread (:func:`fem.assembly.default_threads_override`),
     so that the worker processes, one per core, do not oversubscribe the cores. None keeps the
     defaults (the serial backend).
     """
     from contextlib import nullcontext
 
-    from .forms import default_threads_override
+    from .assembly import default_threads_override
 
     start = time.perf_counter()
     row = {c: float("nan") for c in RESULT_COLUMNS[:-1]}
@@ -592,7 +592,9 @@ def build_parser(prog: str = "breakmat sweep") -> argparse.ArgumentParser:
         "sigma_v_final_Pa [Pa], time_s [s], status) and DIR/runs/run_NNNN.csv.",
     )
     ap.add_argument(
-        "config", nargs="?", help="study TOML file (default: the example of --print-example-config point)"
+        "config",
+        nargs="?",
+        help="study TOML file (default: the example of --print-example-config point)",
     )
     ap.add_argument("--out", default="sweep_out", help="output folder (default: %(default)s)")
     ap.add_argument(

@@ -83,7 +83,9 @@ def test_update_rejects_nonfinite_strain_and_names_the_point(material, value, wh
     strain = np.zeros((3, 4))
     strain[:, 1] = -1e-3
     strain[where] = value
-    with pytest.raises(ValueError, match=rf"strain must be finite.*index \({where[0]}, {where[1]}\)"):
+    with pytest.raises(
+        ValueError, match=rf"strain must be finite.*index \({where[0]}, {where[1]}\)"
+    ):
         material.update(strain, state)
 
 

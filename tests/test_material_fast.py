@@ -110,7 +110,9 @@ def test_non_convergence_reports_every_failed_point():
 
 def test_empty_point_sets():
     """No points is a valid (empty) state and update, not an error from numpy."""
-    mat = bm.ShenLiu2019(bm.Parameters(E=94.79e9, nu=0.09, G_f=77.91, c_s=3.0, r_max=0.85e-3, e0=0.8))
+    mat = bm.ShenLiu2019(
+        bm.Parameters(E=94.79e9, nu=0.09, G_f=77.91, c_s=3.0, r_max=0.85e-3, e0=0.8)
+    )
     for shape in ((0,), (2, 0)):
         state = mat.initial_state(shape, 0.25, 1.0)
         stress, tangent, new = mat.update(np.zeros(shape + (4,)), state)

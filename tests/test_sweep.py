@@ -202,11 +202,10 @@ def test_cli_without_a_study_runs_the_embedded_example(tmp_path, capsys):
 def test_run_one_threads_sets_the_default_of_the_run(monkeypatch):
     """The Dask workers call run_one(..., threads=1): the run's FE assembly then uses one
     thread (processes, one per core, already fill the cores)."""
-    from fem.forms import THREADS_ENV, default_threads
+    from fem.assembly import THREADS_ENV, default_threads
 
     monkeypatch.delenv(THREADS_ENV, raising=False)
     monkeypatch.setattr(sweep, "_point_run", lambda b, o: ({"D_final": default_threads(5)}, {}))
     assert sweep.run_one("point", {}, {}, threads=1)[0]["D_final"] == 1
     assert sweep.run_one("point", {}, {})[0]["D_final"] == 5
     assert default_threads(5) == 5  # the override ends with the run
-

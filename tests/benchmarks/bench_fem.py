@@ -6,8 +6,8 @@ Not collected by pytest (``tests/benchmarks`` is ignored). Run:
 
 Times (best of ``repeat``) the pieces of one iteration with the ShenLiu2019 material at a breaking
 state: strain interpolation, material update, internal force, stiffness, linear solve, with the
-fast assembly (:class:`fem.forms.FastAssembler`) and with scikit-fem's forms
-(:class:`fem.forms.SkfemAssembler`), and every available linear solver; then the same
+fast assembly (:class:`fem.assembly.FastAssembler`) and with scikit-fem's forms
+(:class:`fem.assembly.SkfemAssembler`), and every available linear solver; then the same
 assembly + solve with the linear-elastic stand-in. Prints the pieces and the ratio. The scaling
 with the mesh size is ``bench_fem_scaling.py``.
 """
@@ -21,10 +21,10 @@ import numpy as np
 from _timing import best
 
 from breakmat.linear import LinearElastic
-from fem.forms import FastAssembler, SkfemAssembler
+from fem.assembly import FastAssembler, SkfemAssembler
+from fem.linalg import Condensation, available_linear_solvers, linear_solver, solve_condensed
 from fem.mesh import cylinder_mesh
 from fem.oedometer import Oedometer
-from fem.solver import Condensation, _solve_condensed, available_linear_solvers, linear_solver
 
 
 def broadcast_state(state, shape):
@@ -82,7 +82,7 @@ def main(n=50):
             lin.near_null = B[prob.free]
         # eta = 1e-3 of |b|: the loosest an AMG solve of the Newton loop may be
         solves[name], _ = best(
-            lambda lin=lin: _solve_condensed(K, r, prob.free, prob.fixed, zero, lin, cond, 1e-3)
+            lambda lin=lin: solve_condensed(K, r, prob.free, prob.fixed, zero, lin, cond, 1e-3)
         )
     t_s = solves["superlu"]
     newton = t_eps + t_mat + t_f + t_K + t_s
@@ -91,7 +91,7 @@ def main(n=50):
     lstate = lin.initial_state(shape)
     _, Dl, _ = lin.update(eps, lstate)
     t_Kl, Kl = best(lambda: fast.stiffness(Dl))
-    t_sl, _ = best(lambda: _solve_condensed(Kl, r, prob.free, prob.fixed, zero, None, cond))
+    t_sl, _ = best(lambda: solve_condensed(Kl, r, prob.free, prob.fixed, zero, None, cond))
     linear = t_Kl + t_sl
 
     print("                            fast    skfem")

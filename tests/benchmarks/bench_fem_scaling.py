@@ -61,12 +61,9 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 
 from fem import config  # noqa: E402
+from fem.linalg import available_linear_solvers  # noqa: E402
 from fem.oedometer import build, programme  # noqa: E402
-from fem.solver import (  # noqa: E402
-    NewtonSolver,
-    StepCutLimitError,
-    available_linear_solvers,
-)
+from fem.solver import NewtonSolver, StepCutLimitError  # noqa: E402
 
 PRELOAD = 27201885.32691603  # Pa: the default programme's step just before breakage
 MEASURED = 3  # steps of the default programme after PRELOAD

@@ -1,8 +1,8 @@
 """The precomputed-operator assembly equals scikit-fem's form assembly to round-off.
 
-:class:`fem.forms.FastAssembler` computes the strain at the quadrature points, the internal
+:class:`fem.assembly.FastAssembler` computes the strain at the quadrature points, the internal
 force and the tangent stiffness from the strain-displacement operator B precomputed from the
-skfem basis; :class:`fem.forms.SkfemAssembler` assembles the same integrals with
+skfem basis; :class:`fem.assembly.SkfemAssembler` assembles the same integrals with
 ``skfem.BilinearForm`` / ``skfem.LinearForm``. On a distorted mesh with random (non-symmetric)
 tangents, stresses and displacements the two agree to 1e-12 relative.
 """
@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from skfem import Basis, ElementQuad2, ElementVector
 
-from fem.forms import FastAssembler, SkfemAssembler, make_assembler
+from fem.assembly import FastAssembler, SkfemAssembler, make_assembler
 from fem.mesh import cylinder_mesh, rectangle_mesh
 
 RTOL = 1e-12
@@ -87,7 +87,11 @@ def test_unknown_assembly_names_the_value(setup):
 def test_threads_give_the_serial_result_bitwise(setup):
     fast, _, d = setup
     serial = FastAssembler(fast.basis, threads=1)
-    ref = (serial.strain(d["u"]), serial.internal_force(d["stress"]), serial.stiffness(d["tangent"]))
+    ref = (
+        serial.strain(d["u"]),
+        serial.internal_force(d["stress"]),
+        serial.stiffness(d["tangent"]),
+    )
     for threads in (2, 3):
         a = FastAssembler(fast.basis, threads=threads)
         assert len(a._ranges(fast.basis.nelems)) == threads
@@ -110,8 +114,10 @@ def test_gather_equals_bincount_of_the_element_matrices(setup):
     cols = np.broadcast_to(fast.dofs[:, None, :], (nel, nb, nb)).ravel()
     # the entry of (row, col) in K.data: indptr[row] + position of col in that row
     slot = np.array(
-        [fast.indptr[r] + np.searchsorted(fast.indices[fast.indptr[r] : fast.indptr[r + 1]], c)
-         for r, c in zip(rows, cols, strict=True)]
+        [
+            fast.indptr[r] + np.searchsorted(fast.indices[fast.indptr[r] : fast.indptr[r + 1]], c)
+            for r, c in zip(rows, cols, strict=True)
+        ]
     )
     expect = np.bincount(slot, weights=Ke.ravel(), minlength=fast.nnz)
     assert np.array_equal(fast.stiffness(d["tangent"]).data, expect)
@@ -127,7 +133,7 @@ def test_assembler_threads_is_validated(setup, bad):
 def test_assembler_default_threads(setup, monkeypatch):
     import os
 
-    from fem.forms import THREADS_ENV, default_threads, default_threads_override
+    from fem.assembly import THREADS_ENV, default_threads, default_threads_override
 
     fast, _, _ = setup
     monkeypatch.delenv(THREADS_ENV, raising=False)
@@ -140,7 +146,8 @@ def test_assembler_default_threads(setup, monkeypatch):
     assert FastAssembler(fast.basis, threads=2).threads == 2
     monkeypatch.setenv(THREADS_ENV, "many")
     with pytest.raises(
-        ValueError, match="environment variable BREAKMAT_NUM_THREADS must be an integer >= 1; got 'many'"
+        ValueError,
+        match="environment variable BREAKMAT_NUM_THREADS must be an integer >= 1; got 'many'",
     ):
         FastAssembler(fast.basis)
     monkeypatch.setenv(THREADS_ENV, "0")

@@ -197,7 +197,8 @@ def test_cli_measured_gradation_equals_the_material_point_path(tmp_path, capsys)
     (tmp_path / "sieve.csv").write_text("d_mm,passing_percent\n0.1,1\n0.5,20\n1.7,100\n")
     conf = tmp_path / "c.toml"
     conf.write_text(
-        text + '[output]\nvtu = false\n[measured]\ngradation = [{sigma_v = 138e6, csv = "sieve.csv"}]\n'
+        text
+        + '[output]\nvtu = false\n[measured]\ngradation = [{sigma_v = 138e6, csv = "sieve.csv"}]\n'
     )
     out = tmp_path / "o"
     assert cli_main([str(conf), "--out", str(out), "--no-progress"]) == 0
@@ -206,7 +207,9 @@ def test_cli_measured_gradation_equals_the_material_point_path(tmp_path, capsys)
     assert loading[-1] == pytest.approx(138e6, rel=1e-9)
 
     mat = bm.ShenLiu2019(bm.Parameters(**cfg.material))
-    state = mat.initial_state((), cfg.layers[0].fields["lam_min"], cfg.layers[0].fields["D"], seating="k0")
+    state = mat.initial_state(
+        (), cfg.layers[0].fields["lam_min"], cfg.layers[0].fields["D"], seating="k0"
+    )
     t, _ = driver.oedometer(mat, state, sigma_v=list(loading), n_steps=1)
     lam, D = float(t["lam_min"][-1]), float(t["D"][-1])
     assert D > cfg.layers[0].fields["D"] + 0.5  # it broke

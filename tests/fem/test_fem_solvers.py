@@ -1,7 +1,7 @@
 """Every linear solver gives the same oedometer response, to the Newton tolerance.
 
 The same small rough-wall oedometer (non-homogeneous: wall friction) is loaded into breakage
-with each available linear solver (:data:`fem.solver.LINEAR_SOLVERS`: SuperLU, UMFPACK when
+with each available linear solver (:data:`fem.linalg.LINEAR_SOLVERS`: SuperLU, UMFPACK when
 scikit-umfpack is installed, pyamg-preconditioned Krylov when pyamg is) and with both assembly
 paths; the global responses and the committed stresses agree to 1e-7 relative (the Newton
 tolerance is rtol = 1e-10 on the residual; a direct and an iterative solve of the last
@@ -17,14 +17,10 @@ import pytest
 from fem_helpers import CubicVolumetric, requires_shenliu
 
 from fem import config
+from fem.linalg import LINEAR_SOLVERS, available_linear_solvers, linear_solver
 from fem.mesh import cylinder_mesh
 from fem.oedometer import Oedometer, build, programme
-from fem.solver import (
-    LINEAR_SOLVERS,
-    NewtonOptions,
-    available_linear_solvers,
-    linear_solver,
-)
+from fem.solver import NewtonOptions
 
 HAVE = {
     "superlu": True,
@@ -189,7 +185,9 @@ def test_cli_linear_flag(tmp_path, capsys):
     runs = {}
     for lin in ("superlu", "amg"):
         out = tmp_path / lin
-        assert main([str(cfg), "--out", str(out), "--linear", lin, "--no-progress", "--no-plots"]) == 0
+        assert (
+            main([str(cfg), "--out", str(out), "--linear", lin, "--no-progress", "--no-plots"]) == 0
+        )
         assert f'linear = "{lin}"' in (out / "oedometer.toml").read_text()
         runs[lin] = read_response_csv(out / "oedometer.csv")
     np.testing.assert_allclose(
