@@ -57,6 +57,8 @@ from pathlib import Path
 from breakmat import registry
 from breakmat.pointconfig import SLAG_GRADATION_TOML, SLAG_MATERIAL_TOML, toml_value
 
+from .walls import PLATENS, WALLS
+
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover
@@ -225,13 +227,13 @@ def from_dict(user: dict) -> OedometerConfig:
     m.done()
 
     b = sec["boundary"]
-    wall = b.choice("wall", ("smooth", "rough"))
+    wall = b.choice("wall", tuple(WALLS))
     b.done()
 
     model, material, layers = _material(raw, sec, height)
 
     ld = sec["loading"]
-    control = ld.choice("control", ("pressure", "displacement"))
+    control = ld.choice("control", tuple(PLATENS))
     targets = ld.number_list("targets")
     for i, t in enumerate(targets):
         if control == "pressure" and t < 0:

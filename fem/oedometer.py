@@ -43,7 +43,6 @@ from skfem import Basis, ElementQuad2, ElementVector, FacetBasis, LinearForm
 from breakmat import registry
 
 from . import config as _config
-from .boundary import RigidPlaten, Support, TractionPlaten
 from .forms import TWO_PI, normal_pressure_load, volume_weights
 from .mesh import cylinder_mesh, layer_index
 from .output import (
@@ -60,6 +59,7 @@ from .output import (
     write_checkpoint,
 )
 from .solver import Committed, NewtonOptions, NewtonSolver, Problem, StepReport
+from .walls import PLATENS, RIGID, WALLS, CellDofs, cell_terms
 
 logger = logging.getLogger(__name__)
 
@@ -96,8 +96,11 @@ class Oedometer:
         Initial material state of leading shape ``(nelems, nqp)`` (see :attr:`points_shape`),
         or a callable ``state0(shape)`` that makes it, e.g. ``material.initial_state``. May
         also be set later as the attribute ``state0``.
-    wall : {"smooth", "rough"}
-    control : {"displacement", "pressure"}
+    wall : str
+        A key of :data:`fem.walls.WALLS`: ``"smooth"`` or ``"rough"`` (bonded).
+    control : str
+        A key of :data:`fem.walls.PLATENS`: ``"displacement"`` (rigid platen) or
+        ``"pressure"`` (flexible platen).
     intorder : int
         Gauss integration order (4: 3 x 3 points).
     options : NewtonOptions, optional
@@ -113,10 +116,10 @@ class Oedometer:
         intorder=4,
         options=None,
     ):
-        if wall not in ("smooth", "rough"):
-            raise ValueError(f"wall must be 'smooth' or 'rough'; got {wall!r}")
-        if control not in ("displacement", "pressure"):
-            raise ValueError(f"control must be 'displacement' or 'pressure'; got {control!r}")
+        if wall not in WALLS:
+            raise ValueError(f"wall must be one of {list(WALLS)}; got {wall!r}")
+        if control not in PLATENS:
+            raise ValueError(f"control must be one of {list(PLATENS)}; got {control!r}")
         self.mesh, self.material, self.wall, self.control = mesh, material, wall, control
         self.radius = float(mesh.p[0].max())
         self.height = float(mesh.p[1].max())
@@ -124,29 +127,33 @@ class Oedometer:
         self.ring_area = TWO_PI * self.radius * self.height
         self.basis = Basis(mesh, ElementVector(ElementQuad2()), intorder=intorder)
         b = self.basis
-        top = b.get_dofs("top")
-        self.axis_r = b.get_dofs("inner").all("u^1")
-        self.base_z = b.get_dofs("bottom").all("u^2")
-        self.ring_r = b.get_dofs("outer").all("u^1")
-        self.top_z = top.all("u^2")
-        ring_z = b.get_dofs("outer").all("u^2")
-        if control == "displacement":
-            ring_z = np.setdiff1d(ring_z, self.top_z)
-        ring_z = np.setdiff1d(ring_z, self.base_z)
-        self.ring_z = ring_z if wall == "rough" else np.zeros(0, dtype=np.int64)
         top_fb = FacetBasis(mesh, b.elem, facets=mesh.boundaries["top"], intorder=intorder)
         self.unit_pressure = normal_pressure_load.assemble(top_fb, p=1.0)
         self.top_mean = _vertical_mean.assemble(top_fb) / self.area
-        ring = np.concatenate([self.ring_r, self.ring_z])
-        terms = [
-            Support("axis", self.axis_r),
-            Support("base", self.base_z),
-            Support(f"{wall} ring", ring),
-        ]
-        if control == "displacement":
-            terms.append(RigidPlaten(self.top_z, self.height))
-        else:
-            terms.append(TractionPlaten(self.unit_pressure))
+        top_z = b.get_dofs("top").all("u^2")
+        base_z = b.get_dofs("bottom").all("u^2")
+        ring_z = np.setdiff1d(b.get_dofs("outer").all("u^2"), base_z)
+        if control in RIGID:
+            ring_z = np.setdiff1d(ring_z, top_z)
+        dofs = CellDofs(
+            axis_r=b.get_dofs("inner").all("u^1"),
+            base_z=base_z,
+            ring_r=b.get_dofs("outer").all("u^1"),
+            ring_z=ring_z,
+            top_z=top_z,
+            unit_pressure=self.unit_pressure,
+            height=self.height,
+        )
+        terms = cell_terms(dofs, wall, control)
+        fixed = np.concatenate([t.dofs for t in terms])
+        # the reactions of the response: the DOF sets, and the ring's u_z that the wall holds
+        self.axis_r, self.base_z, self.ring_r, self.top_z = (
+            dofs.axis_r,
+            dofs.base_z,
+            dofs.ring_r,
+            dofs.top_z,
+        )
+        self.ring_z = np.intersect1d(ring_z, fixed)
         self.problem = Problem(b, terms)
         self.solver = NewtonSolver(self.problem, material, options)
         self.state0 = state0(self.points_shape) if callable(state0) else state0
