@@ -40,13 +40,13 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from fem.oedometer import run
+from fem.run import run
 
 COARSE = {"mesh": {"nr": 2, "nz": 2}, "loading": {"steps": [12, 4]}}
 
 
 def main(outdir, coarse: bool = False, progress: bool = True, **sections):
-    """Run the example into ``outdir``; returns the :class:`fem.oedometer.OedometerResult`.
+    """Run the example into ``outdir``; returns the :class:`fem.run.OedometerResult`.
 
     ``sections`` override config sections, e.g. ``material={...}``.
     """

@@ -5,12 +5,13 @@ Modules, from the bottom up: :mod:`fem.mesh` (geometry, boundaries, layers), :mo
 solves), :mod:`fem.boundary` (supports, walls and platens as boundary terms),
 :mod:`fem.solver` (Newton, commit/revert, step cutting), :mod:`fem.config` (TOML schema),
 :mod:`fem.output` (VTU/PVD/CSV, checkpoints), :mod:`fem.oedometer` (the oedometer problem and
-:func:`fem.oedometer.run`), and the application modules :mod:`fem.plots` and :mod:`fem.cli`
+:func:`fem.run.run`), and the application modules :mod:`fem.plots` and :mod:`fem.cli`
 (the ``breakmat oedometer`` command). See ``docs/architecture.md``.
 """
 
 from .cli import main as cli_main
-from .oedometer import Oedometer, OedometerResult, run
+from .oedometer import Oedometer
+from .run import OedometerResult, run
 from .solver import NewtonOptions, NewtonSolver, Problem, StepCutLimitError
 
 __all__ = [

@@ -3,7 +3,7 @@
 The lead's ``breakmat.cli`` hooks it in with ``fem.cli.main(argv)``; it also runs alone as
 ``python -m fem``.
 
-Besides the files of :func:`fem.oedometer.run` (CSV, VTU/PVD, Newton log, merged TOML) the
+Besides the files of :func:`fem.run.run` (CSV, VTU/PVD, Newton log, merged TOML) the
 command keeps a checkpoint ``<basename>_checkpoint.npz`` after every step, so that an
 interrupted run (Ctrl-C, ``kill``) continues with ``--resume``, and at the end it writes the
 PNGs of :func:`fem.plots.response_figures`. With ``[measured] csv = "..."`` in the config the
@@ -134,7 +134,8 @@ def main(argv=None, prog: str = "breakmat oedometer") -> int:
         logging.basicConfig(level=logging.WARNING, format="%(name)s: %(message)s")
         logging.getLogger("fem").setLevel(logging.INFO)
     from . import plots
-    from .oedometer import make_material, run
+    from .oedometer import make_material
+    from .run import run
     from .solver import StepCutLimitError
 
     out = Path(args.out)

@@ -5,7 +5,7 @@ loses nothing that was already computed: each VTU, the PVD and the CSV are writt
 temporary file in the same folder, synced to disk and moved over the old one
 (:func:`atomic_path`), so a reader never sees a half-written file. :func:`write_checkpoint`
 keeps the committed solution and material state of the last step, from which
-``fem.oedometer.run(..., resume=True)`` continues.
+``fem.run.run(..., resume=True)`` continues.
 
 What ParaView sees
     The VTU holds the r-z half-section in the x-y plane (x = r, y = z, 0 = the third

@@ -5,7 +5,7 @@
 
     [sweep]
     kind = "point"            # "point": breakmat.driver.oedometer at one material point
-                              # "oedometer": the FE oedometer (fem.oedometer.run)
+                              # "oedometer": the FE oedometer (fem.run.run)
     mode = "grid"             # "grid": every combination of the listed values
                               # "random": n_samples draws, uniform in [low, high]
     n_samples = 20            # random mode only
@@ -333,7 +333,7 @@ def _point_run(base: dict, overrides: dict):
 
 def _oedometer_run(base: dict, overrides: dict):
     from . import config as _config
-    from .oedometer import run
+    from .run import run
 
     cfg = _config.load(_apply(base, overrides))
     row = {}

@@ -124,7 +124,7 @@ def test_bad_base_and_sections():
 
 
 def test_tiny_oedometer_sweep_serial(tmp_path):
-    from fem.oedometer import run
+    from fem.run import run
 
     base = {
         "mesh": {"nr": 2, "nz": 2},

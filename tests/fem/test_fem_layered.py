@@ -9,7 +9,7 @@ from __future__ import annotations
 import numpy as np
 from fem_helpers import requires_shenliu
 
-from fem.oedometer import run
+from fem.run import run
 
 pytestmark = requires_shenliu
 

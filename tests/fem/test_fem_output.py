@@ -8,8 +8,9 @@ import meshio
 import numpy as np
 import pytest
 
-from fem.oedometer import RESPONSE_COLUMNS, run
+from fem.oedometer import RESPONSE_COLUMNS
 from fem.output import read_pvd
+from fem.run import run
 
 LINEAR = {
     "material": {"model": "linear_elastic", "E": 80e6, "nu": 0.3, "p0": 2e3},

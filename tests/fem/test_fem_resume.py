@@ -15,8 +15,8 @@ import pytest
 from fem_helpers import requires_shenliu
 
 from fem.cli import main as cli_main
-from fem.oedometer import run
 from fem.output import read_checkpoint, read_pvd, read_response_csv
+from fem.run import run
 
 # the calibrated slag (the embedded default) on a coarse mesh: it crushes, so the state's
 # gradation arrays (t, lam_min, D, saturated, ...) carry history across the interruption

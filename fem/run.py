@@ -1,0 +1,386 @@
+"""Running an oedometer test: the loading programme, step by step, with its output on disk.
+
+:func:`run` builds the problem of a configuration (:func:`fem.oedometer.build`), advances it
+through the steps of :func:`fem.oedometer.programme` and records every committed step: the
+global response table (:data:`fem.oedometer.RESPONSE_COLUMNS` and the volume means
+``mean_<field>`` of the material's output fields), and in an output folder the CSV, the VTU/PVD
+series, the Newton log and a checkpoint, from which an interrupted run resumes.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from . import config as _config
+from .forms import volume_weights
+from .oedometer import RESPONSE_COLUMNS, Oedometer, build, programme
+from .output import (
+    INT_COLUMNS,
+    ResponseCSV,
+    VTKSeries,
+    atomic_write_text,
+    cell_fields,
+    nodal_displacement,
+    read_checkpoint,
+    read_csv_rows,
+    read_pvd,
+    write_checkpoint,
+)
+from .solver import Committed, StepReport
+
+__all__ = ["OedometerResult", "run"]
+
+
+@dataclass
+class OedometerResult:
+    """What :func:`run` returns.
+
+    Attributes
+    ----------
+    config : fem.config.OedometerConfig
+    table : dict of numpy.ndarray
+        Columns of the global response (the CSV), one entry per step; entry 0 is the seated
+        initial state.
+    reports : list of StepReport
+        Newton attempts of every step (residual histories).
+    final : Committed
+        The last converged solution.
+    oedometer : Oedometer
+    files : dict
+        ``csv``, ``pvd``, ``vtu`` (list), ``config``, ``newton_log`` and ``checkpoint`` paths
+        (empty when no output folder).
+    resumed_from : int or None
+        The checkpoint's step a resumed run continued after; None for a fresh run.
+    """
+
+    config: object
+    table: dict
+    reports: list
+    final: Committed
+    oedometer: Oedometer
+    files: dict = field(default_factory=dict)
+    resumed_from: int | None = None
+
+    def summary(self) -> str:
+        t = self.table
+        i = int(np.argmax(t["sigma_v_platen_Pa"]))
+        return (
+            f"{len(t['step']) - 1} steps, {int(np.sum(t['newton_iterations']))} Newton "
+            f"iterations, {int(np.sum(t['cuts']))} cuts; peak sigma_v "
+            f"{t['sigma_v_platen_Pa'][i] / 1e6:.4g} MPa at axial strain "
+            f"{t['axial_strain'][i]:.4g}, final axial strain {t['axial_strain'][-1]:.4g}"
+        )
+
+
+def _attempt_line(step: int, a) -> str:
+    res = " ".join(f"{r:.3e}" for r in a.residuals)
+    tail = f"  # {a.error}" if a.error else ""
+    return f"{step} {a.t_start!r} {a.t_end!r} {a.converged} {a.scale:.3e} [{res}]{tail}\n"
+
+
+def run(
+    config=None,
+    out_dir=None,
+    progress: bool = True,
+    on_step: Callable[[int, Committed, Oedometer], None] | None = None,
+    *,
+    checkpoint: bool = False,
+    resume: bool = False,
+) -> OedometerResult:
+    """Run the oedometer test of a configuration.
+
+    Parameters
+    ----------
+    config : path, TOML text, dict, OedometerConfig or None
+        None runs the embedded default (:data:`fem.config.DEFAULT_TOML`).
+    out_dir : path, optional
+        Folder for ``<basename>.csv``, ``<basename>.pvd`` + ``<basename>_NNNN.vtu``, the
+        residual histories ``<basename>_newton.txt`` and the merged ``<basename>.toml``;
+        written step by step, each file atomically. None writes nothing.
+    progress : bool
+        Show a tqdm progress bar over the steps.
+    on_step : callable, optional
+        ``on_step(step, committed, oedometer)`` after each converged step (step 0: the
+        initial state), once its files and checkpoint are on disk.
+    checkpoint : bool
+        Also keep ``<basename>_checkpoint.npz`` in ``out_dir``: the committed solution and
+        material state of the last step (:func:`fem.output.write_checkpoint`), overwritten
+        after every step. It is written after the step's VTU, PVD and CSV, so its step is the
+        last committed one.
+    resume : bool
+        Continue the run in ``out_dir`` from its checkpoint (implies ``checkpoint``). The
+        config must equal the one the run wrote there (``<basename>.toml``; the ``[measured]``
+        section and the answer-neutral ``solver.linear`` and ``solver.assembly`` may differ);
+        the CSV, PVD and Newton log are cut back to the checkpoint's step and appended to. The
+        result is the same, bit for bit, as that of an uninterrupted run (with another linear
+        solver or assembly: the same to the Newton tolerance); ``table`` holds every step,
+        ``reports`` only those of this call.
+
+    Raises
+    ------
+    fem.solver.StepCutLimitError
+        When a step fails after the allowed cuts; everything up to the last converged step is
+        already on disk (and in the checkpoint).
+    ValueError
+        Bad config; ``resume`` without a matching run in ``out_dir``.
+    """
+    cfg = _config.load(config)
+    if resume and out_dir is None:
+        raise ValueError("resume needs the output folder of the interrupted run (out_dir)")
+    checkpoint = checkpoint or resume
+    if checkpoint and out_dir is None:
+        raise ValueError("checkpoint needs an output folder (out_dir)")
+    oed = build(cfg)
+    c = oed.initial()
+    t_values = programme(c.t, cfg.targets, cfg.steps, cfg.spacing)
+    rec = _Recorder(oed, t_values, on_step)
+    start = 0
+    if out_dir is not None:
+        c, start = rec.open(Path(out_dir), checkpoint, resume, c)
+    if not resume:
+        rec.record(0, c, None)
+    c, reports = _steps(oed, c, t_values, start, rec, progress)
+    table = {k: np.array(v) for k, v in rec.table.items()}
+    return OedometerResult(cfg, table, reports, c, oed, rec.files, start if resume else None)
+
+
+class _Recorder:
+    """The output of a run: the response table, and in an output folder the CSV, the VTU/PVD
+    series, the Newton log and the checkpoint, each brought up to date after every step."""
+
+    def __init__(self, oed: Oedometer, t_values, on_step):
+        self.oed, self.cfg, self.t_values, self.on_step = oed, oed.config, t_values, on_step
+        fields0 = oed.fields(oed.initial())
+        self.columns = list(RESPONSE_COLUMNS) + [f"mean_{k}" for k in fields0]
+        self.table = {k: [] for k in self.columns}
+        self.files: dict = {}
+        self.csv = self.series = None
+        self.checkpoint = False
+        self.config_toml = _config.to_toml(self.cfg.raw)
+        self.w = volume_weights(oed.basis)
+
+    def open(self, out: Path, checkpoint: bool, resume: bool, c: Committed):
+        """Start the files of a new run in ``out``, or reopen those of the interrupted run
+        there (``resume``); returns the committed solution and step to go on from."""
+        cfg, start = self.cfg, 0
+        if not resume:
+            out.mkdir(parents=True, exist_ok=True)
+        files = self.files
+        files["config"] = out / f"{cfg.basename}.toml"
+        files["csv"] = out / f"{cfg.basename}.csv"
+        files["newton_log"] = out / f"{cfg.basename}_newton.txt"
+        self.checkpoint = checkpoint
+        if checkpoint:
+            files["checkpoint"] = out / f"{cfg.basename}_checkpoint.npz"
+        if resume:
+            c, start = self._reopen(out)
+        else:
+            atomic_write_text(files["config"], self.config_toml)
+            self.csv = ResponseCSV(files["csv"], self.columns)
+            files["newton_log"].write_text(
+                "# Newton attempts per step: step, t_start, t_end, converged, force scale (N), "
+                "free-DOF residual norms (N); error if failed\n"
+            )
+            if cfg.vtu:
+                self.series = VTKSeries(out, cfg.basename, self.oed.basis)
+        if self.series is not None:
+            files["pvd"] = self.series.pvd
+            files["vtu"] = self.series.files
+        return c, start
+
+    def _reopen(self, out: Path):
+        cfg, files = self.cfg, self.files
+        ck = _read_resume(files, cfg)
+        c, start = _restore(ck, self.oed, self.t_values)
+        old, rows = _committed_rows(files["csv"], self.columns, start)
+        for k in self.columns:
+            self.table[k] = list(old[k])
+        self.csv = ResponseCSV(files["csv"], self.columns, rows)
+        _cut_newton_log(files["newton_log"], start)
+        if cfg.vtu:
+            entries = [(t, f) for t, f in _read_pvd_or_fail(out, cfg) if t <= start]
+            self.series = VTKSeries(out, cfg.basename, self.oed.basis, entries)
+        return c, start
+
+    def record(self, step: int, c: Committed, report: StepReport | None) -> dict:
+        """Add the row of a committed step to the table and the files; returns the row."""
+        oed, w = self.oed, self.w
+        fields = oed.fields(c)
+        row = {
+            "step": step,
+            **oed.response(c),
+            "newton_iterations": 0 if report is None else report.iterations,
+            "cuts": 0 if report is None else report.cuts,
+        }
+        for k, v in fields.items():
+            row[f"mean_{k}"] = float(np.sum(w * v) / np.sum(w))
+        for k in self.columns:
+            self.table[k].append(row[k])
+        if self.series is not None:
+            self.series.write(
+                step,
+                float(step),
+                {"displacement": nodal_displacement(c.u)},
+                cell_fields(oed.basis, c.stress, fields),
+            )
+        if self.csv is not None:
+            self.csv.append(row)
+        if self.checkpoint:
+            write_checkpoint(self.files["checkpoint"], step, self.t_values, c, self.config_toml)
+        if self.on_step is not None:
+            self.on_step(step, c, oed)
+        return row
+
+    def log_attempts(self, step: int, report: StepReport):
+        if "newton_log" in self.files:
+            with open(self.files["newton_log"], "a") as fh:
+                fh.writelines(_attempt_line(step, a) for a in report.attempts)
+
+
+def _steps(oed, c, t_values, start, rec: _Recorder, progress: bool):
+    """Advance through the steps after ``start``, recording each; ``(last, reports)``."""
+    reports: list[StepReport] = []
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(t_values), initial=start, desc="oedometer", unit="step")
+    try:
+        for i, t in enumerate(t_values, start=1):
+            if i <= start:
+                continue
+            c, report = oed.advance(c, float(t))
+            reports.append(report)
+            rec.log_attempts(i, report)
+            row = rec.record(i, c, report)
+            if bar is not None:
+                bar.set_postfix(
+                    sigma_v=f"{row['sigma_v_platen_Pa'] / 1e6:.4g} MPa",
+                    its=report.iterations,
+                    refresh=False,
+                )
+                bar.update(1)
+    finally:
+        if bar is not None:
+            bar.close()
+    return c, reports
+
+
+def _read_resume(files: dict, cfg) -> dict:
+    """The checkpoint of the run in the output folder, after checking its config matches."""
+    if not files["config"].is_file():
+        raise ValueError(
+            f"cannot resume: {str(files['config'])!r} (the config of the interrupted run) is "
+            "missing"
+        )
+    saved = _config.load(files["config"])
+    diff = _config_difference(saved.raw, cfg.raw)
+    if diff:
+        raise ValueError(
+            f"cannot resume: the config differs from that of the run in "
+            f"{str(files['config'].parent)!r}: {diff}"
+        )
+    return read_checkpoint(files["checkpoint"])
+
+
+# keys that change how a step is solved but not its answer (beyond the Newton tolerance):
+# a resumed run may change them, e.g. to finish a long run with another linear solver
+ANSWER_NEUTRAL = {("solver", "linear"), ("solver", "assembly")}
+
+
+def _config_difference(there: dict, here: dict, ignore=("measured",)) -> str:
+    """The first key that differs, as ``key = value there, value here``; '' when none.
+    Sections in ``ignore`` and the keys of :data:`ANSWER_NEUTRAL` are not compared."""
+    for sec in sorted(set(there) | set(here)):
+        if sec in ignore:
+            continue
+        a, b = there.get(sec, {}), here.get(sec, {})
+        for key in sorted(set(a) | set(b)):
+            if (sec, key) in ANSWER_NEUTRAL:
+                continue
+            if a.get(key) != b.get(key):
+                return f"{sec}.{key} = {a.get(key)!r} there, {b.get(key)!r} here"
+    return ""
+
+
+def _restore(ck: dict, oed: Oedometer, t_values) -> tuple[Committed, int]:
+    """The committed solution of a checkpoint and its step, checked against the problem."""
+    import dataclasses
+
+    step = int(ck["step"])
+    if not np.array_equal(ck["t_values"], t_values):
+        raise ValueError(
+            "cannot resume: the checkpoint's loading programme differs from the config's"
+        )
+    template = oed.state0
+    kind = f"{type(template).__module__}.{type(template).__qualname__}"
+    if str(ck["state_type"]) != kind:
+        raise ValueError(
+            f"cannot resume: the checkpoint holds a {str(ck['state_type'])} state; the config "
+            f"makes a {kind}"
+        )
+    arrays = {}
+    for f in dataclasses.fields(template):
+        key = f"state.{f.name}"
+        want = np.shape(getattr(template, f.name))
+        if key not in ck or ck[key].shape != want:
+            got = ck[key].shape if key in ck else "missing"
+            raise ValueError(f"cannot resume: checkpoint {key} has shape {got}; expected {want}")
+        arrays[f.name] = ck[key]
+    if ck["u"].shape != (oed.basis.N,):
+        raise ValueError(
+            f"cannot resume: checkpoint u has shape {ck['u'].shape}; expected ({oed.basis.N},)"
+        )
+    # the oedometer's boundary terms carry no state; a stateful term must add its state here
+    c = Committed(
+        float(ck["t"]),
+        ck["u"],
+        type(template)(**arrays),
+        ck["stress"],
+        ck["tangent"],
+        ck["f_int"],
+        oed.problem.initial_boundary_state(),
+    )
+    return c, step
+
+
+def _committed_rows(path, columns, last_step: int):
+    """Table columns and raw rows of the CSV up to ``last_step``."""
+    header, rows = read_csv_rows(path)
+    if header != list(columns):
+        raise ValueError(f"cannot resume: the columns of {str(path)!r} differ from the run's")
+    rows = [r for r in rows if int(r[0]) <= last_step]
+    if [int(r[0]) for r in rows] != list(range(last_step + 1)):
+        raise ValueError(
+            f"cannot resume: {str(path)!r} does not hold the steps 0..{last_step} of the checkpoint"
+        )
+    cols = list(zip(*rows, strict=True))
+    table = {
+        name: [int(v) if name in INT_COLUMNS else float(v) for v in col]
+        for name, col in zip(columns, cols, strict=True)
+    }
+    return table, rows
+
+
+def _cut_newton_log(path, last_step: int):
+    """Drop the Newton log lines of steps after ``last_step`` (a step lost to an interruption)."""
+    if not path.is_file():
+        path.write_text("# Newton attempts per step (resumed run)\n")
+        return
+    keep = [
+        line
+        for line in path.read_text().splitlines(keepends=True)
+        if line.startswith("#") or int(line.split(" ", 1)[0]) <= last_step
+    ]
+    atomic_write_text(path, "".join(keep))
+
+
+def _read_pvd_or_fail(out: Path, cfg):
+    pvd = out / f"{cfg.basename}.pvd"
+    if not pvd.is_file():
+        raise ValueError(f"cannot resume: {str(pvd)!r} is missing (output.vtu = true)")
+    return read_pvd(pvd)
