@@ -8,16 +8,29 @@ E from a measured bulk modulus, inverting (34) with (28) and the Hertz constant:
 
 G_f from a measured breakage stress, inverting (47):
 :math:`G_f = \Theta_1 r_{max} Q\,((1+e)\sigma_f)^{5/3}/c`.
+
+:func:`calibrate` does both for a calibration config (``breakmat calibrate``,
+:func:`breakmat.io.pointconfig.load_calibrate`): E and the void ratio at the K_B stress depend on
+each other through Theta(e), so it iterates; :func:`material_toml` writes the result as the
+``[material]`` and ``[gradation]`` blocks of a run config.
 """
 
 from __future__ import annotations
 
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
 import numpy as np
 
-from ._validate import as_float_array, check_gradation, check_positive
+from ._validate import LAM_MIN_FLOOR, as_float_array, check_gradation, check_positive
 from .breakage import breakage_q
-from .micro import eta, theta_1
-from .params import YIELD_RULES
+from .gradation import fit_sieve
+from .micro import eta, theta, theta_1
+from .params import YIELD_RULES, Parameters
+
+if TYPE_CHECKING:
+    from .io.pointconfig import CalibrateConfig
 
 
 def _check_e(e):
@@ -59,3 +72,88 @@ def calibrate_G_f(sigma_f, E, nu, c_s, r_max, lam_min, D, e, yield_rule: str = "
     if np.any(Q <= 0):
         raise ValueError(f"the gradation (lam_min={lam!r}, D={d!r}) is ultimate (Q <= 0)")
     return theta_1(E, nu, c_s) * r * Q * ((1.0 + e) * sf) ** (5.0 / 3.0) / YIELD_RULES[yield_rule]
+
+
+def elastic_void_ratio(E, nu, c_s, e0, p0, p, lam_min, D):
+    """Void ratio at mean stress p (Pa) on elastic loading from (p0, e0): (35) integrated,
+    :math:`1+e = (1+e_0)[1 + \\tfrac53\\Theta(e_0)\\eta(p^{2/3}-p_0^{2/3})]^{-3/2}`."""
+    th0 = theta(E, nu, c_s, e0)
+    x = 1.0 + (5.0 / 3.0) * th0 * eta(lam_min, D) * (p ** (2 / 3) - p0 ** (2 / 3))
+    return float((1.0 + e0) * x**-1.5 - 1.0)
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """Result of :func:`calibrate` (SI units)."""
+
+    params: object  # breakmat.Parameters
+    lam_min: float
+    D: float
+    p_K: float  # Pa, mean stress of the K_B measurement
+    e_K: float
+    p_f: float  # Pa, mean breakage stress of (47)
+    e_f: float
+    sweeps: int
+    fit: object  # breakmat.SieveFit or None
+
+
+def calibrate(cfg: CalibrateConfig, tol: float = 1e-14, max_sweeps: int = 50) -> Calibration:
+    """E from K_B (34) and G_f from sigma_f (47), with the void ratios from (35).
+
+    E and e_K depend on each other through Theta(e): a fixed-point iteration (a few sweeps).
+    Raises ValueError if it does not converge or the gradation is ultimate.
+    """
+    fit = None
+    lam, D, r_max = cfg.lam_min, cfg.D, cfg.r_max
+    if cfg.sieve is not None:
+        fit = fit_sieve(cfg.sieve.diameters, cfg.sieve.passing, r_max=r_max, unit="fraction")
+        if not fit.success:
+            raise ValueError(f"gradation.sieve_csv: the sieve fit did not converge ({fit.message})")
+        lam, D, r_max = fit.gradation.lam_min, fit.gradation.D, fit.gradation.r_max
+        if lam <= LAM_MIN_FLOOR:
+            raise ValueError(
+                f"gradation.sieve_csv: the fitted lam_min = {lam:.3g} is below {LAM_MIN_FLOOR:g}"
+            )
+    f = cfg.fixed
+    k = (1 + 2 * f["k0"]) / 3
+    p_K = cfg.K_B_stress * (k if cfg.K_B_stress_kind == "sigma_v" else 1.0)
+    p_f = cfg.sigma_f * (k if cfg.sigma_f_kind == "vertical" else 1.0)
+    e_K, E, sweeps, change = f["e0"], np.nan, 0, np.inf
+    while change > tol:
+        if sweeps == max_sweeps:
+            raise ValueError(f"E and e_K did not converge in {max_sweeps} sweeps")
+        E_new = float(calibrate_E(cfg.K_B, p_K, lam, D, e_K, f["nu"], f["c_s"]))
+        e_K = elastic_void_ratio(E_new, f["nu"], f["c_s"], f["e0"], f["p0"], p_K, lam, D)
+        if not (math.isfinite(e_K) and e_K > -1):
+            raise ValueError("measured.K_B: no admissible void ratio at K_B_stress")
+        change = abs(E_new - E) / E_new if np.isfinite(E) else np.inf
+        E, sweeps = E_new, sweeps + 1
+    e_f = elastic_void_ratio(E, f["nu"], f["c_s"], f["e0"], f["p0"], p_f, lam, D)
+    if not (math.isfinite(e_f) and e_f > -1):
+        raise ValueError("measured.sigma_f: no admissible void ratio at that stress")
+    try:
+        G_f = float(calibrate_G_f(p_f, E, f["nu"], f["c_s"], r_max, lam, D, e_f, f["yield_rule"]))
+        params = Parameters(E=E, G_f=G_f, r_max=r_max, **f)
+    except ValueError as exc:
+        raise ValueError(f"gradation: {exc}") from exc
+    return Calibration(params, float(lam), float(D), p_K, e_K, p_f, e_f, sweeps, fit)
+
+
+def material_toml(cal: Calibration) -> str:
+    """The ``[material]`` and ``[gradation]`` blocks of a point (or oedometer) run config."""
+    P = cal.params
+    return (
+        "[material]\n"
+        f"E = {P.E:.10g}             # Pa (calibrated)\n"
+        f"nu = {P.nu!r}\n"
+        f"G_f = {P.G_f:.10g}             # J/m^2 (calibrated)\n"
+        f"c_s = {P.c_s!r}\n"
+        f"r_max = {P.r_max:.10g}       # m\n"
+        f"e0 = {P.e0!r}\n"
+        f"k0 = {P.k0!r}\n"
+        f'yield_rule = "{P.yield_rule}"\n'
+        f"p0 = {P.p0!r}             # Pa\n"
+        "\n[gradation]\n"
+        f"lam_min = {cal.lam_min:.10g}\n"
+        f"D = {cal.D:.10g}\n"
+    )

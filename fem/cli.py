@@ -93,7 +93,7 @@ def _with_measured_path(cfg, config_path):
 
 def _read_measured_gradations(cfg):
     """The measured sieve curves of ``[measured] gradation`` as ``[(sigma_v, SieveData)]``."""
-    from breakmat.pointconfig import read_sieve_csv
+    from breakmat.io.csvdata import read_sieve_csv
 
     out = []
     for i, (sv, path, unit) in enumerate(cfg.measured_gradations):

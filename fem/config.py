@@ -54,7 +54,8 @@ import sys
 from dataclasses import dataclass
 from pathlib import Path
 
-from breakmat.pointconfig import SLAG_GRADATION_TOML, SLAG_MATERIAL_TOML, toml_value
+from breakmat.io.pointconfig import SLAG_GRADATION_TOML, SLAG_MATERIAL_TOML
+from breakmat.io.toml import toml_value
 
 if sys.version_info >= (3, 11):
     import tomllib

@@ -19,7 +19,7 @@ from hypothesis import strategies as st
 import breakmat as bm
 from breakmat import driver
 from breakmat.errors import BreakageError
-from breakmat.pointconfig import toml_value
+from breakmat.io.toml import toml_value
 
 SETTINGS = settings(
     max_examples=40,
@@ -151,7 +151,7 @@ FE_BAD = {
 
 def fe_rejects(tmp_path_factory, capsys, text: str, key: str) -> str:
     """``breakmat oedometer`` on the config ``text``: exit 2, one error naming ``key``, no output."""
-    from breakmat.cli import main
+    from breakmat.app.cli import main
 
     tmp = tmp_path_factory.mktemp("fe")
     cfg = tmp / "c.toml"

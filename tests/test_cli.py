@@ -1,4 +1,4 @@
-"""The ``breakmat`` command in-process (``breakmat.cli.main``), plus one real subprocess.
+"""The ``breakmat`` command in-process (``breakmat.app.cli.main``), plus one real subprocess.
 
 Every run writes into pytest's ``tmp_path``. Numbers checked: the sieve fit recovers a known
 gradation to 1e-6, the default calibration reproduces K_B = 237 MPa and sigma_f = 18 MPa through
@@ -19,8 +19,9 @@ import pytest
 
 import breakmat as bm
 from breakmat import driver
-from breakmat import pointconfig as pc
-from breakmat.cli import COMMANDS, main
+from breakmat.app.cli import COMMANDS, main
+from breakmat.calibrate import elastic_void_ratio
+from breakmat.io import pointconfig as pc
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -132,8 +133,8 @@ def test_calibrate_default_reproduces_the_measurements(tmp_path, capsys):
     lam, D = block["gradation"]["lam_min"], block["gradation"]["D"]
     assert (lam, D, P.r_max, P.e0) == (0.25, 1.0, 0.85e-3, 0.8)
     p_K = 0.6 * 100e3  # sigma_v = 100 kPa on the K0 = 0.4 line
-    e_K = pc.elastic_void_ratio(P.E, P.nu, P.c_s, P.e0, P.p0, p_K, lam, D)
-    e_f = pc.elastic_void_ratio(P.E, P.nu, P.c_s, P.e0, P.p0, 18e6, lam, D)
+    e_K = elastic_void_ratio(P.E, P.nu, P.c_s, P.e0, P.p0, p_K, lam, D)
+    e_f = elastic_void_ratio(P.E, P.nu, P.c_s, P.e0, P.p0, 18e6, lam, D)
     # the printed block has 10 significant digits
     assert float(bm.bulk_modulus(P, p_K, lam, D, e_K)) == pytest.approx(237e6, rel=1e-9)
     assert float(bm.breakage_stress(P, lam, D, e_f)) == pytest.approx(18e6, rel=1e-9)
@@ -314,32 +315,21 @@ def test_figures_coarse(tmp_path, capsys):
     assert "Fig. 3a" in capsys.readouterr().out
 
 
-def test_figures_without_source_checkout(tmp_path, monkeypatch, capsys):
-    from breakmat import plots
-
-    def missing():
-        raise FileNotFoundError("examples/paper_figures.py not found (looked for /x)")
-
-    monkeypatch.setattr(plots, "find_paper_figures", missing)
-    assert main(["figures", "--out", str(tmp_path / "f")]) == 2
-    assert "paper_figures.py not found" in capsys.readouterr().err
-    assert not (tmp_path / "f").exists()
-
-
 def test_sweep_wiring(monkeypatch, capsys):
     import types
 
-    import fem
+    import breakmat.app
 
-    monkeypatch.setitem(sys.modules, "fem.sweep", None)  # import fails
-    monkeypatch.delattr(fem, "sweep", raising=False)  # left by an earlier import of fem.sweep
+    monkeypatch.setitem(sys.modules, "breakmat.app.sweep", None)  # import fails
+    # left by an earlier import of breakmat.app.sweep
+    monkeypatch.delattr(breakmat.app, "sweep", raising=False)
     assert main(["sweep", "x"]) == 2
-    assert "fem.sweep" in capsys.readouterr().err
+    assert "breakmat.app.sweep" in capsys.readouterr().err
     seen = []
-    fake = types.ModuleType("fem.sweep")
+    fake = types.ModuleType("breakmat.app.sweep")
     fake.main = lambda argv: seen.append(argv) or 0
-    monkeypatch.setitem(sys.modules, "fem.sweep", fake)
-    monkeypatch.setattr(fem, "sweep", fake, raising=False)
+    monkeypatch.setitem(sys.modules, "breakmat.app.sweep", fake)
+    monkeypatch.setattr(breakmat.app, "sweep", fake, raising=False)
     assert main(["sweep", "a.toml", "--out", "o"]) == 0
     assert seen == [["a.toml", "--out", "o"]]
 

@@ -1,4 +1,4 @@
-"""Bad input at ``breakmat.cli.main``: property tests with hypothesis.
+"""Bad input at ``breakmat.app.cli.main``: property tests with hypothesis.
 
 Each malformed input (junk TOML, unknown keys, wrong types, NaN/inf, negative, zero or huge
 stresses, tension, degenerate gradations, bad sieve and measurement files) must give a non-zero
@@ -16,7 +16,7 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from breakmat.cli import main
+from breakmat.app.cli import main
 
 if sys.version_info >= (3, 11):
     import tomllib

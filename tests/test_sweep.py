@@ -1,4 +1,4 @@
-"""Parameter studies (fem.sweep): serial and Dask runs, failures recorded, summary.csv."""
+"""Parameter studies (breakmat.app.sweep): serial and Dask runs, failures recorded, summary.csv."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from breakmat import Parameters, breakage_stress
-from fem import sweep
+from breakmat.app import sweep
 
 MATERIAL = {"E": 94.79e9, "nu": 0.09, "G_f": 77.91, "c_s": 3.0, "r_max": 0.85e-3, "e0": 0.8}
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from fem_helpers import requires_shenliu
 
-from breakmat.pointconfig import read_sieve_csv
+from breakmat.io.csvdata import read_sieve_csv
 from fem import plots
 from fem.cli import main as cli_main
 from fem.config import load

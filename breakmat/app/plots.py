@@ -2,18 +2,13 @@
 
 Every function returns a :class:`matplotlib.figure.Figure`; :func:`save` writes it atomically
 (temporary file, then :func:`os.replace`), so a failed run leaves no partial PNG. Stresses are
-plotted in MPa, diameters in mm, passing in percent, energies in kJ/m^3.
-
-:func:`paper_figures` regenerates the paper's figure analogues by running
-``examples/paper_figures.py`` of a source checkout (the example is not installed, and its
-~700 lines are not copied here).
+plotted in MPa, diameters in mm, passing in percent, energies in kJ/m^3. The paper's figures
+are :mod:`breakmat.app.figures`.
 """
 
 from __future__ import annotations
 
-import importlib.util
 import os
-import sys
 import tempfile
 from pathlib import Path
 
@@ -23,8 +18,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from .gradation import Gradation  # noqa: E402
-from .pointconfig import loading_branch  # noqa: E402
+from ..gradation import Gradation  # noqa: E402
+from .point import loading_branch  # noqa: E402
 
 LABELS = {"sigma_v": r"vertical stress $\sigma_v$ (MPa)", "p": r"mean stress $p$ (MPa)"}
 
@@ -141,7 +136,7 @@ def gradation_figure(table, stress: str, levels, state_at, r_max, measured=(), r
     """Gradation curves at the stresses ``levels`` (Pa) of the first loading branch.
 
     ``state_at(table, stress, values) -> (lam_min, D, e)`` interpolates the table;
-    ``measured`` are :class:`breakmat.pointconfig.MeasuredGradation`.
+    ``measured`` are :class:`breakmat.io.pointconfig.MeasuredGradation`.
     """
     fig, ax = plt.subplots(figsize=(7.0, 5.0))
     cmap = plt.get_cmap("plasma")
@@ -218,75 +213,3 @@ def energy_figure(table, stress: str):
     ax.legend(fontsize=8)
     fig.tight_layout()
     return fig
-
-
-# ------------------------------------------------------------------------------ paper figures
-
-#: The functions of examples/paper_figures.py that a progress bar counts.
-_STAGES = (
-    "fig2_data",
-    "fig3_data",
-    "fig4_data",
-    "fig5_data",
-    "fig6_data",
-    "fig7_data",
-    "plot_fig2",
-    "plot_fig3",
-    "plot_fig4",
-    "plot_fig5",
-    "plot_fig6",
-    "plot_fig7",
-)
-
-
-def find_paper_figures() -> Path:
-    """``examples/paper_figures.py`` of the source checkout this package runs from."""
-    path = Path(__file__).resolve().parents[1] / "examples" / "paper_figures.py"
-    if not path.is_file():
-        raise FileNotFoundError(
-            f"examples/paper_figures.py not found (looked for {path}); `breakmat figures` "
-            "needs a source checkout of breakmat installed with `pip install -e`"
-        )
-    return path
-
-
-def paper_figures(outdir, coarse: bool = False, progress: bool = True):
-    """Run ``examples/paper_figures.py``'s ``main(outdir, coarse)``; returns (result, report).
-
-    The example has no callback, so the progress bar counts its 12 data and plot functions.
-    """
-    path = find_paper_figures()
-    spec = importlib.util.spec_from_file_location("breakmat_paper_figures", path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[spec.name] = module
-    try:
-        spec.loader.exec_module(module)
-        bar = None
-        if progress:
-            from tqdm import tqdm
-
-            bar = tqdm(
-                total=len(_STAGES), desc="figures", unit="stage", file=sys.stderr, disable=None
-            )
-            for name in _STAGES:
-                f = getattr(module, name, None)
-                if f is not None:
-                    setattr(module, name, _ticking(f, bar))
-        try:
-            result = module.main(outdir, coarse=coarse)
-        finally:
-            if bar is not None:
-                bar.close()
-        report = module._report(result) if hasattr(module, "_report") else ""
-    finally:
-        sys.modules.pop(spec.name, None)
-    return result, report
-
-
-def _ticking(f, bar):
-    def wrapped(*args, **kwargs):
-        out = f(*args, **kwargs)
-        bar.update(1)
-        return out
-
-    return wrapped

@@ -5,19 +5,19 @@
 - ``breakmat point [config.toml] [--out DIR]``: a material-point path (CSV, PNGs, JSON summary),
   optionally compared with measurements;
 - ``breakmat oedometer [config.toml] --out DIR``: the axisymmetric FE oedometer (``fem.cli``);
-- ``breakmat sweep ...``: parameter sweeps of the FE host (``fem.sweep``, when installed);
+- ``breakmat sweep ...``: parameter sweeps of point or FE runs (:mod:`breakmat.app.sweep`);
 - ``breakmat figures [--out DIR] [--coarse]``: the paper's figure analogues
-  (``examples/paper_figures.py`` of a source checkout).
+  (:mod:`breakmat.app.figures`).
 
 Every command works without a config file (the embedded defaults, shown by
-``--print-default-config``); the schemas are in :mod:`breakmat.pointconfig`. Bad input ends with
+``--print-default-config``); the schemas are in :mod:`breakmat.io.pointconfig`. Bad input ends with
 one ``error: ...`` line on stderr naming the key, or the file, line and column, exit status 2
 and no output file; a failed run (the driver's step cutting gave up) has status 1. Outputs are
 written only after everything has been computed, each through a temporary file and
 :func:`os.replace`.
 
 Progress: ``point`` shows a bar over the path segments (the driver has no per-step callback;
-the default run takes about 1 s), ``figures`` one over the example's 12 data and plot stages, on
+the default run takes about 1 s), ``figures`` one over its 12 data and plot stages, on
 stderr and only on a terminal. The FE host (``fem``) and matplotlib are imported only by the
 commands that need them, so the material library stays free of both.
 """
@@ -38,13 +38,17 @@ COMMANDS = {
     "calibrate": "E from a bulk modulus K_B, G_f from a breakage stress sigma_f (TOML block)",
     "point": "material-point path: oedometer, K0, isotropic or mixed (CSV, PNGs, JSON)",
     "oedometer": "axisymmetric FE oedometer with scikit-fem (VTU/PVD, CSV)",
-    "sweep": "parameter sweep of the FE oedometer (fem.sweep)",
-    "figures": "the paper's Figs. 2-7 recomputed (PNGs; needs a source checkout)",
+    "sweep": "parameter sweep of point or FE oedometer runs (breakmat.app.sweep)",
+    "figures": "the paper's Figs. 2-7 recomputed (PNGs)",
 }
 
 
 class UsageError(ValueError):
     """Bad command-line input (exit status 2)."""
+
+
+class RunFailed(Exception):
+    """A run that could not be completed, e.g. the driver's step cutting gave up (status 1)."""
 
 
 def _fail(msg: str, code: int = 2) -> int:
@@ -124,7 +128,7 @@ d_mm,passing_percent
 """
 
 
-def _fit(argv) -> int:
+def _fit_parser() -> argparse.ArgumentParser:
     ap = _parser(
         "breakmat fit",
         "Least-squares fit of the truncated fractal gradation, eq. (2), to sieve data: the\n"
@@ -153,14 +157,18 @@ def _fit(argv) -> int:
         action="store_true",
         help="print an example sieve CSV (a 12/40 mesh slag grit, d in mm, %% passing) and exit",
     )
-    args = ap.parse_args(argv)
+    return ap
+
+
+def _fit(argv) -> int:
+    args = _fit_parser().parse_args(argv)
     if args.print_example_csv:
         sys.stdout.write(EXAMPLE_SIEVE_CSV)
         return 0
     if args.sieve is None:
         raise UsageError("give a sieve CSV file (or --print-example-csv for an example)")
-    from .gradation import fit_sieve
-    from .pointconfig import read_sieve_csv
+    from ..gradation import fit_sieve
+    from ..io.csvdata import read_sieve_csv
 
     out = _outdir(args.out)
     r_max = None
@@ -177,10 +185,28 @@ def _fit(argv) -> int:
     except ValueError as exc:
         raise UsageError(f"--r-max: {exc}" if r_max is not None else str(exc)) from exc
     if not fit.success:
-        return _fail(f"the sieve fit did not converge: {fit.message}", 1)
+        raise RunFailed(f"the sieve fit did not converge: {fit.message}")
+    png, js = _write_fit(out, path, data, fit, r_max)
     g = fit.gradation
+    print(
+        f"fitted eq. (2) to {data.diameters.size} sieves of {path}"
+        f" ({'r_max fixed' if r_max is not None else 'r_max fitted'}):\n"
+        f"  r_max   = {g.r_max * 1e3:.6g} mm   (d_max = {g.d_max * 1e3:.6g} mm)\n"
+        f"  lam_min = {g.lam_min:.6g}      (d_min = {g.d_min * 1e3:.6g} mm)\n"
+        f"  D       = {g.D:.6g}\n"
+        f"  rms residual = {100 * fit.rms:.4g} % passing\n"
+        f"for a run config:\n[gradation]\nlam_min = {g.lam_min:.10g}\nD = {g.D:.10g}\n"
+        f"# [material] r_max = {g.r_max:.10g}  # m\n"
+        f"wrote {png}, {js}"
+    )
+    return 0
+
+
+def _write_fit(out: Path, path: Path, data, fit, r_max) -> tuple[Path, Path]:
+    """<stem>_fit.png and <stem>_fit.json of a sieve fit in ``out``."""
     from . import plots
 
+    g = fit.gradation
     fig = plots.sieve_fit_figure(data.diameters, data.passing, fit, f"sieve fit: {path.name}")
     summary = {
         "sieve_csv": str(path),
@@ -198,26 +224,21 @@ def _fit(argv) -> int:
     png = plots.save(fig, out / f"{path.stem}_fit.png", dpi=130)
     js = out / f"{path.stem}_fit.json"
     _write_text(js, json.dumps(_json_ready(summary), indent=2) + "\n")
-    print(
-        f"fitted eq. (2) to {data.diameters.size} sieves of {path}"
-        f" ({'r_max fixed' if r_max is not None else 'r_max fitted'}):\n"
-        f"  r_max   = {g.r_max * 1e3:.6g} mm   (d_max = {g.d_max * 1e3:.6g} mm)\n"
-        f"  lam_min = {g.lam_min:.6g}      (d_min = {g.d_min * 1e3:.6g} mm)\n"
-        f"  D       = {g.D:.6g}\n"
-        f"  rms residual = {100 * fit.rms:.4g} % passing\n"
-        f"for a run config:\n[gradation]\nlam_min = {g.lam_min:.10g}\nD = {g.D:.10g}\n"
-        f"# [material] r_max = {g.r_max:.10g}  # m\n"
-        f"wrote {png}, {js}"
-    )
-    return 0
+    return png, js
 
 
 # ------------------------------------------------------------------------------ calibrate
 
 
-def _calibrate(argv) -> int:
-    from . import pointconfig as pc
+def _schema(start: str, end: str | None = None) -> str:
+    """The part of :mod:`breakmat.io.pointconfig`'s docstring after ``start`` (up to ``end``)."""
+    from ..io import pointconfig
 
+    text = pointconfig.__doc__.split(start)[1]
+    return text if end is None else text.split(end)[0]
+
+
+def _calibrate_parser() -> argparse.ArgumentParser:
     ap = _parser(
         "breakmat calibrate",
         "Calibrate the grain Young's modulus E [Pa] from a bulk modulus K_B [Pa] measured at a\n"
@@ -226,7 +247,7 @@ def _calibrate(argv) -> int:
         "Prints the [material] and [gradation] blocks of a run config. Without a config: the\n"
         "paper's slag (K_B = 237 MPa at sigma_v = 100 kPa, sigma_f = 18 MPa mean stress).",
         "config schema (SI units):\n"
-        + pc.__doc__.split("Calibration schema (:func:`load_calibrate`)::")[1].split("Sieve")[0],
+        + _schema("Calibration schema (:func:`load_calibrate`)::", "Sieve"),
     )
     ap.add_argument("config", nargs="?", help="TOML file (keys override the embedded default)")
     ap.add_argument(
@@ -237,36 +258,23 @@ def _calibrate(argv) -> int:
     ap.add_argument(
         "--print-default-config", action="store_true", help="print the embedded TOML and exit"
     )
-    args = ap.parse_args(argv)
+    return ap
+
+
+def _calibrate(argv) -> int:
+    from ..io import pointconfig as pc
+
+    args = _calibrate_parser().parse_args(argv)
     if args.print_default_config:
         sys.stdout.write(pc.DEFAULT_CALIBRATE_TOML)
         return 0
     out = _outdir(args.out) if args.out else None
-    cfg = pc.load_calibrate(args.config)
-    cal = pc.calibrate(cfg)
-    from .breakage import breakage_stress
-    from .elasticity import bulk_modulus
+    from ..calibrate import calibrate, material_toml
 
-    P = cal.params
-    K_fwd = float(bulk_modulus(P, cal.p_K, cal.lam_min, cal.D, cal.e_K))
-    sf_fwd = float(breakage_stress(P, cal.lam_min, cal.D, cal.e_f))
-    block = pc.material_toml(cal)
-    lines = []
-    if cal.fit is not None:
-        lines.append(
-            f"gradation fitted to {cfg.sieve.path}: r_max = {P.r_max * 1e3:.6g} mm, "
-            f"lam_min = {cal.lam_min:.6g}, D = {cal.D:.6g} (rms {100 * cal.fit.rms:.3g} %)"
-        )
-    lines += [
-        f"K_B = {cfg.K_B / 1e6:.6g} MPa at p = {cal.p_K / 1e3:.6g} kPa (e = {cal.e_K:.6f})"
-        f"  ->  E   = {P.E / 1e9:.6g} GPa",
-        f"sigma_f = {cal.p_f / 1e6:.6g} MPa mean stress (e = {cal.e_f:.6f})"
-        f"  ->  G_f = {P.G_f:.6g} J/m^2",
-        f"forward check: K_B(34) = {K_fwd / 1e6:.9g} MPa, sigma_f(47) = {sf_fwd / 1e6:.9g} MPa"
-        f" ({cal.sweeps} fixed-point sweeps for E and e_K)",
-        "",
-        block.rstrip(),
-    ]
+    cfg = pc.load_calibrate(args.config)
+    cal = calibrate(cfg)
+    block = material_toml(cal)
+    lines = _calibration_report(cfg, cal) + ["", block.rstrip()]
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
         path = out / "material.toml"
@@ -277,12 +285,34 @@ def _calibrate(argv) -> int:
     return 0
 
 
+def _calibration_report(cfg, cal) -> list[str]:
+    """The lines on the calibrated E and G_f, with the forward check of (34) and (47)."""
+    from ..breakage import breakage_stress
+    from ..elasticity import bulk_modulus
+
+    P = cal.params
+    K_fwd = float(bulk_modulus(P, cal.p_K, cal.lam_min, cal.D, cal.e_K))
+    sf_fwd = float(breakage_stress(P, cal.lam_min, cal.D, cal.e_f))
+    lines = []
+    if cal.fit is not None:
+        lines.append(
+            f"gradation fitted to {cfg.sieve.path}: r_max = {P.r_max * 1e3:.6g} mm, "
+            f"lam_min = {cal.lam_min:.6g}, D = {cal.D:.6g} (rms {100 * cal.fit.rms:.3g} %)"
+        )
+    return lines + [
+        f"K_B = {cfg.K_B / 1e6:.6g} MPa at p = {cal.p_K / 1e3:.6g} kPa (e = {cal.e_K:.6f})"
+        f"  ->  E   = {P.E / 1e9:.6g} GPa",
+        f"sigma_f = {cal.p_f / 1e6:.6g} MPa mean stress (e = {cal.e_f:.6f})"
+        f"  ->  G_f = {P.G_f:.6g} J/m^2",
+        f"forward check: K_B(34) = {K_fwd / 1e6:.9g} MPa, sigma_f(47) = {sf_fwd / 1e6:.9g} MPa"
+        f" ({cal.sweeps} fixed-point sweeps for E and e_K)",
+    ]
+
+
 # ---------------------------------------------------------------------------------- point
 
 
-def _point(argv) -> int:
-    from . import pointconfig as pc
-
+def _point_parser() -> argparse.ArgumentParser:
     ap = _parser(
         "breakmat point",
         "Material-point path of the Shen & Liu (2019) model from a TOML config: oedometer\n"
@@ -296,9 +326,7 @@ def _point(argv) -> int:
         "<stem>_energy.png (work, stored, released, dissipated [J/m^3]), <stem>_summary.json and\n"
         "<stem>_config.toml (the merged config).",
         "config schema (SI units):\n"
-        + pc.__doc__.split("Point-run schema (:func:`load_point`)::")[1].split(
-            "Calibration schema"
-        )[0],
+        + _schema("Point-run schema (:func:`load_point`)::", "Calibration schema"),
     )
     ap.add_argument("config", nargs="?", help="TOML file (keys override the embedded default)")
     ap.add_argument(
@@ -308,21 +336,55 @@ def _point(argv) -> int:
     ap.add_argument(
         "--print-default-config", action="store_true", help="print the embedded TOML and exit"
     )
-    args = ap.parse_args(argv)
+    return ap
+
+
+def _point(argv) -> int:
+    from ..io import pointconfig as pc
+
+    args = _point_parser().parse_args(argv)
     if args.print_default_config:
         sys.stdout.write(pc.DEFAULT_POINT_TOML)
         return 0
     out = _outdir(args.out)
     t0 = time.perf_counter()
     cfg = pc.load_point(args.config)
-    mat, state = pc.build_material(cfg)
+    table = _run_point(cfg, progress=not args.no_progress)
+    from ..io.toml import to_toml
+    from . import plots, point
+
+    comparison = point.compare(cfg, table)
+    levels = point.gradation_levels(cfg, table)
+    figs = _point_figures(cfg, table, levels, comparison)
+    stem = cfg.basename
+    files = {"csv": out / f"{stem}.csv"}
+    files.update({k: out / f"{stem}_{k}.png" for k in figs})
+    files["summary"] = out / f"{stem}_summary.json"
+    files["config"] = out / f"{stem}_config.toml"
+    summary = _point_summary(cfg, table, levels, comparison, files)
+    out.mkdir(parents=True, exist_ok=True)
+    table.to_csv(files["csv"])
+    for k, fig in figs.items():
+        plots.save(fig, files[k], dpi=cfg.dpi)
+    summary["seconds"] = time.perf_counter() - t0
+    _write_text(files["summary"], json.dumps(_json_ready(summary), indent=2) + "\n")
+    _write_text(files["config"], "# merged config of this run\n" + to_toml(cfg.raw))
+    print("\n".join(_point_report(cfg, table, summary, comparison, files)))
+    return 0
+
+
+def _run_point(cfg, progress: bool):
+    """The stitched driver table of a point config, one path segment at a time under a
+    progress bar; RunFailed if the driver gives up or the void ratio reaches 0."""
     import numpy as np
     from tqdm import tqdm
 
-    from .driver import DriverError
-    from .errors import BreakageError
+    from ..driver import DriverError
+    from ..errors import BreakageError
+    from . import point
 
-    segs = pc.segments(cfg)
+    mat, state = point.build_material(cfg)
+    segs = point.segments(cfg)
     tables = []
     try:
         bar = tqdm(
@@ -330,36 +392,39 @@ def _point(argv) -> int:
             desc=f"{cfg.kind} ({cfg.n_steps} steps per segment)",
             unit="segment",
             file=sys.stderr,
-            disable=True if args.no_progress else None,
+            disable=None if progress else True,
         )
         for seg in bar:
             table, state = seg(mat, state)
             tables.append(table)
     except (DriverError, BreakageError) as exc:
-        return _fail(f"the run failed in path segment {len(tables) + 1}: {exc}; nothing written", 1)
+        raise RunFailed(
+            f"the run failed in path segment {len(tables) + 1}: {exc}; nothing written"
+        ) from exc
     except ValueError as exc:
         raise ValueError(
             f"the run failed in path segment {len(tables) + 1} for [material] {cfg.material} and "
             f"[gradation] lam_min = {cfg.lam_min!r}, D = {cfg.D!r}: {exc}"
         ) from exc
-    table = pc.stitch(tables)
+    table = point.stitch(tables)
     bad = np.flatnonzero(table["e"] <= 0)
     if bad.size:
         k = int(bad[0])
-        return _fail(
+        raise RunFailed(
             f"the void ratio reached e = {table['e'][k]:.4g} <= 0 at row {k} "
             f"({cfg.stress_name} = {table[cfg.stress_name][k]:.4g} Pa): the packing is too "
             "compressible for this path (check material.E, material.c_s, material.e0); "
-            "nothing written",
-            1,
+            "nothing written"
         )
-    comparison = pc.compare(cfg, table)
-    levels = pc.gradation_levels(cfg, table)
-    from . import plots
+    return table
+
+
+def _point_figures(cfg, table, levels, comparison) -> dict:
+    """The figures of a point run, by the file-name suffix they are saved under."""
+    from . import plots, point
 
     s = cfg.stress_name
-    r_max = cfg.material["r_max"]
-    figs = {
+    return {
         "compression": plots.compression_figure(
             table, s, cfg.measured_curve, comparison.get("rms_e")
         ),
@@ -368,20 +433,22 @@ def _point(argv) -> int:
             table,
             s,
             levels,
-            pc.state_at,
-            r_max,
+            point.state_at,
+            cfg.material["r_max"],
             cfg.measured_gradations,
             comparison.get("rms_passing_percent"),
         ),
         "energy": plots.energy_figure(table, s),
     }
-    stem = cfg.basename
-    files = {"csv": out / f"{stem}.csv"}
-    files.update({k: out / f"{stem}_{k}.png" for k in figs})
-    files["summary"] = out / f"{stem}_summary.json"
-    files["config"] = out / f"{stem}_config.toml"
-    lam_l, D_l, e_l = pc.state_at(table, s, levels)
-    summary = {
+
+
+def _point_summary(cfg, table, levels, comparison, files) -> dict:
+    """The JSON summary of a point run (without its run time)."""
+    from . import point
+
+    s = cfg.stress_name
+    lam_l, D_l, e_l = point.state_at(table, s, levels)
+    return {
         "kind": cfg.kind,
         "rows": table.n_rows,
         "final": {k: float(table[k][-1]) for k in ("sigma_v", "p", "e", "lam_min", "D")},
@@ -390,17 +457,14 @@ def _point(argv) -> int:
             {s: float(v), "lam_min": float(a), "D": float(b), "e": float(c)}
             for v, a, b, c in zip(levels, lam_l, D_l, e_l, strict=True)
         ],
-        "energy_J_per_m3": {k: float(table[k][-1]) for k in pc.CUMULATIVE + ("stored",)},
+        "energy_J_per_m3": {k: float(table[k][-1]) for k in point.CUMULATIVE + ("stored",)},
         "comparison": comparison,
         "files": {k: v.name for k, v in files.items()},
     }
-    out.mkdir(parents=True, exist_ok=True)
-    table.to_csv(files["csv"])
-    for k, fig in figs.items():
-        plots.save(fig, files[k], dpi=cfg.dpi)
-    summary["seconds"] = time.perf_counter() - t0
-    _write_text(files["summary"], json.dumps(_json_ready(summary), indent=2) + "\n")
-    _write_text(files["config"], "# merged config of this run\n" + pc.to_toml(cfg.raw))
+
+
+def _point_report(cfg, table, summary, comparison, files) -> list[str]:
+    """The lines printed after a point run."""
     f = summary["final"]
     lines = [
         f"{cfg.kind} path, {table.n_rows} rows, {summary['seconds']:.1f} s",
@@ -420,8 +484,7 @@ def _point(argv) -> int:
             f"= {r:.4g} %"
         )
     lines.append("wrote " + ", ".join(str(p) for p in files.values()))
-    print("\n".join(lines))
-    return 0
+    return lines
 
 
 # -------------------------------------------------------------------------------- figures
@@ -432,8 +495,8 @@ def _figures(argv) -> int:
         "breakmat figures",
         "Recompute the analogues of the paper's Figs. 2-7 (bulk modulus [Pa] against mean\n"
         "stress [Pa], eta map, size effect of sigma_f [Pa] against r_max [m], sigma_f against D,\n"
-        "gradation under K0 compression to sigma_v = 690 MPa, compression curve to 5 GPa) by\n"
-        "running examples/paper_figures.py of the source checkout. About 12 s (7 s coarse).",
+        "gradation under K0 compression to sigma_v = 690 MPa, compression curve to 5 GPa)\n"
+        "with breakmat.app.figures. About 12 s (7 s coarse).",
     )
     ap.add_argument(
         "--out", default="figures_out", metavar="DIR", help="output folder (default: %(default)s)"
@@ -443,14 +506,10 @@ def _figures(argv) -> int:
     )
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
     args = ap.parse_args(argv)
-    from . import plots
+    from .figures import paper_figures
 
     out = _outdir(args.out)
-    try:
-        plots.find_paper_figures()
-    except FileNotFoundError as exc:
-        raise UsageError(str(exc)) from exc
-    result, report = plots.paper_figures(out, coarse=args.coarse, progress=not args.no_progress)
+    result, report = paper_figures(out, coarse=args.coarse, progress=not args.no_progress)
     print(report)
     print("wrote", ", ".join(str(p) for p in result["files"].values()))
     return 0
@@ -469,11 +528,12 @@ def _oedometer(argv) -> int:
 
 def _sweep(argv) -> int:
     try:
-        from fem import sweep
+        from . import sweep
     except ImportError as exc:
-        return _fail(f"`breakmat sweep` needs fem.sweep, which cannot be imported here ({exc})")
-    if not hasattr(sweep, "main"):
-        return _fail("fem.sweep has no main(argv); `breakmat sweep` is not available yet")
+        return _fail(
+            "`breakmat sweep` needs breakmat.app.sweep and the FE host (package fem, needs "
+            f"scikit-fem), which cannot be imported here ({exc})"
+        )
     return sweep.main(argv)
 
 
@@ -517,6 +577,8 @@ def main(argv=None) -> int:
     except SystemExit as exc:  # argparse: --help (0) or a usage error (2)
         code = exc.code
         return code if isinstance(code, int) else (0 if code is None else 2)
+    except RunFailed as exc:
+        return _fail(str(exc), 1)
     except ValueError as exc:
         return _fail(str(exc))
     except KeyboardInterrupt:

@@ -67,7 +67,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .output import atomic_write_text
+from fem.output import atomic_write_text
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -249,7 +249,7 @@ def load_config(source) -> SweepConfig:
     if kind == "point":
         _check_point_base(base)
     else:
-        from . import config as _config
+        from fem import config as _config
 
         _config.load(base)  # fail loudly on a bad base (not on a bad sample)
     return SweepConfig(kind, mode, params, base, n_samples, seed)
@@ -258,7 +258,7 @@ def load_config(source) -> SweepConfig:
 def _allowed_keys(kind: str) -> dict:
     if kind == "point":
         return POINT_SECTIONS
-    from . import config as _config
+    from fem import config as _config
 
     allowed = {sec: tuple(table) for sec, table in _config.default_dict().items()}
     model_keys = {k for m in _config.MODELS.values() for k in m["required"] + m["optional"]}
@@ -330,8 +330,8 @@ def _point_run(base: dict, overrides: dict):
 
 
 def _oedometer_run(base: dict, overrides: dict):
-    from . import config as _config
-    from .oedometer import run
+    from fem import config as _config
+    from fem.oedometer import run
 
     cfg = _config.load(_apply(base, overrides))
     row = {}
@@ -360,7 +360,7 @@ def run_one(kind: str, base: dict, overrides: dict, threads: int | None = None):
     """
     from contextlib import nullcontext
 
-    from .forms import default_threads_override
+    from fem.forms import default_threads_override
 
     start = time.perf_counter()
     row = {c: float("nan") for c in RESULT_COLUMNS[:-1]}
@@ -665,4 +665,4 @@ __all__ = [
 
 
 if __name__ == "__main__":  # pragma: no cover
-    raise SystemExit(main(prog="python -m fem.sweep"))
+    raise SystemExit(main(prog="python -m breakmat.app.sweep"))

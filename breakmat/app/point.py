@@ -1,0 +1,164 @@
+"""The ``breakmat point`` run of a :class:`~breakmat.io.pointconfig.PointConfig`.
+
+:func:`build_material` makes the material and its seated state, :func:`segments` one driver
+call per path segment (the runner steps over them, so a progress bar can follow), :func:`stitch`
+joins their tables; :func:`compare` measures the prediction against the config's measurements
+and :func:`gradation_levels` picks the stresses of the gradation curves. The first loading
+branch (:func:`loading_branch`) is where the gradation is read off (:func:`state_at`).
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from .. import driver
+from ..driver import Table
+from ..gradation import Gradation
+from ..material import ShenLiu2019
+from ..params import Parameters
+
+if TYPE_CHECKING:
+    from ..io.pointconfig import PointConfig
+
+
+def build_material(cfg: PointConfig):
+    """(material, initial state) of a point config."""
+    mat = ShenLiu2019(Parameters(**cfg.material))
+    try:
+        state = mat.initial_state((), cfg.lam_min, cfg.D, seating=cfg.seating)
+    except (ValueError, RuntimeError) as exc:
+        raise ValueError(f"gradation (lam_min = {cfg.lam_min!r}, D = {cfg.D!r}): {exc}") from exc
+    return mat, state
+
+
+def segments(cfg: PointConfig) -> list:
+    """One callable per path segment (target or row of values): ``f(mat, state) -> (table,
+    state)``; the driver has no progress callback, so the runner steps over these."""
+    n = cfg.n_steps
+    if cfg.kind == "mixed":
+        out = []
+        for row in cfg.values:
+
+            def seg(mat, state, row=row):
+                start = np.asarray(state.strain, dtype=float).copy()
+                sig = mat.stress(state)
+                cur = np.where(np.array(list(cfg.control)) == "e", start, sig)
+                frac = np.arange(1, n + 1)[:, None] / n
+                return driver.mixed(mat, state, cfg.control, cur + frac * (row - cur))
+
+            out.append(seg)
+        return out
+    funcs = {
+        "oedometer": lambda m, s, t: driver.oedometer(
+            m, s, sigma_v=[t], n_steps=n, spacing=cfg.spacing
+        ),
+        "k0": lambda m, s, t: driver.k0_path(
+            m, s, sigma_v=[t], k0=cfg.k0, n_steps=n, spacing=cfg.spacing
+        ),
+        "isotropic": lambda m, s, t: driver.isotropic(
+            m, s, p_max=[t], n_steps=n, spacing=cfg.spacing
+        ),
+    }
+    f = funcs[cfg.kind]
+    return [lambda m, s, t=t: f(m, s, t) for t in cfg.targets]
+
+
+CUMULATIVE = ("work", "released", "dissipated")
+
+
+def stitch(tables: list):
+    """One driver Table from consecutive segment tables: row 0 of each later table (the end of
+    the previous one) dropped, ``step`` renumbered, the cumulative energies continued."""
+    cols = {}
+    for k in tables[0]:
+        pieces, offset = [], 0.0
+        for i, t in enumerate(tables):
+            col = np.asarray(t[k], dtype=float)
+            if k in CUMULATIVE:
+                col, offset = col + offset, offset + float(col[-1])
+            pieces.append(col if i == 0 else col[1:])
+        cols[k] = np.concatenate(pieces)
+    cols["step"] = np.arange(cols["step"].size)
+    return Table(cols)
+
+
+def loading_branch(stress) -> int:
+    """Number of leading rows on which ``stress`` does not decrease (the first loading)."""
+    s = np.asarray(stress)
+    down = np.flatnonzero(np.diff(s) < 0)
+    return int(down[0]) + 1 if down.size else s.size
+
+
+def state_at(table, stress_name: str, values):
+    """(lam_min, D, e) interpolated in log stress on the first loading branch, at ``values``.
+
+    Below the first row the first row is used (the seating state, before any breakage).
+    """
+    k = loading_branch(table[stress_name])
+    s = np.log(np.maximum(table[stress_name][:k], 1e-300))
+    x = np.log(np.asarray(values, dtype=float))
+    lam = np.exp(np.interp(x, s, np.log(table["lam_min"][:k])))
+    D = np.interp(x, s, table["D"][:k])
+    e = np.interp(x, s, table["e"][:k])
+    return lam, D, e
+
+
+def compare(cfg: PointConfig, table) -> dict:
+    """Errors of the prediction at the measurements (on the first loading branch).
+
+    - ``rms_e``: RMS of (predicted - measured) e at the measured stresses, the prediction
+      interpolated linearly in log stress;
+    - ``rms_passing_percent``: per measured gradation, RMS of the passing (percent) of the
+      predicted gradation (lam_min and D interpolated the same way) at the measured sieves.
+
+    Raises ValueError naming the file and line of a measured stress above the top of the first
+    loading branch of the prediction.
+    """
+    out = {}
+    c = cfg.measured_curve
+    if c is not None:
+        k = loading_branch(table[c.stress])
+        top = float(table[c.stress][k - 1])
+        for v, line in zip(c.values, c.lines, strict=True):
+            if v > top * (1 + 1e-9):
+                raise ValueError(
+                    f"{str(c.path)!r} line {line}, column {c.column!r}: {v!r} Pa lies above the "
+                    f"first loading peak of the prediction ({c.stress} = {top!r} Pa)"
+                )
+        _, _, e_pred = state_at(table, c.stress, c.values)
+        out["rms_e"] = float(np.sqrt(np.mean((e_pred - c.e) ** 2)))
+        out["e_points"] = int(c.e.size)
+    rms = []
+    for i, g in enumerate(cfg.measured_gradations):
+        k = loading_branch(table[g.stress])
+        top = float(table[g.stress][k - 1])
+        if g.value > top * (1 + 1e-9):
+            raise ValueError(
+                f"measured.gradation[{i}].{g.stress} = {g.value!r} Pa lies above the first "
+                f"loading peak of the prediction ({top!r} Pa)"
+            )
+        lam, D, _ = state_at(table, g.stress, [g.value])
+        grad = Gradation(float(lam[0]), float(D[0]), cfg.material["r_max"])
+        diff = 100.0 * (grad.passing(g.sieve.diameters) - g.sieve.passing)
+        rms.append(float(np.sqrt(np.mean(diff**2))))
+    if cfg.measured_gradations:
+        out["rms_passing_percent"] = rms
+    return out
+
+
+def gradation_levels(cfg: PointConfig, table) -> np.ndarray:
+    """Stresses (Pa) of the gradation curves: ``output.gradation_at`` or 6 log-spaced values from
+    1/20 of the first loading peak to the peak."""
+    s = table[cfg.stress_name]
+    top = float(s[loading_branch(s) - 1])
+    if cfg.gradation_at is None:
+        return np.geomspace(top / 20, top, 6)
+    for i, v in enumerate(cfg.gradation_at):
+        if v > top * (1 + 1e-9):
+            raise ValueError(
+                f"output.gradation_at[{i}] = {v!r} Pa lies above the first loading peak of the "
+                f"run ({cfg.stress_name} = {top!r} Pa)"
+            )
+    return np.array(cfg.gradation_at)
