@@ -22,6 +22,13 @@ def _pyplot():
     return plt
 
 
+def _save(fig, path, dpi) -> None:
+    """Lay ``fig`` out, write it to ``path`` and close it."""
+    fig.tight_layout()
+    fig.savefig(path, dpi=dpi)
+    _pyplot().close(fig)
+
+
 def _assumption_text(params=PARAMS, gradation=GRADATION):
     lam, D = gradation
     return (
@@ -56,9 +63,7 @@ def plot_fig2(d2, d6, path, dpi):
     ax.set_title("Fig. 2: pressure dependence of the elastic bulk modulus")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7.5, loc="upper left")
-    fig.tight_layout()
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
+    _save(fig, path, dpi)
 
 
 def plot_fig3(d3, path, dpi):
@@ -101,9 +106,7 @@ def plot_fig3(d3, path, dpi):
     b.grid(True, which="both", alpha=0.3)
     b.legend(fontsize=8)
     fig.suptitle("Fig. 3a: influence of the gradation on the elastic modulus", fontsize=11)
-    fig.tight_layout()
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
+    _save(fig, path, dpi)
 
 
 def _lognorm(z):
@@ -135,9 +138,7 @@ def plot_fig4(d4, path, dpi):
     )
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=7.5, loc="lower left")
-    fig.tight_layout()
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
+    _save(fig, path, dpi)
 
 
 def plot_fig5(d5, path, dpi):
@@ -163,9 +164,7 @@ def plot_fig5(d5, path, dpi):
     )
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8, loc="lower right")
-    fig.tight_layout()
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
+    _save(fig, path, dpi)
 
 
 def plot_fig6(d6, path, dpi):
@@ -205,9 +204,7 @@ def plot_fig6(d6, path, dpi):
     ins.set_ylabel("D", fontsize=7)
     ins.tick_params(labelsize=6.5)
     ins.grid(True, which="both", alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
+    _save(fig, path, dpi)
 
 
 def plot_fig7(d7, path, dpi):
@@ -268,6 +265,4 @@ def plot_fig7(d7, path, dpi):
     b.set_ylabel("per decade of stress")
     b.set_xlim(1e-3, t["p"][-1] / 1e6)
     b.legend(fontsize=8, loc="upper left")
-    fig.tight_layout()
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
+    _save(fig, path, dpi)
