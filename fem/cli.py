@@ -1,6 +1,6 @@
 """The ``breakmat oedometer [config.toml] --out DIR [--resume]`` command.
 
-The lead's ``breakmat.cli`` hooks it in with ``fem.cli.main(argv)``; it also runs alone as
+The ``breakmat`` command (:mod:`breakmat.app.cli`) hooks it in with ``fem.cli.main(argv)``; it also runs alone as
 ``python -m fem``.
 
 Besides the files of :func:`fem.run.run` (CSV, VTU/PVD, Newton log, merged TOML) the
@@ -93,7 +93,7 @@ def _with_measured_path(cfg, config_path):
 
 def _read_measured_gradations(cfg):
     """The measured sieve curves of ``[measured] gradation`` as ``[(sigma_v, SieveData)]``."""
-    from breakmat.pointconfig import read_sieve_csv
+    from breakmat.io.csvdata import read_sieve_csv
 
     out = []
     for i, (sv, path, unit) in enumerate(cfg.measured_gradations):

@@ -55,7 +55,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from breakmat import registry
-from breakmat.pointconfig import SLAG_GRADATION_TOML, SLAG_MATERIAL_TOML, toml_value
+from breakmat.io.pointconfig import SLAG_GRADATION_TOML, SLAG_MATERIAL_TOML
+from breakmat.io.toml import toml_value
 
 from .walls import PLATENS, WALLS
 

@@ -188,7 +188,7 @@ class GradationComparison:
     """A measured sieve curve at ``sigma_v`` (Pa) and the predicted mean gradation there."""
 
     sigma_v: float
-    sieve: object  # breakmat.pointconfig.SieveData: diameters (m), passing (fraction)
+    sieve: object  # breakmat.io.csvdata.SieveData: diameters (m), passing (fraction)
     lam_min: float
     D: float
     r_max: float

@@ -67,7 +67,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .output import atomic_write_text
+from fem.output import atomic_write_text
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -249,7 +249,7 @@ def load_config(source) -> SweepConfig:
     if kind == "point":
         _check_point_base(base)
     else:
-        from . import config as _config
+        from fem import config as _config
 
         _config.load(base)  # fail loudly on a bad base (not on a bad sample)
     return SweepConfig(kind, mode, params, base, n_samples, seed)
@@ -258,11 +258,11 @@ def load_config(source) -> SweepConfig:
 def _allowed_keys(kind: str) -> dict:
     if kind == "point":
         return POINT_SECTIONS
-    from . import config as _config
+    from fem import config as _config
+
+    from .. import registry
 
     allowed = {sec: tuple(table) for sec, table in _config.default_dict().items()}
-    from breakmat import registry
-
     model_keys = {k for name in registry.names() for k in registry.get(name).parameter_names}
     allowed["material"] = tuple(set(allowed["material"]) | model_keys)
     allowed["gradation"] = allowed["gradation"] + ("layers",)
@@ -332,8 +332,8 @@ def _point_run(base: dict, overrides: dict):
 
 
 def _oedometer_run(base: dict, overrides: dict):
-    from . import config as _config
-    from .run import run
+    from fem import config as _config
+    from fem.run import run
 
     cfg = _config.load(_apply(base, overrides))
     row = {}
@@ -362,7 +362,7 @@ def run_one(kind: str, base: dict, overrides: dict, threads: int | None = None):
     """
     from contextlib import nullcontext
 
-    from .assembly import default_threads_override
+    from fem.assembly import default_threads_override
 
     start = time.perf_counter()
     row = {c: float("nan") for c in RESULT_COLUMNS[:-1]}
@@ -669,4 +669,4 @@ __all__ = [
 
 
 if __name__ == "__main__":  # pragma: no cover
-    raise SystemExit(main(prog="python -m fem.sweep"))
+    raise SystemExit(main(prog="python -m breakmat.app.sweep"))
