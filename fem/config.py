@@ -47,23 +47,16 @@ Schema (SI units)::
 
 from __future__ import annotations
 
-import copy
-import math
 import re
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 
 from breakmat import registry
 from breakmat.io.pointconfig import SLAG_GRADATION_TOML, SLAG_MATERIAL_TOML
-from breakmat.io.toml import toml_value
+from breakmat.io.toml import Section, loads, merge
+from breakmat.io.toml import to_toml as _to_toml
 
 from .walls import PLATENS, WALLS
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
 
 DEFAULT_TOML = f"""\
 # breakmat oedometer: the calibrated slag example of examples/hagerty_slag.py, SI units.
@@ -162,7 +155,7 @@ INITIAL_SECTION = "gradation"
 
 def default_dict() -> dict:
     """The default configuration as a plain dict."""
-    return tomllib.loads(DEFAULT_TOML)
+    return loads(DEFAULT_TOML, "<default>")
 
 
 def load(source=None) -> OedometerConfig:
@@ -183,30 +176,23 @@ def load(source=None) -> OedometerConfig:
         text, where = source, "<string>"
     else:
         raise ValueError(f"config must be a path, TOML text, dict or None; got {type(source)}")
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"config {where}: invalid TOML: {exc}") from exc
-    return from_dict(data)
+    return from_dict(loads(text, where))
+
+
+def _base_of(sec: str, base: dict, table: dict) -> dict:
+    """The default table a user section is merged onto (module docstring, merge rules)."""
+    if sec == "material" and table.get("model", base.get("model")) != base.get("model"):
+        return {}
+    if sec == INITIAL_SECTION and "layers" in table:
+        both = sorted(set(table) - {"layers"})
+        if both:
+            raise ValueError(f"{sec}: give either layers or {'/'.join(both)}, not both")
+        return {}
+    return base
 
 
 def _merge(default: dict, user: dict) -> dict:
-    out = copy.deepcopy(default)
-    for sec, table in user.items():
-        if sec not in out:
-            raise ValueError(f"unknown config section [{sec}]; expected one of {sorted(out)}")
-        if not isinstance(table, dict):
-            raise ValueError(f"[{sec}] must be a table; got {table!r}")
-        base = out[sec]
-        if sec == "material" and table.get("model", base.get("model")) != base.get("model"):
-            base = {}
-        if sec == INITIAL_SECTION and "layers" in table:
-            both = sorted(set(table) - {"layers"})
-            if both:
-                raise ValueError(f"{sec}: give either layers or {'/'.join(both)}, not both")
-            base = {}
-        out[sec] = {**base, **copy.deepcopy(table)}
-    return out
+    return merge(default, user, base_of=_base_of)
 
 
 def from_dict(user: dict) -> OedometerConfig:
@@ -214,7 +200,7 @@ def from_dict(user: dict) -> OedometerConfig:
     if not isinstance(user, dict):
         raise ValueError(f"config must be a table; got {user!r}")
     raw = _merge(default_dict(), user)
-    sec = {name: _Section(name, table) for name, table in raw.items()}
+    sec = {name: Section(name, table) for name, table in raw.items()}
 
     g = sec["geometry"]
     radius = g.number("radius", lo=0.0)
@@ -223,7 +209,7 @@ def from_dict(user: dict) -> OedometerConfig:
 
     m = sec["mesh"]
     nr, nz = m.integer("nr", 1), m.integer("nz", 1)
-    distortion = m.number("distortion", lo=0.0, hi=0.3, lo_closed=True)
+    distortion = m.number("distortion", lo=0.0, hi=0.3, lo_closed=True, hi_closed=False)
     seed, intorder = m.integer("seed", 0), m.integer("intorder", 2)
     m.done()
 
@@ -321,7 +307,7 @@ def _measured_gradations(items) -> tuple:
         raise ValueError(f"measured.gradation must be a list of tables; got {items!r}")
     out = []
     for i, item in enumerate(items):
-        g = _Section(f"measured.gradation[{i}]", dict(item))
+        g = Section(f"measured.gradation[{i}]", dict(item))
         sv = g.number("sigma_v", lo=0.0)
         path = g.pop("csv")
         if not isinstance(path, str) or not path.lower().endswith(".csv"):
@@ -330,56 +316,6 @@ def _measured_gradations(items) -> tuple:
         g.done()
         out.append((sv, path, unit))
     return tuple(out)
-
-
-class _Section:
-    """Pops and checks the keys of one table; :meth:`done` rejects what is left."""
-
-    def __init__(self, name: str, table: dict):
-        self.name, self.table = name, dict(table)
-
-    def pop(self, key):
-        if key not in self.table:
-            raise ValueError(f"{self.name}.{key} is required")
-        return self.table.pop(key)
-
-    def number(self, key, lo=None, hi=None, lo_closed=False) -> float:
-        v = self.pop(key)
-        full = f"{self.name}.{key}"
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            raise ValueError(f"{full} must be a finite number; got {v!r}")
-        if lo is not None and (v < lo or (v == lo and not lo_closed)):
-            raise ValueError(f"{full} must be {'>=' if lo_closed else '>'} {lo:g}; got {v!r}")
-        if hi is not None and not v < hi:
-            raise ValueError(f"{full} must be < {hi:g}; got {v!r}")
-        return float(v)
-
-    def integer(self, key, lo) -> int:
-        v = self.pop(key)
-        if isinstance(v, bool) or not isinstance(v, int) or v < lo:
-            raise ValueError(f"{self.name}.{key} must be an integer >= {lo}; got {v!r}")
-        return v
-
-    def choice(self, key, options) -> str:
-        v = self.pop(key)
-        if v not in options:
-            raise ValueError(f"{self.name}.{key} must be one of {list(options)}; got {v!r}")
-        return v
-
-    def number_list(self, key) -> list[float]:
-        v = self.pop(key)
-        full = f"{self.name}.{key}"
-        if not isinstance(v, list) or not v:
-            raise ValueError(f"{full} must be a non-empty list of numbers; got {v!r}")
-        for i, x in enumerate(v):
-            if isinstance(x, bool) or not isinstance(x, (int, float)) or not math.isfinite(x):
-                raise ValueError(f"{full}[{i}] must be a finite number; got {x!r}")
-        return [float(x) for x in v]
-
-    def done(self):
-        if self.table:
-            key = sorted(self.table)[0]
-            raise ValueError(f"unknown config key {self.name}.{key} = {self.table[key]!r}")
 
 
 def _material(raw: dict, sec: dict, height: float) -> tuple[str, dict, tuple]:
@@ -399,7 +335,7 @@ def _material(raw: dict, sec: dict, height: float) -> tuple[str, dict, tuple]:
     table = dict(sec.pop(name).table)
     if "layers" in table:
         layers = _layers(spec, name, table.pop("layers"), height)
-        _Section(name, table).done()
+        Section(name, table).done()
     else:
         layers = (Layer(height, spec.initial_fields(table, name)),)
     return model, material, layers
@@ -413,7 +349,7 @@ def _layers(spec, name: str, value, height: float) -> tuple:
     for i, t in enumerate(value):
         if not isinstance(t, dict):
             raise ValueError(f"{where}[{i}] must be a table; got {t!r}")
-        s = _Section(f"{where}[{i}]", t)
+        s = Section(f"{where}[{i}]", t)
         z = s.number("z_top", lo=0.0)
         fields = spec.initial_fields(s.table, f"{where}[{i}]")
         if layers and z <= layers[-1].z_top:
@@ -431,11 +367,5 @@ def _layers(spec, name: str, value, height: float) -> tuple:
 
 
 def to_toml(raw: dict) -> str:
-    """Serialise a (merged) raw config dict to TOML text (for records next to the output)."""
-    lines = []
-    for sec, table in raw.items():
-        lines.append(f"[{sec}]")
-        for key, val in table.items():
-            lines.append(f"{key} = {toml_value(val)}")
-        lines.append("")
-    return "\n".join(lines)
+    """The merged raw config as TOML text (for the record next to the output)."""
+    return _to_toml(raw, inline_tables=True)
