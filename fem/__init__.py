@@ -2,14 +2,15 @@
 
 Modules, from the bottom up: :mod:`fem.mesh` (geometry, boundaries, layers), :mod:`fem.forms`
 (axisymmetric weak forms), :mod:`fem.assembly` (their assembly), :mod:`fem.linalg` (the linear
-solves), :mod:`fem.boundary` (supports, walls and platens as boundary terms),
-:mod:`fem.solver` (Newton, commit/revert, step cutting), :mod:`fem.config` (TOML schema),
-:mod:`fem.output` (VTU/PVD/CSV, checkpoints), :mod:`fem.oedometer` (the oedometer problem and
-:func:`fem.run.run`), and the application modules :mod:`fem.plots` and :mod:`fem.cli`
-(the ``breakmat oedometer`` command). See ``docs/architecture.md``.
+solves), :mod:`fem.boundary` (supports, walls and platens as boundary terms), :mod:`fem.walls`
+(the oedometer's walls and platens by name), :mod:`fem.solver` (Newton, commit/revert, step
+cutting), :mod:`fem.config` (TOML schema), :mod:`fem.output` (VTU/PVD/CSV, checkpoints),
+:mod:`fem.oedometer` (the oedometer problem) and :mod:`fem.run` (a test run, step by step, with
+its files and resume). The ``breakmat oedometer`` command and its figures are in the
+application layer (:mod:`breakmat.app.oedometer_cli`, :mod:`breakmat.app.oedometer_plots`).
+See ``docs/architecture.md``.
 """
 
-from .cli import main as cli_main
 from .oedometer import Oedometer
 from .run import OedometerResult, run
 from .solver import NewtonOptions, NewtonSolver, Problem, StepCutLimitError
@@ -21,6 +22,5 @@ __all__ = [
     "OedometerResult",
     "Problem",
     "StepCutLimitError",
-    "cli_main",
     "run",
 ]

@@ -37,12 +37,13 @@ Schema (SI units)::
     [output]    basename (file stem), vtu (bool: write the VTU/PVD series)
     [measured]  csv = "path/to/file.csv" (measurements to compare with; "" for none): columns
                 e and the vertical stress with its unit in the name, sigma_v_Pa, sigma_v_kPa
-                or sigma_v_MPa (see fem.plots.read_measured); a relative path is taken
-                from the config file's folder by ``breakmat oedometer``;
+                or sigma_v_MPa (see breakmat.app.oedometer_plots.read_measured); a relative
+                path is taken from the config file's folder by ``breakmat oedometer``;
                 gradation = [{sigma_v = ... (Pa), csv = "sieve.csv", unit = "percent" |
                 "fraction" (optional)}, ...] (or ``[[measured.gradation]]`` tables): measured
                 sieve curves after loading to sigma_v on the first loading branch, compared
-                with the specimen's volume-mean gradation (fem.plots.compare_gradations)
+                with the specimen's volume-mean gradation
+                (breakmat.app.oedometer_plots.compare_gradations)
 """
 
 from __future__ import annotations

@@ -10,7 +10,11 @@ from pathlib import Path
 import breakmat
 
 #: Modules of the application layer that need the plotting stack or the FE host at import.
-NEEDS_PLOTS_OR_FE = ("breakmat.app.plots", "breakmat.app.sweep")
+NEEDS_PLOTS_OR_FE = (
+    "breakmat.app.plots",
+    "breakmat.app.sweep",
+    "breakmat.app.oedometer_plots",
+)
 
 CODE = f"""
 import sys
@@ -45,3 +49,135 @@ def test_library_does_not_load_examples():
                 assert node.attr != "spec_from_file_location", (path, node.lineno)
             elif isinstance(node, ast.Constant) and isinstance(node.value, str):
                 assert not path_like.match(node.value.strip()), (path, node.lineno, node.value)
+
+
+# ---------------------------------------------------------------- the import rules of the layers
+
+ROOT = Path(breakmat.__file__).parent.parent
+PACKAGES = ("breakmat", "fem")
+STDLIB = set(sys.stdlib_module_names)
+#: What the material library (breakmat outside its application layer) may import.
+LIBRARY_MAY_IMPORT = {"numpy", "scipy", "tomli"}
+#: The modules of breakmat that know the Shen-Liu model; fem reaches it only via the registry.
+SHEN_LIU = (
+    "breakmat.material",
+    "breakmat.return_mapping",
+    "breakmat.breakage",
+    "breakmat.micro",
+    "breakmat.tables",
+    "breakmat.elasticity",
+    "breakmat.gradation",
+    "breakmat.params",
+    "breakmat.calibrate",
+    "breakmat.reference",
+    "breakmat.specs",
+    "breakmat.io.shen_liu",
+)
+
+
+def _module_name(path: Path) -> str:
+    parts = list(path.relative_to(ROOT).with_suffix("").parts)
+    if parts[-1] == "__init__":
+        parts.pop()
+    return ".".join(parts)
+
+
+def _modules() -> dict[str, Path]:
+    out = {}
+    for pkg in PACKAGES:
+        for path in sorted((ROOT / pkg).rglob("*.py")):
+            out[_module_name(path)] = path
+    return out
+
+
+def _imports(name: str, path: Path, known: dict) -> set[str]:
+    """Every module ``name`` imports, at any depth of its code (absolute names)."""
+    is_pkg = path.name == "__init__.py"
+    base = name.split(".") if is_pkg else name.split(".")[:-1]
+    out = set()
+    for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+        if isinstance(node, ast.Import):
+            out.update(a.name for a in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                parent = base[: len(base) - node.level + 1]
+                mod = ".".join(parent + ([node.module] if node.module else []))
+            else:
+                mod = node.module
+            for a in node.names:  # "from pkg import submodule" imports the submodule
+                sub = f"{mod}.{a.name}"
+                out.add(sub if sub in known else mod)
+    return out
+
+
+def _graph():
+    known = _modules()
+    return known, {n: _imports(n, p, known) for n, p in known.items()}
+
+
+def _is_app(name: str) -> bool:
+    return name == "breakmat.app" or name.startswith("breakmat.app.")
+
+
+def _top(name: str) -> str:
+    return name.split(".")[0]
+
+
+def test_no_import_cycles():
+    known, graph = _graph()
+    # package __init__ modules only hand names on: an import of a package is not an edge back
+    edges = {
+        n: {m for m in deps if m in known and m != n and not (ROOT / m.replace(".", "/")).is_dir()}
+        for n, deps in graph.items()
+    }
+    index, low, stack, on, cycles = {}, {}, [], set(), []
+
+    def strong(v):
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        on.add(v)
+        for w in sorted(edges[v]):
+            if w not in index:
+                strong(w)
+                low[v] = min(low[v], low[w])
+            elif w in on:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            comp = []
+            while True:
+                w = stack.pop()
+                on.discard(w)
+                comp.append(w)
+                if w == v:
+                    break
+            if len(comp) > 1:
+                cycles.append(sorted(comp))
+
+    for v in sorted(edges):
+        if v not in index:
+            strong(v)
+    assert cycles == []
+
+
+def test_library_imports_only_numpy_and_scipy():
+    """breakmat outside its application layer: the standard library, numpy, scipy, itself."""
+    _, graph = _graph()
+    for name, deps in graph.items():
+        if _top(name) != "breakmat" or _is_app(name):
+            continue
+        for dep in deps:
+            top = _top(dep)
+            assert top in STDLIB or top in LIBRARY_MAY_IMPORT or top == "breakmat", (name, dep)
+
+
+def test_fem_names_no_shen_liu_module():
+    """The FE host reaches materials through breakmat.registry and breakmat.contract only."""
+    _, graph = _graph()
+    for name, deps in graph.items():
+        if _top(name) != "fem":
+            continue
+        for dep in deps:
+            assert not any(dep == m or dep.startswith(m + ".") for m in SHEN_LIU), (name, dep)
+            assert not _is_app(dep), (name, dep)
+            if dep == "breakmat":  # the package itself re-exports the model
+                raise AssertionError(f"{name} imports the breakmat package; import a module")

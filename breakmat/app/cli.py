@@ -4,7 +4,7 @@
 - ``breakmat calibrate [config.toml] [--out DIR]``: E from K_B and G_f from sigma_f;
 - ``breakmat point [config.toml] [--out DIR]``: a material-point path (CSV, PNGs, JSON summary),
   optionally compared with measurements;
-- ``breakmat oedometer [config.toml] --out DIR``: the axisymmetric FE oedometer (``fem.cli``);
+- ``breakmat oedometer [config.toml] --out DIR``: the axisymmetric FE oedometer (``breakmat.app.oedometer_cli``);
 - ``breakmat sweep ...``: parameter sweeps of point or FE runs (:mod:`breakmat.app.sweep`);
 - ``breakmat figures [--out DIR] [--coarse]``: the paper's figure analogues
   (:mod:`breakmat.app.figures`).
@@ -520,7 +520,7 @@ def _figures(argv) -> int:
 
 def _oedometer(argv) -> int:
     try:
-        from fem.cli import main as fem_main
+        from breakmat.app.oedometer_cli import main as fem_main
     except ImportError as exc:
         return _fail(f"the FE host (package fem, needs scikit-fem) cannot be imported: {exc}")
     return fem_main(argv, prog="breakmat oedometer")

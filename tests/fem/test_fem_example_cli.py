@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from fem_helpers import requires_shenliu
 
-from fem.cli import main as cli_main
+from breakmat.app.oedometer_cli import main as cli_main
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "oedometer.py"
 

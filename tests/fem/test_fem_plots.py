@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from fem_helpers import requires_shenliu
 
+from breakmat.app import oedometer_plots as plots
+from breakmat.app.oedometer_cli import main as cli_main
 from breakmat.io.csvdata import read_sieve_csv
-from fem import plots
-from fem.cli import main as cli_main
 from fem.config import load
 from fem.output import atomic_path, read_response_csv
 

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 from fem_helpers import requires_shenliu
 
-from fem.cli import main as cli_main
+from breakmat.app.oedometer_cli import main as cli_main
 from fem.output import read_checkpoint, read_pvd, read_response_csv
 from fem.run import run
 
@@ -160,12 +160,22 @@ def test_cli_resume_without_config_file(tmp_path, capsys):
 
 @requires_shenliu
 def test_killed_subprocess_resumes(tmp_path):
-    """SIGKILL a real `python -m fem` run mid-way; the files stay readable and it resumes."""
+    """SIGKILL a real `breakmat oedometer` run mid-way; the files stay readable and it
+    resumes."""
     cfg = tmp_path / "slag.toml"
     cfg.write_text("[mesh]\nnr = 2\nnz = 2\n[loading]\nsteps = [16, 4]\n")
     out = tmp_path / "out"
     proc = subprocess.Popen(
-        [sys.executable, "-m", "fem", str(cfg), "--out", str(out), "--no-progress"],
+        [
+            sys.executable,
+            "-m",
+            "breakmat.app.cli",
+            "oedometer",
+            str(cfg),
+            "--out",
+            str(out),
+            "--no-progress",
+        ],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
     )

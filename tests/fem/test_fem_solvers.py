@@ -177,7 +177,7 @@ def test_missing_umfpack_says_what_to_install():
 
 def test_cli_linear_flag(tmp_path, capsys):
     """``breakmat oedometer --linear amg`` overrides [solver] linear and gives the SuperLU answer."""
-    from fem.cli import main
+    from breakmat.app.oedometer_cli import main
     from fem.output import read_response_csv
 
     cfg = tmp_path / "c.toml"

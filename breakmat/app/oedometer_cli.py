@@ -1,16 +1,16 @@
 """The ``breakmat oedometer [config.toml] --out DIR [--resume]`` command.
 
-The ``breakmat`` command (:mod:`breakmat.app.cli`) hooks it in with ``fem.cli.main(argv)``; it also runs alone as
-``python -m fem``.
+The ``breakmat`` command (:mod:`breakmat.app.cli`) hooks it in with :func:`main`.
 
-Besides the files of :func:`fem.run.run` (CSV, VTU/PVD, Newton log, merged TOML) the
-command keeps a checkpoint ``<basename>_checkpoint.npz`` after every step, so that an
-interrupted run (Ctrl-C, ``kill``) continues with ``--resume``, and at the end it writes the
-PNGs of :func:`fem.plots.response_figures`. With ``[measured] csv = "..."`` in the config the
-measured void ratios are drawn over the prediction, the RMS error of e is printed and the
-per-point comparison is written to ``<basename>_vs_measured.csv``. Measured sieve curves
+Besides the files of :func:`fem.run.run` (CSV, VTU/PVD, Newton log, merged TOML) the command
+keeps a checkpoint ``<basename>_checkpoint.npz`` after every step, so that an interrupted run
+(Ctrl-C, ``kill``) continues with ``--resume``, and at the end it writes the PNGs of
+:func:`breakmat.app.oedometer_plots.response_figures`. With ``[measured] csv = "..."`` in the
+config the measured void ratios are drawn over the prediction, the RMS error of e is printed
+and the per-point comparison is written to ``<basename>_vs_measured.csv``. Measured sieve curves
 (``[measured] gradation``) are compared with the predicted mean gradation at their stresses
-(:func:`fem.plots.compare_gradations`), printed and drawn in ``<basename>_sieve_curves.png``.
+(:func:`breakmat.app.oedometer_plots.compare_gradations`), printed and drawn in
+``<basename>_sieve_curves.png``.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ from pathlib import Path
 
 
 def build_parser(prog: str = "breakmat oedometer") -> argparse.ArgumentParser:
-    from .linalg import LINEAR_SOLVERS
+    from fem.linalg import LINEAR_SOLVERS
 
     ap = argparse.ArgumentParser(
         prog=prog,
@@ -124,7 +124,7 @@ def _sigterm_as_interrupt():
 def main(argv=None, prog: str = "breakmat oedometer") -> int:
     """Run the command; returns the exit status (0 success, 1 failed run, 2 bad input,
     130 interrupted)."""
-    from . import config as _config
+    from fem import config as _config
 
     args = build_parser(prog).parse_args(argv)
     if args.print_default_config:
@@ -133,10 +133,11 @@ def main(argv=None, prog: str = "breakmat oedometer") -> int:
     if args.verbose:
         logging.basicConfig(level=logging.WARNING, format="%(name)s: %(message)s")
         logging.getLogger("fem").setLevel(logging.INFO)
-    from . import plots
-    from .oedometer import make_material
-    from .run import run
-    from .solver import StepCutLimitError
+    from fem.oedometer import make_material
+    from fem.run import run
+    from fem.solver import StepCutLimitError
+
+    from . import oedometer_plots as plots
 
     out = Path(args.out)
     try:

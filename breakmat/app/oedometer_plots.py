@@ -43,7 +43,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .output import atomic_path, atomic_write_text, read_response_csv
+from fem.output import atomic_path, atomic_write_text, read_response_csv
 
 SIGMA_UNITS = {"Pa": 1.0, "kPa": 1e3, "MPa": 1e6, "GPa": 1e9}
 _SIGMA_RE = re.compile(r"^sigma_v[ _]*[\[(]?(Pa|kPa|MPa|GPa)[\])]?$")
