@@ -17,11 +17,13 @@ Schema (SI units)::
     [mesh]      nr, nz (int >= 1), distortion (fraction of the element size, [0, 0.3)),
                 seed (int), intorder (int >= 2, Gauss order in each direction)
     [boundary]  wall = "smooth" | "rough"   (rough: no slip, u_z = 0 on the ring too)
-    [material]  model = "shen_liu_2019" with E, nu, G_f, c_s, r_max, e0, k0, yield_rule, p0
+    [material]  model = a name of breakmat.registry, whose spec checks the other keys:
+                "shen_liu_2019" with E, nu, G_f, c_s, r_max, e0, k0, yield_rule, p0
                 (see breakmat.params.Parameters), or model = "linear_elastic" with E, nu and
                 p0 (seating mean stress, Pa, >= 0, applied as an oedometric K0 state with
                 K0 = nu/(1-nu))
-    [gradation] lam_min in (0, 1), D in [0, 3]  (uniform), or
+    [gradation] the initial fields of the material (its spec's initial_section; for
+                shen_liu_2019 lam_min in (1e-8, 0.97], D in [0, 3]) uniform, or
                 layers = [{z_top = ..., lam_min = ..., D = ...}, ...] bottom first, z_top in m
                 increasing, the last one >= geometry.height; an element belongs to the first
                 layer whose z_top lies above its centroid. Not used by linear_elastic.
@@ -149,9 +151,9 @@ class OedometerConfig:
         return from_dict(_merge(self.raw, sections))
 
 
-#: The section of the per-point initial fields in the default config (the default material's
-#: :attr:`~breakmat.registry.MaterialSpec.initial_section`).
-INITIAL_SECTION = "gradation"
+#: The section of the per-point initial fields in the default config: the default material's
+#: :attr:`~breakmat.registry.MaterialSpec.initial_section`.
+INITIAL_SECTION = registry.get(loads(DEFAULT_TOML, "<default>")["material"]["model"]).initial_section
 
 
 def default_dict() -> dict:
