@@ -90,23 +90,31 @@ def hertz_h(x):
     return 1.5 * np.expm1(-(2.0 / 3.0) * lg), np.exp(-(5.0 / 3.0) * lg)
 
 
-def hertz_beta(x):
-    """beta(x) = h(x)/x with beta(0) = 1, and beta'(x); series for |x| < 1e-4."""
-    x = np.asarray(x, dtype=float)
+def hertz_terms(x):
+    """h(x), h'(x), beta(x) = h(x)/x with beta(0) = 1, and beta'(x), in one pass; series for
+    |x| < 1e-4 (the volumetric strain x is an array)."""
     h, hp = hertz_h(x)
     small = np.abs(x) < 1e-4
-    xs = np.where(small, 1.0, x)
-    beta = np.where(small, 1 + x * (5 / 6 + x * (20 / 27 + x * 55 / 81)), h / xs)
-    dbeta = np.where(small, 5 / 6 + x * (40 / 27 + x * 55 / 27), (hp * xs - h) / (xs * xs))
-    return beta, dbeta
+    if small.any():
+        xs = np.where(small, 1.0, x)
+        beta = np.where(small, 1 + x * (5 / 6 + x * (20 / 27 + x * 55 / 81)), h / xs)
+        dbeta = np.where(small, 5 / 6 + x * (40 / 27 + x * 55 / 27), (hp * xs - h) / (xs * xs))
+    else:
+        beta = h / x
+        dbeta = (hp * x - h) / (x * x)
+    return h, hp, beta, dbeta
+
+
+def hertz_beta(x):
+    """beta(x) = h(x)/x with beta(0) = 1, and beta'(x); series for |x| < 1e-4."""
+    return hertz_terms(np.asarray(x, dtype=float))[2:]
 
 
 def hertz_strain(strain, layout: Layout):
     """H = beta(eps_v) eps and dH/deps = beta I - beta'(eps_v) eps (x) m; also eps_v, h, h'."""
     m = layout.m
     ev = -(strain[..., :3].sum(-1))
-    beta, dbeta = hertz_beta(ev)
-    h, hp = hertz_h(ev)
+    h, hp, beta, dbeta = hertz_terms(ev)
     H = beta[..., None] * strain
     dH = beta[..., None, None] * np.eye(layout.ncomp) - dbeta[..., None, None] * (
         strain[..., :, None] * m

@@ -71,46 +71,30 @@ No tension
     :math:`Z_v \le 0` gives zero stress. The exact tangent is zero there; the returned tangent is
     ``tension_tangent`` (default 1e-3) times the isotropic elastic tangent of the seating state
     (``p0``), so that a global Newton solve stays regular where a whole region separates. The
-    stress is never floored. The factor is small on purpose: with the full seating tangent
-    (factor 1) a few separated Gauss points at the top corner of a rough oedometer ring made
-    Newton converge only linearly and stall (a 16 x 12 mesh failed at 4.4 kPa; with 1e-3 every
-    step takes 4 iterations up to 80 kPa). Those corner points also leave the stable range of the
-    elastic law, rho = |dev Z|/Z_v >= sqrt(12/g_s) (:mod:`breakmat.elasticity`, Material
-    stability); the output field ``stability`` is rho over that limit. No tangent choice cures
-    that (line search, bounded or smoothed shear laws and viscous stabilisation were tried; see
-    the README's known limit).
+    stress is never floored. The factor is small on purpose: a factor of order 1 at a few
+    separated Gauss points lets a global Newton solve converge only linearly (the measurements
+    are in ``docs/performance.md``). Such points can also leave the stable range of the elastic
+    law, rho = |dev Z|/Z_v >= sqrt(12/g_s) (:mod:`breakmat.elasticity`, Material stability); the
+    output field ``stability`` is rho over that limit. No tangent choice cures that (see the
+    README's known limit).
 
-Implementation (throughput)
+Implementation
     :meth:`ShenLiu2019.update` groups the points by breakage path and processes each group in
     blocks of ``block_size`` points (default 8192), so that the temporaries stay in cache and their
     memory is bounded by the block, not by the call; the outputs are allocated once. Inside a block
     vectors are component-major, ``(ncomp, m)``, so every operation runs over contiguous rows. The
     path quantities come from the power form of the Hermite pieces
     (:attr:`breakmat.breakage.BreakagePath.cubics`, equal to :meth:`~breakmat.breakage.BreakagePath.at`
-    up to rounding). Only the points that break go through steps 1-3, as index subsets (views where a
-    whole block breaks); the walk skips ahead by binary lifting over range minima of Q, scans the
-    nodes after that in windows of 2, 4, 8, ... on the points still walking, gathers each point's
-    Hermite piece once, and iterates the safeguarded Newton on the shrinking set of unconverged
-    points. No Python loop runs over points. Two shortcuts: a start within ``yield_tol`` of the
-    yield surface (a point committed after breaking) has onset alpha = 0 without iterating, and
-    the root stops when the next Newton correction predicted from the last two is below a tenth
-    of the tolerance (3.0 instead of 3.9 evaluations of phi per point). Together they took the FE
-    update at 80k DOFs (90,000 points, every point breaking) from 113 to 74 ms per Newton
-    iteration, with results equal to 5e-15; ``tests/benchmarks/bench_update.py`` gives 1.5e6
-    breaking points/s, 2.7 times the elastic call.
-
-    Threads were tried and left out: the blocks on a thread pool (bitwise the same result) made
-    the update slower on the benchmarks' 2-core machine, 135 against 102 ms for the 90,000
-    points of the FE oedometer at 80k DOFs (best of ~10 calls, the other core idle; before the
-    two shortcuts above), and two threads each updating half of the points used as much CPU
-    time as wall time. A block is ~1000 numpy calls of 5-50 us, and handing the GIL over
-    between threads at every call costs about as much as the call. The FE host's assembly,
-    whose numpy calls are long, does run on threads (:class:`fem.forms.FastAssembler`).
+    up to rounding). Only the points that break go through steps 1-3, as index subsets (views where
+    a whole block breaks). A start within ``yield_tol`` of the yield surface (a point committed
+    after breaking) has onset alpha = 0 without iterating. The roots of steps 1-3 (onset, crushing
+    jump, landing point) come from :mod:`breakmat.yield_roots`. No Python loop runs over points.
+    Throughput figures: ``tests/benchmarks/bench_update.py`` and ``docs/performance.md``.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -118,7 +102,7 @@ from ._validate import as_float_array, check_gradation
 from .breakage import LAM_FLOOR, BreakagePath, breakage_path
 from .elasticity import (
     get_layout,
-    hertz_h,
+    hertz_terms,
     invariants,
     shear_factor,
     shear_ratio,
@@ -129,76 +113,8 @@ from .errors import BreakageError
 from .gradation import Gradation, einav_breakage, hardin_breakage
 from .micro import theta_1
 from .params import Parameters
-
-
-@dataclass(frozen=True)
-class BreakageState:
-    """State of the breakage material at a set of points (leading shape ``shape``).
-
-    Attributes
-    ----------
-    Z : (..., ncomp) array
-        Normalised elastic strain Z (dimensionless, engineering shear), THEORY section 3.
-    strain : (..., ncomp) array
-        Total strain at this state (dimensionless, engineering shear, tension positive).
-    t : (...) array
-        Position on the breakage path: arc length in the (ln lam_min, D) plane from the initial
-        gradation (dimensionless).
-    lam_min, D : (...) arrays
-        Current gradation Gamma = (lam_min, D), the gradation at ``t`` on the path.
-    lam_min0, D0 : (...) arrays
-        Initial gradation; it fixes the breakage path.
-    path_id : (...) int array
-        Index of that path in the material's ``paths`` registry.
-    saturated : (...) bool array
-        The path reached D = 3 or lam_floor: no further breakage is possible.
-    ultimate : (...) bool array
-        The gradation is ultimate (Q <= 0): no stress breaks it.
-    """
-
-    Z: np.ndarray
-    strain: np.ndarray
-    t: np.ndarray
-    lam_min: np.ndarray
-    D: np.ndarray
-    lam_min0: np.ndarray
-    D0: np.ndarray
-    path_id: np.ndarray
-    saturated: np.ndarray
-    ultimate: np.ndarray
-
-    @property
-    def shape(self) -> tuple:
-        return self.t.shape
-
-    def __getitem__(self, index) -> BreakageState:
-        """The state at a subset of points (numpy indexing of the leading axes)."""
-        return BreakageState(**{f.name: getattr(self, f.name)[index] for f in fields(self)})
-
-
-def _flat(state: BreakageState, n: int) -> BreakageState:
-    out = {}
-    for f in fields(state):
-        v = np.asarray(getattr(state, f.name))
-        out[f.name] = v.reshape((n,) + v.shape[state.t.ndim :])
-    return BreakageState(**out)
-
-
-def _hertz(ev):
-    """h, h', beta = h/eps_v and beta' at eps_v (THEORY 3): :func:`~breakmat.elasticity.hertz_h`
-    and :func:`~breakmat.elasticity.hertz_beta` (series for |eps_v| < 1e-4) in one pass."""
-    lg = np.log1p(-ev)
-    h = 1.5 * np.expm1(-(2.0 / 3.0) * lg)
-    hp = np.exp(-(5.0 / 3.0) * lg)
-    small = np.abs(ev) < 1e-4
-    if small.any():
-        xs = np.where(small, 1.0, ev)
-        beta = np.where(small, 1 + ev * (5 / 6 + ev * (20 / 27 + ev * 55 / 81)), h / xs)
-        dbeta = np.where(small, 5 / 6 + ev * (40 / 27 + ev * 55 / 27), (hp * xs - h) / (xs * xs))
-    else:
-        beta = h / ev
-        dbeta = (hp * ev - h) / (ev * ev)
-    return h, hp, beta, dbeta
+from .state import BreakageState, flatten
+from .yield_roots import PathRoots, clip_to_path, cubic, cubic_value, onset_fraction
 
 
 def _subset(idx, n):
@@ -206,51 +122,150 @@ def _subset(idx, n):
     return slice(None) if idx.size == n else idx
 
 
-def _cubic_coef(c, u):
-    """Value and slope of the cubic c0 + c1 u + c2 u^2 + c3 u^3 (coefficients per point)."""
-    c0, c1, c2, c3 = c
-    return ((c3 * u + c2) * u + c1) * u + c0, (3.0 * c3 * u + 2.0 * c2) * u + c1
+@dataclass
+class _Trial:
+    """The start of a step and its elastic trial in one block of m points on one path.
+
+    ``E``, ``En``, ``Zn``: strain at the end and at the start and Z at the start, (ncomp, m).
+    ``ev``, ``ev_n``: volumetric strain; ``h``, ``hp``, ``beta``, ``dbeta`` the Hertz terms at
+    ``ev`` (:func:`~breakmat.elasticity.hertz_terms`), ``h_n``, ``beta_n``, ``dbeta_n`` at
+    ``ev_n``; ``dh`` = h - h_n. ``Zv_n``: Z_v at the start. ``C`` (a float) and ``c0`` =
+    C - (5/3) ln(1+e) at the end: phi = ln Q + (5/2) ln Z_v - c0. ``i_n``, ``eta_n``, ``Q_n``,
+    ``Qt_n``, ``lnQ_n``: the path interval and the path quantities at the start. ``Zv_tr``,
+    ``phi_tr``: Z_v and phi of the elastic trial. All (m,) unless stated.
+    """
+
+    E: np.ndarray
+    En: np.ndarray
+    Zn: np.ndarray
+    ev: np.ndarray
+    ev_n: np.ndarray
+    h: np.ndarray
+    hp: np.ndarray
+    beta: np.ndarray
+    dbeta: np.ndarray
+    h_n: np.ndarray
+    beta_n: np.ndarray
+    dbeta_n: np.ndarray
+    dh: np.ndarray
+    Zv_n: np.ndarray
+    C: float
+    c0: np.ndarray
+    i_n: np.ndarray
+    eta_n: np.ndarray
+    Q_n: np.ndarray
+    Qt_n: np.ndarray
+    lnQ_n: np.ndarray
+    Zv_tr: np.ndarray
+    phi_tr: np.ndarray
 
 
-def _cubic(cub, i, u):
-    """Value and slope of the path pieces i (``BreakagePath.cubics`` entry) at offsets u."""
-    return _cubic_coef([c.take(i) for c in cub], u)
+@dataclass
+class _Breaking:
+    """What steps 1-3 give for a block of m points (values of the elastic trial where a point
+    does not break): the onset fraction ``alpha``, eta at the landing point ``eta_j`` and at the
+    end ``eta_new``, ``w_tg`` = dw/dt dt/d eps_v at the end (dt/d eps = that / w_t times m),
+    the path interval ``i_new`` at the end, and eps*, beta and beta' at eps* (``Es``, (ncomp, m),
+    ``beta_s``, ``dbeta_s``)."""
+
+    alpha: np.ndarray
+    eta_j: np.ndarray
+    eta_new: np.ndarray
+    w_tg: np.ndarray
+    i_new: np.ndarray
+    Es: np.ndarray = None
+    beta_s: np.ndarray = None
+    dbeta_s: np.ndarray = None
 
 
-def _cubic_value(cub, i, u):
-    c0, c1, c2, c3 = (c.take(i) for c in cub)
-    return ((c3 * u + c2) * u + c1) * u + c0
+@dataclass
+class _Onset:
+    """Step 1 on the breaking points: the Hertz h at eps* (``h_s``), Z_v (``Zv_s``) and c0
+    (``c0_s``) there, and ``psi0``, phi at eps* with the start's Q."""
+
+    h_s: np.ndarray
+    Zv_s: np.ndarray
+    c0_s: np.ndarray
+    psi0: np.ndarray
 
 
-def _gather(cub, i):
-    """The pieces i of a ``BreakagePath.cubics`` entry, per point, as (c0, c1, c2, c3, 2 c2, 3 c3)."""
-    c0, c1, c2, c3 = (c.take(i) for c in cub)
-    return [c0, c1, c2, c3, 2.0 * c2, 3.0 * c3]
+@dataclass
+class _Landing:
+    """Step 2 on the breaking points: path coordinate ``t_j``, saturation ``sat_j``, interval
+    ``start_j`` and eta, Q, ln Q (``eta_ja``, ``Q_ja``, ``lnQ_ja``) where the gradation lands at
+    the onset stress."""
+
+    t_j: np.ndarray
+    sat_j: np.ndarray
+    start_j: np.ndarray
+    eta_ja: np.ndarray
+    Q_ja: np.ndarray
+    lnQ_ja: np.ndarray
 
 
-def _cubic_gathered(c, u):
-    """Value and slope of gathered pieces (:func:`_gather`) at offsets u."""
-    c0, c1, c2, c3, c2x2, c3x3 = c
-    return ((c3 * u + c2) * u + c1) * u + c0, (c3x3 * u + c2x2) * u + c1
+def _dZ(tr: _Trial, b: _Breaking | None):
+    """Z at the end of the step and dZ/d eps = A I + u (x) m (module docstring), (ncomp, m);
+    ``b`` is None for a block without breaking points (eps* = eps, w = 1/eta_n)."""
+    E, En, eta_n, beta, dbeta = tr.E, tr.En, tr.eta_n, tr.beta, tr.dbeta
+    if b is None:
+        w = 1.0 / eta_n
+        Z = tr.Zn + (beta * E - tr.beta_n * En) / eta_n
+        return Z, w * beta, -(w * dbeta) * E
+    # Z = Z_n + (H* - H_n)/eta_n + (H - H*) w,  w = (1/eta_j + 1/eta_{n+1})/2
+    w = 0.5 * (1.0 / b.eta_j + 1.0 / b.eta_new)
+    H = beta * E
+    Hs = b.beta_s * b.Es
+    Z = tr.Zn + (Hs - tr.beta_n * En) / eta_n + (H - Hs) * w
+    alpha = b.alpha
+    interior = (alpha > 0) & (alpha < 1)
+    if interior.any():
+        # d eps*/d eps = alpha I + (eps - eps_n) (x) d alpha/d eps, d alpha/d eps = alpha m/d eps_v
+        # for an interior onset (eps_v* is then fixed), zero otherwise
+        dEps = E - En
+        dev_step = tr.ev - tr.ev_n
+        dal = np.zeros(alpha.size)
+        dal[interior] = alpha[interior] / dev_step[interior]
+        c1 = 1.0 / eta_n - w
+        A = c1 * b.beta_s * alpha + w * beta
+        m_dEps = dEps[0] + dEps[1] + dEps[2]
+        u = (
+            c1 * (b.beta_s * dal * dEps - b.dbeta_s * (alpha + dal * m_dEps) * b.Es)
+            - w * dbeta * E
+            + b.w_tg * (H - Hs)
+        )
+    else:  # alpha is 0 or 1 everywhere: (1/eta_n - w) alpha = 0, no onset terms
+        A = w * beta
+        u = -(w * dbeta * E) + b.w_tg * (H - Hs)
+    return Z, A, u
 
 
-def _phi_piece(u, ce, cq, w0, Zv_n, dh, dh25, c0):
-    """phi and dphi/dt of the coupled walk on one path piece (eta and Q pieces ce, cq gathered by
-    :func:`_gather`): phi = ln Q + (5/2) ln(Zv_n + dh w) - c0, w = (w0 + 1/eta)/2; -inf where
-    Q <= 0 or Zv <= 0. ``dh25`` is 2.5 dh."""
-    eta, eta_t = _cubic_gathered(ce, u)
-    Q, Q_t = _cubic_gathered(cq, u)
-    w = 0.5 * (w0 + 1.0 / eta)
-    Zv = Zv_n + dh * w
-    with np.errstate(divide="ignore", invalid="ignore"):
-        phi = np.log(Q) + 2.5 * np.log(Zv) - c0
-        dphi = Q_t / Q + dh25 * (-0.5 * eta_t / eta**2) / Zv
-    ok = np.minimum(Q, Zv) > 0
-    if not ok.all():
-        bad = ~ok
-        phi[bad] = -np.inf
-        dphi[bad] = np.nan
-    return phi, dphi
+def _tangent_into(tan_o, A, u, G, r, shear):
+    """tan_o[...] = A diag(Dg) + q (x) m, q = (A + m.u) r + Dg u, Dg = (2G, 2G, 2G, G, ...), for
+    dZ/d eps = A I + u (x) m and dsigma/dZ = diag(Dg) + r (x) m; ``tan_o`` is (m, ncomp, ncomp)."""
+    sh = list(shear)
+    Am = A + (u[0] + u[1] + u[2])
+    G2 = 2.0 * G
+    q = np.empty_like(u)
+    q[:3] = Am * r[:3] + G2 * u[:3]
+    q[sh] = Am * r[sh] + G * u[sh]
+    tan_o[:, :, :3] = q.T[:, :, None]
+    tan_o[:, :, 3:] = 0.0
+    AG2, AG = A * G2, A * G
+    for i in range(tan_o.shape[1]):
+        tan_o[:, i, i] += AG2 if i < 3 else AG
+
+
+def _gradation_into(path: BreakagePath, lam_o, D_o, t_o, t_n, lam_n, D_n, i_new):
+    """lam_min and D at the new path coordinates ``t_o`` (intervals ``i_new``; None: no point
+    moved), the start's values where t did not move."""
+    moved = np.flatnonzero(t_o != t_n) if i_new is not None else np.zeros(0, dtype=int)
+    lam_o[...] = lam_n
+    D_o[...] = D_n
+    if moved.size:
+        im = i_new[moved]
+        um = clip_to_path(path, t_o[moved]) - path.t.take(im)
+        lam_o[moved] = np.exp(cubic_value(path.cubics["L"], im, um))
+        D_o[moved] = cubic_value(path.cubics["D"], im, um)
 
 
 class ShenLiu2019:
@@ -306,7 +321,7 @@ class ShenLiu2019:
         self.tension_tangent = float(tension_tangent)
         self._floor = None
         self.paths: list[BreakagePath] = []
-        self._min_tables: dict[int, list] = {}
+        self._roots: dict[int, PathRoots] = {}
         self._path_index: dict[tuple[float, float], int] = {}
         self.theta_1 = float(theta_1(params.E, params.nu, params.c_s))
         self.theta_0 = self.theta_1 * (1.0 + params.e0) ** (2.0 / 3.0)
@@ -413,7 +428,7 @@ class ShenLiu2019:
         shape = state.shape
         n = int(np.prod(shape, dtype=int))
         eps = eps.reshape(n, nc)
-        st = _flat(state, n)
+        st = flatten(state, n)
         # 1 + e = (1 + e0)(1 - eps_v) > 1: no state without pore space (the Hertz stress there
         # is finite but meaningless, 1e16 Pa and more)
         ev_max = self.params.e0 / (1.0 + self.params.e0)
@@ -492,185 +507,211 @@ class ShenLiu2019:
         """
         eps, strain_n, Z_n, t_n, sat_n, lam_n, D_n = inputs
         sig_o, tan_o, Z_o, t_o, sat_o, lam_o, D_o = out
-        where = (base, shape, failed)
-        nc = self.layout.ncomp
+        tr = self._trial(path, eps, strain_n, Z_n, t_n)
+        active = (tr.Zv_tr > 0) & (tr.Q_n > 0) & ~sat_n & (tr.phi_tr > 0)
+        a = np.flatnonzero(active)
+        t_o[...] = t_n
+        sat_o[...] = sat_n
+        brk = None
+        if a.size:  # steps 1-3 on the points that break
+            brk = self._breaking(path, tr, a, t_n, t_o, sat_o, (base, shape, failed))
+        Z, A, u = _dZ(tr, brk)
+        sig, G, r, pos = self._stress_parts(Z)
+        _tangent_into(tan_o, A, u, G, r, self.layout.shear)
+        if not pos.all():
+            tension = np.flatnonzero(~pos)
+            tan_o[tension] = self._floor_tangent()[None] / tr.eta_n[tension, None, None]
+        sig_o[...] = sig.T
+        Z_o[...] = Z.T
+        _gradation_into(path, lam_o, D_o, t_o, t_n, lam_n, D_n, None if brk is None else brk.i_new)
+
+    def _trial(self, path: BreakagePath, eps, strain_n, Z_n, t_n) -> _Trial:
+        """The start of the step and its elastic trial Z_n + (H(eps) - H_n)/eta_n (step 1)."""
         e0 = self.params.e0
-        m = t_n.size
         E = np.ascontiguousarray(eps.T)
         En = np.ascontiguousarray(strain_n.T)
         Zn = np.ascontiguousarray(Z_n.T)
         ev = -(E[0] + E[1] + E[2])
         ev_n = -(En[0] + En[1] + En[2])
-        h, hp, beta, dbeta = _hertz(ev)
-        h_n, _, beta_n, dbeta_n = _hertz(ev_n)
+        h, hp, beta, dbeta = hertz_terms(ev)
+        h_n, _, beta_n, dbeta_n = hertz_terms(ev_n)
         dh = h - h_n
         Zv_n = -(Zn[0] + Zn[1] + Zn[2])
         C = self.log_kappa + 2.5 * np.log(2.5 * self.theta_0)
         c0 = C - (5.0 / 3.0) * np.log((1.0 + e0) * (1.0 - ev))
         # path quantities at the start of the step
-        tc = np.minimum(np.maximum(t_n, path.t[0]), path.t[-1])
+        tc = clip_to_path(path, t_n)
         i_n = path.locate(tc)
         u_n = tc - path.t.take(i_n)
-        eta_n = _cubic_value(path.cubics["eta"], i_n, u_n)
-        Q_n, Qt_n = _cubic(path.cubics["Q"], i_n, u_n)
+        eta_n = cubic_value(path.cubics["eta"], i_n, u_n)
+        Q_n, Qt_n = cubic(path.cubics["Q"], i_n, u_n)
         Zv_tr = Zv_n + dh / eta_n
         with np.errstate(divide="ignore", invalid="ignore"):
             lnQ_n = np.log(Q_n)
             phi_tr = lnQ_n + 2.5 * np.log(Zv_tr) - c0
-        active = (Zv_tr > 0) & (Q_n > 0) & ~sat_n & (phi_tr > 0)
-        a = np.flatnonzero(active)
-        t_o[...] = t_n
-        sat_o[...] = sat_n
-        if a.size:
-            ia = _subset(a, m)  # a slice where every point is active (views, no gathers)
-            eta_j, eta_new = eta_n.copy(), eta_n.copy()
-            alpha = np.ones(m)
-            w_tg = np.zeros(m)  # dw/dt dt/d eps_v at the solution (dt/d eps = that / w_t times m)
-            i_new = i_n.copy()
-            # 1) elastic up to the yield onset: eps* = eps_n + alpha (eps - eps_n)
-            eta_a, h_na = eta_n[ia], h_n[ia]
-            al = self._onset(ev_n[ia], ev[ia], Zv_n[ia], h_na, eta_a, lnQ_n[ia] - C, phi_tr[ia])
-            alpha[ia] = al
-            onset = bool(np.any(al != 0))
-            if onset:
-                Ea = En[:, ia] + al * (E[:, ia] - En[:, ia])
-                ev_sa = -(Ea[0] + Ea[1] + Ea[2])
-                h_sa, _, beta_sa, dbeta_sa = _hertz(ev_sa)
-            else:  # the start is on yield: eps* = eps_n
-                Ea, ev_sa, h_sa = En[:, ia], ev_n[ia], h_na
-                beta_sa, dbeta_sa = beta_n[ia], dbeta_n[ia]
-            if a.size == m:
-                Es, beta_s, dbeta_s = Ea, beta_sa, dbeta_sa
-            else:
-                Es, beta_s, dbeta_s = E.copy(), beta.copy(), dbeta.copy()
-                Es[:, a], beta_s[a], dbeta_s[a] = Ea, beta_sa, dbeta_sa
-            Zv_s = Zv_n[ia] + (h_sa - h_na) / eta_a
-            c0_s = C - (5.0 / 3.0) * np.log((1.0 + e0) * (1.0 - ev_sa))
-            with np.errstate(divide="ignore", invalid="ignore"):
-                psi0 = lnQ_n[ia] + 2.5 * np.log(Zv_s) - c0_s
-            # 2) at the onset stress the gradation moves to where Q is back at its start value:
-            #    at once on a hardening stretch, by a crushing jump across a softening one
-            t_j = t_n[ia].copy()
-            sat_j = np.zeros(a.size, dtype=bool)
-            start_j = i_n[ia]
-            eta_ja, Q_ja, lnQ_ja = eta_a.copy(), Q_n[ia], lnQ_n[ia]
-            # psi0 = phi_e(alpha) is 0 up to rounding for an interior onset: decide by the slope of Q
-            up = np.flatnonzero((psi0 > 0) | (Qt_n[ia] > 0))
-            if up.size:
-                start_j, Q_ja, lnQ_ja = start_j.copy(), Q_ja.copy(), lnQ_ja.copy()
-                k = a[up]
-                fixed = self._walk(
-                    path,
-                    t_n[k],
-                    eta_n[k],
-                    Zv_s[up],
-                    np.zeros(up.size),
-                    c0_s[up],
-                    np.maximum(psi0[up], 0.0),
-                    start0=i_n[k],
-                )
-                self._check(fixed, k, where)
-                t_j[up], sat_j[up] = fixed["t"], fixed["saturated"]
-                i_new[k] = fixed["interval"]
-                start_j[up] = path.locate(t_j[up])
-                eta_ja[up], Q_ja[up] = fixed["eta"], fixed["Q"]
-                with np.errstate(divide="ignore", invalid="ignore"):
-                    lnQ_ja[up] = np.log(Q_ja[up])
-                eta_j[ia] = eta_new[ia] = eta_ja
-                t_o[ia] = t_j
-                sat_o[ia] = sat_j
-            # 3) the rest of the step, trapezoidal in 1/eta from the landing point
-            dh_r = h[ia] - h_sa
-            Zv_r = Zv_s + dh_r / eta_ja
-            with np.errstate(divide="ignore", invalid="ignore"):
-                phi_r = lnQ_ja + 2.5 * np.log(Zv_r) - c0[ia]
-            go = np.flatnonzero((phi_r > 0) & (Zv_r > 0) & (Q_ja > 0) & ~sat_j)
-            if go.size:
-                ig = _subset(go, a.size)
-                b = a[go]
-                ib = _subset(b, m)
-                dh_g, Zv_g = dh_r[ig], Zv_s[ig]
-                res = self._walk(
-                    path, t_j[ig], eta_ja[ig], Zv_g, dh_g, c0[ib], phi_r[ig], start0=start_j[ig]
-                )
-                self._check(res, b, where)
-                sat_b = res["saturated"]
-                t_o[ib] = res["t"]
-                sat_o[ib] = sat_b
-                i_new[ib] = res["interval"]
-                eta_new[ib] = res["eta"]
-                wt = -0.5 * res["eta_t"] / res["eta"] ** 2
-                br = np.flatnonzero(~sat_b)
-                if br.size:
-                    ir = _subset(br, b.size)
-                    ic = _subset(b[br], m)
-                    w = 0.5 * (1.0 / eta_j[ic] + 1.0 / eta_new[ic])
-                    dr = dh_g[ir]
-                    Zv = Zv_g[ir] + dr * w
-                    phi_t = res["Q_t"][ir] / res["Q"][ir] + 2.5 * dr * wt[ir] / Zv
-                    phi_e = (5.0 / 3.0) / (1.0 - ev[ic]) - 2.5 * w * hp[ic] / Zv
-                    w_tg[ic] = wt[ir] * -(phi_e / phi_t)
-            # Z = Z_n + (H* - H_n)/eta_n + (H - H*) w,  w = (1/eta_j + 1/eta_{n+1})/2
-            w = 0.5 * (1.0 / eta_j + 1.0 / eta_new)
-            H = beta * E
-            Hs = beta_s * Es
-            Z = Zn + (Hs - beta_n * En) / eta_n + (H - Hs) * w
-        else:  # elastic block: eps* = eps, w = 1/eta_n
-            w = 1.0 / eta_n
-            Z = Zn + (beta * E - beta_n * En) / eta_n
-        sig, G, r, pos = self._stress_parts(Z)
-        # dZ/d eps = A I + u (x) m (the Hertz and onset derivatives are rank-one updates of
-        # multiples of I, and dt/d eps is along m); with dsigma/dZ = diag(Dg) + r (x) m,
-        # Dg = (2G, 2G, 2G, G, ...), the tangent is A diag(Dg) + q (x) m, q = (A + m.u) r + Dg u
-        interior = None
-        if a.size:
-            interior = (alpha > 0) & (alpha < 1)
-        if a.size and interior.any():
-            # d eps*/d eps = alpha I + (eps - eps_n) (x) d alpha/d eps, d alpha/d eps = alpha m/d eps_v
-            # for an interior onset (eps_v* is then fixed), zero otherwise
-            dEps = E - En
-            dev_step = ev - ev_n
-            dal = np.zeros(m)
-            dal[interior] = alpha[interior] / dev_step[interior]
-            c1 = 1.0 / eta_n - w
-            A = c1 * beta_s * alpha + w * beta
-            m_dEps = dEps[0] + dEps[1] + dEps[2]
-            u = (
-                c1 * (beta_s * dal * dEps - dbeta_s * (alpha + dal * m_dEps) * Es)
-                - w * dbeta * E
-                + w_tg * (H - Hs)
-            )
-        elif a.size:  # alpha is 0 or 1 everywhere: (1/eta_n - w) alpha = 0, no onset terms
-            A = w * beta
-            u = -(w * dbeta * E) + w_tg * (H - Hs)
+        return _Trial(
+            E, En, Zn, ev, ev_n, h, hp, beta, dbeta, h_n, beta_n, dbeta_n, dh, Zv_n, C, c0,
+            i_n, eta_n, Q_n, Qt_n, lnQ_n, Zv_tr, phi_tr,
+        )  # fmt: skip
+
+    def _breaking(self, path: BreakagePath, tr: _Trial, a, t_n, t_o, sat_o, where) -> _Breaking:
+        """Steps 1-3 of the module docstring on the block's points ``a`` (sorted indices, phi > 0
+        at the trial); writes t and the saturation flags of those points into ``t_o``, ``sat_o``."""
+        m = t_n.size
+        ia = _subset(a, m)  # a slice where every point is active (views, no gathers)
+        b = _Breaking(
+            alpha=np.ones(m),
+            eta_j=tr.eta_n.copy(),
+            eta_new=tr.eta_n.copy(),
+            w_tg=np.zeros(m),
+            i_new=tr.i_n.copy(),
+        )
+        ons = self._onset_point(tr, a, ia, b)
+        land = self._crushing_jump(path, tr, a, ia, ons, t_n, t_o, sat_o, b, where)
+        self._hardening(path, tr, a, ia, ons, land, t_o, sat_o, b, where)
+        return b
+
+    def _onset_point(self, tr: _Trial, a, ia, b: _Breaking) -> _Onset:
+        """Step 1: elastic up to the yield onset, eps* = eps_n + alpha (eps - eps_n); fills
+        ``b.alpha``, ``b.Es``, ``b.beta_s``, ``b.dbeta_s``."""
+        E, En, m = tr.E, tr.En, tr.ev.size
+        eta_a, h_na = tr.eta_n[ia], tr.h_n[ia]
+        al = onset_fraction(
+            tr.ev_n[ia],
+            tr.ev[ia],
+            tr.Zv_n[ia],
+            h_na,
+            eta_a,
+            tr.lnQ_n[ia] - tr.C,
+            tr.phi_tr[ia],
+            self.params.e0,
+            yield_tol=self.yield_tol,
+            max_iter=self.max_iter,
+        )
+        b.alpha[ia] = al
+        if np.any(al != 0):
+            Ea = En[:, ia] + al * (E[:, ia] - En[:, ia])
+            ev_sa = -(Ea[0] + Ea[1] + Ea[2])
+            h_sa, _, beta_sa, dbeta_sa = hertz_terms(ev_sa)
+        else:  # the start is on yield: eps* = eps_n
+            Ea, ev_sa, h_sa = En[:, ia], tr.ev_n[ia], h_na
+            beta_sa, dbeta_sa = tr.beta_n[ia], tr.dbeta_n[ia]
+        if a.size == m:
+            b.Es, b.beta_s, b.dbeta_s = Ea, beta_sa, dbeta_sa
         else:
-            A = w * beta
-            u = -(w * dbeta) * E
-        sh = list(self.layout.shear)
-        Am = A + (u[0] + u[1] + u[2])
-        G2 = 2.0 * G
-        q = np.empty_like(u)
-        q[:3] = Am * r[:3] + G2 * u[:3]
-        q[sh] = Am * r[sh] + G * u[sh]
-        tan_o[:, :, :3] = q.T[:, :, None]
-        tan_o[:, :, 3:] = 0.0
-        AG2, AG = A * G2, A * G
-        for i in range(nc):
-            tan_o[:, i, i] += AG2 if i < 3 else AG
-        if not pos.all():
-            tension = np.flatnonzero(~pos)
-            tan_o[tension] = self._floor_tangent()[None] / eta_n[tension, None, None]
-        sig_o[...] = sig.T
-        Z_o[...] = Z.T
-        # the gradation at the new path position
-        moved = np.flatnonzero(t_o != t_n) if a.size else np.zeros(0, dtype=int)
-        lam_o[...] = lam_n
-        D_o[...] = D_n
-        if moved.size:
-            im = i_new[moved]
-            um = np.minimum(np.maximum(t_o[moved], path.t[0]), path.t[-1]) - path.t.take(im)
-            lam_o[moved] = np.exp(_cubic_value(path.cubics["L"], im, um))
-            D_o[moved] = _cubic_value(path.cubics["D"], im, um)
+            b.Es, b.beta_s, b.dbeta_s = E.copy(), tr.beta.copy(), tr.dbeta.copy()
+            b.Es[:, a], b.beta_s[a], b.dbeta_s[a] = Ea, beta_sa, dbeta_sa
+        Zv_s = tr.Zv_n[ia] + (h_sa - h_na) / eta_a
+        c0_s = tr.C - (5.0 / 3.0) * np.log((1.0 + self.params.e0) * (1.0 - ev_sa))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            psi0 = tr.lnQ_n[ia] + 2.5 * np.log(Zv_s) - c0_s
+        return _Onset(h_sa, Zv_s, c0_s, psi0)
+
+    def _crushing_jump(self, path, tr: _Trial, a, ia, ons: _Onset, t_n, t_o, sat_o, b, where):
+        """Step 2: at the onset stress the gradation moves to where Q is back at its start
+        value: at once on a hardening stretch, by a crushing jump across a softening one.
+
+        Writes t and the saturation flags of the points ``a`` into ``t_o``, ``sat_o`` where
+        any of them moves, and fills ``b.i_new``, ``b.eta_j`` and ``b.eta_new`` then.
+        """
+        t_j = t_n[ia].copy()
+        sat_j = np.zeros(a.size, dtype=bool)
+        start_j = tr.i_n[ia]
+        eta_ja, Q_ja, lnQ_ja = tr.eta_n[ia].copy(), tr.Q_n[ia], tr.lnQ_n[ia]
+        # psi0 = phi_e(alpha) is 0 up to rounding for an interior onset: decide by the slope of Q
+        up = np.flatnonzero((ons.psi0 > 0) | (tr.Qt_n[ia] > 0))
+        if not up.size:
+            return _Landing(t_j, sat_j, start_j, eta_ja, Q_ja, lnQ_ja)
+        start_j, Q_ja, lnQ_ja = start_j.copy(), Q_ja.copy(), lnQ_ja.copy()
+        k = a[up]
+        fixed = self._walk(
+            path,
+            k,
+            where,
+            t_n[k],
+            tr.eta_n[k],
+            ons.Zv_s[up],
+            np.zeros(up.size),
+            ons.c0_s[up],
+            np.maximum(ons.psi0[up], 0.0),
+            tr.i_n[k],
+        )
+        t_j[up], sat_j[up] = fixed["t"], fixed["saturated"]
+        b.i_new[k] = fixed["interval"]
+        start_j[up] = path.locate(t_j[up])
+        eta_ja[up], Q_ja[up] = fixed["eta"], fixed["Q"]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            lnQ_ja[up] = np.log(Q_ja[up])
+        b.eta_j[ia] = b.eta_new[ia] = eta_ja
+        t_o[ia] = t_j
+        sat_o[ia] = sat_j
+        return _Landing(t_j, sat_j, start_j, eta_ja, Q_ja, lnQ_ja)
+
+    def _hardening(self, path, tr: _Trial, a, ia, ons: _Onset, land, t_o, sat_o, b, where):
+        """Step 3: the rest of the step, trapezoidal in 1/eta from the landing point; fills
+        ``b.i_new``, ``b.eta_new`` and ``b.w_tg`` of the points still breaking."""
+        m = tr.ev.size
+        dh_r = tr.h[ia] - ons.h_s
+        Zv_r = ons.Zv_s + dh_r / land.eta_ja
+        with np.errstate(divide="ignore", invalid="ignore"):
+            phi_r = land.lnQ_ja + 2.5 * np.log(Zv_r) - tr.c0[ia]
+        go = np.flatnonzero((phi_r > 0) & (Zv_r > 0) & (land.Q_ja > 0) & ~land.sat_j)
+        if not go.size:
+            return
+        ig = _subset(go, a.size)
+        g = a[go]
+        ib = _subset(g, m)
+        dh_g, Zv_g = dh_r[ig], ons.Zv_s[ig]
+        res = self._walk(
+            path,
+            g,
+            where,
+            land.t_j[ig],
+            land.eta_ja[ig],
+            Zv_g,
+            dh_g,
+            tr.c0[ib],
+            phi_r[ig],
+            land.start_j[ig],
+        )
+        sat_g = res["saturated"]
+        t_o[ib] = res["t"]
+        sat_o[ib] = sat_g
+        b.i_new[ib] = res["interval"]
+        b.eta_new[ib] = res["eta"]
+        wt = -0.5 * res["eta_t"] / res["eta"] ** 2
+        br = np.flatnonzero(~sat_g)
+        if br.size:  # dt/d eps_v = -(d phi/d eps_v)/(d phi/dt) on the points still breaking
+            ir = _subset(br, g.size)
+            ic = _subset(g[br], m)
+            w = 0.5 * (1.0 / b.eta_j[ic] + 1.0 / b.eta_new[ic])
+            dr = dh_g[ir]
+            Zv = Zv_g[ir] + dr * w
+            phi_t = res["Q_t"][ir] / res["Q"][ir] + 2.5 * dr * wt[ir] / Zv
+            phi_e = (5.0 / 3.0) / (1.0 - tr.ev[ic]) - 2.5 * w * tr.hp[ic] / Zv
+            b.w_tg[ic] = wt[ir] * -(phi_e / phi_t)
+
+    def _walk(self, path: BreakagePath, points, where, t0, eta0, Zv_n, dh, c0, phi0, start0):
+        """:meth:`breakmat.yield_roots.PathRoots.walk` on the block's ``points`` with this
+        material's tolerances (its root tables are built once per path); records the points
+        that do not converge (:meth:`_check`)."""
+        roots = self._roots.get(id(path))
+        if roots is None:
+            roots = self._roots[id(path)] = PathRoots(path)
+        res = roots.walk(
+            t0,
+            eta0,
+            Zv_n,
+            dh,
+            c0,
+            phi0,
+            start0,
+            root_tol=self.root_tol,
+            yield_tol=self.yield_tol,
+            max_iter=self.max_iter,
+        )
+        self._check(res, points, where)
+        return res
 
     def _stress_parts(self, Z):
         """sigma(Z) (THEORY 3) and the structure of dsigma/dZ = diag(Dg) + r (x) m, (ncomp, m).
@@ -716,70 +757,6 @@ class ShenLiu2019:
         inv = inv.ravel()
         return e_u[inv].reshape(state.shape), h_u[inv].reshape(state.shape)
 
-    def _onset(self, ev_n, ev, Zv_n, h_n, eta_n, lnQ_minus_C, phi1):
-        """Fraction alpha in [0, 1) of the step's strain at which the elastic trial reaches yield.
-
-        phi_e(alpha) = ln Q_n + (5/3) ln(1+e(alpha)) + (5/2) ln Zv(alpha) - C, with the volumetric
-        strain linear in alpha and Zv(alpha) = Zv_n + (h(eps_v(alpha)) - h_n)/eta_n; phi_e(1) > 0.
-        alpha = 0 where the start is already at (or above) yield. Safeguarded Newton on [0, 1],
-        on the shrinking set of points not yet converged, until |phi_e| <= ``yield_tol`` (or
-        the iterate or the bracket stops moving). It starts from the secant guess
-        phi_e(0) / (phi_e(0) - phi_e(1)), ``phi1`` = phi_e(1) (1/2 where that is not in (0, 1)).
-        """
-        e0 = self.params.e0
-        out = np.zeros_like(ev)
-        # phi_e(0): eps_v(0) = eps_v,n and Zv(0) = Zv_n
-        with np.errstate(divide="ignore", invalid="ignore"):
-            f0 = lnQ_minus_C + (5.0 / 3.0) * np.log((1.0 + e0) * (1.0 - ev_n)) + 2.5 * np.log(Zv_n)
-        f0[~(Zv_n > 0)] = -np.inf
-        # a start within yield_tol of the yield surface is on it (a point committed after
-        # breaking): alpha = 0 without iterating from 0.5 down to the rounding of phi
-        idx = np.flatnonzero(f0 < -self.yield_tol)
-        if not idx.size:
-            return out
-        x0, dev = ev_n[idx], (ev - ev_n)[idx]
-        zv, hn, en, lq = Zv_n[idx], h_n[idx], eta_n[idx], lnQ_minus_C[idx]
-        lo = np.zeros(idx.size)
-        hi = np.ones(idx.size)
-        f0i, f1i = f0[idx], phi1[idx]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            al = f0i / (f0i - f1i)
-        al = np.where(np.isfinite(al) & (al > 0) & (al < 1), al, 0.5)
-        for _ in range(self.max_iter):
-            x = x0 + al * dev
-            hx, hpx = hertz_h(x)
-            Zv = zv + (hx - hn) / en
-            with np.errstate(divide="ignore", invalid="ignore"):
-                f = lq + (5.0 / 3.0) * np.log((1.0 + e0) * (1.0 - x)) + 2.5 * np.log(Zv)
-                df = (-(5.0 / 3.0) / (1.0 - x) + 2.5 * hpx / (en * Zv)) * dev
-            bad = ~(Zv > 0)
-            if bad.any():
-                f[bad] = -np.inf
-                df[bad] = np.nan
-            pos = f > 0
-            hi = np.where(pos, al, hi)
-            lo = np.where(pos, lo, al)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                nxt = al - f / df
-            bad = ~np.isfinite(nxt) | (nxt < lo) | (nxt > hi)
-            if bad.any():
-                nxt = np.where(bad, 0.5 * (lo + hi), nxt)
-            # |f| <= yield_tol: phi is met to its rounding (~1e-14); waiting for the iterate
-            # to stop moving left ~10 % of the points cycling in that noise to max_iter
-            done = (
-                (np.abs(f) <= self.yield_tol) | (np.abs(nxt - al) <= 1e-15) | (hi - lo <= 1e-15)
-            )
-            al = nxt
-            if done.any():
-                out[idx[done]] = al[done]
-                keep = np.flatnonzero(~done)
-                if not keep.size:
-                    return out
-                idx, al, lo, hi = idx[keep], al[keep], lo[keep], hi[keep]
-                x0, dev, zv, hn, en, lq = (v[keep] for v in (x0, dev, zv, hn, en, lq))
-        out[idx] = al
-        return out
-
     def _check(self, res, points, where):
         """Record the points (block-local indices) whose return mapping did not converge."""
         conv = res["converged"]
@@ -797,263 +774,6 @@ class ShenLiu2019:
             D0 = stress_from_Z(Z0[None], self.theta_0, self.g_s, self.layout)[1][0]
             self._floor = self.tension_tangent * D0
         return self._floor
-
-    def _tables(self, path: BreakagePath) -> dict:
-        """Per-path node tables of the walk (cached): ln Q (-inf where Q <= 0), 1/eta, and the
-        sparse table of range minima of Q for :meth:`_first_below`.
-
-        Level j holds min(Q[p : p + 2^j]) at p <= N - 2^j and -inf beyond (a block that runs
-        past the table end is never skipped); every level has one more entry, -inf, at p = N.
-        """
-        key = id(path)
-        tab = self._min_tables.get(key)
-        if tab is None:
-            Q = path.Q
-            N = Q.size
-            levels = [np.append(Q, -np.inf)]
-            h = 1
-            while 2 * h <= N:
-                prev = levels[-1]
-                nxt = np.full(N + 1, -np.inf)
-                nxt[: N + 1 - 2 * h] = np.minimum(prev[: N + 1 - 2 * h], prev[h : N + 1 - h])
-                levels.append(nxt)
-                h *= 2
-            with np.errstate(divide="ignore", invalid="ignore"):
-                lnQ = np.where(Q > 0, np.log(np.where(Q > 0, Q, 1.0)), -np.inf)
-            tab = self._min_tables[key] = {"levels": levels, "lnQ": lnQ, "inv_eta": 1.0 / path.eta}
-        return tab
-
-    def _walk(self, path: BreakagePath, t0, eta0, Zv_n, dh, c0, phi0, start0=None):
-        """Find, per point, the first t > t0 on ``path`` where phi crosses down through 0.
-
-        phi(t) = ln Q(t) + (5/2) ln(Zv_n + dh (1/eta0 + 1/eta(t))/2) - c0 and phi(t0) = phi0 > 0.
-        ``start0`` is the interval holding t0 (``path.locate(t0)``). Returns a dict with ``t``,
-        ``saturated``, ``converged``, ``phi``, the ``interval`` holding t and eta, eta_t, Q, Q_t
-        at t.
-        """
-        tab = self._tables(path)
-        N = path.t.size
-        m = t0.size
-        w0 = 1.0 / eta0
-
-        lo_t = t0.copy()
-        lo_phi = phi0.copy()
-        hi_t = np.full(m, path.t[-1])
-        hi_phi = np.full(m, -np.inf)
-        interval = np.full(m, N - 2)
-        saturated = np.zeros(m, dtype=bool)
-        if start0 is None:
-            start0 = path.locate(t0)  # interval holding t0
-        start = start0.copy()  # last node scanned so far (next window begins at start + 1)
-        # Skip ahead: with dh >= 0 and eta falling along the path, Zv(t) >= Zv_n + dh w0, so no
-        # node before the first one where Q_k (Zv_n + dh w0)^(5/2) <= exp(c0) can cross.
-        ahead = dh >= 0
-        every = bool(ahead.all())
-        if every or np.any(ahead):
-            sub = slice(None) if every else ahead
-            with np.errstate(divide="ignore", invalid="ignore"):
-                q_star = np.exp(c0[sub] - 2.5 * np.log(Zv_n[sub] + dh[sub] * w0[sub]))
-            k_f = self._first_below(path, start0[sub] + 1, np.nan_to_num(q_star, nan=np.inf))
-            # Tighten twice: beyond node k_f, 1/eta >= 1/eta_{k_f}, so Zv(t) >= Zv_n +
-            # dh (w0 + 1/eta_{k_f})/2 there (the windows below then mostly hit at once)
-            inv_eta = tab["inv_eta"]
-            zs, hs, cs, ws = Zv_n[sub], 0.5 * dh[sub], c0[sub], w0[sub]
-            for _ in range(2):
-                kk = np.minimum(k_f, N - 1)
-                with np.errstate(divide="ignore", invalid="ignore"):
-                    q2 = np.exp(cs - 2.5 * np.log(zs + hs * (ws + inv_eta.take(kk))))
-                k_f = np.maximum(k_f, self._first_below(path, k_f, np.nan_to_num(q2, nan=np.inf)))
-            start[sub] = np.maximum(start0[sub], k_f - 1)
-        # Walk the nodes from start + 1 in windows of 2, 4, 8, ... nodes, on the points still
-        # walking, to the first node where phi <= 0 (-inf where Q <= 0 or Zv <= 0)
-        lnQ, inv_eta, tn = tab["lnQ"], tab["inv_eta"], path.t
-        rows = np.arange(m)
-        nxt = start + 1
-        zv, hd, ww, cc = Zv_n, dh * 0.5, w0, c0
-        prev_ph = np.full(m, np.nan)  # phi at the node before the window (nan: not scanned)
-        width = 2
-        while rows.size:
-            k = nxt[:, None] + np.arange(width)
-            valid = k <= N - 1
-            every = bool(valid.all())
-            kc = k if every else np.minimum(k, N - 1)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                Zv = zv[:, None] + hd[:, None] * (ww[:, None] + inv_eta[kc])
-                ph = lnQ[kc] + 2.5 * np.log(Zv) - cc[:, None]
-            bad = ~(Zv > 0)
-            if bad.any():
-                ph[bad] = -np.inf
-            if not every:
-                ph[~valid] = np.inf
-            hit = ph <= 0
-            if width == 2:  # the first window: two columns, no reductions over axis 1
-                h0 = hit[:, 0]
-                found = h0 | hit[:, 1]
-            else:
-                found = hit.any(axis=1)
-            fr = np.flatnonzero(found)
-            if fr.size:
-                j = (~h0[fr]).astype(int) if width == 2 else np.argmax(hit[fr], axis=1)
-                r = rows[fr]
-                kk = kc[fr, j]
-                hi_t[r] = tn[kk]
-                hi_phi[r] = ph[fr, j]
-                prev = kk - 1
-                interval[r] = prev
-                later = prev > start0[r]
-                lo_t[r] = np.where(later, tn[prev], t0[r])
-                pp = np.where(j > 0, ph[fr, np.maximum(j - 1, 0)], prev_ph[fr])
-                lo_phi[r] = np.where(later, pp, phi0[r])
-                if fr.size == rows.size:
-                    break
-            rest = np.flatnonzero(~found)
-            prev_ph = ph[rest, -1]
-            rows, zv, hd, ww, cc = rows[rest], zv[rest], hd[rest], ww[rest], cc[rest]
-            nxt = nxt[rest] + width
-            ended = nxt > N - 1  # every node scanned, no crossing
-            if np.any(ended):
-                e = rows[ended]
-                if path.saturates:
-                    saturated[e] = True
-                    lo_t[e] = hi_t[e] = path.t[-1]
-                else:  # the table's last node has Q ~ 0 (ultimate): phi there is -inf
-                    hi_t[e] = path.t[-1]
-                    hi_phi[e] = -np.inf
-                    interval[e] = N - 2
-                    lo_t[e] = np.maximum(path.t[N - 2], t0[e])
-                    lo_phi[e] = np.nan
-                keep = ~ended
-                rows, zv, hd, ww, cc = rows[keep], zv[keep], hd[keep], ww[keep], cc[keep]
-                nxt, prev_ph = nxt[keep], prev_ph[keep]
-            width *= 2
-        # the Hermite pieces holding the roots, gathered once per point
-        ti = path.t.take(interval)
-        cub = path.cubics
-        ce = _gather(cub["eta"], interval)
-        cq = _gather(cub["Q"], interval)
-        args = (w0, Zv_n, dh, 2.5 * dh, c0)
-        # phi at lo where it came from a later node boundary: recompute (nan marks it)
-        need = np.flatnonzero(np.isnan(lo_phi) & ~saturated)
-        if need.size:
-            lo_phi[need] = _phi_piece(
-                self._clip(path, lo_t[need]) - ti[need],
-                [c[need] for c in ce],
-                [c[need] for c in cq],
-                *(v[need] for v in args),
-            )[0]
-        t, phi, conv = self._bracketed_root(
-            path, lo_t, hi_t, lo_phi, hi_phi, ti, ce, cq, args, saturated
-        )
-        u = self._clip(path, t) - ti
-        eta, eta_t = _cubic_gathered(ce, u)
-        Q, Q_t = _cubic_gathered(cq, u)
-        return {
-            "t": t,
-            "saturated": saturated,
-            "converged": conv,
-            "phi": phi,
-            "interval": interval,
-            "eta": eta,
-            "eta_t": eta_t,
-            "Q": Q,
-            "Q_t": Q_t,
-        }
-
-    @staticmethod
-    def _clip(path, t):
-        return np.minimum(np.maximum(t, path.t[0]), path.t[-1])
-
-    def _first_below(self, path: BreakagePath, first, q_star):
-        """Per point, the first node index k >= first with Q_k <= q_star (N if none).
-
-        Binary lifting over a sparse table of range minima of Q along the path (cached per path,
-        :meth:`_tables`), so a point that crosses thousands of nodes in one step costs O(log N).
-        """
-        levels = self._tables(path)["levels"]
-        N = path.Q.size
-        pos = np.minimum(first, N).astype(int)
-        for j in range(len(levels) - 1, -1, -1):
-            pos += (levels[j].take(pos) > q_star) * (2**j)
-        hit = levels[0].take(pos) <= q_star  # levels[0][N] = -inf
-        return pos if hit.all() else np.where(hit, pos, N)
-
-    def _bracketed_root(self, path, lo, hi, flo, fhi, ti, ce, cq, args, done):
-        """Safeguarded Newton (bisection fallback) for phi = 0 in [lo, hi], one Hermite piece.
-
-        ``ti``, ``ce``, ``cq`` are the start and the eta and Q coefficients of each point's piece,
-        ``args`` = (w0, Zv_n, dh, 2.5 dh, c0) of phi. Iterates on the shrinking set of active points.
-        """
-        with np.errstate(divide="ignore", invalid="ignore"):
-            t = np.where(np.isfinite(fhi), lo + (hi - lo) * flo / (flo - fhi), 0.5 * (lo + hi))
-        t[done] = lo[done]
-        conv = done.copy()
-        phi = np.zeros_like(t)
-        idx = np.flatnonzero(~done)
-        if not idx.size:
-            return t, phi, conv
-
-        def sub(keep):
-            return (
-                ti[keep],
-                [c[keep] for c in ce],
-                [c[keep] for c in cq],
-                [v[keep] for v in args],
-                lo[keep],
-                hi[keep],
-                t[keep],
-            )
-
-        if idx.size == t.size:
-            w_ti, w_ce, w_cq, w_args, w_lo, w_hi, w_t = ti, ce, cq, args, lo, hi, t.copy()
-        else:
-            w_ti, w_ce, w_cq, w_args, w_lo, w_hi, w_t = sub(idx)
-        f = None
-        w_prev = np.zeros(w_t.size)  # |Newton correction| of the previous iteration (0: none)
-        for it in range(self.max_iter):
-            # the iterates after the first stay in [lo, hi], inside the table: no clipping
-            f, df = _phi_piece(
-                (self._clip(path, w_t) if it == 0 else w_t) - w_ti, w_ce, w_cq, *w_args
-            )
-            pos = f > 0
-            w_lo = np.where(pos, w_t, w_lo)
-            w_hi = np.where(pos, w_hi, w_t)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                newton = f / df
-            tn = w_t - newton
-            out = ~((tn >= w_lo) & (tn <= w_hi))  # also where tn is not finite
-            out_any = bool(out.any())
-            if out_any:
-                tn = np.where(out, 0.5 * (w_lo + w_hi), tn)
-            step = np.abs(tn - w_t)
-            w_t = tn
-            tol = self.root_tol * (1.0 + np.abs(tn))
-            an = np.abs(newton)
-            # converged also when the next correction, predicted from the last two (quadratic
-            # convergence: e_{k+1} ~ (e_k / e_{k-1}^2) e_k^2), is below tol/10; this saves the
-            # evaluation that would only confirm it
-            with np.errstate(invalid="ignore", over="ignore"):
-                small = (an <= tol) | (an * an * an <= 0.1 * tol * w_prev * w_prev)
-            if out_any:
-                small &= ~out
-            fin = (np.abs(f) <= self.yield_tol) | small | (step <= tol) | (w_hi - w_lo <= tol)
-            if fin.any():
-                ii = idx[fin]
-                t[ii] = tn[fin]
-                phi[ii] = f[fin]
-                conv[ii] = True
-                keep = np.flatnonzero(~fin)
-                if not keep.size:
-                    return t, phi, conv
-                idx = idx[keep]
-                an = an[keep]
-                w_ti, w_t, w_lo, w_hi, f = w_ti[keep], w_t[keep], w_lo[keep], w_hi[keep], f[keep]
-                w_ce = [c[keep] for c in w_ce]
-                w_cq = [c[keep] for c in w_cq]
-                w_args = [v[keep] for v in w_args]
-            w_prev = an
-        t[idx] = w_t
-        phi[idx] = f
-        return t, phi, conv
 
     # ------------------------------------------------------------------ output
 

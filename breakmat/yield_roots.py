@@ -1,0 +1,481 @@
+r"""Roots of the yield function for the return mapping of :mod:`breakmat.material`.
+
+Two roots are needed per breaking point (steps 1-3 of the step integration in
+:mod:`breakmat.material`), both of the yield (41) written in logarithms.
+
+Onset along the strain step (:func:`onset_fraction`)
+    With the volumetric strain linear in :math:`\alpha\in[0,1]`,
+    :math:`\varepsilon_v(\alpha) = \varepsilon_{v,n} + \alpha\,\Delta\varepsilon_v`, and the
+    elastic trial :math:`Z_v(\alpha) = Z_{v,n} + (h(\varepsilon_v(\alpha)) - h_n)/\eta_n`,
+
+    .. math:: \phi_e(\alpha) = \ln Q_n + \tfrac53\ln(1+e(\alpha)) + \tfrac52\ln Z_v(\alpha) - C,
+
+    :math:`C = \ln(cG_f/(\Theta_1 r_{max})) + \tfrac52\ln(\tfrac52\Theta_0)`; the onset is the
+    root of :math:`\phi_e` in [0, 1) (:math:`\phi_e(1) > 0`).
+
+Landing point along the breakage path (:class:`PathRoots`)
+    At a fixed strain, with :math:`w(t) = \tfrac12(1/\eta_0 + 1/\eta(t))` (the trapezoidal rule
+    in :math:`1/\eta`, constant :math:`1/\eta_0` for a crushing jump, where
+    :math:`\Delta h = 0`),
+
+    .. math:: \phi(t) = \ln Q(t) + \tfrac52\ln\big(Z_{v,n} + \Delta h\,w(t)\big) - c_0,
+
+    and the root sought is the first :math:`t > t_0` where :math:`\phi` crosses down through 0
+    (:math:`\phi(t_0) > 0`); :math:`\phi = -\infty` where :math:`Q \le 0` or :math:`Z_v \le 0`.
+    Reaching the end of a saturating path (D = 3 or lam_floor) without a crossing saturates the
+    point.
+
+Method (vectorised over points; no Python loop over points)
+    * Skip ahead: with :math:`\Delta h \ge 0` and :math:`\eta` falling along the path,
+      :math:`Z_v(t) \ge Z_{v,n} + \Delta h/\eta_0`, so no node before the first one with
+      :math:`Q_k \le q^* = e^{c_0}(Z_{v,n} + \Delta h/\eta_0)^{-5/2}` can hold the crossing. That
+      node is found by binary lifting over a sparse table of range minima of Q
+      (:meth:`PathRoots.first_below`, :math:`O(\log N)` per point), then tightened twice with
+      the bound :math:`1/\eta \ge 1/\eta_k` beyond node k.
+    * Scan: the nodes after that are scanned in windows of 2, 4, 8, ... nodes on the points
+      still walking, to the first node where :math:`\phi \le 0`; this brackets the root in one
+      Hermite piece of the path table.
+    * Solve: each point's piece is gathered once (power form,
+      :attr:`breakmat.breakage.BreakagePath.cubics`) and a safeguarded Newton iteration with a
+      bisection fallback (:func:`bracketed_root`) runs on the shrinking set of unconverged
+      points. It stops at :math:`|\phi| \le` ``yield_tol``, at a correction below ``root_tol``,
+      or when the next correction predicted from the last two (quadratic convergence,
+      :math:`e_{k+1} \approx (e_k/e_{k-1}^2)\,e_k^2`) is below a tenth of ``root_tol``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .breakage import BreakagePath
+from .elasticity import hertz_h
+
+# ------------------------------------------------------------------ Hermite pieces of the path
+
+
+def clip_to_path(path: BreakagePath, t):
+    """``t`` clipped to the path's range [t_0, t_end]."""
+    return np.minimum(np.maximum(t, path.t[0]), path.t[-1])
+
+
+def cubic_coef(c, u):
+    """Value and slope of the cubic c0 + c1 u + c2 u^2 + c3 u^3 (coefficients per point)."""
+    c0, c1, c2, c3 = c
+    return ((c3 * u + c2) * u + c1) * u + c0, (3.0 * c3 * u + 2.0 * c2) * u + c1
+
+
+def cubic(cub, i, u):
+    """Value and slope of the path pieces i (``BreakagePath.cubics`` entry) at offsets u."""
+    return cubic_coef([c.take(i) for c in cub], u)
+
+
+def cubic_value(cub, i, u):
+    """Value of the path pieces i (``BreakagePath.cubics`` entry) at offsets u."""
+    c0, c1, c2, c3 = (c.take(i) for c in cub)
+    return ((c3 * u + c2) * u + c1) * u + c0
+
+
+def gather(cub, i):
+    """The pieces i of a ``BreakagePath.cubics`` entry, per point, as (c0, c1, c2, c3, 2 c2, 3 c3)."""
+    c0, c1, c2, c3 = (c.take(i) for c in cub)
+    return [c0, c1, c2, c3, 2.0 * c2, 3.0 * c3]
+
+
+def cubic_gathered(c, u):
+    """Value and slope of gathered pieces (:func:`gather`) at offsets u."""
+    c0, c1, c2, c3, c2x2, c3x3 = c
+    return ((c3 * u + c2) * u + c1) * u + c0, (c3x3 * u + c2x2) * u + c1
+
+
+def phi_piece(u, ce, cq, w0, Zv_n, dh, dh25, c0):
+    """phi and dphi/dt of the walk on one path piece (eta and Q pieces ce, cq gathered by
+    :func:`gather`): phi = ln Q + (5/2) ln(Zv_n + dh w) - c0, w = (w0 + 1/eta)/2; -inf where
+    Q <= 0 or Zv <= 0. ``dh25`` is 2.5 dh."""
+    eta, eta_t = cubic_gathered(ce, u)
+    Q, Q_t = cubic_gathered(cq, u)
+    w = 0.5 * (w0 + 1.0 / eta)
+    Zv = Zv_n + dh * w
+    with np.errstate(divide="ignore", invalid="ignore"):
+        phi = np.log(Q) + 2.5 * np.log(Zv) - c0
+        dphi = Q_t / Q + dh25 * (-0.5 * eta_t / eta**2) / Zv
+    ok = np.minimum(Q, Zv) > 0
+    if not ok.all():
+        bad = ~ok
+        phi[bad] = -np.inf
+        dphi[bad] = np.nan
+    return phi, dphi
+
+
+# ------------------------------------------------------------------ the onset along the step
+
+
+def onset_fraction(ev_n, ev, Zv_n, h_n, eta_n, lnQ_minus_C, phi1, e0, *, yield_tol, max_iter):
+    """Fraction alpha in [0, 1) of the step's strain at which the elastic trial reaches yield.
+
+    All arrays are per point, (m,): ``ev_n``, ``ev`` the volumetric strain at the start and the
+    end of the step, ``Zv_n``, ``h_n``, ``eta_n`` the start's Z_v, h and eta, ``lnQ_minus_C``
+    = ln Q_n - C and ``phi1`` = phi_e(1) > 0 (module docstring); ``e0`` is the seating void
+    ratio. alpha = 0 where the start is within ``yield_tol`` of yield or above it (a point
+    committed after breaking), without iterating. Elsewhere a safeguarded Newton iteration on
+    [0, 1], started from the secant guess phi_e(0) / (phi_e(0) - phi_e(1)) (1/2 where that is
+    not in (0, 1)), runs on the shrinking set of points not yet converged until
+    |phi_e| <= ``yield_tol`` or the iterate or the bracket stops moving (1e-15), at most
+    ``max_iter`` times.
+    """
+    out = np.zeros_like(ev)
+    # phi_e(0): eps_v(0) = eps_v,n and Zv(0) = Zv_n
+    with np.errstate(divide="ignore", invalid="ignore"):
+        f0 = lnQ_minus_C + (5.0 / 3.0) * np.log((1.0 + e0) * (1.0 - ev_n)) + 2.5 * np.log(Zv_n)
+    f0[~(Zv_n > 0)] = -np.inf
+    idx = np.flatnonzero(f0 < -yield_tol)
+    if not idx.size:
+        return out
+    x0, dev = ev_n[idx], (ev - ev_n)[idx]
+    zv, hn, en, lq = Zv_n[idx], h_n[idx], eta_n[idx], lnQ_minus_C[idx]
+    lo = np.zeros(idx.size)
+    hi = np.ones(idx.size)
+    f0i, f1i = f0[idx], phi1[idx]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        al = f0i / (f0i - f1i)
+    al = np.where(np.isfinite(al) & (al > 0) & (al < 1), al, 0.5)
+    for _ in range(max_iter):
+        x = x0 + al * dev
+        hx, hpx = hertz_h(x)
+        Zv = zv + (hx - hn) / en
+        with np.errstate(divide="ignore", invalid="ignore"):
+            f = lq + (5.0 / 3.0) * np.log((1.0 + e0) * (1.0 - x)) + 2.5 * np.log(Zv)
+            df = (-(5.0 / 3.0) / (1.0 - x) + 2.5 * hpx / (en * Zv)) * dev
+        bad = ~(Zv > 0)
+        if bad.any():
+            f[bad] = -np.inf
+            df[bad] = np.nan
+        pos = f > 0
+        hi = np.where(pos, al, hi)
+        lo = np.where(pos, lo, al)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            nxt = al - f / df
+        bad = ~np.isfinite(nxt) | (nxt < lo) | (nxt > hi)
+        if bad.any():
+            nxt = np.where(bad, 0.5 * (lo + hi), nxt)
+        # |f| <= yield_tol: phi is met to its rounding (~1e-14), where the iterate alone may
+        # keep cycling
+        done = (np.abs(f) <= yield_tol) | (np.abs(nxt - al) <= 1e-15) | (hi - lo <= 1e-15)
+        al = nxt
+        if done.any():
+            out[idx[done]] = al[done]
+            keep = np.flatnonzero(~done)
+            if not keep.size:
+                return out
+            idx, al, lo, hi = idx[keep], al[keep], lo[keep], hi[keep]
+            x0, dev, zv, hn, en, lq = (v[keep] for v in (x0, dev, zv, hn, en, lq))
+    out[idx] = al
+    return out
+
+
+# ------------------------------------------------------------------ the root in one piece
+
+
+def bracketed_root(
+    path, lo, hi, flo, fhi, ti, ce, cq, args, done, *, root_tol, yield_tol, max_iter
+):
+    """Safeguarded Newton (bisection fallback) for phi = 0 in [lo, hi], one Hermite piece.
+
+    Per point, (m,): the bracket ``lo``, ``hi`` with phi values ``flo`` > 0 and ``fhi`` <= 0
+    (-inf allowed), the start ``ti`` of the point's piece and its eta and Q coefficients ``ce``,
+    ``cq`` (:func:`gather`), ``args`` = (w0, Zv_n, dh, 2.5 dh, c0) of :func:`phi_piece`, and the
+    points already ``done`` (their root is ``lo``). Iterates on the shrinking set of active
+    points, from the secant (or, where ``fhi`` is not finite, the midpoint) guess. Returns t,
+    phi at t and the convergence flags.
+    """
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.where(np.isfinite(fhi), lo + (hi - lo) * flo / (flo - fhi), 0.5 * (lo + hi))
+    t[done] = lo[done]
+    conv = done.copy()
+    phi = np.zeros_like(t)
+    idx = np.flatnonzero(~done)
+    if not idx.size:
+        return t, phi, conv
+    if idx.size == t.size:
+        w_ti, w_ce, w_cq, w_args, w_lo, w_hi, w_t = ti, ce, cq, args, lo, hi, t.copy()
+    else:
+        w_ti, w_lo, w_hi, w_t = ti[idx], lo[idx], hi[idx], t[idx]
+        w_ce, w_cq = [c[idx] for c in ce], [c[idx] for c in cq]
+        w_args = [v[idx] for v in args]
+    f = None
+    w_prev = np.zeros(w_t.size)  # |Newton correction| of the previous iteration (0: none)
+    for it in range(max_iter):
+        # the iterates after the first stay in [lo, hi], inside the table: no clipping
+        f, df = phi_piece((clip_to_path(path, w_t) if it == 0 else w_t) - w_ti, w_ce, w_cq, *w_args)
+        pos = f > 0
+        w_lo = np.where(pos, w_t, w_lo)
+        w_hi = np.where(pos, w_hi, w_t)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            newton = f / df
+        tn = w_t - newton
+        out = ~((tn >= w_lo) & (tn <= w_hi))  # also where tn is not finite
+        out_any = bool(out.any())
+        if out_any:
+            tn = np.where(out, 0.5 * (w_lo + w_hi), tn)
+        step = np.abs(tn - w_t)
+        w_t = tn
+        tol = root_tol * (1.0 + np.abs(tn))
+        an = np.abs(newton)
+        # converged also when the next correction, predicted from the last two, is below
+        # tol/10: this saves the evaluation that would only confirm it
+        with np.errstate(invalid="ignore", over="ignore"):
+            small = (an <= tol) | (an * an * an <= 0.1 * tol * w_prev * w_prev)
+        if out_any:
+            small &= ~out
+        fin = (np.abs(f) <= yield_tol) | small | (step <= tol) | (w_hi - w_lo <= tol)
+        if fin.any():
+            ii = idx[fin]
+            t[ii] = tn[fin]
+            phi[ii] = f[fin]
+            conv[ii] = True
+            keep = np.flatnonzero(~fin)
+            if not keep.size:
+                return t, phi, conv
+            idx = idx[keep]
+            an = an[keep]
+            w_ti, w_t, w_lo, w_hi, f = w_ti[keep], w_t[keep], w_lo[keep], w_hi[keep], f[keep]
+            w_ce = [c[keep] for c in w_ce]
+            w_cq = [c[keep] for c in w_cq]
+            w_args = [v[keep] for v in w_args]
+        w_prev = an
+    t[idx] = w_t
+    phi[idx] = f
+    return t, phi, conv
+
+
+# ------------------------------------------------------------------ the walk along the path
+
+
+class _Bracket:
+    """Per point, the path interval holding the crossing and a bracket [lo_t, hi_t] in it with
+    phi(lo_t) = lo_phi > 0 (nan: to be evaluated) and phi(hi_t) = hi_phi <= 0; filled in by
+    :meth:`PathRoots._scan`."""
+
+    def __init__(self, path: BreakagePath, t0, phi0):
+        m = t0.size
+        N = path.t.size
+        self.path = path
+        self.lo_t = t0.copy()
+        self.lo_phi = phi0.copy()
+        self.hi_t = np.full(m, path.t[-1])
+        self.hi_phi = np.full(m, -np.inf)
+        self.interval = np.full(m, N - 2)
+        self.saturated = np.zeros(m, dtype=bool)
+
+    def crossing(self, r, kk, ph_k, ph_before, start0, t0, phi0):
+        """Points ``r`` cross between nodes kk - 1 and kk, where phi is ``ph_before`` (nan: not
+        scanned) and ``ph_k`` <= 0; the bracket starts at t0 inside the start interval."""
+        tn = self.path.t
+        self.hi_t[r] = tn[kk]
+        self.hi_phi[r] = ph_k
+        prev = kk - 1
+        self.interval[r] = prev
+        later = prev > start0[r]
+        self.lo_t[r] = np.where(later, tn[prev], t0[r])
+        self.lo_phi[r] = np.where(later, ph_before, phi0[r])
+
+    def path_end(self, e, t0):
+        """Points ``e`` scanned every node without a crossing."""
+        path = self.path
+        N = path.t.size
+        if path.saturates:
+            self.saturated[e] = True
+            self.lo_t[e] = self.hi_t[e] = path.t[-1]
+        else:  # the table's last node has Q ~ 0 (ultimate): phi there is -inf
+            self.hi_t[e] = path.t[-1]
+            self.hi_phi[e] = -np.inf
+            self.interval[e] = N - 2
+            self.lo_t[e] = np.maximum(path.t[N - 2], t0[e])
+            self.lo_phi[e] = np.nan
+
+
+class PathRoots:
+    """The first downward crossing of the yield along one breakage path (module docstring).
+
+    Building it tabulates, once per path, ln Q at the nodes (-inf where Q <= 0), 1/eta and the
+    sparse table of range minima of Q: level j holds min(Q[p : p + 2^j]) at p <= N - 2^j and
+    -inf beyond (a block that runs past the table end is never skipped); every level has one
+    more entry, -inf, at p = N.
+    """
+
+    def __init__(self, path: BreakagePath):
+        self.path = path
+        Q = path.Q
+        N = Q.size
+        levels = [np.append(Q, -np.inf)]
+        h = 1
+        while 2 * h <= N:
+            prev = levels[-1]
+            nxt = np.full(N + 1, -np.inf)
+            nxt[: N + 1 - 2 * h] = np.minimum(prev[: N + 1 - 2 * h], prev[h : N + 1 - h])
+            levels.append(nxt)
+            h *= 2
+        with np.errstate(divide="ignore", invalid="ignore"):
+            lnQ = np.where(Q > 0, np.log(np.where(Q > 0, Q, 1.0)), -np.inf)
+        self.levels = levels
+        self.lnQ = lnQ
+        self.inv_eta = 1.0 / path.eta
+
+    def first_below(self, first, q_star):
+        """Per point, the first node index k >= first with Q_k <= q_star (N if none).
+
+        Binary lifting over the sparse table of range minima, so a point that crosses thousands
+        of nodes in one step costs O(log N).
+        """
+        levels = self.levels
+        N = self.path.Q.size
+        pos = np.minimum(first, N).astype(int)
+        for j in range(len(levels) - 1, -1, -1):
+            pos += (levels[j].take(pos) > q_star) * (2**j)
+        hit = levels[0].take(pos) <= q_star  # levels[0][N] = -inf
+        return pos if hit.all() else np.where(hit, pos, N)
+
+    def walk(self, t0, eta0, Zv_n, dh, c0, phi0, start0=None, *, root_tol, yield_tol, max_iter):
+        """Find, per point, the first t > t0 on the path where phi crosses down through 0.
+
+        Per point, (m,): phi(t) = ln Q(t) + (5/2) ln(Zv_n + dh (1/eta0 + 1/eta(t))/2) - c0 and
+        phi(t0) = phi0 > 0. ``start0`` is the interval holding t0 (``path.locate(t0)``).
+        ``root_tol`` (relative, on t), ``yield_tol`` (on phi) and ``max_iter`` control
+        :func:`bracketed_root`. Returns a dict with ``t``, ``saturated``, ``converged``, ``phi``,
+        the ``interval`` holding t and eta, eta_t, Q, Q_t at t.
+        """
+        path = self.path
+        w0 = 1.0 / eta0
+        if start0 is None:
+            start0 = path.locate(t0)  # interval holding t0
+        start = self._skip_ahead(start0, Zv_n, dh, w0, c0)
+        br = self._scan(t0, phi0, start0, start, Zv_n, dh, w0, c0)
+        saturated, interval, lo_t, lo_phi = br.saturated, br.interval, br.lo_t, br.lo_phi
+        # the Hermite pieces holding the roots, gathered once per point
+        ti = path.t.take(interval)
+        cub = path.cubics
+        ce = gather(cub["eta"], interval)
+        cq = gather(cub["Q"], interval)
+        args = (w0, Zv_n, dh, 2.5 * dh, c0)
+        # phi at lo where it came from a later node boundary: recompute (nan marks it)
+        need = np.flatnonzero(np.isnan(lo_phi) & ~saturated)
+        if need.size:
+            lo_phi[need] = phi_piece(
+                clip_to_path(path, lo_t[need]) - ti[need],
+                [c[need] for c in ce],
+                [c[need] for c in cq],
+                *(v[need] for v in args),
+            )[0]
+        t, phi, conv = bracketed_root(
+            path,
+            lo_t,
+            br.hi_t,
+            lo_phi,
+            br.hi_phi,
+            ti,
+            ce,
+            cq,
+            args,
+            saturated,
+            root_tol=root_tol,
+            yield_tol=yield_tol,
+            max_iter=max_iter,
+        )
+        u = clip_to_path(path, t) - ti
+        eta, eta_t = cubic_gathered(ce, u)
+        Q, Q_t = cubic_gathered(cq, u)
+        return {
+            "t": t,
+            "saturated": saturated,
+            "converged": conv,
+            "phi": phi,
+            "interval": interval,
+            "eta": eta,
+            "eta_t": eta_t,
+            "Q": Q,
+            "Q_t": Q_t,
+        }
+
+    def _skip_ahead(self, start0, Zv_n, dh, w0, c0):
+        """The last node that the scan can skip, per point (``start0`` where none can be).
+
+        With dh >= 0 and eta falling along the path, Zv(t) >= Zv_n + dh w0, so no node before
+        the first one where Q_k (Zv_n + dh w0)^(5/2) <= exp(c0) can cross; beyond node k,
+        1/eta >= 1/eta_k, which tightens the bound twice (the scan's windows then mostly hit at
+        once).
+        """
+        N = self.path.t.size
+        start = start0.copy()  # last node scanned so far (next window begins at start + 1)
+        ahead = dh >= 0
+        every = bool(ahead.all())
+        if every or np.any(ahead):
+            sub = slice(None) if every else ahead
+            with np.errstate(divide="ignore", invalid="ignore"):
+                q_star = np.exp(c0[sub] - 2.5 * np.log(Zv_n[sub] + dh[sub] * w0[sub]))
+            k_f = self.first_below(start0[sub] + 1, np.nan_to_num(q_star, nan=np.inf))
+            inv_eta = self.inv_eta
+            zs, hs, cs, ws = Zv_n[sub], 0.5 * dh[sub], c0[sub], w0[sub]
+            for _ in range(2):
+                kk = np.minimum(k_f, N - 1)
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    q2 = np.exp(cs - 2.5 * np.log(zs + hs * (ws + inv_eta.take(kk))))
+                k_f = np.maximum(k_f, self.first_below(k_f, np.nan_to_num(q2, nan=np.inf)))
+            start[sub] = np.maximum(start0[sub], k_f - 1)
+        return start
+
+    def _scan(self, t0, phi0, start0, start, Zv_n, dh, w0, c0) -> _Bracket:
+        """Scan the nodes from ``start`` + 1 in windows of 2, 4, 8, ... nodes, on the points still
+        walking, to the first node where phi <= 0, which brackets the crossing."""
+        N = self.path.t.size
+        br = _Bracket(self.path, t0, phi0)
+        rows = np.arange(t0.size)
+        nxt = start + 1
+        zv, hd, ww, cc = Zv_n, dh * 0.5, w0, c0
+        prev_ph = np.full(t0.size, np.nan)  # phi at the node before the window (nan: not scanned)
+        width = 2
+        while rows.size:
+            kc, ph = self._window(nxt[:, None] + np.arange(width), zv, hd, ww, cc)
+            hit = ph <= 0
+            if width == 2:  # the first window: two columns, no reductions over axis 1
+                h0 = hit[:, 0]
+                found = h0 | hit[:, 1]
+            else:
+                found = hit.any(axis=1)
+            fr = np.flatnonzero(found)
+            if fr.size:
+                j = (~h0[fr]).astype(int) if width == 2 else np.argmax(hit[fr], axis=1)
+                pp = np.where(j > 0, ph[fr, np.maximum(j - 1, 0)], prev_ph[fr])
+                br.crossing(rows[fr], kc[fr, j], ph[fr, j], pp, start0, t0, phi0)
+                if fr.size == rows.size:
+                    break
+            rest = np.flatnonzero(~found)
+            prev_ph = ph[rest, -1]
+            rows, zv, hd, ww, cc = rows[rest], zv[rest], hd[rest], ww[rest], cc[rest]
+            nxt = nxt[rest] + width
+            ended = nxt > N - 1  # every node scanned, no crossing
+            if np.any(ended):
+                br.path_end(rows[ended], t0)
+                keep = ~ended
+                rows, zv, hd, ww, cc = rows[keep], zv[keep], hd[keep], ww[keep], cc[keep]
+                nxt, prev_ph = nxt[keep], prev_ph[keep]
+            width *= 2
+        return br
+
+    def _window(self, k, zv, hd, ww, cc):
+        """phi at the nodes k, (rows, width), of a window: -inf where Q <= 0 or Zv <= 0, +inf
+        beyond the table end (the node indices returned are clipped to it)."""
+        N = self.path.t.size
+        valid = k <= N - 1
+        every = bool(valid.all())
+        kc = k if every else np.minimum(k, N - 1)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            Zv = zv[:, None] + hd[:, None] * (ww[:, None] + self.inv_eta[kc])
+            ph = self.lnQ[kc] + 2.5 * np.log(Zv) - cc[:, None]
+        bad = ~(Zv > 0)
+        if bad.any():
+            ph[bad] = -np.inf
+        if not every:
+            ph[~valid] = np.inf
+        return kc, ph
+
+
+__all__ = ["PathRoots", "onset_fraction", "bracketed_root", "clip_to_path"]
