@@ -184,8 +184,8 @@ def eta_LD(L, D, order: int = 2, n: int | None = None):
     return tuple(out)
 
 
-def eta(lam_min, D, order: int = 0, *, fast: bool = False):
-    """Gradation function eta(Lam, D) of eq. (29), vectorised.
+def eta(lam_min, D, order: int = 0):
+    """Gradation function eta(Lam, D) of eq. (29), vectorised, by the quadrature above.
 
     Parameters
     ----------
@@ -195,16 +195,10 @@ def eta(lam_min, D, order: int = 0, *, fast: bool = False):
         0 returns an array like the broadcast inputs. 1 returns a :class:`~breakmat.Derivatives`
         ``(value, d_lam, d_D)``; 2 adds ``(d_lam_lam, d_lam_D, d_D_D)``. Derivatives are exact
         derivatives of the quadrature rule.
-    fast : bool
-        Opt in to the tabulated interpolant :func:`breakmat.tables.eta_table` (about 50x faster,
-        built at first use; only for 1e-8 <= lam_min <= 0.999). The default is this quadrature.
 
-    Accuracy is better than 1e-12 relative for 1e-8 <= lam_min <= 0.999 and 0 <= D <= 3.
+    Accuracy is better than 1e-12 relative for 1e-8 <= lam_min <= 0.999 and 0 <= D <= 3. For
+    many points in that range, :func:`breakmat.tables.eta` interpolates it from a table.
     """
-    if fast:
-        from .tables import eta_table  # the table is built from this module
-
-        return eta_table().eta(lam_min, D, order)
     order = check_order(order)
     lam, d = check_gradation(lam_min, D)
     shape = lam.shape

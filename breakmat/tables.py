@@ -1,10 +1,11 @@
 r"""Tabulated gradation function eta (29) and breakage factor Q: a fast path for many points.
 
-The direct quadrature (:func:`breakmat.micro.eta_LD`) costs tens of microseconds per point. This
-module interpolates it by piecewise Chebyshev polynomials in :math:`(L, D)`, :math:`L = \ln\Lambda`,
-over the domain :math:`10^{-8} \le \Lambda \le 0.999`, :math:`0 \le D \le 3`
-(``LAM_RANGE``, ``D_RANGE``). The direct quadrature stays the reference and the default of
-:func:`breakmat.eta`; ``tests/test_tables.py`` checks the table against it.
+This module interpolates the direct quadrature (:func:`breakmat.micro.eta_LD`, behind
+:func:`breakmat.eta`, which stays the reference) by piecewise Chebyshev polynomials in
+:math:`(L, D)`, :math:`L = \ln\Lambda`, over the domain :math:`10^{-8} \le \Lambda \le 0.999`,
+:math:`0 \le D \le 3` (``LAM_RANGE``, ``D_RANGE``). :func:`eta` is the table-backed
+counterpart of :func:`breakmat.eta`; ``tests/test_tables.py`` checks the table against the
+quadrature.
 
 What is tabulated
     With :math:`s` the dimensionless specific surface (33) (closed form,
@@ -47,7 +48,7 @@ Patches
     patch carries a tensor-product Chebyshev interpolant of degree ``(n_L - 1, n_D - 1)`` through
     the Chebyshev points of the first kind (never on a patch edge, so never at D = 0 or 3).
 
-Accuracy and cost (``tests/test_tables.py``, ``tests/benchmarks/bench_tables.py``)
+Accuracy (``tests/test_tables.py``)
     Against the direct quadrature on 2e4 random points: eta 1e-13 relative, d eta/d lam_min 1e-12
     relative, d eta/d D 1e-12 of eta; Q 1e-10 of the scale :math:`|Q_\Lambda| + |Q_D|` (Q crosses
     zero at ultimate gradations, so a plain relative error means nothing there) for
@@ -55,8 +56,9 @@ Accuracy and cost (``tests/test_tables.py``, ``tests/benchmarks/bench_tables.py`
     up to a few 1e-9 relative with the node count (rounding in the :math:`\eta_D/s_D` term, both
     factors vanish as :math:`\Lambda \to 1`); the table, whose last L interval reaches past L = 0
     (``L_END``) so that no Chebyshev point lies near it, agrees with it to that scatter. The
-    table (60 patches, 15k quadrature points) builds in under a second at first use and is kept
-    in memory (:func:`eta_table`); no file cache is needed.
+    table (60 patches, 15k quadrature points) is built at first use and kept in memory
+    (:func:`eta_table`). Build time and speed-up: ``tests/benchmarks/bench_tables.py`` and
+    ``docs/performance.md``.
 """
 
 from __future__ import annotations
@@ -132,8 +134,8 @@ def _cheb_basis(x: np.ndarray, n: int, deriv: bool):
 def _rows_times(T: np.ndarray, C: np.ndarray, block: int = 256) -> np.ndarray:
     """T @ C as a stack of (block, k) @ (k, n) products.
 
-    Each product is then below OpenBLAS's threading threshold: a multi-threaded GEMM with a short
-    inner dimension is up to 100x slower on a busy machine, and one thread is what this needs.
+    Each product is then below OpenBLAS's threading threshold, so it runs on one thread (why:
+    ``docs/performance.md``).
     """
     m = T.shape[0]
     nb = -(-m // block)
@@ -274,7 +276,7 @@ class EtaTable:
             v = lam[bad].ravel()[0]
             raise ValueError(
                 f"lam_min must lie in [{LAM_RANGE[0]:g}, {LAM_RANGE[1]:g}] for the eta table; "
-                f"got {v!r} (use breakmat.eta without fast=True outside it)"
+                f"got {v!r} (use breakmat.eta, the quadrature, outside it)"
             )
         return lam, d
 
@@ -346,8 +348,23 @@ def build_table(
 
 @lru_cache(maxsize=1)
 def eta_table() -> EtaTable:
-    """The default :class:`EtaTable`, built at first use (about a second) and kept in memory."""
+    """The default :class:`EtaTable`, built at first use and kept in memory."""
     return build_table()
 
 
-__all__ = ["EtaTable", "build_table", "eta_table", "LAM_RANGE", "D_RANGE", "TABLE_VERSION"]
+def eta(lam_min, D, order: int = 0):
+    """eta(lam_min, D) of (29) from the default table (:func:`eta_table`): the interpolated
+    counterpart of :func:`breakmat.eta` (same arguments and returns), for
+    ``LAM_RANGE[0] <= lam_min <= LAM_RANGE[1]`` (a ``ValueError`` outside it)."""
+    return eta_table().eta(lam_min, D, order)
+
+
+__all__ = [
+    "EtaTable",
+    "build_table",
+    "eta",
+    "eta_table",
+    "LAM_RANGE",
+    "D_RANGE",
+    "TABLE_VERSION",
+]
