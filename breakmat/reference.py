@@ -288,6 +288,200 @@ class _Scanner:
 # ---------------------------------------------------------------------- the integration
 
 
+class _Integration:
+    """The regimes of the module docstring, integrated one after another from the seating state.
+
+    Collects the dense pieces, the jumps, the first yield and the saturation stress.
+    """
+
+    def __init__(self, params, path: BreakagePath, p_max: float, rtol: float):
+        th1 = float(theta_1_fn(params.E, params.nu, params.c_s))
+        e0 = float(params.e0)
+        self.path = path
+        self.th0 = th1 * (1.0 + e0) ** (2.0 / 3.0)
+        self.log_kappa = float(np.log(params.c * params.G_f / (th1 * params.r_max)))
+        self.log_1pe0 = float(np.log1p(e0))
+        self.x_max = float(np.log(p_max))
+        self.rtol = rtol
+        self.atol = 1e-30  # pure relative error control (eps_v starts at 0)
+        self.scan = _Scanner(path)
+        self.t_end = path.t_end
+        self.pieces: list[_Piece] = []
+        self.jumps: list[Jump] = []
+        self.p_yield = self.ev_yield = self.p_sat = np.nan
+
+    def phi(self, x, ev, Q):
+        """The yield phi of (41) in logarithms at x = ln p, eps_v and Q."""
+        return np.log(Q) + (5.0 / 3.0) * (self.log_1pe0 + np.log1p(-ev) + x) - self.log_kappa
+
+    def A_coef(self, x, ev, eta):
+        """A = d eps_v/dx of the compression law (35)."""
+        return (5.0 / 3.0) * self.th0 * eta * np.exp((2.0 / 3.0) * x) * (1.0 - ev) ** (5.0 / 3.0)
+
+    def run(self, p0: float, max_events: int):
+        """From the seating state at p0 to x_max: elastic up to first yield, then breaking."""
+        path = self.path
+        Q0 = float(path.Q[0])
+        can_break = Q0 > 0 and self.t_end > 1e-12
+        x, ev = float(np.log(p0)), 0.0
+        if can_break and self.phi(x, ev, Q0) >= 0:
+            hit = (x, ev)
+        else:
+            hit = self.elastic(x, ev, 0.0, can_yield=can_break)
+        if hit is None:
+            return
+        x, ev = hit
+        self.p_yield, self.ev_yield = float(np.exp(x)), ev
+        self.breaking(x, ev, max_events)
+
+    def breaking(self, x, ev, max_events: int):
+        """From first yield at (x, ev), t = 0: hardening branches and jumps, up to x_max or
+        the path end (then elastic)."""
+        path, t_end, t = self.path, self.t_end, 0.0
+        at_q_min = False  # a hardening branch just ended where Q_t = 0: jump next
+        for _ in range(max_events):
+            pt = path.at(t)
+            if t >= t_end:
+                if path.saturates:
+                    self.p_sat = float(np.exp(x))
+                # saturated, or ultimate gradation (Q = 0): elastic from here on
+                self.elastic(x, ev, t_end, can_yield=False)
+                return
+            if not at_q_min and float(pt.Q_t) < 0:  # hardening
+                t_soft = self.scan.first_Qt_up(t)
+                t_stop = t_end if t_soft is None else t_soft
+                res = self.harden(x, ev, t, t_stop)
+                if res is None:
+                    return
+                x, ev = res
+                t = t_stop
+                at_q_min = t_stop < t_end
+                continue
+            at_q_min = False
+            t = self.jump(x, ev, t, float(pt.Q))
+        raise RuntimeError(f"more than {max_events} regime switches")
+
+    def elastic(self, x_s, ev_s, t_fix, can_yield):
+        """Elastic stretch from (x_s, ev_s); returns (x, ev) at yield or None at x_max.
+
+        Integrated in u = p^(2/3), where d eps_v/du = (5/2) Theta_0 eta (1 - eps_v)^(5/3) is
+        smooth and free of the exponential growth it has in x = ln p.
+        """
+        pt = self.path.at(t_fix)
+        eta, Q = float(pt.eta), float(pt.Q)
+        c_el = 2.5 * self.th0 * eta
+        x_max = self.x_max
+        u_s, u_max = float(np.exp(2.0 * x_s / 3.0)), float(np.exp(2.0 * x_max / 3.0))
+
+        def rhs(_u, y):
+            return [c_el * (1.0 - y[0]) ** (5.0 / 3.0)]
+
+        events = None
+        if can_yield:
+
+            def ev_yield(u, y):
+                return self.phi(1.5 * np.log(u), y[0], Q)
+
+            ev_yield.terminal = True
+            ev_yield.direction = 1.0
+            events = [ev_yield]
+        sol = solve_ivp(
+            rhs,
+            (u_s, u_max),
+            [ev_s],
+            method="DOP853",
+            rtol=self.rtol,
+            atol=self.atol,
+            dense_output=True,
+            events=events,
+        )
+        if sol.status == -1:
+            raise RuntimeError(f"elastic integration failed: {sol.message}")
+        yielded = can_yield and sol.status == 1
+        if yielded:
+            u1 = float(sol.t_events[0][0])
+            ev1 = float(sol.y_events[0][0][0])
+            x1 = 1.5 * float(np.log(u1))
+        else:
+            u1, ev1, x1 = u_max, float(sol.y[0, -1]), x_max
+        if u1 > u_s:
+            piece = _Piece("elastic", u_s, u1, sol.sol, x_s, x1, ev_s, ev1, t_fixed=t_fix)
+            self.pieces.append(piece)
+        return (x1, ev1) if yielded else None
+
+    def harden(self, x_s, ev_s, t_s, t_stop):
+        """Breaking branch on [t_s, t_stop], interval by interval of the path table; returns
+        (x, ev) at t_stop or None at x_max."""
+        i = int(self.path.locate(t_s))
+        x, ev, t = x_s, ev_s, t_s
+        while True:
+            tb = min(float(self.path.t[i + 1]), t_stop)
+            if tb > t:
+                res = self._harden_interval(i, t, tb, x, ev)
+                if res is None:
+                    return None
+                x, ev = res
+                t = tb
+            if t >= t_stop:
+                return x, ev
+            i += 1
+
+    def _harden_interval(self, idx, t, tb, x, ev):
+        """The breaking branch on [t, tb] inside path interval ``idx`` (one cubic of eta and Q);
+        returns (x, ev) at tb or None where x_max is reached first."""
+        path, x_max = self.path, self.x_max
+
+        def rhs(s, y):
+            pt = path.at(s, index=idx)
+            eta, Q, Qt = float(pt.eta), float(pt.Q), float(pt.Q_t)
+            A = self.A_coef(y[0], y[1], eta)
+            g = A / (1.0 - y[1])
+            dx = -0.6 * (Qt / Q) / (1.0 - g)
+            return [dx, A * dx]
+
+        def ev_xmax(_t, y):
+            return y[0] - x_max
+
+        ev_xmax.terminal = True
+        ev_xmax.direction = 1.0
+        sol = solve_ivp(
+            rhs,
+            (t, tb),
+            [x, ev],
+            method="DOP853",
+            rtol=self.rtol,
+            atol=self.atol,
+            dense_output=True,
+            events=ev_xmax,
+        )
+        if sol.status == -1:
+            raise RuntimeError(f"breaking integration failed: {sol.message}")
+        if sol.status == 1:  # x_max reached
+            t1 = float(sol.t_events[0][0])
+            y1 = sol.y_events[0][0]
+            self.pieces.append(
+                _Piece("breaking", t, t1, sol.sol, x, x_max, ev, float(y1[1]), interval=idx)
+            )
+            return None
+        y1 = sol.y[:, -1]
+        x1, ev1 = float(y1[0]), float(y1[1])
+        self.pieces.append(_Piece("breaking", t, tb, sol.sol, x, x1, ev, ev1, interval=idx))
+        return x1, ev1
+
+    def jump(self, x, ev, t, Q):
+        """Softening at t (Q there): the gradation jumps at constant (p, eps_v) to the next
+        downward crossing of phi = 0 (the path end if none); returns the new t."""
+        level = float(np.exp(self.log_kappa - (5.0 / 3.0) * (self.log_1pe0 + np.log1p(-ev) + x)))
+        level = min(level, Q)
+        t_new = self.scan.first_Q_below(t, level)
+        if t_new is None:
+            t_new = self.t_end
+        if not t_new > t:
+            raise RuntimeError(f"jump search did not advance at t = {t!r}")
+        self.jumps.append(Jump(float(np.exp(x)), ev, t, float(t_new)))
+        return float(t_new)
+
+
 def isotropic_reference(
     params,
     lam_min: float,
@@ -331,173 +525,13 @@ def isotropic_reference(
         path = breakage_path(lam_min, D)
     elif abs(path.lam_min[0] - lam_min) > 1e-14 * lam_min or abs(path.D[0] - D) > 1e-14:
         raise ValueError("path does not start at the given gradation")
-    th1 = float(theta_1_fn(params.E, params.nu, params.c_s))
-    e0 = float(params.e0)
-    th0 = th1 * (1.0 + e0) ** (2.0 / 3.0)
-    log_kappa = float(np.log(params.c * params.G_f / (th1 * params.r_max)))
-    log_1pe0 = float(np.log1p(e0))
-    x_max = float(np.log(p_max))
-    atol = 1e-30  # pure relative error control (eps_v starts at 0)
-    scan = _Scanner(path)
-    t_end = path.t_end
-
-    def phi(x, ev, Q):
-        return np.log(Q) + (5.0 / 3.0) * (log_1pe0 + np.log1p(-ev) + x) - log_kappa
-
-    def A_coef(x, ev, eta):
-        return (5.0 / 3.0) * th0 * eta * np.exp((2.0 / 3.0) * x) * (1.0 - ev) ** (5.0 / 3.0)
-
-    pieces: list[_Piece] = []
-    jumps: list[Jump] = []
-    state = {"p_yield": np.nan, "ev_yield": np.nan, "p_sat": np.nan}
-
-    def elastic(x_s, ev_s, t_fix, can_yield):
-        """Elastic stretch from (x_s, ev_s); returns (x, ev) at yield or None at x_max.
-
-        Integrated in u = p^(2/3), where d eps_v/du = (5/2) Theta_0 eta (1 - eps_v)^(5/3) is
-        smooth and free of the exponential growth it has in x = ln p.
-        """
-        pt = path.at(t_fix)
-        eta, Q = float(pt.eta), float(pt.Q)
-        c_el = 2.5 * th0 * eta
-        u_s, u_max = float(np.exp(2.0 * x_s / 3.0)), float(np.exp(2.0 * x_max / 3.0))
-
-        def rhs(_u, y):
-            return [c_el * (1.0 - y[0]) ** (5.0 / 3.0)]
-
-        events = None
-        if can_yield:
-
-            def ev_yield(u, y):
-                return phi(1.5 * np.log(u), y[0], Q)
-
-            ev_yield.terminal = True
-            ev_yield.direction = 1.0
-            events = [ev_yield]
-        sol = solve_ivp(
-            rhs,
-            (u_s, u_max),
-            [ev_s],
-            method="DOP853",
-            rtol=rtol,
-            atol=atol,
-            dense_output=True,
-            events=events,
-        )
-        if sol.status == -1:
-            raise RuntimeError(f"elastic integration failed: {sol.message}")
-        yielded = can_yield and sol.status == 1
-        if yielded:
-            u1 = float(sol.t_events[0][0])
-            ev1 = float(sol.y_events[0][0][0])
-            x1 = 1.5 * float(np.log(u1))
-        else:
-            u1, ev1, x1 = u_max, float(sol.y[0, -1]), x_max
-        if u1 > u_s:
-            pieces.append(_Piece("elastic", u_s, u1, sol.sol, x_s, x1, ev_s, ev1, t_fixed=t_fix))
-        return (x1, ev1) if yielded else None
-
-    def harden(x_s, ev_s, t_s, t_stop):
-        """Breaking branch on [t_s, t_stop]; returns (x, ev) at t_stop or None at x_max."""
-        i = int(path.locate(t_s))
-        x, ev, t = x_s, ev_s, t_s
-
-        def ev_xmax(_t, y):
-            return y[0] - x_max
-
-        ev_xmax.terminal = True
-        ev_xmax.direction = 1.0
-        while True:
-            tb = min(float(path.t[i + 1]), t_stop)
-            if tb > t:
-                idx = i
-
-                def rhs(s, y, idx=idx):
-                    pt = path.at(s, index=idx)
-                    eta, Q, Qt = float(pt.eta), float(pt.Q), float(pt.Q_t)
-                    A = A_coef(y[0], y[1], eta)
-                    g = A / (1.0 - y[1])
-                    dx = -0.6 * (Qt / Q) / (1.0 - g)
-                    return [dx, A * dx]
-
-                sol = solve_ivp(
-                    rhs,
-                    (t, tb),
-                    [x, ev],
-                    method="DOP853",
-                    rtol=rtol,
-                    atol=atol,
-                    dense_output=True,
-                    events=ev_xmax,
-                )
-                if sol.status == -1:
-                    raise RuntimeError(f"breaking integration failed: {sol.message}")
-                if sol.status == 1:  # x_max reached
-                    t1 = float(sol.t_events[0][0])
-                    y1 = sol.y_events[0][0]
-                    pieces.append(
-                        _Piece("breaking", t, t1, sol.sol, x, x_max, ev, float(y1[1]), interval=idx)
-                    )
-                    return None
-                y1 = sol.y[:, -1]
-                pieces.append(
-                    _Piece(
-                        "breaking", t, tb, sol.sol, x, float(y1[0]), ev, float(y1[1]), interval=idx
-                    )
-                )
-                x, ev, t = float(y1[0]), float(y1[1]), tb
-            if t >= t_stop:
-                return x, ev
-            i += 1
-
-    def saturate(x_s, ev_s):
-        state["p_sat"] = float(np.exp(x_s))
-        elastic(x_s, ev_s, t_end, can_yield=False)
-
-    # ---- initial elastic stretch
-    Q0 = float(path.Q[0])
-    can_break = Q0 > 0 and t_end > 1e-12
-    x, ev, t = float(np.log(p0)), 0.0, 0.0
-    if can_break and phi(x, ev, Q0) >= 0:
-        hit = (x, ev)
-    else:
-        hit = elastic(x, ev, 0.0, can_yield=can_break)
-    if hit is not None:
-        x, ev = hit
-        state["p_yield"], state["ev_yield"] = float(np.exp(x)), ev
-        at_q_min = False  # a hardening branch just ended where Q_t = 0: jump next
-        for _ in range(max_events):
-            pt = path.at(t)
-            if t >= t_end:
-                if path.saturates:
-                    saturate(x, ev)
-                else:  # ultimate gradation (Q = 0): elastic from here on
-                    elastic(x, ev, t_end, can_yield=False)
-                break
-            if not at_q_min and float(pt.Q_t) < 0:  # hardening
-                t_soft = scan.first_Qt_up(t)
-                t_stop = t_end if t_soft is None else t_soft
-                res = harden(x, ev, t, t_stop)
-                if res is None:
-                    break
-                x, ev = res
-                t = t_stop
-                at_q_min = t_stop < t_end
-                continue
-            at_q_min = False
-            # softening: jump at constant (p, eps_v) to the next downward crossing of phi = 0
-            level = float(np.exp(log_kappa - (5.0 / 3.0) * (log_1pe0 + np.log1p(-ev) + x)))
-            level = min(level, float(pt.Q))
-            t_new = scan.first_Q_below(t, level)
-            if t_new is None:
-                t_new = t_end
-            if not t_new > t:
-                raise RuntimeError(f"jump search did not advance at t = {t!r}")
-            jumps.append(Jump(float(np.exp(x)), ev, t, float(t_new)))
-            t = float(t_new)
-        else:
-            raise RuntimeError(f"more than {max_events} regime switches")
-
+    if p_out is None:
+        p_out = np.geomspace(p0, p_max, 200)
+    p_out = np.asarray(p_out, dtype=float)
+    if np.any(p_out < p0 * (1 - 1e-14)) or np.any(p_out > p_max * (1 + 1e-14)):
+        raise ValueError(f"p_out must lie in [p0, p_max] = [{p0!r}, {p_max!r}]")
+    run = _Integration(params, path, p_max, rtol)
+    run.run(p0, max_events)
     ref = IsotropicReference(
         p=np.empty(0),
         eps_v=np.empty(0),
@@ -506,20 +540,15 @@ def isotropic_reference(
         lam_min=np.empty(0),
         D=np.empty(0),
         eta=np.empty(0),
-        p_yield=state["p_yield"],
-        eps_v_yield=state["ev_yield"],
-        jumps=jumps,
-        p_saturated=state["p_sat"],
+        p_yield=run.p_yield,
+        eps_v_yield=run.ev_yield,
+        jumps=run.jumps,
+        p_saturated=run.p_sat,
         p_max=p_max,
         path=path,
-        e0=e0,
-        _pieces=pieces,
+        e0=float(params.e0),
+        _pieces=run.pieces,
     )
-    if p_out is None:
-        p_out = np.geomspace(p0, p_max, 200)
-    p_out = np.asarray(p_out, dtype=float)
-    if np.any(p_out < p0 * (1 - 1e-14)) or np.any(p_out > p_max * (1 + 1e-14)):
-        raise ValueError(f"p_out must lie in [p0, p_max] = [{p0!r}, {p_max!r}]")
     out = ref.at_p(np.clip(p_out, p0, p_max))
     for k, v in out.items():
         setattr(ref, k, v.reshape(p_out.shape))
