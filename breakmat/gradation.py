@@ -417,81 +417,32 @@ def fit_sieve(
     logd = np.log(ds) - np.log(2.0)  # ln of the sieve radii
     d_star = float(ds[Ps < 1.0].max())
     s_lb = np.log(d_star / 2.0)
-    fixed = r_max is not None
-    if fixed:
-        r_fix = _scalar(r_max, "r_max", check_positive)
-        if 2.0 * r_fix * (1.0 + 1e-12) < d_star:
-            raise ValueError(
-                f"r_max = {r_fix!r} m is below half the diameter {d_star!r} m, which still has "
-                f"passing < 1; eq. (2) cannot fit these data"
-            )
-        s_grid = np.array([np.log(r_fix)])
-    else:
-        full = ds[Ps >= 1.0]
-        s_ub = np.log(full.min() / 2.0) if full.size else s_lb + np.log(10.0)
-        s_grid = np.linspace(s_lb, max(s_ub, s_lb), 8)
-
-    # Start grid over (L, D, s): fixed size ratios, plus one row bracketed by the data where a
-    # sieve retains everything (passing 0) below the first sieve with passing > 0.
+    r_fix, s_grid = _r_max_grid(ds, Ps, r_max, d_star, s_lb)
+    fixed = r_fix is not None
     L_lo, L_hi = np.log(lo), np.log(hi)
-    Lg = np.broadcast_to(np.log(np.asarray(_START_LAM))[:, None], (len(_START_LAM), s_grid.size))
-    empty = np.flatnonzero(Ps == 0.0)
-    if empty.size:
-        k = empty[-1]  # ds[k + 1] exists: at least 2 values of Ps are > 0
-        L_data = 0.5 * (logd[k] + logd[k + 1]) - s_grid
-        Lg = np.vstack([Lg, L_data[None, :]])
-    Lg = np.clip(Lg, L_lo, L_hi)
-    ag = 3.0 - np.asarray(_START_D)
-    u = logd[None, None, None, :] - s_grid[None, None, :, None]
-    M = _passing_model(u, Lg[:, None, :, None], ag[None, :, None, None])
-    cost = np.sum((M - Ps) ** 2, axis=-1)
-    starts = list(np.argsort(cost, axis=None, kind="stable")[:n_starts])
-    if empty.size:
-        row = (Lg.shape[0] - 1) * cost[-1].size + int(np.argmin(cost[-1]))
-        if row not in starts:
-            starts.append(row)
-
-    def unpack(x):
-        if fixed:
-            return x[0], 3.0 - x[1], s_grid[0]
-        return x[0], 3.0 - x[1], x[2]
-
-    def fun(x):
-        L, a, s = unpack(x)
-        return _passing_model(logd - s, L, a) - Ps
-
-    def jac(x):
-        L, a, s = unpack(x)
-        _, dM_du, dM_dL, dM_da = _passing_model(logd - s, L, a, jac=True)
-        cols = [dM_dL, -dM_da] if fixed else [dM_dL, -dM_da, -dM_du]
-        return np.stack(cols, axis=-1)
-
+    starts, seed = _sieve_starts(logd, Ps, s_grid, fixed, L_lo, L_hi, n_starts)
+    model = _SieveResidual(logd, Ps, s_grid[0] if fixed else None)
     if fixed:
         bounds = ([L_lo, 0.0], [L_hi, 3.0])
     else:
         bounds = ([L_lo, 0.0, s_lb], [L_hi, 3.0, np.inf])
+    opts = dict(ftol=ftol, xtol=xtol, gtol=gtol, max_nfev=max_nfev)
     result, nfev = None, 0
-    for flat in starts:
-        iL, iD, i_s = np.unravel_index(flat, cost.shape)
-        x0 = [Lg[iL, i_s], _START_D[iD]] + ([] if fixed else [s_grid[i_s]])
-        res = least_squares(
-            fun, x0, jac=jac, bounds=bounds, ftol=ftol, xtol=xtol, gtol=gtol, max_nfev=max_nfev
-        )
+    for x0 in starts:
+        res = least_squares(model.fun, x0, jac=model.jac, bounds=bounds, **opts)
         nfev += int(res.nfev)
         if result is None or res.cost < result.cost:
             result = res
-    if empty.size:
+    if seed is not None:
         # Where few sieves resolve d_min, a fit may drift onto the plateau Lam -> 0 before
         # (D, r_max) settle. Re-seed d_min from the data at the fitted (D, r_max) and polish.
         x0 = np.array(result.x, dtype=float)
-        x0[0] = np.clip(0.5 * (logd[k] + logd[k + 1]) - unpack(x0)[2], L_lo, L_hi)
-        res = least_squares(
-            fun, x0, jac=jac, bounds=bounds, ftol=ftol, xtol=xtol, gtol=gtol, max_nfev=max_nfev
-        )
+        x0[0] = np.clip(seed - model.unpack(x0)[2], L_lo, L_hi)
+        res = least_squares(model.fun, x0, jac=model.jac, bounds=bounds, **opts)
         nfev += int(res.nfev)
         if res.cost < result.cost:
             result = res
-    L, a, s = unpack(result.x)
+    L, a, s = model.unpack(result.x)
     grad = Gradation(float(np.exp(L)), float(3.0 - a), r_fix if fixed else float(np.exp(s)))
     residuals = np.empty_like(Ps)
     residuals[order] = grad.passing(ds) - Ps
@@ -503,6 +454,79 @@ def fit_sieve(
         nfev=nfev,
         message=str(result.message),
     )
+
+
+def _r_max_grid(ds, Ps, r_max, d_star: float, s_lb: float):
+    """The fixed r_max (None when it is fitted) and the start values of s = ln r_max: the fixed
+    value, or 8 values from d*/2 up to half the smallest sieve with passing 1 (ten times d*/2
+    without one)."""
+    if r_max is not None:
+        r_fix = _scalar(r_max, "r_max", check_positive)
+        if 2.0 * r_fix * (1.0 + 1e-12) < d_star:
+            raise ValueError(
+                f"r_max = {r_fix!r} m is below half the diameter {d_star!r} m, which still has "
+                f"passing < 1; eq. (2) cannot fit these data"
+            )
+        return r_fix, np.array([np.log(r_fix)])
+    full = ds[Ps >= 1.0]
+    s_ub = np.log(full.min() / 2.0) if full.size else s_lb + np.log(10.0)
+    return None, np.linspace(s_lb, max(s_ub, s_lb), 8)
+
+
+def _sieve_starts(logd, Ps, s_grid, fixed: bool, L_lo, L_hi, n_starts: int):
+    """Start points x0 of the local fits, and the data's seed of ln(r_min) (None without a sieve
+    with passing 0).
+
+    The grid over (L, D, s) has fixed size ratios, plus one row bracketed by the data where a
+    sieve retains everything (passing 0) below the first sieve with passing > 0: the
+    ``n_starts`` grid points of lowest cost, and the best of that row.
+    """
+    Lg = np.broadcast_to(np.log(np.asarray(_START_LAM))[:, None], (len(_START_LAM), s_grid.size))
+    empty = np.flatnonzero(Ps == 0.0)
+    seed = None
+    if empty.size:
+        k = empty[-1]  # ds[k + 1] exists: at least 2 values of Ps are > 0
+        seed = 0.5 * (logd[k] + logd[k + 1])
+        Lg = np.vstack([Lg, (seed - s_grid)[None, :]])
+    Lg = np.clip(Lg, L_lo, L_hi)
+    ag = 3.0 - np.asarray(_START_D)
+    u = logd[None, None, None, :] - s_grid[None, None, :, None]
+    M = _passing_model(u, Lg[:, None, :, None], ag[None, :, None, None])
+    cost = np.sum((M - Ps) ** 2, axis=-1)
+    flat = list(np.argsort(cost, axis=None, kind="stable")[:n_starts])
+    if empty.size:
+        row = (Lg.shape[0] - 1) * cost[-1].size + int(np.argmin(cost[-1]))
+        if row not in flat:
+            flat.append(row)
+    starts = []
+    for f in flat:
+        iL, iD, i_s = np.unravel_index(f, cost.shape)
+        starts.append([Lg[iL, i_s], _START_D[iD]] + ([] if fixed else [s_grid[i_s]]))
+    return starts, seed
+
+
+class _SieveResidual:
+    """Eq. (2) minus the sieve data (fraction passing) and its Jacobian in the unknowns
+    x = (ln Lam, D, ln r_max), or (ln Lam, D) at the fixed ``s_fixed`` = ln r_max."""
+
+    def __init__(self, logd, Ps, s_fixed=None):
+        self.logd, self.Ps, self.s_fixed = logd, Ps, s_fixed
+
+    def unpack(self, x):
+        """(L, a = 3 - D, s) from x."""
+        if self.s_fixed is not None:
+            return x[0], 3.0 - x[1], self.s_fixed
+        return x[0], 3.0 - x[1], x[2]
+
+    def fun(self, x):
+        L, a, s = self.unpack(x)
+        return _passing_model(self.logd - s, L, a) - self.Ps
+
+    def jac(self, x):
+        L, a, s = self.unpack(x)
+        _, dM_du, dM_dL, dM_da = _passing_model(self.logd - s, L, a, jac=True)
+        cols = [dM_dL, -dM_da] if self.s_fixed is not None else [dM_dL, -dM_da, -dM_du]
+        return np.stack(cols, axis=-1)
 
 
 # --------------------------------------------------------------------------------------------
