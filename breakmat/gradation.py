@@ -426,22 +426,8 @@ def fit_sieve(
         bounds = ([L_lo, 0.0], [L_hi, 3.0])
     else:
         bounds = ([L_lo, 0.0, s_lb], [L_hi, 3.0, np.inf])
-    opts = dict(ftol=ftol, xtol=xtol, gtol=gtol, max_nfev=max_nfev)
-    result, nfev = None, 0
-    for x0 in starts:
-        res = least_squares(model.fun, x0, jac=model.jac, bounds=bounds, **opts)
-        nfev += int(res.nfev)
-        if result is None or res.cost < result.cost:
-            result = res
-    if seed is not None:
-        # Where few sieves resolve d_min, a fit may drift onto the plateau Lam -> 0 before
-        # (D, r_max) settle. Re-seed d_min from the data at the fitted (D, r_max) and polish.
-        x0 = np.array(result.x, dtype=float)
-        x0[0] = np.clip(seed - model.unpack(x0)[2], L_lo, L_hi)
-        res = least_squares(model.fun, x0, jac=model.jac, bounds=bounds, **opts)
-        nfev += int(res.nfev)
-        if res.cost < result.cost:
-            result = res
+    opts = dict(bounds=bounds, ftol=ftol, xtol=xtol, gtol=gtol, max_nfev=max_nfev)
+    result, nfev = _best_local_fit(model, starts, seed, (L_lo, L_hi), opts)
     L, a, s = model.unpack(result.x)
     grad = Gradation(float(np.exp(L)), float(3.0 - a), r_fix if fixed else float(np.exp(s)))
     residuals = np.empty_like(Ps)
@@ -503,6 +489,27 @@ def _sieve_starts(logd, Ps, s_grid, fixed: bool, L_lo, L_hi, n_starts: int):
         iL, iD, i_s = np.unravel_index(f, cost.shape)
         starts.append([Lg[iL, i_s], _START_D[iD]] + ([] if fixed else [s_grid[i_s]]))
     return starts, seed
+
+
+def _best_local_fit(model, starts, seed, L_range, opts):
+    """The lowest-cost :func:`scipy.optimize.least_squares` fit from the ``starts`` and, with a
+    ``seed`` of ln(r_min), one more polish from there; returns it and the evaluations used."""
+    result, nfev = None, 0
+    for x0 in starts:
+        res = least_squares(model.fun, x0, jac=model.jac, **opts)
+        nfev += int(res.nfev)
+        if result is None or res.cost < result.cost:
+            result = res
+    if seed is not None:
+        # Where few sieves resolve d_min, a fit may drift onto the plateau Lam -> 0 before
+        # (D, r_max) settle. Re-seed d_min from the data at the fitted (D, r_max) and polish.
+        x0 = np.array(result.x, dtype=float)
+        x0[0] = np.clip(seed - model.unpack(x0)[2], *L_range)
+        res = least_squares(model.fun, x0, jac=model.jac, **opts)
+        nfev += int(res.nfev)
+        if res.cost < result.cost:
+            result = res
+    return result, nfev
 
 
 class _SieveResidual:
