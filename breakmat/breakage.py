@@ -313,6 +313,22 @@ def breakage_path(
     if lam0 <= lam_floor:
         raise ValueError(f"lam_min must exceed lam_floor={lam_floor:g}; got {lam0!r}")
     L0, Lf = np.log(lam0), np.log(lam_floor)
+    start = _node_values(np.array([L0]), np.array([D0]))
+    single = None
+    if start["Q"][0] <= 0:
+        single = "ultimate"
+    elif D0 >= 3.0:
+        single = "D=3"
+    if single is not None:  # nothing to walk: a degenerate one-interval table
+        tab = {k: np.repeat(v, 2) for k, v in start.items()}
+        return BreakagePath(t=np.array([0.0, 1e-12]), **tab, end=single, lam_floor=lam_floor)
+    sol, end, t_stop = _integrate_path(L0, D0, Lf, rtol, (lam0, D0))
+    return _tabulate_path(sol, end, t_stop, Lf, lam_floor, tol, max_nodes, (lam0, D0))
+
+
+def _integrate_path(L0, D0, Lf, rtol, start):
+    """DOP853 along the path from (L0, D0) in its arc length, to the first of Q = 0, D = 3 and
+    L = Lf; returns the dense solution, the reason it ends and the arc length there."""
 
     def rhs(_t, y):
         _, sL, sD = specific_surface_LD(np.array([y[0]]), np.array([y[1]]), order=1)
@@ -334,16 +350,6 @@ def breakage_path(
     ev_q.direction = -1.0
     ev_d3.direction = 1.0
     ev_floor.direction = -1.0
-
-    start = _node_values(np.array([L0]), np.array([D0]))
-    single = None
-    if start["Q"][0] <= 0:
-        single = "ultimate"
-    elif D0 >= 3.0:
-        single = "D=3"
-    if single is not None:  # nothing to walk: a degenerate one-interval table
-        tab = {k: np.repeat(v, 2) for k, v in start.items()}
-        return BreakagePath(t=np.array([0.0, 1e-12]), **tab, end=single, lam_floor=lam_floor)
     # the arc length is bounded by the size of the domain box
     t_cap = 4.0 * (abs(Lf) + 3.0)
     sol = solve_ivp(
@@ -357,13 +363,19 @@ def breakage_path(
         events=(ev_q, ev_d3, ev_floor),
     )
     if sol.status == -1:
-        raise RuntimeError(f"breakage path integration failed from ({lam0}, {D0}): {sol.message}")
+        raise RuntimeError(f"breakage path integration failed from {start}: {sol.message}")
     end, t_stop = "ultimate", float(sol.t[-1])
     for name, te in zip(("ultimate", "D=3", "lam_floor"), sol.t_events, strict=True):
         if te.size:
             end, t_stop = name, float(te[0])
     if sol.status == 0:
-        raise RuntimeError(f"breakage path from ({lam0}, {D0}) did not end within t = {t_cap}")
+        raise RuntimeError(f"breakage path from {start} did not end within t = {t_cap}")
+    return sol, end, t_stop
+
+
+def _tabulate_path(sol, end, t_stop, Lf, lam_floor, tol, max_nodes, start) -> BreakagePath:
+    """The Hermite table of the integrated path: the solver's steps, each cut into 2, 4, 8, ...
+    equal parts until the interpolation error at the interval midpoints is at most ``tol``."""
     steps = np.unique(np.append(sol.t[sol.t < t_stop * (1 - 1e-14)], t_stop))
     sub = 2
     while True:
@@ -385,7 +397,7 @@ def breakage_path(
             return path
         if nodes.size * 2 > max_nodes:
             raise RuntimeError(
-                f"breakage path table from ({lam0}, {D0}) reached {nodes.size} nodes with "
+                f"breakage path table from {start} reached {nodes.size} nodes with "
                 f"interpolation error {err:.2e} > tol = {tol:g}"
             )
         sub *= 2
