@@ -450,28 +450,7 @@ class ShenLiu2019:
             np.empty(n),  # D
         )
         inputs = (eps, st.strain, st.Z, st.t, st.saturated, st.lam_min, st.D)
-        pid = st.path_id
-        if n and np.all(pid == pid[0]):
-            groups = [(int(pid[0]), None)]
-        else:
-            groups = [(int(k), np.flatnonzero(pid == k)) for k in np.unique(pid)]
-        bs = self.block_size
-        failed = []
-        for k, idx in groups:
-            path = self.paths[k]
-            count = n if idx is None else idx.size
-            for lo in range(0, count, bs):
-                if idx is None:  # contiguous block: views in, views out
-                    sl = slice(lo, min(count, lo + bs))
-                    self._block(
-                        path, [x[sl] for x in inputs], [o[sl] for o in out], lo, shape, failed
-                    )
-                else:
-                    ii = idx[lo : lo + bs]
-                    tmp = [np.empty((ii.size,) + o.shape[1:], dtype=o.dtype) for o in out]
-                    self._block(path, [x[ii] for x in inputs], tmp, ii, shape, failed)
-                    for o, v in zip(out, tmp, strict=True):
-                        o[ii] = v
+        failed = self._blocks(inputs, out, st.path_id, shape)
         if failed:
             flat = np.unique(np.concatenate([f[0] for f in failed]))
             idx = np.stack(np.unravel_index(flat, shape), -1) if shape else np.zeros((1, 0), int)
@@ -494,6 +473,33 @@ class ShenLiu2019:
             ultimate=state.ultimate,
         )
         return sig.reshape(shape + (nc,)), tangent.reshape(shape + (nc, nc)), new
+
+    def _blocks(self, inputs, out, pid, shape) -> list:
+        """:meth:`_block` over the flat points, per breakage path ``pid`` in blocks of at most
+        ``block_size``; returns the (flat indices, largest residual) of non-converged points."""
+        n = pid.size
+        if n and np.all(pid == pid[0]):
+            groups = [(int(pid[0]), None)]
+        else:
+            groups = [(int(k), np.flatnonzero(pid == k)) for k in np.unique(pid)]
+        bs = self.block_size
+        failed = []
+        for k, idx in groups:
+            path = self.paths[k]
+            count = n if idx is None else idx.size
+            for lo in range(0, count, bs):
+                if idx is None:  # contiguous block: views in, views out
+                    sl = slice(lo, min(count, lo + bs))
+                    self._block(
+                        path, [x[sl] for x in inputs], [o[sl] for o in out], lo, shape, failed
+                    )
+                else:
+                    ii = idx[lo : lo + bs]
+                    tmp = [np.empty((ii.size,) + o.shape[1:], dtype=o.dtype) for o in out]
+                    self._block(path, [x[ii] for x in inputs], tmp, ii, shape, failed)
+                    for o, v in zip(out, tmp, strict=True):
+                        o[ii] = v
+        return failed
 
     def _block(self, path: BreakagePath, inputs, out, base, shape, failed):
         """The update of one block of points on one breakage path (see :meth:`update`).
