@@ -704,18 +704,8 @@ class ShenLiu2019:
         roots = self._roots.get(id(path))
         if roots is None:
             roots = self._roots[id(path)] = PathRoots(path)
-        res = roots.walk(
-            t0,
-            eta0,
-            Zv_n,
-            dh,
-            c0,
-            phi0,
-            start0,
-            root_tol=self.root_tol,
-            yield_tol=self.yield_tol,
-            max_iter=self.max_iter,
-        )
+        tol = dict(root_tol=self.root_tol, yield_tol=self.yield_tol, max_iter=self.max_iter)
+        res = roots.walk(t0, eta0, Zv_n, dh, c0, phi0, start0, **tol)
         self._check(res, points, where)
         return res
 

@@ -385,18 +385,7 @@ class _Integration:
             ev_yield.terminal = True
             ev_yield.direction = 1.0
             events = [ev_yield]
-        sol = solve_ivp(
-            rhs,
-            (u_s, u_max),
-            [ev_s],
-            method="DOP853",
-            rtol=self.rtol,
-            atol=self.atol,
-            dense_output=True,
-            events=events,
-        )
-        if sol.status == -1:
-            raise RuntimeError(f"elastic integration failed: {sol.message}")
+        sol = self._solve(rhs, (u_s, u_max), [ev_s], events, "elastic")
         yielded = can_yield and sol.status == 1
         if yielded:
             u1 = float(sol.t_events[0][0])
@@ -444,18 +433,7 @@ class _Integration:
 
         ev_xmax.terminal = True
         ev_xmax.direction = 1.0
-        sol = solve_ivp(
-            rhs,
-            (t, tb),
-            [x, ev],
-            method="DOP853",
-            rtol=self.rtol,
-            atol=self.atol,
-            dense_output=True,
-            events=ev_xmax,
-        )
-        if sol.status == -1:
-            raise RuntimeError(f"breaking integration failed: {sol.message}")
+        sol = self._solve(rhs, (t, tb), [x, ev], ev_xmax, "breaking")
         if sol.status == 1:  # x_max reached
             t1 = float(sol.t_events[0][0])
             y1 = sol.y_events[0][0]
@@ -467,6 +445,23 @@ class _Integration:
         x1, ev1 = float(y1[0]), float(y1[1])
         self.pieces.append(_Piece("breaking", t, tb, sol.sol, x, x1, ev, ev1, interval=idx))
         return x1, ev1
+
+    def _solve(self, rhs, span, y0, events, regime: str):
+        """DOP853 with dense output at ``rtol`` (pure relative error control); a RuntimeError
+        naming the ``regime`` if the solver fails."""
+        sol = solve_ivp(
+            rhs,
+            span,
+            y0,
+            method="DOP853",
+            rtol=self.rtol,
+            atol=self.atol,
+            dense_output=True,
+            events=events,
+        )
+        if sol.status == -1:
+            raise RuntimeError(f"{regime} integration failed: {sol.message}")
+        return sol
 
     def jump(self, x, ev, t, Q):
         """Softening at t (Q there): the gradation jumps at constant (p, eps_v) to the next
