@@ -173,9 +173,9 @@ class _Breaking:
     eta_new: np.ndarray
     w_tg: np.ndarray
     i_new: np.ndarray
-    Es: np.ndarray = None
-    beta_s: np.ndarray = None
-    dbeta_s: np.ndarray = None
+    Es: np.ndarray | None = None
+    beta_s: np.ndarray | None = None
+    dbeta_s: np.ndarray | None = None
 
 
 @dataclass
@@ -556,9 +556,30 @@ class ShenLiu2019:
             lnQ_n = np.log(Q_n)
             phi_tr = lnQ_n + 2.5 * np.log(Zv_tr) - c0
         return _Trial(
-            E, En, Zn, ev, ev_n, h, hp, beta, dbeta, h_n, beta_n, dbeta_n, dh, Zv_n, C, c0,
-            i_n, eta_n, Q_n, Qt_n, lnQ_n, Zv_tr, phi_tr,
-        )  # fmt: skip
+            E=E,
+            En=En,
+            Zn=Zn,
+            ev=ev,
+            ev_n=ev_n,
+            h=h,
+            hp=hp,
+            beta=beta,
+            dbeta=dbeta,
+            h_n=h_n,
+            beta_n=beta_n,
+            dbeta_n=dbeta_n,
+            dh=dh,
+            Zv_n=Zv_n,
+            C=C,
+            c0=c0,
+            i_n=i_n,
+            eta_n=eta_n,
+            Q_n=Q_n,
+            Qt_n=Qt_n,
+            lnQ_n=lnQ_n,
+            Zv_tr=Zv_tr,
+            phi_tr=phi_tr,
+        )
 
     def _breaking(self, path: BreakagePath, tr: _Trial, a, t_n, t_o, sat_o, where) -> _Breaking:
         """Steps 1-3 of the module docstring on the block's points ``a`` (sorted indices, phi > 0
