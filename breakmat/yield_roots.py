@@ -478,4 +478,11 @@ class PathRoots:
         return kc, ph
 
 
-__all__ = ["PathRoots", "onset_fraction", "bracketed_root", "clip_to_path"]
+__all__ = [
+    "PathRoots",
+    "bracketed_root",
+    "clip_to_path",
+    "cubic",
+    "cubic_value",
+    "onset_fraction",
+]
