@@ -30,11 +30,10 @@ Energy terms for the audit (J/m^3, per unit reference volume)
 from __future__ import annotations
 
 from collections.abc import Mapping
+from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
-
-from .elasticity import LAYOUTS, Layout, get_layout
 
 __all__ = [
     "LAYOUTS",
@@ -44,6 +43,37 @@ __all__ = [
     "MaterialState",
     "get_layout",
 ]
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Component layout of strain and stress vectors: ``ncomp`` components, the normal ones
+    first (0, 1, 2), engineering shear strains at ``shear``, the axial direction ``axial``."""
+
+    name: str
+    ncomp: int
+    shear: tuple
+    axial: int
+
+    @property
+    def m(self) -> np.ndarray:
+        """Voigt identity: 1 on the normal components, 0 on the shear ones."""
+        v = np.zeros(self.ncomp)
+        v[:3] = 1.0
+        return v
+
+
+LAYOUTS = {
+    "axisymmetric": Layout("axisymmetric", 4, (3,), 1),
+    "3d": Layout("3d", 6, (3, 4, 5), 2),
+}
+
+
+def get_layout(name: str) -> Layout:
+    """The layout named ``name`` (a key of :data:`LAYOUTS`)."""
+    if name not in LAYOUTS:
+        raise ValueError(f"layout must be one of {sorted(LAYOUTS)}; got {name!r}")
+    return LAYOUTS[name]
 
 
 class MaterialError(RuntimeError):

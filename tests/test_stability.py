@@ -9,8 +9,8 @@ the points past the limit sit at the top corner of the ring, and a smooth ring h
 import numpy as np
 import pytest
 
+from breakmat.contract import get_layout
 from breakmat.elasticity import (
-    get_layout,
     shear_factor,
     shear_ratio,
     stable_shear_ratio,

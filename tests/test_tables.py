@@ -145,11 +145,11 @@ def test_public_api_mirrors_eta_and_breakage_q(table):
     assert table.eta(0.1, 1.65) == pytest.approx(0.125819695039, rel=1e-11)
 
 
-def test_fast_is_opt_in_and_uses_the_table(table):
+def test_tables_eta_uses_the_table_and_breakmat_eta_the_quadrature(table):
     lam, D = np.array([1e-6, 0.3]), np.array([2.5, 0.7])
-    np.testing.assert_array_equal(bm.eta(lam, D, fast=True), table.eta(lam, D))
+    np.testing.assert_array_equal(tables.eta(lam, D), table.eta(lam, D))
     np.testing.assert_array_equal(bm.eta(lam, D), eta_LD(np.log(lam), D, order=0)[0])
-    d = bm.eta(lam, D, order=1, fast=True)
+    d = tables.eta(lam, D, order=1)
     np.testing.assert_array_equal(d.d_D, table.eta(lam, D, order=1).d_D)
 
 
@@ -162,7 +162,7 @@ def test_outside_the_table_raises(table, lam):
     with pytest.raises(ValueError, match="lam_min"):
         table.eta(lam, 1.0)
     with pytest.raises(ValueError, match="lam_min"):
-        bm.eta(lam, 1.0, fast=True)
+        tables.eta(lam, 1.0)
     bm.eta(lam, 1.0)  # the quadrature still works there
 
 

@@ -4,7 +4,7 @@ Run: .venv/bin/python tests/benchmarks/bench_eta.py
 Two distributions are reported, because the cost grows with |ln lam_min| (the node count does):
 lam_min uniform in (1e-8, 0.999) and log-uniform in [1e-8, 0.999]. Both are timed by the
 direct quadrature (the default of ``breakmat.eta``) and by the tabulated interpolant
-(``fast=True``, :mod:`breakmat.tables`; the one-off table build is timed separately).
+(:func:`breakmat.tables.eta`; the one-off table build is timed separately).
 """
 
 import time
@@ -12,14 +12,14 @@ import time
 import numpy as np
 
 import breakmat as bm
-from breakmat.tables import eta_table
+from breakmat import tables
 
 
-def bench(lam, D, repeat=3, fast=False):
+def bench(lam, D, repeat=3, eta=bm.eta):
     best = np.inf
     for _ in range(repeat):
         t0 = time.perf_counter()
-        bm.eta(lam, D, order=1, fast=fast)
+        eta(lam, D, order=1)
         best = min(best, time.perf_counter() - t0)
     return best
 
@@ -37,11 +37,11 @@ def main(n=100_000):
     print(f"  lam_min log-uniform : {t_l:.3f} s  ({n / t_l:.3g} points/s)")
     print(f"  ratio log/uniform   : {t_l / t_u:.2f}; D fixed vs random: {t_0 / t_u:.2f}")
     t0 = time.perf_counter()
-    eta_table()
+    tables.eta_table()
     t_build = time.perf_counter() - t0
-    f_u = bench(lam_u, D, fast=True)
-    f_l = bench(lam_l, D, fast=True)
-    print(f"table (fast=True), built once in {t_build:.2f} s")
+    f_u = bench(lam_u, D, eta=tables.eta)
+    f_l = bench(lam_l, D, eta=tables.eta)
+    print(f"table (breakmat.tables.eta), built once in {t_build:.2f} s")
     print(f"  lam_min uniform     : {f_u:.3f} s  ({n / f_u:.3g} points/s, {t_u / f_u:.0f}x)")
     print(f"  lam_min log-uniform : {f_l:.3f} s  ({n / f_l:.3g} points/s, {t_l / f_l:.0f}x)")
 
