@@ -59,6 +59,8 @@ from breakmat.io.pointconfig import SLAG_GRADATION_TOML, SLAG_MATERIAL_TOML
 from breakmat.io.toml import Section, loads, merge
 from breakmat.io.toml import to_toml as _to_toml
 
+from .assembly import ASSEMBLY
+from .linalg import LINEAR_SOLVERS
 from .walls import PLATENS, WALLS
 
 DEFAULT_TOML = f"""\
@@ -153,7 +155,9 @@ class OedometerConfig:
 
 #: The section of the per-point initial fields in the default config: the default material's
 #: :attr:`~breakmat.registry.MaterialSpec.initial_section`.
-INITIAL_SECTION = registry.get(loads(DEFAULT_TOML, "<default>")["material"]["model"]).initial_section
+INITIAL_SECTION = registry.get(
+    loads(DEFAULT_TOML, "<default>")["material"]["model"]
+).initial_section
 
 
 def default_dict() -> dict:
@@ -204,32 +208,56 @@ def from_dict(user: dict) -> OedometerConfig:
         raise ValueError(f"config must be a table; got {user!r}")
     raw = _merge(default_dict(), user)
     sec = {name: Section(name, table) for name, table in raw.items()}
+    geometry = _geometry(sec.pop("geometry"))
+    mesh = _mesh(sec.pop("mesh"))
+    boundary = _boundary(sec.pop("boundary"))
+    model, material, layers = _material(raw, sec, geometry["height"])
+    return OedometerConfig(
+        **geometry,
+        **mesh,
+        **boundary,
+        model=model,
+        material=material,
+        layers=layers,
+        **_loading(sec.pop("loading")),
+        solver=_solver(sec.pop("solver")),
+        **_output(sec.pop("output")),
+        **_measured(sec.pop("measured")),
+        raw=raw,
+    )
 
-    g = sec["geometry"]
-    radius = g.number("radius", lo=0.0)
-    height = g.number("height", lo=0.0)
+
+def _geometry(g: Section) -> dict:
+    out = {"radius": g.number("radius", lo=0.0), "height": g.number("height", lo=0.0)}
     g.done()
+    return out
 
-    m = sec["mesh"]
-    nr, nz = m.integer("nr", 1), m.integer("nz", 1)
-    distortion = m.number("distortion", lo=0.0, hi=0.3, lo_closed=True, hi_closed=False)
-    seed, intorder = m.integer("seed", 0), m.integer("intorder", 2)
+
+def _mesh(m: Section) -> dict:
+    out = {
+        "nr": m.integer("nr", 1),
+        "nz": m.integer("nz", 1),
+        "distortion": m.number("distortion", lo=0.0, hi=0.3, lo_closed=True, hi_closed=False),
+        "seed": m.integer("seed", 0),
+        "intorder": m.integer("intorder", 2),
+    }
     m.done()
+    return out
 
-    b = sec["boundary"]
-    wall = b.choice("wall", tuple(WALLS))
+
+def _boundary(b: Section) -> dict:
+    out = {"wall": b.choice("wall", tuple(WALLS))}
     b.done()
+    return out
 
-    model, material, layers = _material(raw, sec, height)
 
-    ld = sec["loading"]
+def _loading(ld: Section) -> dict:
     control = ld.choice("control", tuple(PLATENS))
     targets = ld.number_list("targets")
+    platen = PLATENS[control]
     for i, t in enumerate(targets):
-        if control == "pressure" and t < 0:
-            raise ValueError(f"loading.targets[{i}] must be >= 0 (Pa) for pressure; got {t!r}")
-        if control == "displacement" and not -1 < t < 1:
-            raise ValueError(f"loading.targets[{i}] (axial strain) must lie in (-1, 1); got {t!r}")
+        if not platen.admits(t):
+            raise ValueError(f"loading.targets[{i}] {platen.target_rule}; got {t!r}")
     steps = ld.pop("steps")
     if isinstance(steps, int) and not isinstance(steps, bool):
         steps = [steps] * len(targets)
@@ -243,22 +271,31 @@ def from_dict(user: dict) -> OedometerConfig:
             raise ValueError(f"loading.steps[{i}] must be an integer >= 1; got {n!r}")
     spacing = ld.choice("spacing", ("linear", "geometric"))
     ld.done()
+    return {
+        "control": control,
+        "targets": tuple(targets),
+        "steps": tuple(steps),
+        "spacing": spacing,
+    }
 
-    s = sec["solver"]
+
+def _solver(s: Section) -> dict:
     solver = {
         "rtol": s.number("rtol", lo=0.0, lo_closed=True),
         "atol": s.number("atol", lo=0.0, lo_closed=True),
         "max_iter": s.integer("max_iter", 1),
         "max_cuts": s.integer("max_cuts", 0),
         "max_stall": s.integer("max_stall", 1),
-        "linear": s.choice("linear", ("superlu", "umfpack", "amg")),
-        "assembly": s.choice("assembly", ("fast", "skfem")),
+        "linear": s.choice("linear", tuple(LINEAR_SOLVERS)),
+        "assembly": s.choice("assembly", ASSEMBLY),
     }
     s.done()
     if solver["rtol"] == 0 and solver["atol"] == 0:
         raise ValueError("solver.rtol and solver.atol cannot both be 0")
+    return solver
 
-    o = sec["output"]
+
+def _output(o: Section) -> dict:
     basename = o.pop("basename")
     if not isinstance(basename, str) or not re.fullmatch(r"[A-Za-z0-9_.-]+", basename):
         raise ValueError(
@@ -269,8 +306,10 @@ def from_dict(user: dict) -> OedometerConfig:
     if not isinstance(vtu, bool):
         raise ValueError(f"output.vtu must be true or false; got {vtu!r}")
     o.done()
+    return {"basename": basename, "vtu": vtu}
 
-    ms = sec["measured"]
+
+def _measured(ms: Section) -> dict:
     measured_csv = ms.pop("csv")
     if not isinstance(measured_csv, str):
         raise ValueError(f"measured.csv must be a file path (a string); got {measured_csv!r}")
@@ -278,30 +317,7 @@ def from_dict(user: dict) -> OedometerConfig:
         raise ValueError(f"measured.csv must name a .csv file; got {measured_csv!r}")
     measured_gradations = _measured_gradations(ms.pop("gradation"))
     ms.done()
-
-    return OedometerConfig(
-        radius=radius,
-        height=height,
-        nr=nr,
-        nz=nz,
-        distortion=distortion,
-        seed=seed,
-        intorder=intorder,
-        wall=wall,
-        model=model,
-        material=material,
-        layers=layers,
-        control=control,
-        targets=tuple(targets),
-        steps=tuple(steps),
-        spacing=spacing,
-        solver=solver,
-        basename=basename,
-        vtu=vtu,
-        measured_csv=measured_csv,
-        measured_gradations=measured_gradations,
-        raw=raw,
-    )
+    return {"measured_csv": measured_csv, "measured_gradations": measured_gradations}
 
 
 def _measured_gradations(items) -> tuple:

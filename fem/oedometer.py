@@ -41,7 +41,7 @@ from . import config as _config
 from .forms import TWO_PI, normal_pressure_load, volume_weights
 from .mesh import cylinder_mesh, layer_index
 from .solver import Committed, NewtonOptions, NewtonSolver, Problem, StepReport
-from .walls import PLATENS, RIGID, WALLS, CellDofs, cell_terms
+from .walls import PLATENS, WALLS, CellDofs, cell_terms
 
 RESPONSE_COLUMNS = (
     "step",
@@ -113,7 +113,7 @@ class Oedometer:
         top_z = b.get_dofs("top").all("u^2")
         base_z = b.get_dofs("bottom").all("u^2")
         ring_z = np.setdiff1d(b.get_dofs("outer").all("u^2"), base_z)
-        if control in RIGID:
+        if PLATENS[control].rigid:
             ring_z = np.setdiff1d(ring_z, top_z)
         dofs = CellDofs(
             axis_r=b.get_dofs("inner").all("u^1"),

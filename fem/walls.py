@@ -1,13 +1,13 @@
 """The oedometer's walls and platens by name: ``[boundary] wall`` and ``[loading] control``.
 
-Each entry of :data:`WALLS` and :data:`PLATENS` is a function of the cell's DOF sets
-(:class:`CellDofs`) that returns the boundary terms (:mod:`fem.boundary`) of that wall or
-platen. The axis (u_r = 0) and the smooth base (u_z = 0) are always there.
+Each entry of :data:`WALLS` is a function of the cell's DOF sets (:class:`CellDofs`) that
+returns the boundary terms (:mod:`fem.boundary`) of that wall; each entry of :data:`PLATENS` is
+a :class:`Platen`, whose ``terms`` does the same for the platen. The axis (u_r = 0) and the smooth base (u_z = 0) are always there.
 
 Adding a wall or a platen
     Write its terms (a class with the members of :class:`fem.boundary.BoundaryTerm`), add a
-    function here that builds them from :class:`CellDofs`, and an entry to :data:`WALLS` or
-    :data:`PLATENS`; the config accepts the new name, and neither the oedometer nor the Newton
+    function here that builds them from :class:`CellDofs`, and an entry to :data:`WALLS` (or a
+    :class:`Platen` to :data:`PLATENS`); the config accepts the new name, and neither the oedometer nor the Newton
     solver changes.
 """
 
@@ -20,7 +20,7 @@ import numpy as np
 
 from .boundary import BoundaryTerm, RigidPlaten, Support, TractionPlaten
 
-__all__ = ["PLATENS", "WALLS", "CellDofs", "cell_terms"]
+__all__ = ["PLATENS", "WALLS", "CellDofs", "Platen", "cell_terms"]
 
 
 @dataclass(frozen=True)
@@ -76,13 +76,36 @@ WALLS: dict[str, Callable[[CellDofs], list[BoundaryTerm]]] = {
     "rough": rough_ring,
 }
 
-#: ``[loading] control`` -> the terms of the platen; ``RIGID`` names the platens that prescribe
-#: the top's u_z (and so take the top corner node from the ring).
-PLATENS: dict[str, Callable[[CellDofs], list[BoundaryTerm]]] = {
-    "displacement": rigid_platen,
-    "pressure": flexible_platen,
+
+@dataclass(frozen=True)
+class Platen:
+    """A way of loading the top: its terms, and what its control value t is.
+
+    Attributes
+    ----------
+    terms : callable
+        ``terms(CellDofs) -> list of BoundaryTerm``.
+    rigid : bool
+        The platen prescribes the top's u_z, and so takes the top corner node from the ring.
+    admits : callable
+        ``admits(t) -> bool``: an admissible control value (a config target).
+    target_rule : str
+        What :attr:`admits` requires, for the config's message (``loading.targets[i] ...``).
+    """
+
+    terms: Callable[[CellDofs], list[BoundaryTerm]]
+    rigid: bool
+    admits: Callable[[float], bool]
+    target_rule: str
+
+
+#: ``[loading] control`` -> the platen.
+PLATENS: dict[str, Platen] = {
+    "pressure": Platen(flexible_platen, False, lambda t: t >= 0, "must be >= 0 (Pa) for pressure"),
+    "displacement": Platen(
+        rigid_platen, True, lambda t: -1 < t < 1, "(axial strain) must lie in (-1, 1)"
+    ),
 }
-RIGID = ("displacement",)
 
 
 def cell_terms(d: CellDofs, wall: str, control: str) -> list[BoundaryTerm]:
@@ -95,5 +118,5 @@ def cell_terms(d: CellDofs, wall: str, control: str) -> list[BoundaryTerm]:
         Support("axis", d.axis_r),
         Support("base", d.base_z),
         *WALLS[wall](d),
-        *PLATENS[control](d),
+        *PLATENS[control].terms(d),
     ]
