@@ -14,7 +14,8 @@ Point-run schema (:func:`load_point`)::
 
     [material]   E (Pa), nu, G_f (J/m^2), c_s, r_max (m), e0, k0, yield_rule, p0 (Pa):
                  the fields of breakmat.Parameters
-                 (each also within a sanity range, :data:`SANITY`, e.g. E in [1e3, 1e15] Pa)
+                 (each also within a sanity range, breakmat.specs.shen_liu_2019.SANITY,
+                 e.g. E in [1e3, 1e15] Pa)
     [gradation]  lam_min in (1e-8, 0.97], D in [0, 3]: the initial gradation (the breakage
                  path of a near-uniform gradation, lam_min > 0.97, cannot always be tabulated)
     [path]       kind = "oedometer" | "k0" | "isotropic" | "mixed"
@@ -64,8 +65,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ..specs.shen_liu_2019 import SPEC, gradation_values, parameter_values
 from .csvdata import MAX_STRESS, MeasuredCurve, SieveData, read_measured_csv, read_sieve_csv
-from .shen_liu import parse_gradation, parse_material
 from .toml import Section, check_number, is_number, loads, merge, read_toml
 
 #: Largest number of steps per segment.
@@ -221,8 +222,8 @@ def load_point(source=None) -> PointConfig:
     user, base = read_toml(source)
     raw = merge(default_point_dict(), user, optional=("measured",), base_of=_new_path_kind)
     sec = {name: Section(name, table) for name, table in raw.items()}
-    material = parse_material(sec["material"])
-    lam, D = parse_gradation(sec["gradation"])
+    material = SPEC.parameters(sec.pop("material").table, "material")
+    lam, D = gradation_values(sec["gradation"])
     sec["gradation"].done()
     path = _path(sec["path"], material)
     stress_name = "p" if path["kind"] == "isotropic" else "sigma_v"
@@ -422,7 +423,7 @@ def _calibration_gradation(g: Section, base: Path) -> tuple:
         sieve = read_sieve_csv(path, unit)
         r_max = g.number("r_max", 0.0, 1.0, required=False)
     else:
-        lam, D = parse_gradation(g)
+        lam, D = gradation_values(g)
         r_max = g.number("r_max", 0.0, 1.0)
     g.done()
     return lam, D, r_max, sieve
@@ -432,7 +433,7 @@ def _fixed_material(mat: Section, r_max) -> dict:
     """The fixed parameters of ``[material]`` (:data:`FIXED_KEYS`), all required."""
     from ..params import Parameters
 
-    fixed = parse_material(mat, keys=FIXED_KEYS)
+    fixed = parameter_values(mat, FIXED_KEYS)
     for key in FIXED_KEYS:
         if key not in fixed:
             raise ValueError(f"material.{key} is required")

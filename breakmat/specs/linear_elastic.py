@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..io.toml import Section
 from ..linear import LinearElastic
-from ._keys import number, take
 
 
 class LinearElasticSpec:
@@ -18,18 +18,21 @@ class LinearElasticSpec:
     initial_section = None
 
     def parameters(self, table, where: str = "material") -> dict:
-        raw = take(table, self.parameter_names[:2], self.parameter_names[2:], where, self.name)
-        out = {k: number(v, f"{where}.{k}") for k, v in raw.items()}
-        if not out["E"] > 0:
-            raise ValueError(f"{where}.E must be > 0 (Pa); got {out['E']!r}")
+        sec = Section(where, table)
+        for key in ("E", "nu"):
+            if key not in sec.table:
+                raise ValueError(f"{where}.{key} is required for model {self.name!r}")
+        out = {"E": sec.number("E", lo=0.0), "nu": sec.number("nu")}
         if not -1 < out["nu"] < 0.5:
             raise ValueError(f"{where}.nu must lie in (-1, 0.5); got {out['nu']!r}")
-        if out.get("p0", 0.0) < 0:
-            raise ValueError(f"{where}.p0 must be >= 0 (Pa); got {out['p0']!r}")
+        p0 = sec.number("p0", lo=0.0, lo_closed=True, required=False)
+        if p0 is not None:
+            out["p0"] = p0
+        sec.done()
         return out
 
     def initial_fields(self, table, where: str = "") -> dict:
-        take(table, (), (), where)
+        Section(where, table).done()
         return {}
 
     def build(self, parameters, layout: str = "axisymmetric") -> LinearElastic:

@@ -62,7 +62,7 @@ spacing = "linear"
         ({"geometry": {"radius": -1.0}}, r"geometry\.radius must be > 0"),
         ({"geometry": {"height": "tall"}}, r"geometry\.height must be a finite number"),
         ({"boundary": {"wall": "sticky"}}, r"boundary\.wall must be one of"),
-        ({"material": {"E": -1.0}}, r"material\.E must be > 0"),
+        ({"material": {"E": -1.0}}, r"material\.E must lie in \[1000, 1e\+15\]"),
         ({"material": {"nu": 0.6}}, r"material\.nu must lie in"),
         ({"material": {"yield_rule": "x"}}, r"material\.yield_rule must be one of"),
         ({"material": {"Young": 1.0}}, r"unknown config key material\.Young"),
