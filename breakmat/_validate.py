@@ -14,7 +14,7 @@ def _first_bad(x: np.ndarray, bad: np.ndarray) -> str:
     where = "" if x.ndim == 0 else f" at index {tuple(int(i) for i in idx)}"
     n = int(np.count_nonzero(bad))
     more = "" if n == 1 else f" ({n} bad values)"
-    return f"{x[tuple(idx)]!r}{where}{more}"
+    return f"{x[tuple(idx)].item()!r}{where}{more}"
 
 
 def as_float_array(value, name: str) -> np.ndarray:

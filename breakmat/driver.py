@@ -81,7 +81,7 @@ class Table(dict):
         os.chmod(tmp, 0o644)
         try:
             with os.fdopen(fd, "w", newline="") as f:
-                w = csv.writer(f)
+                w = csv.writer(f, lineterminator="\n")
                 w.writerow([f"{n} [{self.units.get(n, '-')}]" for n in names])
                 for row in zip(*(self[n] for n in names), strict=True):
                     w.writerow([f"{v + 0.0:.10g}" for v in row])

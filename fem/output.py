@@ -176,7 +176,7 @@ class ResponseCSV:
 
 def _csv_line(values) -> str:
     buf = io.StringIO()
-    csv.writer(buf).writerow(values)
+    csv.writer(buf, lineterminator="\n").writerow(values)
     return buf.getvalue()
 
 
