@@ -125,8 +125,12 @@ class VTKSeries:
         self.entries: list[tuple[float, str]] = [(float(t), Path(f).name) for t, f in entries]
         self.files: list[Path] = [self.out_dir / f for _, f in self.entries]
 
+    def name_of(self, step: int) -> str:
+        """The file name of the VTU of ``step``."""
+        return f"{self.basename}_{step:04d}.vtu"
+
     def write(self, step: int, time: float, point_data: dict, cell_data: dict) -> Path:
-        name = f"{self.basename}_{step:04d}.vtu"
+        name = self.name_of(step)
         path = self.out_dir / name
         mesh = meshio.Mesh(
             self.points,

@@ -9,11 +9,14 @@ series, the Newton log and a checkpoint, from which an interrupted run resumes.
 
 from __future__ import annotations
 
+import contextlib
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+
+from breakmat.io.runfolder import RunFolder
 
 from . import config as _config
 from .forms import volume_weights
@@ -90,6 +93,8 @@ def run(
     *,
     checkpoint: bool = False,
     resume: bool = False,
+    overwrite: bool = False,
+    folder: RunFolder | None = None,
 ) -> OedometerResult:
     """Run the oedometer test of a configuration.
 
@@ -119,6 +124,14 @@ def run(
         result is the same, bit for bit, as that of an uninterrupted run (with another linear
         solver or assembly: the same to the Newton tolerance); ``table`` holds every step,
         ``reports`` only those of this call.
+    overwrite : bool
+        ``out_dir`` may hold an earlier run's files: they are removed first (exactly the files
+        of its manifest). Without it such a folder is an error.
+    folder : breakmat.io.runfolder.RunFolder, optional
+        The entered (locked) output folder of a caller that writes more files there (the CLI's
+        figures); by default :func:`run` locks ``out_dir`` itself for the run
+        (:class:`~breakmat.io.runfolder.RunFolder`: a second run into it is an error, and every
+        file is named in the folder's manifest before it is written).
 
     Raises
     ------
@@ -126,7 +139,10 @@ def run(
         When a step fails after the allowed cuts; everything up to the last converged step is
         already on disk (and in the checkpoint).
     ValueError
-        Bad config; ``resume`` without a matching run in ``out_dir``.
+        Bad config; ``resume`` without a matching run in ``out_dir``; ``out_dir`` holds an
+        earlier run's files and neither ``overwrite`` nor ``resume`` is given.
+    breakmat.io.runfolder.FolderInUse
+        Another run writes into ``out_dir``.
     """
     cfg = _config.load(config)
     if resume and out_dir is None:
@@ -137,13 +153,19 @@ def run(
     oed = build(cfg)
     c = oed.initial()
     t_values = programme(c.t, cfg.targets, cfg.steps, cfg.spacing)
-    rec = _Recorder(oed, t_values, on_step)
-    start = 0
-    if out_dir is not None:
-        c, start = rec.open(Path(out_dir), checkpoint, resume, c)
-    if not resume:
-        rec.record(0, c, None)
-    c, reports = _steps(oed, c, t_values, start, rec, progress)
+    with contextlib.ExitStack() as stack:
+        if out_dir is not None and folder is None and not (resume and not Path(out_dir).is_dir()):
+            folder = stack.enter_context(
+                RunFolder(out_dir, "fem.run", overwrite=overwrite, resume=resume)
+            )
+        rec = _Recorder(oed, t_values, on_step, folder)
+        start = 0
+        if out_dir is not None:
+            c, start = rec.open(Path(out_dir), checkpoint, resume, c)
+        if not resume:
+            rec.claim(0)
+            rec.record(0, c, None)
+        c, reports = _steps(oed, c, t_values, start, rec, progress)
     table = {k: np.array(v) for k, v in rec.table.items()}
     return OedometerResult(cfg, table, reports, c, oed, rec.files, start if resume else None)
 
@@ -152,8 +174,9 @@ class _Recorder:
     """The output of a run: the response table, and in an output folder the CSV, the VTU/PVD
     series, the Newton log and the checkpoint, each brought up to date after every step."""
 
-    def __init__(self, oed: Oedometer, t_values, on_step):
+    def __init__(self, oed: Oedometer, t_values, on_step, folder: RunFolder | None = None):
         self.oed, self.cfg, self.t_values, self.on_step = oed, oed.config, t_values, on_step
+        self.folder = folder
         fields0 = oed.fields(oed.initial())
         self.columns = list(RESPONSE_COLUMNS) + [f"mean_{k}" for k in fields0]
         self.table = {k: [] for k in self.columns}
@@ -176,6 +199,10 @@ class _Recorder:
         self.checkpoint = checkpoint
         if checkpoint:
             files["checkpoint"] = out / f"{cfg.basename}_checkpoint.npz"
+        if cfg.vtu:
+            files["pvd"] = out / f"{cfg.basename}.pvd"
+        for path in list(files.values()):
+            self._name(path)
         if resume:
             c, start = self._reopen(out)
         else:
@@ -205,6 +232,15 @@ class _Recorder:
             entries = [(t, f) for t, f in _read_pvd_or_fail(out, cfg) if t <= start]
             self.series = VTKSeries(out, cfg.basename, self.oed.basis, entries)
         return c, start
+
+    def _name(self, path: Path) -> None:
+        if self.folder is not None:
+            self.folder.add(path)
+
+    def claim(self, step: int) -> None:
+        """Name the files of ``step`` in the folder's manifest before they are written."""
+        if self.series is not None:
+            self._name(self.series.out_dir / self.series.name_of(step))
 
     def record(self, step: int, c: Committed, report: StepReport | None) -> dict:
         """Add the row of a committed step to the table and the files; returns the row."""
@@ -256,6 +292,7 @@ def _steps(oed, c, t_values, start, rec: _Recorder, progress: bool):
             c, report = oed.advance(c, float(t))
             reports.append(report)
             rec.log_attempts(i, report)
+            rec.claim(i)
             row = rec.record(i, c, report)
             if bar is not None:
                 bar.set_postfix(

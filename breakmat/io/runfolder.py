@@ -1,0 +1,142 @@
+"""An output folder that one run owns: a lock while the run writes, and a manifest of its files.
+
+:class:`RunFolder` is a context manager. Entering it
+- creates the folder;
+- takes an exclusive lock on ``.breakmat.lock`` in it (``fcntl.flock``, released when the
+  process ends, however it ends), so that a second run into the same folder stops at once with
+  a clear error instead of mixing its files with the first one's;
+- when the folder holds the manifest of an earlier run, refuses to start (a new run would leave
+  the old run's files beside its own), unless ``overwrite`` (the files the manifest names are
+  removed, and nothing else) or ``resume`` (the run continues that one's files).
+
+The run then names every file it writes with :meth:`RunFolder.add`; the manifest
+``.breakmat-manifest.json`` is rewritten atomically at each new name, so it is complete even
+after a kill.
+"""
+
+from __future__ import annotations
+
+import fcntl
+import json
+import os
+import tempfile
+from pathlib import Path
+
+__all__ = ["LOCK_NAME", "MANIFEST_NAME", "FolderInUse", "RunFolder"]
+
+LOCK_NAME = ".breakmat.lock"
+MANIFEST_NAME = ".breakmat-manifest.json"
+
+
+class FolderInUse(RuntimeError):
+    """Another run holds the lock of the output folder."""
+
+
+class RunFolder:
+    """The output folder ``path`` of one run (module docstring).
+
+    Parameters
+    ----------
+    path : path-like
+        The folder; created if missing.
+    command : str
+        What writes there (e.g. ``"breakmat oedometer"``), recorded in the manifest.
+    overwrite : bool
+        Remove the files of an earlier run's manifest before starting.
+    resume : bool
+        Continue the earlier run in the folder (its manifest is kept and extended).
+    """
+
+    def __init__(self, path, command: str, overwrite: bool = False, resume: bool = False):
+        self.path = Path(path)
+        self.command = command
+        self.overwrite, self.resume = bool(overwrite), bool(resume)
+        self.files: list[str] = []
+        self._lock = None
+
+    @property
+    def manifest(self) -> Path:
+        return self.path / MANIFEST_NAME
+
+    def __enter__(self) -> RunFolder:
+        if self.path.exists() and not self.path.is_dir():
+            raise ValueError(f"output folder {str(self.path)!r} is a file, not a folder")
+        self.path.mkdir(parents=True, exist_ok=True)
+        self._lock = open(self.path / LOCK_NAME, "a+")  # noqa: SIM115 (held until __exit__)
+        try:
+            fcntl.flock(self._lock, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            self._lock.close()
+            self._lock = None
+            raise FolderInUse(
+                f"output folder {str(self.path)!r} is in use by another breakmat run; wait for "
+                "it to finish or choose another --out"
+            ) from None
+        try:
+            self._claim()
+        except BaseException:
+            self.__exit__(None, None, None)
+            raise
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self._lock is not None:
+            fcntl.flock(self._lock, fcntl.LOCK_UN)
+            self._lock.close()
+            self._lock = None
+
+    def _claim(self) -> None:
+        earlier = self._read_manifest()
+        if earlier is None:
+            self._write_manifest()
+            return
+        if self.resume:
+            self.files = list(earlier.get("files", []))
+            return
+        if not self.overwrite:
+            raise ValueError(
+                f"output folder {str(self.path)!r} holds the {len(earlier.get('files', []))} "
+                f"files of an earlier run ({earlier.get('command', 'breakmat')}); give --overwrite "
+                "to replace them, --resume to continue that run, or another --out"
+            )
+        for name in earlier.get("files", []):
+            target = self.path / name
+            if target.parent == self.path and target.is_file():
+                target.unlink()
+        self._write_manifest()
+
+    def _read_manifest(self) -> dict | None:
+        if not self.manifest.is_file():
+            return None
+        try:
+            data = json.loads(self.manifest.read_text(encoding="utf-8"))
+        except (OSError, ValueError) as exc:
+            raise ValueError(
+                f"{str(self.manifest)!r} (the list of an earlier run's files) is damaged ({exc}); "
+                "remove the folder's old files by hand, or choose another --out"
+            ) from exc
+        if not isinstance(data, dict) or not isinstance(data.get("files", []), list):
+            raise ValueError(f"{str(self.manifest)!r} is not a breakmat manifest")
+        return data
+
+    def add(self, path) -> Path:
+        """Record a file of the run (a path in the folder); returns it."""
+        path = Path(path)
+        if path.parent.resolve() != self.path.resolve():
+            raise ValueError(f"{str(path)!r} is not in the run's folder {str(self.path)!r}")
+        if path.name not in self.files:
+            self.files.append(path.name)
+            self._write_manifest()
+        return path
+
+    def _write_manifest(self) -> None:
+        text = json.dumps({"command": self.command, "files": self.files}, indent=1) + "\n"
+        fd, tmp = tempfile.mkstemp(dir=self.path, prefix=".manifest.", suffix=".tmp")
+        try:
+            with os.fdopen(fd, "w") as fh:
+                fh.write(text)
+            os.replace(tmp, self.manifest)
+        except BaseException:
+            if os.path.exists(tmp):
+                os.unlink(tmp)
+            raise
