@@ -25,6 +25,8 @@ commands that need them, so the material library stays free of both.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import errno
 import json
 import math
 import os
@@ -32,6 +34,8 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+
+from ..io.runfolder import FolderInUse
 
 COMMANDS = {
     "fit": "fit the fractal gradation eq. (2) to a sieve CSV (r_max, Lam, D; PNG)",
@@ -550,39 +554,59 @@ HANDLERS = {
 def usage() -> str:
     lines = "\n".join(f"  {k:10s} {v}" for k, v in COMMANDS.items())
     return (
-        "usage: breakmat COMMAND [options]\n\n"
+        "usage: breakmat [-q] COMMAND [options]    (breakmat --version)\n\n"
         "Shen & Liu (2019) elastic-breakage model of crushable granular materials.\n\n"
         f"commands:\n{lines}\n\n"
         "`breakmat COMMAND --help` lists the options of a command, with units. SI units in\n"
-        "config files; every command runs without a config (embedded default).\n"
+        "config files; every command runs without a config (embedded default). -q/--quiet\n"
+        "keeps standard output quiet (errors still go to standard error).\n"
     )
 
 
 def main(argv=None) -> int:
-    """Run ``breakmat``; returns the exit status (0 ok, 1 failed run, 2 bad input, 3 bug).
+    """Run ``breakmat``; returns the exit status (0 ok, 1 failed run or environment error,
+    2 bad input, 3 bug, 130 interrupted).
 
     Never raises: argparse's exits become return values; bad input is one ``error:`` line on
-    stderr. Set ``BREAKMAT_DEBUG=1`` to get the traceback of an unexpected error.
+    stderr. An environment error (no permission, a full disk, a closed pipe) is one ``error:``
+    line too, with status 1; what was already written stays. Set ``BREAKMAT_DEBUG=1`` to get
+    the traceback of an unexpected error.
     """
     argv = sys.argv[1:] if argv is None else list(argv)
-    if not argv or argv[0] in ("-h", "--help"):
+    quiet = bool(argv) and argv[0] in ("-q", "--quiet")
+    if quiet:
+        argv = argv[1:]
+    if argv and argv[0] in ("-V", "--version"):
+        from breakmat import __version__
+
+        print(f"breakmat {__version__}")
+        return 0
+    if argv and argv[0] in ("-h", "--help"):
         print(usage())
         return 0
+    if not argv:
+        print(f"error: no command given\n\n{usage()}", file=sys.stderr)
+        return 2
     cmd, rest = argv[0], argv[1:]
     if cmd not in HANDLERS:
         print(f"error: unknown command {cmd!r}\n\n{usage()}", file=sys.stderr)
         return 2
     try:
-        return HANDLERS[cmd](rest)
+        with _quiet_stdout(quiet):
+            return HANDLERS[cmd](rest)
     except SystemExit as exc:  # argparse: --help (0) or a usage error (2)
         code = exc.code
         return code if isinstance(code, int) else (0 if code is None else 2)
     except RunFailed as exc:
         return _fail(str(exc), 1)
+    except FolderInUse as exc:
+        return _fail(str(exc), 2)
     except ValueError as exc:
         return _fail(str(exc))
     except KeyboardInterrupt:
         return _fail("interrupted", 130)
+    except OSError as exc:
+        return _environment_error(cmd, exc)
     except Exception as exc:
         if os.environ.get("BREAKMAT_DEBUG"):
             raise
@@ -591,6 +615,36 @@ def main(argv=None) -> int:
             "BREAKMAT_DEBUG=1 shows the traceback)",
             3,
         )
+
+
+@contextlib.contextmanager
+def _quiet_stdout(quiet: bool):
+    if not quiet:
+        yield
+        return
+    with open(os.devnull, "w") as devnull, contextlib.redirect_stdout(devnull):
+        yield
+
+
+def _environment_error(cmd: str, exc: OSError) -> int:
+    """One ``error:`` line for an error of the machine, not of the input (status 1)."""
+    if isinstance(exc, BrokenPipeError):
+        # the reader of our output went away (`breakmat ... | head`): say so once, quietly
+        with contextlib.suppress(OSError):
+            sys.stdout = open(os.devnull, "w")  # noqa: SIM115 (no flush error at exit)
+        return _fail("output pipe closed by the reader", 1)
+    where = f" {exc.filename!r}" if exc.filename else ""
+    kept = (
+        "; the steps already finished are kept, and `breakmat oedometer CONFIG --out DIR "
+        "--resume` continues the run"
+        if cmd == "oedometer"
+        else "; files already written are kept"
+    )
+    if exc.errno == errno.ENOSPC:
+        return _fail(f"no space left on the device writing{where}{kept}", 1)
+    if isinstance(exc, PermissionError):
+        return _fail(f"permission denied:{where} ({exc.strerror}){kept}", 1)
+    return _fail(f"{exc.strerror or exc} :{where}{kept}", 1)
 
 
 if __name__ == "__main__":  # pragma: no cover
