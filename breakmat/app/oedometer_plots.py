@@ -1,12 +1,18 @@
 r"""Figures of the global response of an FE oedometer run, and the comparison with measurements.
 
-:func:`response_figures` writes four PNGs from the response table (the run's CSV) into a folder:
+:func:`response_figures` writes these PNGs from the response table (the run's CSV) into a
+folder, each drawn by its own function (which returns the matplotlib Figure):
 
-- ``<basename>_stress_strain.png``: vertical stress (platen and base) against axial strain;
-- ``<basename>_e_log_sigma.png``: void ratio ``mean_e`` against log vertical stress, with the
-  measured points when given;
-- ``<basename>_gradation.png``: ``mean_D`` and ``mean_lam_min`` against log vertical stress;
-- ``<basename>_lateral_ratio.png``: ring stress over platen stress, sigma_h / sigma_v.
+- ``<basename>_stress_strain.png`` (:func:`stress_strain_figure`): vertical stress (platen and
+  base) against axial strain;
+- ``<basename>_e_log_sigma.png`` (:func:`e_log_sigma_figure`): void ratio ``mean_e`` against
+  log vertical stress, with the measured points when given;
+- ``<basename>_gradation.png`` (:func:`gradation_figure`): ``mean_D`` and ``mean_lam_min``
+  against log vertical stress;
+- ``<basename>_lateral_ratio.png`` (:func:`lateral_ratio_figure`): ring stress over platen
+  stress, sigma_h / sigma_v;
+- ``<basename>_sieve_curves.png`` (:func:`sieve_curves_figure`): only with measured sieve
+  curves (below).
 
 A figure whose columns the material does not output (e.g. ``linear_elastic`` has no e or D)
 is left out. Each PNG is written to a temporary file and moved into place, so an interrupted
@@ -252,10 +258,14 @@ def write_comparison_csv(comparison: Comparison, path) -> Path:
     return atomic_write_text(path, "".join(lines))
 
 
-def _figure(figsize=(5.5, 4.0)):
+def _blank(figsize):
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=figsize, layout="constrained")
+    return Figure(figsize=figsize, layout="constrained")
+
+
+def _figure(figsize=(5.5, 4.0)):
+    fig = _blank(figsize)
     return fig, fig.add_subplot()
 
 
@@ -271,6 +281,130 @@ def _logx(sigma):
     return sigma > 0, sigma / 1e6
 
 
+def stress_strain_figure(table):
+    """Vertical stress at the platen and at the base against axial strain."""
+    _, s_mpa = _logx(table["sigma_v_platen_Pa"])
+    fig, ax = _figure()
+    ax.plot(table["axial_strain"], s_mpa, "o-", ms=3, label="platen")
+    ax.plot(table["axial_strain"], np.asarray(table["sigma_v_base_Pa"]) / 1e6, "--", label="base")
+    ax.set_xlabel("axial strain (-)")
+    ax.set_ylabel(r"vertical stress $\sigma_v$ (MPa)")
+    ax.set_title("Vertical stress against axial strain")
+    ax.grid(True, alpha=0.3)
+    ax.legend()
+    return fig
+
+
+def e_log_sigma_figure(table, comparison: Comparison | None = None):
+    """Void ratio ``mean_e`` against log vertical stress; the measured points of
+    ``comparison`` and its RMS error in the title when given."""
+    pos, s_mpa = _logx(table["sigma_v_platen_Pa"])
+    fig, ax = _figure()
+    ax.semilogx(s_mpa[pos], np.asarray(table["mean_e"])[pos], "o-", ms=3, label="FE prediction")
+    if comparison is not None:
+        m = comparison.measured
+        ax.semilogx(m.sigma_v / 1e6, m.e, "s", mfc="none", color="C3", label=m.path.name)
+        ax.set_title(f"Void ratio: RMS error of e = {comparison.rms_e:.3g}")
+        ax.legend()
+    else:
+        ax.set_title("Void ratio against vertical stress")
+    ax.set_xlabel(r"vertical stress $\sigma_v$ (MPa)")
+    ax.set_ylabel("void ratio e (-)")
+    ax.grid(True, which="both", alpha=0.3)
+    return fig
+
+
+def gradation_figure(table):
+    """``mean_D`` (top) and ``mean_lam_min`` (bottom, log) against log vertical stress."""
+    pos, s_mpa = _logx(table["sigma_v_platen_Pa"])
+    fig = _blank((5.5, 5.5))
+    ax1, ax2 = fig.subplots(2, 1, sharex=True)
+    ax1.semilogx(s_mpa[pos], np.asarray(table["mean_D"])[pos], "o-", ms=3)
+    ax1.set_ylabel("fractal dimension D (-)")
+    ax1.set_title(r"Gradation (specimen means): D and $\lambda_{min}$")
+    ax2.loglog(s_mpa[pos], np.asarray(table["mean_lam_min"])[pos], "s-", ms=3, color="C1")
+    ax2.set_ylabel(r"size ratio $\lambda_{min}$ (-)")
+    ax2.set_xlabel(r"vertical stress $\sigma_v$ (MPa)")
+    for a in (ax1, ax2):
+        a.grid(True, which="both", alpha=0.3)
+    return fig
+
+
+def _ratio_limits(ratio):
+    """y-limits of the lateral ratio: ``min(0, 1.1 min)`` to ``max(1, 1.1 max)`` of its finite
+    values, 0 to 1 when there are none."""
+    finite = ratio[np.isfinite(ratio)]
+    if not finite.size:
+        return 0.0, 1.0
+    return min(0.0, 1.1 * float(finite.min())), max(1.0, 1.1 * float(finite.max()))
+
+
+def lateral_ratio_figure(table):
+    """Ring stress over platen stress, sigma_h / sigma_v, against log vertical stress."""
+    sv = np.asarray(table["sigma_v_platen_Pa"], dtype=float)
+    pos, s_mpa = _logx(sv)
+    ratio = np.asarray(table["sigma_h_ring_Pa"], dtype=float)[pos] / sv[pos]
+    fig, ax = _figure()
+    ax.semilogx(s_mpa[pos], ratio, "o-", ms=3)
+    ax.set_xlabel(r"vertical stress $\sigma_v$ (MPa)")
+    ax.set_ylabel(r"lateral stress ratio $\sigma_h/\sigma_v$ (-)")
+    ax.set_title("Lateral stress ratio (ring over platen)")
+    ax.set_ylim(*_ratio_limits(ratio))
+    ax.grid(True, which="both", alpha=0.3)
+    return fig
+
+
+def _draw_sieve_comparison(ax, g: GradationComparison, color: str):
+    """The predicted curve of ``g`` (eq. (2), up to 1.5 d_max) and its measured sieve points."""
+    from breakmat import Gradation
+
+    grad = Gradation(g.lam_min, g.D, g.r_max)
+    d = np.geomspace(grad.d_min, grad.d_max, 200)
+    ax.semilogx(
+        np.r_[d, 1.5 * grad.d_max] * 1e3,
+        100 * np.r_[grad.passing(d), 1.0],
+        "-",
+        color=color,
+        label=rf"FE at $\sigma_v$ = {g.sigma_v / 1e6:.4g} MPa: "
+        rf"$\lambda_{{min}}$ = {g.lam_min:.3g}, D = {g.D:.3f}",
+    )
+    ax.semilogx(
+        g.sieve.diameters * 1e3,
+        100 * g.sieve.passing,
+        "o",
+        mfc="none",
+        color=color,
+        label=f"{g.sieve.path.name} (RMS {g.rms_passing_percent:.3g} %)",
+    )
+
+
+def sieve_curves_figure(gradations):
+    """Measured and predicted sieve curves of :func:`compare_gradations`, one colour each."""
+    fig, ax = _figure((6.4, 4.6))
+    for i, g in enumerate(gradations):
+        _draw_sieve_comparison(ax, g, f"C{i % 10}")
+    ax.set_ylim(0, 100)
+    ax.set_xlabel("particle diameter d (mm)")
+    ax.set_ylabel("mass passing (%)")
+    ax.set_title("Gradation: measured and predicted (specimen means)")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7, loc="upper left")
+    return fig
+
+
+def _figures(table, comparison, gradations):
+    """``(name, figure)`` of every figure the table's columns allow, in file order, each made
+    when asked for."""
+    yield "stress_strain", stress_strain_figure(table)
+    if "mean_e" in table:
+        yield "e_log_sigma", e_log_sigma_figure(table, comparison)
+    if "mean_D" in table and "mean_lam_min" in table:
+        yield "gradation", gradation_figure(table)
+    yield "lateral_ratio", lateral_ratio_figure(table)
+    if gradations:
+        yield "sieve_curves", sieve_curves_figure(gradations)
+
+
 def response_figures(
     table,
     out_dir,
@@ -279,103 +413,17 @@ def response_figures(
     dpi=120,
     gradations=(),
 ) -> list[Path]:
-    """Write the PNGs of the module docstring; returns their paths.
+    """Write the PNGs of the module docstring, ``<basename>_<name>.png``; returns their paths.
 
     ``table`` is the response table (dict of columns, e.g. ``OedometerResult.table``) or the
     path of the run's CSV. ``gradations`` (from :func:`compare_gradations`) adds
-    ``<basename>_sieve_curves.png``.
+    ``<basename>_sieve_curves.png``. Each figure is written before the next one is made.
     """
     if not isinstance(table, dict):
         table = read_response_csv(table)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    t = table
-    written = []
-    sv = np.asarray(t["sigma_v_platen_Pa"], dtype=float)
-    pos, s_mpa = _logx(sv)
-
-    fig, ax = _figure()
-    ax.plot(t["axial_strain"], sv / 1e6, "o-", ms=3, label="platen")
-    ax.plot(t["axial_strain"], np.asarray(t["sigma_v_base_Pa"]) / 1e6, "--", label="base")
-    ax.set_xlabel("axial strain (-)")
-    ax.set_ylabel(r"vertical stress $\sigma_v$ (MPa)")
-    ax.set_title("Vertical stress against axial strain")
-    ax.grid(True, alpha=0.3)
-    ax.legend()
-    written.append(_save(fig, out / f"{basename}_stress_strain.png", dpi))
-
-    if "mean_e" in t:
-        fig, ax = _figure()
-        ax.semilogx(s_mpa[pos], np.asarray(t["mean_e"])[pos], "o-", ms=3, label="FE prediction")
-        if comparison is not None:
-            m = comparison.measured
-            ax.semilogx(m.sigma_v / 1e6, m.e, "s", mfc="none", color="C3", label=m.path.name)
-            ax.set_title(f"Void ratio: RMS error of e = {comparison.rms_e:.3g}")
-            ax.legend()
-        else:
-            ax.set_title("Void ratio against vertical stress")
-        ax.set_xlabel(r"vertical stress $\sigma_v$ (MPa)")
-        ax.set_ylabel("void ratio e (-)")
-        ax.grid(True, which="both", alpha=0.3)
-        written.append(_save(fig, out / f"{basename}_e_log_sigma.png", dpi))
-
-    if "mean_D" in t and "mean_lam_min" in t:
-        from matplotlib.figure import Figure
-
-        fig = Figure(figsize=(5.5, 5.5), layout="constrained")
-        ax1, ax2 = fig.subplots(2, 1, sharex=True)
-        ax1.semilogx(s_mpa[pos], np.asarray(t["mean_D"])[pos], "o-", ms=3)
-        ax1.set_ylabel("fractal dimension D (-)")
-        ax1.set_title(r"Gradation (specimen means): D and $\lambda_{min}$")
-        ax2.loglog(s_mpa[pos], np.asarray(t["mean_lam_min"])[pos], "s-", ms=3, color="C1")
-        ax2.set_ylabel(r"size ratio $\lambda_{min}$ (-)")
-        ax2.set_xlabel(r"vertical stress $\sigma_v$ (MPa)")
-        for a in (ax1, ax2):
-            a.grid(True, which="both", alpha=0.3)
-        written.append(_save(fig, out / f"{basename}_gradation.png", dpi))
-
-    fig, ax = _figure()
-    ratio = np.full(sv.shape, np.nan)
-    ratio[pos] = np.asarray(t["sigma_h_ring_Pa"], dtype=float)[pos] / sv[pos]
-    ax.semilogx(s_mpa[pos], ratio[pos], "o-", ms=3)
-    ax.set_xlabel(r"vertical stress $\sigma_v$ (MPa)")
-    ax.set_ylabel(r"lateral stress ratio $\sigma_h/\sigma_v$ (-)")
-    ax.set_title("Lateral stress ratio (ring over platen)")
-    finite = ratio[pos][np.isfinite(ratio[pos])]
-    top = max(1.0, 1.1 * float(finite.max())) if finite.size else 1.0
-    ax.set_ylim(min(0.0, 1.1 * float(finite.min())) if finite.size else 0.0, top)
-    ax.grid(True, which="both", alpha=0.3)
-    written.append(_save(fig, out / f"{basename}_lateral_ratio.png", dpi))
-
-    if gradations:
-        from breakmat import Gradation
-
-        fig, ax = _figure((6.4, 4.6))
-        for i, g in enumerate(gradations):
-            c = f"C{i % 10}"
-            grad = Gradation(g.lam_min, g.D, g.r_max)
-            d = np.geomspace(grad.d_min, grad.d_max, 200)
-            ax.semilogx(
-                np.r_[d, 1.5 * grad.d_max] * 1e3,
-                100 * np.r_[grad.passing(d), 1.0],
-                "-",
-                color=c,
-                label=rf"FE at $\sigma_v$ = {g.sigma_v / 1e6:.4g} MPa: "
-                rf"$\lambda_{{min}}$ = {g.lam_min:.3g}, D = {g.D:.3f}",
-            )
-            ax.semilogx(
-                g.sieve.diameters * 1e3,
-                100 * g.sieve.passing,
-                "o",
-                mfc="none",
-                color=c,
-                label=f"{g.sieve.path.name} (RMS {g.rms_passing_percent:.3g} %)",
-            )
-        ax.set_ylim(0, 100)
-        ax.set_xlabel("particle diameter d (mm)")
-        ax.set_ylabel("mass passing (%)")
-        ax.set_title("Gradation: measured and predicted (specimen means)")
-        ax.grid(True, which="both", alpha=0.3)
-        ax.legend(fontsize=7, loc="upper left")
-        written.append(_save(fig, out / f"{basename}_sieve_curves.png", dpi))
-    return written
+    return [
+        _save(fig, out / f"{basename}_{name}.png", dpi)
+        for name, fig in _figures(table, comparison, gradations)
+    ]
