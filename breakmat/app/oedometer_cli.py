@@ -121,64 +121,85 @@ def _sigterm_as_interrupt():
         signal.signal(signal.SIGTERM, old)
 
 
-def main(argv=None, prog: str = "breakmat oedometer") -> int:
-    """Run the command; returns the exit status (0 success, 1 failed run, 2 bad input,
-    130 interrupted)."""
+def _print_default_config() -> int:
     from fem import config as _config
 
-    args = build_parser(prog).parse_args(argv)
-    if args.print_default_config:
-        sys.stdout.write(_config.DEFAULT_TOML)
-        return 0
-    if args.verbose:
-        logging.basicConfig(level=logging.WARNING, format="%(name)s: %(message)s")
-        logging.getLogger("fem").setLevel(logging.INFO)
+    sys.stdout.write(_config.DEFAULT_TOML)
+    return 0
+
+
+def _log_newton_history():
+    """Log the residual history of every Newton step (``--verbose``) to stderr."""
+    logging.basicConfig(level=logging.WARNING, format="%(name)s: %(message)s")
+    logging.getLogger("fem").setLevel(logging.INFO)
+
+
+def _load_config(args, out: Path):
+    """The run's config: the given file, or with ``--resume`` and no file the merged TOML in
+    ``out``; ``[measured]`` paths made absolute, ``--linear`` applied."""
+    from fem import config as _config
+
+    path = Path(args.config) if args.config else None
+    if path is None and args.resume:
+        path = _resume_config(out)
+    cfg = _with_measured_path(_config.load(path), path)
+    if args.linear is not None:
+        cfg = cfg.replace(solver={"linear": args.linear})
+    return cfg
+
+
+def _read_measurements(cfg):
+    """``(measured void ratios or None, measured sieve curves)`` of ``[measured]``, read before
+    the run; ValueError when the material outputs nothing to compare them with."""
     from fem.oedometer import make_material
-    from fem.run import run
-    from fem.solver import StepCutLimitError
 
     from . import oedometer_plots as plots
 
-    out = Path(args.out)
-    try:
-        path = Path(args.config) if args.config else None
-        if path is None and args.resume:
-            path = _resume_config(out)
-        cfg = _with_measured_path(_config.load(path), path)
-        if args.linear is not None:
-            cfg = cfg.replace(solver={"linear": args.linear})
-        measured = plots.read_measured(cfg.measured_csv) if cfg.measured_csv else None
-        offered = make_material(cfg)[0].output_units
-        if measured is not None and "e" not in offered:
-            raise ValueError(
-                f"measured.csv: material.model = {cfg.model!r} gives no void ratio to compare with"
-            )
-        sieves = _read_measured_gradations(cfg)
-        if sieves and not {"lam_min", "D"} <= set(offered):
-            raise ValueError(
-                f"measured.gradation: material.model = {cfg.model!r} gives no gradation to "
-                "compare with"
-            )
-        with _sigterm_as_interrupt():
-            result = run(
-                cfg, out, progress=not args.no_progress, checkpoint=True, resume=args.resume
-            )
-    except ValueError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-    except StepCutLimitError as exc:
-        print(
-            f"error: {exc}\nresults up to the last converged step are in {out}",
-            file=sys.stderr,
+    measured = plots.read_measured(cfg.measured_csv) if cfg.measured_csv else None
+    offered = make_material(cfg)[0].output_units
+    if measured is not None and "e" not in offered:
+        raise ValueError(
+            f"measured.csv: material.model = {cfg.model!r} gives no void ratio to compare with"
         )
-        return 1
-    except KeyboardInterrupt:
+    sieves = _read_measured_gradations(cfg)
+    if sieves and not {"lam_min", "D"} <= set(offered):
+        raise ValueError(
+            f"measured.gradation: material.model = {cfg.model!r} gives no gradation to compare with"
+        )
+    return measured, sieves
+
+
+def _run(cfg, out: Path, args):
+    """:func:`fem.run.run` with a checkpoint after every step; SIGTERM interrupts it."""
+    from fem.run import run
+
+    with _sigterm_as_interrupt():
+        return run(cfg, out, progress=not args.no_progress, checkpoint=True, resume=args.resume)
+
+
+def _bad_input(exc: Exception) -> int:
+    print(f"error: {exc}", file=sys.stderr)
+    return 2
+
+
+def _run_failed(exc: BaseException, out: Path, args, prog: str) -> int:
+    """Print why the config, the measurements or the run failed; the exit status: 2 (bad input,
+    ValueError), 1 (a step failed, StepCutLimitError) or 130 (interrupted)."""
+    if isinstance(exc, ValueError):
+        return _bad_input(exc)
+    if isinstance(exc, KeyboardInterrupt):
         print(
             f"interrupted: every completed step is in {out}; continue with\n"
             f"  {prog} {args.config or ''} --out {out} --resume".replace("  --", " --"),
             file=sys.stderr,
         )
         return 130
+    print(f"error: {exc}\nresults up to the last converged step are in {out}", file=sys.stderr)
+    return 1
+
+
+def _report_run(result):
+    """Print what a resumed run had left to do and which result files it wrote."""
     f = result.files
     if result.resumed_from is not None:
         n_left = len(result.table["step"]) - 1 - result.resumed_from
@@ -188,29 +209,67 @@ def main(argv=None, prog: str = "breakmat oedometer") -> int:
         )
     where = f"{f['csv']}" + (f", {f['pvd']} ({len(f['vtu'])} VTU files)" if "pvd" in f else "")
     print(f"wrote {where}")
-    comparison = None
+
+
+class _Incomparable(Exception):
+    """The ValueError of a comparison with measurements that is impossible (exit status 2)."""
+
+
+def _compare(table, cfg, out: Path, measured, sieves):
+    """``(comparison or None, gradation comparisons)`` of the prediction with the measurements,
+    each printed as it is made; the void ratios' per point in ``<basename>_vs_measured.csv``.
+    Raises :class:`_Incomparable` when a comparison is impossible."""
+    from . import oedometer_plots as plots
+
+    comparison, gradations = None, ()
     if measured is not None:
         try:
-            comparison = plots.compare_measured(result.table, measured)
+            comparison = plots.compare_measured(table, measured)
         except ValueError as exc:
-            print(f"error: {exc}", file=sys.stderr)
-            return 2
-        cmp_path = out / f"{cfg.basename}_vs_measured.csv"
-        plots.write_comparison_csv(comparison, cmp_path)
-        print(f"{comparison.summary()}; per point in {cmp_path}")
-    gradations = ()
+            raise _Incomparable(exc) from exc
+        path = out / f"{cfg.basename}_vs_measured.csv"
+        plots.write_comparison_csv(comparison, path)
+        print(f"{comparison.summary()}; per point in {path}")
     if sieves:
         try:
-            gradations = plots.compare_gradations(result.table, sieves, cfg.material["r_max"])
+            gradations = plots.compare_gradations(table, sieves, cfg.material["r_max"])
         except ValueError as exc:
-            print(f"error: {exc}", file=sys.stderr)
-            return 2
+            raise _Incomparable(exc) from exc
         for g in gradations:
             print(g.summary())
+    return comparison, gradations
+
+
+def _write_figures(table, out: Path, basename: str, comparison, gradations):
+    from . import oedometer_plots as plots
+
+    pngs = plots.response_figures(table, out, basename, comparison, gradations=gradations)
+    print(f"wrote {len(pngs)} figures: " + ", ".join(p.name for p in pngs))
+
+
+def main(argv=None, prog: str = "breakmat oedometer") -> int:
+    """Run the command; returns the exit status (0 success, 1 failed run, 2 bad input,
+    130 interrupted)."""
+    args = build_parser(prog).parse_args(argv)
+    if args.print_default_config:
+        return _print_default_config()
+    if args.verbose:
+        _log_newton_history()
+    from fem.solver import StepCutLimitError
+
+    out = Path(args.out)
+    try:
+        cfg = _load_config(args, out)
+        measured, sieves = _read_measurements(cfg)
+        result = _run(cfg, out, args)
+    except (ValueError, StepCutLimitError, KeyboardInterrupt) as exc:
+        return _run_failed(exc, out, args, prog)
+    _report_run(result)
+    try:
+        comparison, gradations = _compare(result.table, cfg, out, measured, sieves)
+    except _Incomparable as exc:
+        return _bad_input(exc)
     if not args.no_plots:
-        pngs = plots.response_figures(
-            result.table, out, cfg.basename, comparison, gradations=gradations
-        )
-        print(f"wrote {len(pngs)} figures: " + ", ".join(p.name for p in pngs))
+        _write_figures(result.table, out, cfg.basename, comparison, gradations)
     print(result.summary())
     return 0
