@@ -180,6 +180,15 @@ def load_config(source) -> SweepConfig:
     """
     if isinstance(source, SweepConfig):
         return source
+    sw, base = _sections(_read_study(source))
+    kind, mode, seed, n_samples, params = _sweep_options(sw)
+    _check_parameters(kind, mode, params)
+    _check_base(kind, base)
+    return SweepConfig(kind, mode, params, base, n_samples, seed)
+
+
+def _read_study(source) -> dict:
+    """The study as a new dict from a TOML path, TOML text (a string with a newline) or dict."""
     if isinstance(source, (str, Path)) and not (isinstance(source, str) and "\n" in source):
         path = Path(source)
         if not path.is_file():
@@ -188,15 +197,17 @@ def load_config(source) -> SweepConfig:
     elif isinstance(source, str):
         text, where = source, "<string>"
     elif isinstance(source, dict):
-        text, where = None, "<dict>"
+        return copy.deepcopy(source)
     else:
         raise ValueError(f"sweep config must be a path, TOML text or dict; got {type(source)}")
-    if text is not None:
-        try:
-            source = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as exc:
-            raise ValueError(f"sweep config {where}: invalid TOML: {exc}") from exc
-    data = copy.deepcopy(source)
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"sweep config {where}: invalid TOML: {exc}") from exc
+
+
+def _sections(data: dict) -> tuple[dict, dict]:
+    """The ``[sweep]`` and ``[base]`` tables (``[base]`` empty when absent)."""
     extra = sorted(set(data) - {"sweep", "base"})
     if extra:
         raise ValueError(f"unknown sweep config section [{extra[0]}]; expected [sweep] and [base]")
@@ -206,6 +217,12 @@ def load_config(source) -> SweepConfig:
     base = data.get("base", {})
     if not isinstance(base, dict):
         raise ValueError(f"[base] must be a table; got {base!r}")
+    return sw, base
+
+
+def _sweep_options(sw: dict):
+    """``(kind, mode, seed, n_samples, parameters)`` popped from ``[sweep]``; a key left over is
+    unknown. The parameters are only checked to be a non-empty table here."""
     kind = sw.pop("kind", None)
     if kind not in KINDS:
         raise ValueError(f"sweep.kind must be one of {list(KINDS)}; got {kind!r}")
@@ -229,6 +246,12 @@ def load_config(source) -> SweepConfig:
     if sw:
         key = sorted(sw)[0]
         raise ValueError(f"unknown config key sweep.{key} = {sw[key]!r}")
+    return kind, mode, seed, n_samples, params
+
+
+def _check_parameters(kind: str, mode: str, params: dict):
+    """Every key of ``[sweep.parameters]`` is a key of a ``kind`` run (``section.key``) and its
+    values fit ``mode``: a non-empty list (grid) or ``[low, high]`` with low < high (random)."""
     allowed = _allowed_keys(kind)
     for key, val in params.items():
         sec, _, name = key.partition(".")
@@ -246,13 +269,17 @@ def load_config(source) -> SweepConfig:
                 raise ValueError(f"{full} must be [low, high] (random); got {val!r}")
             if not val[0] < val[1]:
                 raise ValueError(f"{full} needs low < high; got {val!r}")
+
+
+def _check_base(kind: str, base: dict):
+    """Fail loudly on a bad ``[base]`` (not on a bad sample): a point run's sections and keys,
+    or an FE config that :func:`fem.config.load` accepts."""
     if kind == "point":
         _check_point_base(base)
     else:
         from fem import config as _config
 
-        _config.load(base)  # fail loudly on a bad base (not on a bad sample)
-    return SweepConfig(kind, mode, params, base, n_samples, seed)
+        _config.load(base)
 
 
 def _allowed_keys(kind: str) -> dict:
@@ -496,6 +523,19 @@ def run_sweep(
         A tqdm bar over the completed runs.
     """
     cfg = load_config(config)
+    use_dask = _use_dask(scheduler, n_workers, serial)
+    samples = cfg.samples()
+    tasks = [(cfg.kind, cfg.base, s) for s in samples]
+    out = Path(out_dir)
+    (out / "runs").mkdir(parents=True, exist_ok=True)
+    columns = ["run", *cfg.parameters, *RESULT_COLUMNS]
+    backend, results = _backend(tasks, use_dask, scheduler, n_workers)
+    rows = _collect(results, samples, out, columns, progress)
+    return SweepResult(cfg, rows, columns, out / "summary.csv", backend)
+
+
+def _use_dask(scheduler, n_workers, serial) -> bool:
+    """Whether the runs go to Dask (module docstring); ValueError on contradicting options."""
     if n_workers is not None and (not _is_int(n_workers) or n_workers < 1):
         raise ValueError(f"n_workers must be an integer >= 1; got {n_workers!r}")
     if serial and scheduler is not None:
@@ -504,25 +544,30 @@ def run_sweep(
         raise ValueError(
             "a Dask scheduler needs dask.distributed: pip install 'breakmat[distributed]'"
         )
-    use_dask = not serial and (scheduler is not None or have_dask())
-    samples = cfg.samples()
-    tasks = [(cfg.kind, cfg.base, s) for s in samples]
-    out = Path(out_dir)
-    (out / "runs").mkdir(parents=True, exist_ok=True)
-    columns = ["run", *cfg.parameters, *RESULT_COLUMNS]
-    if use_dask:
-        n = n_workers or min(2, os.cpu_count() or 1)
-        backend = f"dask {scheduler}" if scheduler else f"dask LocalCluster ({n} workers)"
-        results = _dask(tasks, scheduler, n)
-    else:
-        backend, results = "serial", _serial(tasks)
+    return not serial and (scheduler is not None or have_dask())
+
+
+def _backend(tasks, use_dask: bool, scheduler, n_workers):
+    """``(name, results)``: the backend's name (:attr:`SweepResult.backend`) and a generator of
+    ``(run index, (row, table))`` that starts the runs when iterated."""
+    if not use_dask:
+        return "serial", _serial(tasks)
+    n = n_workers or min(2, os.cpu_count() or 1)
+    backend = f"dask {scheduler}" if scheduler else f"dask LocalCluster ({n} workers)"
+    return backend, _dask(tasks, scheduler, n)
+
+
+def _collect(results, samples, out: Path, columns, progress: bool) -> list:
+    """The summary rows in run order, recorded as the results come: ``runs/run_NNNN.csv`` of
+    each successful run, ``summary.csv`` rewritten after each run (written empty when there
+    were none); optionally a tqdm bar with the count of failed runs."""
     rows: dict[int, dict] = {}
     summary = out / "summary.csv"
     bar = None
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=len(tasks), desc="sweep", unit="run")
+        bar = tqdm(total=len(samples), desc="sweep", unit="run")
     try:
         for i, (res, table) in results:
             rows[i] = {"run": i, **samples[i], **res}
@@ -539,7 +584,7 @@ def run_sweep(
         results.close()
     if not rows:
         _write_summary(summary, columns, [])
-    return SweepResult(cfg, [rows[k] for k in sorted(rows)], columns, summary, backend)
+    return [rows[k] for k in sorted(rows)]
 
 
 def _cell(v) -> str:
