@@ -22,6 +22,8 @@ import signal
 import sys
 from pathlib import Path
 
+from ..io.runfolder import RunFolder
+
 
 def build_parser(prog: str = "breakmat oedometer") -> argparse.ArgumentParser:
     from fem.linalg import LINEAR_SOLVERS
@@ -44,8 +46,18 @@ def build_parser(prog: str = "breakmat oedometer") -> argparse.ArgumentParser:
         help="continue the interrupted run in --out from its last committed step (the config "
         "must match the one saved there)",
     )
+    ap.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="--out holds an earlier run's files: remove exactly those (the folder's manifest) "
+        "and run anew",
+    )
     ap.add_argument("--no-plots", action="store_true", help="do not write the PNG figures")
-    ap.add_argument("--no-progress", action="store_true", help="no progress bar")
+    ap.add_argument(
+        "--no-progress",
+        action="store_true",
+        help="no progress bar (there is none either when standard error is not a terminal)",
+    )
     ap.add_argument(
         "--print-default-config",
         action="store_true",
@@ -169,12 +181,14 @@ def _read_measurements(cfg):
     return measured, sieves
 
 
-def _run(cfg, out: Path, args):
-    """:func:`fem.run.run` with a checkpoint after every step; SIGTERM interrupts it."""
+def _run(cfg, out: Path, args, folder):
+    """:func:`fem.run.run` with a checkpoint after every step; SIGTERM interrupts it. The
+    progress bar shows only on a terminal."""
     from fem.run import run
 
+    progress = not args.no_progress and sys.stderr.isatty()
     with _sigterm_as_interrupt():
-        return run(cfg, out, progress=not args.no_progress, checkpoint=True, resume=args.resume)
+        return run(cfg, out, progress=progress, checkpoint=True, resume=args.resume, folder=folder)
 
 
 def _bad_input(exc: Exception) -> int:
@@ -215,7 +229,7 @@ class _Incomparable(Exception):
     """The ValueError of a comparison with measurements that is impossible (exit status 2)."""
 
 
-def _compare(table, cfg, out: Path, measured, sieves):
+def _compare(table, cfg, out: Path, measured, sieves, folder):
     """``(comparison or None, gradation comparisons)`` of the prediction with the measurements,
     each printed as it is made; the void ratios' per point in ``<basename>_vs_measured.csv``.
     Raises :class:`_Incomparable` when a comparison is impossible."""
@@ -227,7 +241,7 @@ def _compare(table, cfg, out: Path, measured, sieves):
             comparison = plots.compare_measured(table, measured)
         except ValueError as exc:
             raise _Incomparable(exc) from exc
-        path = out / f"{cfg.basename}_vs_measured.csv"
+        path = folder.add(out / f"{cfg.basename}_vs_measured.csv")
         plots.write_comparison_csv(comparison, path)
         print(f"{comparison.summary()}; per point in {path}")
     if sieves:
@@ -240,10 +254,12 @@ def _compare(table, cfg, out: Path, measured, sieves):
     return comparison, gradations
 
 
-def _write_figures(table, out: Path, basename: str, comparison, gradations):
+def _write_figures(table, out: Path, basename: str, comparison, gradations, folder):
     from . import oedometer_plots as plots
 
     pngs = plots.response_figures(table, out, basename, comparison, gradations=gradations)
+    for p in pngs:
+        folder.add(p)
     print(f"wrote {len(pngs)} figures: " + ", ".join(p.name for p in pngs))
 
 
@@ -261,15 +277,21 @@ def main(argv=None, prog: str = "breakmat oedometer") -> int:
     try:
         cfg = _load_config(args, out)
         measured, sieves = _read_measurements(cfg)
-        result = _run(cfg, out, args)
-    except (ValueError, StepCutLimitError, KeyboardInterrupt) as exc:
+    except (ValueError, KeyboardInterrupt) as exc:
         return _run_failed(exc, out, args, prog)
-    _report_run(result)
-    try:
-        comparison, gradations = _compare(result.table, cfg, out, measured, sieves)
-    except _Incomparable as exc:
-        return _bad_input(exc)
-    if not args.no_plots:
-        _write_figures(result.table, out, cfg.basename, comparison, gradations)
+    if args.resume and not out.is_dir():
+        return _bad_input(f"cannot resume: there is no output folder {str(out)!r}")
+    with RunFolder(out, prog, overwrite=args.overwrite, resume=args.resume) as folder:
+        try:
+            result = _run(cfg, out, args, folder)
+        except (ValueError, StepCutLimitError, KeyboardInterrupt) as exc:
+            return _run_failed(exc, out, args, prog)
+        _report_run(result)
+        try:
+            comparison, gradations = _compare(result.table, cfg, out, measured, sieves, folder)
+        except _Incomparable as exc:
+            return _bad_input(exc)
+        if not args.no_plots:
+            _write_figures(result.table, out, cfg.basename, comparison, gradations, folder)
     print(result.summary())
     return 0

@@ -11,11 +11,13 @@
 
 The run then names every file it writes with :meth:`RunFolder.add`; the manifest
 ``.breakmat-manifest.json`` is rewritten atomically at each new name, so it is complete even
-after a kill.
+after a kill. A folder that the run created and in which it named no file (bad input found
+before anything was written) is removed again on exit: bad input leaves no output folder.
 """
 
 from __future__ import annotations
 
+import contextlib
 import fcntl
 import json
 import os
@@ -53,6 +55,7 @@ class RunFolder:
         self.overwrite, self.resume = bool(overwrite), bool(resume)
         self.files: list[str] = []
         self._lock = None
+        self._created = False
 
     @property
     def manifest(self) -> Path:
@@ -61,6 +64,7 @@ class RunFolder:
     def __enter__(self) -> RunFolder:
         if self.path.exists() and not self.path.is_dir():
             raise ValueError(f"output folder {str(self.path)!r} is a file, not a folder")
+        self._created = not self.path.exists()
         self.path.mkdir(parents=True, exist_ok=True)
         self._lock = open(self.path / LOCK_NAME, "a+")  # noqa: SIM115 (held until __exit__)
         try:
@@ -80,10 +84,16 @@ class RunFolder:
         return self
 
     def __exit__(self, *exc) -> None:
-        if self._lock is not None:
-            fcntl.flock(self._lock, fcntl.LOCK_UN)
-            self._lock.close()
-            self._lock = None
+        if self._lock is None:
+            return
+        if self._created and not self.files:
+            for name in (MANIFEST_NAME, LOCK_NAME):
+                (self.path / name).unlink(missing_ok=True)
+            with contextlib.suppress(OSError):
+                self.path.rmdir()  # only if nothing else was put there meanwhile
+        fcntl.flock(self._lock, fcntl.LOCK_UN)
+        self._lock.close()
+        self._lock = None
 
     def _claim(self) -> None:
         earlier = self._read_manifest()

@@ -1,0 +1,99 @@
+"""CLI habits a user expects (issue 14): --version, -q, a usage error for a bare command, one
+error line with status 1 for errors of the machine, one run per output folder, and no progress
+bar in a log file."""
+
+from __future__ import annotations
+
+import errno
+import subprocess
+import sys
+
+import pytest
+
+import breakmat
+from breakmat.app import cli
+
+TINY_FE = "[mesh]\nnr = 2\nnz = 2\n[loading]\ntargets = [1e6]\nsteps = [3]\n[output]\nvtu = false\n"
+
+
+def test_version(capsys):
+    assert cli.main(["--version"]) == 0
+    assert capsys.readouterr().out.strip() == f"breakmat {breakmat.__version__}"
+
+
+def test_bare_command_is_a_usage_error(capsys):
+    assert cli.main([]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("error: no command given") and "usage: breakmat" in err
+
+
+def test_quiet_keeps_stdout_empty(tmp_path, capsys):
+    assert cli.main(["-q", "point", "--out", str(tmp_path / "p"), "--no-progress"]) == 0
+    out = capsys.readouterr()
+    assert out.out == "" and (tmp_path / "p" / "point.csv").is_file()
+
+
+@pytest.mark.parametrize(
+    "exc, words",
+    [
+        (OSError(errno.ENOSPC, "No space left on device", "/data/x.vtu"), "no space left"),
+        (PermissionError(errno.EACCES, "Permission denied", "/data"), "permission denied"),
+    ],
+)
+def test_environment_errors_are_one_line_with_status_1(monkeypatch, capsys, exc, words):
+    def handler(argv):
+        raise exc
+
+    monkeypatch.setitem(cli.HANDLERS, "oedometer", handler)
+    assert cli.main(["oedometer"]) == 1
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"error: {words}") and "--resume" in err[0]
+    assert "bug" not in err[0]
+
+
+def test_closed_pipe_is_not_a_bug():
+    p = subprocess.Popen(
+        [sys.executable, "-m", "breakmat.app.cli", "oedometer", "--print-default-config"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
+    p.stdout.close()  # the reader goes away at once, like `| head -0`
+    err = p.stderr.read().decode()
+    assert p.wait() == 1
+    assert "bug" not in err and "Traceback" not in err
+
+
+def test_oedometer_rerun_needs_overwrite(tmp_path, capsys):
+    cfg = tmp_path / "fe.toml"
+    cfg.write_text(TINY_FE)
+    out = tmp_path / "o"
+    args = [str(cfg), "--out", str(out), "--no-plots"]
+    assert cli.main(["oedometer", *args]) == 0
+    capsys.readouterr()
+    assert cli.main(["oedometer", *args]) == 2
+    assert "--overwrite" in capsys.readouterr().err
+    assert cli.main(["oedometer", *args, "--overwrite"]) == 0
+
+
+def test_no_progress_bar_when_stderr_is_a_file(tmp_path):
+    cfg = tmp_path / "fe.toml"
+    cfg.write_text(TINY_FE)
+    log = tmp_path / "log.txt"
+    with open(log, "w") as fh:
+        rc = subprocess.call(
+            [
+                sys.executable,
+                "-m",
+                "breakmat.app.cli",
+                "oedometer",
+                str(cfg),
+                "--out",
+                str(tmp_path / "o"),
+                "--no-plots",
+            ],
+            stdout=fh,
+            stderr=fh,
+        )
+    assert rc == 0
+    text = log.read_text()
+    assert "it/s" not in text and "step/s" not in text and "\r" not in text
