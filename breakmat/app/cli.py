@@ -190,7 +190,11 @@ def _fit(argv) -> int:
         raise UsageError(f"--r-max: {exc}" if r_max is not None else str(exc)) from exc
     if not fit.success:
         raise RunFailed(f"the sieve fit did not converge: {fit.message}")
-    png, js = _write_fit(out, path, data, fit, r_max)
+    _check_fit_usable(fit, path)
+    warnings = _fit_warnings(data, fit, r_max)
+    for w in warnings:
+        print(f"warning: {w}", file=sys.stderr)
+    png, js = _write_fit(out, path, data, fit, r_max, warnings)
     g = fit.gradation
     print(
         f"fitted eq. (2) to {data.diameters.size} sieves of {path}"
@@ -206,7 +210,52 @@ def _fit(argv) -> int:
     return 0
 
 
-def _write_fit(out: Path, path: Path, data, fit, r_max) -> tuple[Path, Path]:
+#: How close to a bound of its domain a fitted D may come before the fit says so.
+FIT_BOUND_TOL = 1e-3
+
+
+def _check_fit_usable(fit, path: Path) -> None:
+    """Refuse a fit whose parameters the other commands would reject (a run failure, 1)."""
+    from .._validate import check_initial_gradation
+    from ..specs.shen_liu_2019 import SANITY
+
+    g = fit.gradation
+    try:
+        check_initial_gradation(g.lam_min, g.D, prefix="fitted ")
+    except ValueError as exc:
+        raise RunFailed(
+            f"the fit of {path} gives a gradation no run accepts: {exc}; check the sieve data "
+            "(units of the columns, the top and bottom sieves)"
+        ) from exc
+    lo, hi, _ = SANITY["r_max"]
+    if not lo <= g.r_max <= hi:
+        raise RunFailed(
+            f"the fit of {path} gives r_max = {g.r_max:.6g} m, outside [{lo:g}, {hi:g}] m that "
+            "the runs accept; check the diameter column's unit (mm) or fix --r-max"
+        )
+
+
+def _fit_warnings(data, fit, r_max) -> list[str]:
+    """What a user should know about a fit that converged: an unsieved top, a parameter on the
+    bound of its domain."""
+    out = []
+    top = float(data.passing.max())
+    if top < 0.999 and r_max is None:
+        out.append(
+            f"the top sieve passes {100 * top:.4g} % (< 100 %): the largest grains were not "
+            "sieved, so r_max is an extrapolation; fix it with --r-max if it is known"
+        )
+    D = fit.gradation.D
+    for bound in (0.0, 3.0):
+        if abs(D - bound) <= FIT_BOUND_TOL:
+            out.append(
+                f"D = {D:.6g} sits on the bound {bound:g} of its domain [0, 3]: the data do not "
+                "pin D, and eq. (2) may not describe this curve"
+            )
+    return out
+
+
+def _write_fit(out: Path, path: Path, data, fit, r_max, warnings=()) -> tuple[Path, Path]:
     """<stem>_fit.png and <stem>_fit.json of a sieve fit in ``out``."""
     from . import plots
 
@@ -223,6 +272,7 @@ def _write_fit(out: Path, path: Path, data, fit, r_max) -> tuple[Path, Path]:
         "rms_passing_percent": 100 * fit.rms,
         "residuals_percent": (100 * fit.residuals).tolist(),
         "unit_of_file": data.unit,
+        "warnings": list(warnings),
     }
     out.mkdir(parents=True, exist_ok=True)
     png = plots.save(fig, out / f"{path.stem}_fit.png", dpi=130)

@@ -106,7 +106,8 @@ def read_sieve_csv(path, unit: str | None = None) -> SieveData:
 
     Raises ValueError naming the file, line and column of the first bad cell: a missing
     column, a non-numeric cell, a diameter <= 0 or repeated, passing out of range or decreasing
-    with diameter, fewer than 3 rows or fewer than 2 passing values strictly inside the range.
+    with diameter, fractions (every value <= 1) in a percent column, fewer than 3 rows or fewer
+    than 2 passing values strictly inside the range.
     """
     what = "sieve file"
     path = Path(path)
@@ -136,6 +137,12 @@ def read_sieve_csv(path, unit: str | None = None) -> SieveData:
     if d.size < 3:
         raise ValueError(f"{what} {str(path)!r}: need at least 3 data rows; got {d.size}")
     _check_sieve_order(path, d, P, lines, name_d, name_p)
+    if unit == "percent" and P.max() <= 1.0:
+        raise ValueError(
+            f"{what} {str(path)!r}, column {name_p!r}: the passing values are percent by the "
+            f"column's name (or --unit), but the largest is {P.max():g} <= 1: these look like "
+            "fractions; name the column passing_fraction or give --unit fraction"
+        )
     inner = int(np.count_nonzero((P > 0) & (P < top)))
     if inner < 2:
         raise ValueError(
