@@ -58,3 +58,13 @@ def test_a_fit_no_run_accepts_is_refused(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "r_max" in err and "runs accept" in err
     assert not (tmp_path / "o").exists()
+
+
+def test_d_on_its_bound_is_flagged():
+    from types import SimpleNamespace
+
+    data = SimpleNamespace(passing=np.array([0.1, 0.5, 1.0]))
+    on_bound = SimpleNamespace(gradation=Gradation(0.1, 3.0, 1e-3))
+    inside = SimpleNamespace(gradation=Gradation(0.1, 2.5, 1e-3))
+    assert any("bound 3" in w for w in cli._fit_warnings(data, on_bound, None))
+    assert cli._fit_warnings(data, inside, None) == []
