@@ -22,9 +22,12 @@ from __future__ import annotations
 
 import contextlib
 import csv
+import hashlib
 import io
+import json
 import os
 import tempfile
+import zipfile
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
 
@@ -177,6 +180,10 @@ class ResponseCSV:
         self._lines.append(_csv_line([_fmt(row[c]) for c in self.columns]))
         atomic_write_text(self.path, "".join(self._lines))
 
+    def text(self) -> str:
+        """The file's text as written."""
+        return "".join(self._lines)
+
 
 def _csv_line(values) -> str:
     buf = io.StringIO()
@@ -217,21 +224,46 @@ def read_pvd(path) -> list[tuple[float, Path]]:
     import xml.etree.ElementTree as ET
 
     path = Path(path)
-    root = ET.parse(path).getroot()
-    return [(float(d.get("timestep")), path.parent / d.get("file")) for d in root.iter("DataSet")]
+    try:
+        root = ET.parse(path).getroot()
+        return [
+            (float(d.get("timestep")), path.parent / d.get("file")) for d in root.iter("DataSet")
+        ]
+    except (ET.ParseError, TypeError, ValueError) as exc:
+        raise ValueError(
+            f"{str(path)!r} (the VTU collection) is damaged ({exc}); start the run anew with "
+            "--overwrite"
+        ) from exc
 
 
 CHECKPOINT_FORMAT = 1
 
 
-def write_checkpoint(path, step: int, t_values, committed, config_toml: str) -> Path:
+def file_digest(path) -> str:
+    """SHA-256 of a file's bytes (hex)."""
+    h = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for block in iter(lambda: fh.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def text_digest(text: str) -> str:
+    """SHA-256 of a text's UTF-8 bytes (hex)."""
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def write_checkpoint(
+    path, step: int, t_values, committed, config_toml: str, digests: dict | None = None
+) -> Path:
     """Save what a run needs to continue after ``step`` (atomic; replaces the previous one).
 
     The ``.npz`` holds the step index (the position in the loading programme), the programme
     ``t_values``, the merged config TOML, and the committed solution bit for bit: the control
     value ``t``, the DOF vector ``u`` (m), ``stress`` (Pa), ``tangent`` (Pa, the next step's
     predictor), ``f_int`` (N) and every field of the material state (a dataclass of arrays) as
-    ``state.<name>``.
+    ``state.<name>``; ``digests`` (file or part name -> SHA-256) let a resumed run verify the
+    files it continues (:func:`fem.run.run`).
     """
     import dataclasses
 
@@ -247,6 +279,7 @@ def write_checkpoint(path, step: int, t_values, committed, config_toml: str) -> 
         "stress": committed.stress,
         "tangent": committed.tangent,
         "f_int": committed.f_int,
+        "digests": np.array(json.dumps(digests or {}, sort_keys=True)),
     }
     for f in dataclasses.fields(state):
         arrays[f"state.{f.name}"] = np.asarray(getattr(state, f.name))
@@ -263,8 +296,11 @@ def read_checkpoint(path) -> dict:
     try:
         with np.load(path, allow_pickle=False) as data:
             out = {k: data[k] for k in data.files}
-    except (OSError, ValueError) as exc:
-        raise ValueError(f"checkpoint {str(path)!r} cannot be read: {exc}") from exc
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+        raise ValueError(
+            f"checkpoint {str(path)!r} is damaged and cannot be read ({type(exc).__name__}: "
+            f"{exc}); the run cannot resume from it: start it anew with --overwrite"
+        ) from exc
     if int(out.get("format", -1)) != CHECKPOINT_FORMAT:
         raise ValueError(
             f"checkpoint {str(path)!r} has format {out.get('format')!r}; expected "

@@ -10,6 +10,7 @@ series, the Newton log and a checkpoint, from which an interrupted run resumes.
 from __future__ import annotations
 
 import contextlib
+import json
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -27,10 +28,12 @@ from .output import (
     VTKSeries,
     atomic_write_text,
     cell_fields,
+    file_digest,
     nodal_displacement,
     read_checkpoint,
     read_csv_rows,
     read_pvd,
+    text_digest,
     write_checkpoint,
 )
 from .solver import Committed, StepReport
@@ -177,6 +180,7 @@ class _Recorder:
     def __init__(self, oed: Oedometer, t_values, on_step, folder: RunFolder | None = None):
         self.oed, self.cfg, self.t_values, self.on_step = oed, oed.config, t_values, on_step
         self.folder = folder
+        self.digests: dict[str, str] = {}  # of the committed files, kept in the checkpoint
         fields0 = oed.fields(oed.initial())
         self.columns = list(RESPONSE_COLUMNS) + [f"mean_{k}" for k in fields0]
         self.table = {k: [] for k in self.columns}
@@ -223,6 +227,8 @@ class _Recorder:
         cfg, files = self.cfg, self.files
         ck = _read_resume(files, cfg)
         c, start = _restore(ck, self.oed, self.t_values)
+        self.digests = json.loads(str(ck["digests"])) if "digests" in ck else {}
+        _verify_csv(files["csv"], start, self.digests.get("csv"))
         old, rows = _committed_rows(files["csv"], self.columns, start)
         for k in self.columns:
             self.table[k] = list(old[k])
@@ -230,6 +236,7 @@ class _Recorder:
         _cut_newton_log(files["newton_log"], start)
         if cfg.vtu:
             entries = [(t, f) for t, f in _read_pvd_or_fail(out, cfg) if t <= start]
+            _verify_files([f for _, f in entries], self.digests, start)
             self.series = VTKSeries(out, cfg.basename, self.oed.basis, entries)
         return c, start
 
@@ -257,16 +264,20 @@ class _Recorder:
         for k in self.columns:
             self.table[k].append(row[k])
         if self.series is not None:
-            self.series.write(
+            vtu = self.series.write(
                 step,
                 float(step),
                 {"displacement": nodal_displacement(c.u)},
                 cell_fields(oed.basis, c.stress, fields),
             )
+            self.digests[vtu.name] = file_digest(vtu)
         if self.csv is not None:
             self.csv.append(row)
+            self.digests["csv"] = text_digest(self.csv.text())
         if self.checkpoint:
-            write_checkpoint(self.files["checkpoint"], step, self.t_values, c, self.config_toml)
+            write_checkpoint(
+                self.files["checkpoint"], step, self.t_values, c, self.config_toml, self.digests
+            )
         if self.on_step is not None:
             self.on_step(step, c, oed)
         return row
@@ -385,11 +396,48 @@ def _restore(ck: dict, oed: Oedometer, t_values) -> tuple[Committed, int]:
     return c, step
 
 
+def _verify_csv(path: Path, last_step: int, digest: str | None) -> None:
+    """The CSV's lines up to ``last_step`` are those the checkpointed run wrote."""
+    if digest is None:
+        return
+    if not path.is_file():
+        raise ValueError(f"cannot resume: {str(path)!r} is missing")
+    lines = path.read_text(encoding="utf-8").splitlines(keepends=True)
+    if text_digest("".join(lines[: last_step + 2])) != digest:
+        raise ValueError(
+            f"cannot resume: {str(path)!r} differs from what the run wrote up to step "
+            f"{last_step} (damaged or edited); start the run anew with --overwrite"
+        )
+
+
+def _verify_files(paths, digests: dict, last_step: int) -> None:
+    """Every committed VTU exists and is the file the run wrote; names the first that is not."""
+    for path in paths:
+        path = Path(path)
+        want = digests.get(path.name)
+        if not path.is_file():
+            raise ValueError(
+                f"cannot resume: {str(path)!r} (a step up to {last_step}) is missing; start the "
+                "run anew with --overwrite"
+            )
+        if want is not None and file_digest(path) != want:
+            raise ValueError(
+                f"cannot resume: {str(path)!r} differs from what the run wrote (damaged, "
+                "truncated or edited); start the run anew with --overwrite"
+            )
+
+
 def _committed_rows(path, columns, last_step: int):
     """Table columns and raw rows of the CSV up to ``last_step``."""
     header, rows = read_csv_rows(path)
     if header != list(columns):
         raise ValueError(f"cannot resume: the columns of {str(path)!r} differ from the run's")
+    for i, r in enumerate(rows, start=2):
+        if len(r) != len(header):
+            raise ValueError(
+                f"cannot resume: {str(path)!r} row {i} has {len(r)} cells, not {len(header)} "
+                "(a torn line); start the run anew with --overwrite"
+            )
     rows = [r for r in rows if int(r[0]) <= last_step]
     if [int(r[0]) for r in rows] != list(range(last_step + 1)):
         raise ValueError(
