@@ -52,6 +52,12 @@ def build_parser(prog: str = "breakmat oedometer") -> argparse.ArgumentParser:
         help="--out holds an earlier run's files: remove exactly those (the folder's manifest) "
         "and run anew",
     )
+    ap.add_argument(
+        "--force",
+        action="store_true",
+        help="run even when the estimated memory or disk exceeds this machine, or the run has "
+        "more steps than the limit (the estimate is printed before every run)",
+    )
     ap.add_argument("--no-plots", action="store_true", help="do not write the PNG figures")
     ap.add_argument(
         "--no-progress",
@@ -281,6 +287,14 @@ def main(argv=None, prog: str = "breakmat oedometer") -> int:
         return _run_failed(exc, out, args, prog)
     if args.resume and not out.is_dir():
         return _bad_input(f"cannot resume: there is no output folder {str(out)!r}")
+    from fem import budget
+
+    size = budget.estimate(cfg)
+    try:
+        budget.check(size, out, force=args.force)
+    except ValueError as exc:
+        return _bad_input(exc)
+    print(f"run: {size.summary()}")
     with RunFolder(out, prog, overwrite=args.overwrite, resume=args.resume) as folder:
         try:
             result = _run(cfg, out, args, folder)
