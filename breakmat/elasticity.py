@@ -16,29 +16,45 @@ Hertz strain
     :math:`H = \beta(\varepsilon_v)\varepsilon`, :math:`\beta = h/\varepsilon_v`, :math:`\beta(0)=1`,
     so that :math:`-\mathrm{tr} H = h`.
 
-Stress from the normalised elastic strain Z
-    :math:`Z_v = -\mathrm{tr}Z`, :math:`p = (Z_v/(\tfrac52\Theta_0))^{3/2}`,
-    :math:`\mathrm{dev}\,\sigma = 2G_s\,\mathrm{dev}Z`, :math:`G_s = g_s p/Z_v`,
-    :math:`g_s = 3(1-K_0)/(2(1+2K_0))` (a constant secant Poisson's ratio :math:`K_0/(1+K_0)`),
-    :math:`\sigma = -p\,I + \mathrm{dev}\,\sigma`. No tension: :math:`Z_v \le 0` gives zero stress.
+Stress from the normalised elastic strain Z: a stored-energy potential (THEORY 3)
+    With :math:`Z_v = -\mathrm{tr}Z`, :math:`N = |\mathrm{dev}Z|` (tensor norm: the engineering
+    shear components of ``Z`` count half, :math:`N^2 = \sum_i d_i^2 + \tfrac12\sum_k Z_k^2`) and
+    :math:`\rho = N/Z_v`,
 
-Material stability (second-order work)
-    With :math:`\mathrm{d}p = \tfrac32 (p/Z_v)\,\mathrm{d}Z_v` and :math:`\mathrm{d}G_s =
-    \tfrac12 (G_s/Z_v)\,\mathrm{d}Z_v`, write :math:`\mathrm{dev}Z = N\hat n` (:math:`|\hat n| = 1`)
-    and :math:`\mathrm{d}(\mathrm{dev}Z) = x\hat n + y_\perp`. The second-order work is
+    .. math:: \Psi(Z) = A Z_v^{5/2} f(\rho),\quad f = 1 + 2b\rho^2 + b\rho^4,\quad
+              A = \tfrac25(\tfrac52\Theta_0)^{-3/2},\quad b = \tfrac38 x,\quad
+              x = \frac{3(1-K_0)}{1+2K_0},
 
-    .. math:: \mathrm{d}\sigma:\mathrm{d}Z = \tfrac32\frac{p}{Z_v}\mathrm{d}Z_v^2
-              + \frac{G_s N}{Z_v}\,\mathrm{d}Z_v\,x + 2G_s(x^2 + |y_\perp|^2),
+    and :math:`\sigma = \partial\Psi/\partial Z` (the stress vector, tensor shear, is the gradient
+    with respect to the engineering-shear vector ``Z``):
 
-    positive definite if and only if :math:`\rho = N/Z_v < \rho_c = \sqrt{12/g_s}`, whatever the
-    direction of :math:`\mathrm{dev}Z` (:func:`stable_shear_ratio`; :math:`\rho_c` = 4.90, i.e.
-    :math:`q/p = \sqrt{72 g_s}` = 6.0, for :math:`K_0` = 0.4). Beyond it the law softens in
-    shear as :math:`Z_v` falls (:math:`G_s \propto Z_v^{1/2}`) faster than the bulk stiffness
-    can carry: a boundary-value problem loses uniqueness there (localisation) and a global Newton
-    solve stalls. Oedometric and isotropic states have :math:`\rho` = 0.82 and 0; the top corner of
-    a rough-walled oedometer reaches :math:`\rho` > 100 (``tests/test_stability.py``). The paper's
-    model has no frictional limit on q/p that would keep states inside :math:`\rho_c`; neither
-    this law nor THEORY adds one.
+    .. math:: p = A Z_v^{3/2} g(\rho),\quad g = \tfrac52 f - \rho f' = \tfrac52 + b\rho^2
+              - \tfrac32 b\rho^4,\qquad \mathrm{dev}\,\sigma = 4bA Z_v^{3/2}(1+\rho^2)\,\hat d,
+
+    :math:`\hat d = \mathrm{dev}Z/Z_v` (tensor components). The Hessian is polynomial in
+    :math:`\rho^2` (no singularity at :math:`\rho = 0`):
+
+    .. math:: \frac{\partial\sigma}{\partial Z} = A Z_v^{1/2}\Big[\big(\tfrac{15}4
+              - \tfrac12 b\rho^2 + \tfrac{15}4 b\rho^4\big)\,m\otimes m
+              - (2b - 6b\rho^2)(m\otimes\hat d + \hat d\otimes m) + 8b\,\hat d\otimes\hat d
+              + 4b(1+\rho^2)\,J\Big],
+
+    :math:`J = \partial\hat n/\partial Z\,N + \hat n\otimes\hat n` the deviatoric projector in
+    mixed form (:math:`\delta_{ij} - 1/3` on the normal block, 1/2 on the shear diagonal).
+    Properties (tested in ``tests/test_potential.py``): at :math:`\rho = 0`,
+    :math:`p = (Z_v/(\tfrac52\Theta_0))^{3/2}` (the paper's (35) exactly); on the oedometric ray
+    (:math:`\rho^2 = 2/3`) :math:`p` is the same function of :math:`Z_v` and :math:`q/p = x`,
+    i.e. :math:`\sigma_r/\sigma_z = K_0`; :math:`q/p = R(\rho) = \sqrt{3/2}\,4b\rho(1+\rho^2)/g`
+    rises monotonically from 0 to infinity on :math:`[0,\rho_0)`,
+    :math:`\rho_0^2 = (b + \sqrt{b^2+15b})/(3b)`; the Hessian is positive definite where
+    :math:`p > 0`. Closed elastic cycles in Z do no net work. No tension: :math:`Z_v \le 0`
+    gives zero stress (and energy).
+
+Yield in terms of Z (THEORY 4 and 7)
+    The yield (41) needs :math:`\tfrac53\ln p = \tfrac52\ln Z_v + G(\rho^2) + \text{const}`,
+    with :math:`G = \tfrac53\ln(g/\tfrac52)` for ``breakage_driver = "p"`` and, for
+    ``"energy"`` (:math:`p_\Psi = (\Psi/\Theta_0)^{3/5}`), :math:`G = \ln f`
+    (:func:`yield_shear_term`). Both vanish at :math:`\rho = 0`.
 
 Bulk modulus (34)
     :math:`K = 3p^{1/3}/(5\Theta(e)\eta)`, tangent with respect to the natural volumetric strain.
@@ -46,7 +62,10 @@ Bulk modulus (34)
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
+from scipy.optimize import brentq
 
 from ._validate import as_float_array, check_gradation
 from .contract import Layout
@@ -92,48 +111,159 @@ def hertz_strain(strain, layout: Layout):
     return ev, h, hp, H, dH
 
 
-def shear_factor(k0: float) -> float:
-    """g_s = 3(1 - K0) / (2(1 + 2 K0)): secant shear modulus G_s = g_s p / Z_v."""
-    return 1.5 * (1.0 - k0) / (1.0 + 2.0 * k0)
+def lateral_shear_ratio(k0: float) -> float:
+    """x = 3(1 - K0)/(1 + 2 K0): q/p on the oedometric ray (THEORY 3)."""
+    return 3.0 * (1.0 - k0) / (1.0 + 2.0 * k0)
 
 
-def stress_from_Z(Z, theta0, g_s, layout: Layout, tangent: bool = True):
-    """Stress sigma(Z) and dsigma/dZ (THEORY section 3); zero stress and tangent where Z_v <= 0.
+@dataclass(frozen=True)
+class HertzPotential:
+    """The stored-energy potential Psi(Z) = A Z_v^(5/2) f(rho) of THEORY 3 (module docstring).
 
-    Z : (..., ncomp) normalised elastic strain (engineering shear). Returns (sigma, dsigma/dZ, p,
-    Z_v); dsigma/dZ is None if ``tangent`` is False.
+    ``theta0`` is Theta_0 = Theta(e0) (m^3/J^(2/3)... units of Pa^(-2/3)), ``k0`` the lateral
+    ratio K0 of the oedometric ray, in (0, 1).
     """
-    nc = layout.ncomp
-    Zv = -Z[..., :3].sum(-1)
+
+    theta0: float
+    k0: float
+
+    @property
+    def A(self) -> float:
+        """A = (2/5) ((5/2) Theta_0)^(-3/2), Pa."""
+        return 0.4 * (2.5 * self.theta0) ** -1.5
+
+    @property
+    def b(self) -> float:
+        """b = 3x/8, x = 3(1 - K0)/(1 + 2 K0)."""
+        return 0.375 * lateral_shear_ratio(self.k0)
+
+    @property
+    def rho_0(self) -> float:
+        """rho at which p reaches 0: rho_0^2 = (b + sqrt(b^2 + 15 b)) / (3 b)."""
+        b = self.b
+        return float(np.sqrt((b + np.sqrt(b * b + 15.0 * b)) / (3.0 * b)))
+
+    def stress_ratio(self, rho):
+        """q/p = R(rho) = sqrt(3/2) 4 b rho (1 + rho^2) / g(rho), g = 5/2 + b rho^2 - 3/2 b rho^4."""
+        rho = np.asarray(rho, dtype=float)
+        b, r2 = self.b, rho * rho
+        return np.sqrt(1.5) * 4.0 * b * rho * (1.0 + r2) / (2.5 + b * r2 - 1.5 * b * r2 * r2)
+
+    def cone_ratio(self, M: float) -> float:
+        """rho_M with R(rho_M) = M (R rises monotonically from 0 to infinity on [0, rho_0))."""
+        if not M > 0:
+            raise ValueError(f"M must be > 0; got {M!r}")
+        r0 = self.rho_0
+        return float(
+            brentq(
+                lambda r: float(self.stress_ratio(r)) - M,
+                0.0,
+                r0 * (1 - 1e-15),
+                xtol=1e-15,
+                rtol=1e-15,
+            )
+        )
+
+    def energy(self, Z):
+        """Psi(Z), J/m^3 (per unit of eta: the stored energy is eta Psi, THEORY 8); 0 where
+        Z_v <= 0. ``Z``: (..., ncomp), engineering shear."""
+        Z = np.asarray(Z, dtype=float)
+        Zv, r2, pos = zv_rho2(np.moveaxis(Z, -1, 0))
+        Zvp = np.where(pos, Zv, 0.0)
+        b = self.b
+        return self.A * Zvp**2.5 * (1.0 + 2.0 * b * r2 + b * r2 * r2)
+
+    def stress(self, Z, layout: Layout, tangent: bool = True):
+        """sigma(Z) (..., ncomp) and dsigma/dZ (..., ncomp, ncomp) (None if not ``tangent``);
+        zero where Z_v <= 0 (no tension)."""
+        Z = np.asarray(Z, dtype=float)
+        lead, nc = Z.shape[:-1], Z.shape[-1]
+        sig, C, _, _, _ = potential_cm(Z.reshape(-1, nc).T, self.A, self.b, layout.shear, tangent)
+        sig = sig.T.reshape(lead + (nc,))
+        if C is not None:
+            C = C.transpose(2, 0, 1).reshape(lead + (nc, nc))
+        return sig, C
+
+
+def zv_rho2(Z):
+    """Z_v, rho^2 = |dev Z|^2 / Z_v^2 (with Z_v replaced by 1 where Z_v <= 0) and the mask
+    Z_v > 0, for component-major ``Z`` (ncomp, ...)."""
+    Zv = -(Z[0] + Z[1] + Z[2])
     pos = Zv > 0
     Zvp = np.where(pos, Zv, 1.0)
-    p = np.where(pos, (Zvp / (2.5 * theta0)) ** 1.5, 0.0)
-    G = g_s * p / Zvp
-    dev = Z.copy()
-    dev[..., :3] += Zvp[..., None] / 3.0
-    sig = np.empty_like(Z)
-    sig[..., :3] = -p[..., None] + 2.0 * G[..., None] * dev[..., :3]
-    sh = list(layout.shear)
-    sig[..., sh] = G[..., None] * Z[..., sh]
-    sig = np.where(pos[..., None], sig, 0.0)
+    dn = Z[:3] + Zvp / 3.0
+    N2 = (dn * dn).sum(0) + 0.5 * (Z[3:] * Z[3:]).sum(0)
+    return Zv, N2 / (Zvp * Zvp), pos
+
+
+def dev_tensor(Z, Zv):
+    """dev Z in tensor components (normal: Z_i + Z_v/3, shear: Z_k/2), component-major."""
+    d = np.empty_like(Z)
+    d[:3] = Z[:3] + Zv / 3.0
+    d[3:] = 0.5 * Z[3:]
+    return d
+
+
+def potential_cm(Z, A, b, shear, tangent=True):
+    """sigma = dPsi/dZ and dsigma/dZ (module docstring) for component-major ``Z`` (ncomp, m).
+
+    Returns sigma (ncomp, m), dsigma/dZ (ncomp, ncomp, m) or None, Z_v, rho^2 and the mask
+    Z_v > 0 (zero stress and tangent elsewhere).
+    """
+    Zv, r2, pos = zv_rho2(Z)
+    every = bool(pos.all())
+    Zvp = Zv if every else np.where(pos, Zv, 1.0)
+    sq = np.sqrt(Zvp)
+    s32 = A * Zvp * sq
+    g = 2.5 + b * r2 - 1.5 * b * r2 * r2
+    dh = dev_tensor(Z, Zvp) / Zvp  # d-hat
+    k = 4.0 * b * (1.0 + r2) * s32
+    sig = k * dh
+    sig[:3] -= s32 * g
+    if not every:
+        sig[:, ~pos] = 0.0
     if not tangent:
-        return sig, None, p, Zv
-    C = np.zeros(Z.shape + (nc,))
-    a = (1.5 * p / Zvp)[..., None, None]
-    Gz = (G / Zvp)[..., None]
-    C[..., :3, :3] = a + 2.0 * G[..., None, None] * (np.eye(3) - 1.0 / 3.0)
-    C[..., :3, :3] -= (Gz * dev[..., :3])[..., :, None]
-    C[..., sh, :3] = -(0.5 * Gz * Z[..., sh])[..., :, None]
-    for k in sh:
-        C[..., k, k] = G
-    C = np.where(pos[..., None, None], C, 0.0)
-    return sig, C, p, Zv
+        return sig, None, Zv, r2, pos
+    nc = Z.shape[0]
+    c = A * sq
+    if not every:
+        c = np.where(pos, c, 0.0)
+    a_mm = c * (3.75 - 0.5 * b * r2 + 3.75 * b * r2 * r2)
+    a_md = -c * (2.0 * b - 6.0 * b * r2)
+    a_dd = 8.0 * b * c
+    a_J = 4.0 * b * (1.0 + r2) * c
+    C = (a_dd * dh)[:, None] * dh[None]
+    amd = a_md * dh
+    C[:3] += amd[None]
+    C[:, :3] += amd[:, None]
+    C[:3, :3] += a_mm + a_J * (np.eye(3) - 1.0 / 3.0)[:, :, None]
+    for i in shear:
+        C[i, i] += 0.5 * a_J
+    del nc
+    return sig, C, Zv, r2, pos
 
 
-def stable_shear_ratio(g_s: float) -> float:
-    """rho_c = sqrt(12/g_s): the stress-from-Z law has positive second-order work dsigma:dZ for
-    every dZ if and only if rho = |dev Z|/Z_v < rho_c (see Material stability above)."""
-    return float(np.sqrt(12.0 / g_s))
+def yield_shear_term(r2, b, driver: str = "p", r2_max=np.inf):
+    """G(rho^2) and dG/d(rho^2) of the yield (module docstring, Yield in terms of Z), with
+    rho^2 capped at ``r2_max`` (the shear cone, THEORY 6: dG = 0 beyond it).
+
+    ``driver`` "p": G = (5/3) ln(g / (5/2)), -inf where p <= 0 (rho >= rho_0); "energy":
+    G = ln f.
+    """
+    over = r2 > r2_max
+    r = np.where(over, r2_max, r2) if np.any(over) else r2
+    if driver == "p":
+        gh = 1.0 + 0.4 * b * r - 0.6 * b * r * r
+        with np.errstate(divide="ignore", invalid="ignore"):
+            G = np.where(gh > 0, (5.0 / 3.0) * np.log(np.where(gh > 0, gh, 1.0)), -np.inf)
+            dG = (5.0 / 3.0) * (0.4 * b - 1.2 * b * r) / gh
+    else:
+        f = 1.0 + 2.0 * b * r + b * r * r
+        G = np.log(f)
+        dG = (2.0 * b + 2.0 * b * r) / f
+    if np.any(over):
+        dG = np.where(over, 0.0, dG)
+    return G, dG
 
 
 def shear_ratio(Z):

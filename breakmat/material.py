@@ -8,9 +8,15 @@ Step integration (gradation update)
     With the Hertz strain :math:`H(\varepsilon)` (THEORY 3) the normalised elastic strain evolves as
     :math:`dZ = dH/\eta(\Gamma)`; t is the arc length along the breakage path through the initial
     gradation (:class:`breakmat.breakage.BreakagePath`). With
-    :math:`(1+e) = (1+e_0)(1-\varepsilon_v)` and :math:`p(Z)` from THEORY 3 the yield (41) reads
+    :math:`(1+e) = (1+e_0)(1-\varepsilon_v)` and :math:`p(Z) = AZ_v^{3/2}g(\rho)` from the
+    potential of THEORY 3 the yield (41) reads
 
-    .. math:: \phi = \ln Q(t) + \tfrac53\ln(1+e) + \tfrac53\ln p(Z) - \ln\frac{cG_f}{\Theta_1 r_{max}} .
+    .. math:: \phi = \ln Q(t) + \tfrac53\ln(1+e) + \tfrac52\ln Z_v + G(\rho^2) - C,
+
+    :math:`C = \ln(cG_f/(\Theta_1 r_{max})) + \tfrac52\ln(\tfrac52\Theta_0)`, :math:`G` the shear
+    term of :func:`breakmat.elasticity.yield_shear_term` (0 at :math:`\rho = 0`, so that
+    isotropic results are those of the paper's law; 0 to rounding on the oedometric ray for the
+    ``"p"`` driver).
 
     A step from :math:`(\varepsilon_n, Z_n, t_n)` to :math:`\varepsilon` is split in three parts.
 
@@ -18,7 +24,10 @@ Step integration (gradation update)
        elastic. Otherwise find the onset fraction :math:`\alpha\in[0,1)` at which
        :math:`\varepsilon^* = \varepsilon_n + \alpha(\varepsilon-\varepsilon_n)` reaches yield
        (:math:`\alpha = 0` when the start is already on yield, as on a continuing hardening branch);
-       :math:`Z^* = Z_n + (H(\varepsilon^*)-H_n)/\eta_n`.
+       :math:`Z^* = Z_n + (H(\varepsilon^*)-H_n)/\eta_n`. Along the step
+       :math:`\mathrm{dev}Z(\alpha) = P + \beta(\varepsilon_v(\alpha))(Q_0 + \alpha Q_1)`, so
+       :math:`\rho^2(\alpha)` comes from six inner products per point
+       (:func:`breakmat.yield_roots.onset_fraction`).
     2. At the constant onset stress the gradation moves forward to the first t where :math:`\phi`
        crosses down through 0, i.e. where Q is back at :math:`Q(t_n)`: at once on a hardening
        stretch, by a crushing jump across a softening one (the paper's "breakage at constant stress
@@ -30,53 +39,48 @@ Step integration (gradation update)
                  w = \tfrac12\left(\eta_j^{-1}+\eta_{n+1}^{-1}\right),
 
        with :math:`t_{n+1} \ge t_j` the first downward crossing of :math:`\phi(t)` (the walk is
-       coupled, since :math:`Z_{n+1}` depends on :math:`\eta_{n+1}`). Gamma never moves back.
+       coupled, since :math:`Z_{n+1}` depends on :math:`\eta_{n+1}`). :math:`Z_v` is linear in w
+       and :math:`|\mathrm{dev}Z|^2 = a_0 + 2a_1w + a_2w^2` a quadratic (three scalars per point),
+       so :math:`\phi(t)` stays a cheap function of the path pieces. Gamma never moves back.
 
     This makes the onset step and crushing jumps exact (the jump to saturation of a softening
     start agrees with the stress-controlled reference to 5e-13); hardening steps are second order.
 
 Consistent tangent
-    Since :math:`\varepsilon_v^*` is the fixed yield strain, :math:`d\alpha/d\varepsilon =
-    \alpha\,m/\Delta\varepsilon_v` for an interior onset, :math:`t_j` and :math:`\eta_j` do not
-    depend on :math:`\varepsilon`, and
+    :math:`t_j` and :math:`\eta_j` do not depend on :math:`\varepsilon` (the jump starts on the
+    yield surface, where :math:`\phi = \ln Q(t) - \ln Q(t_n)`), and with :math:`c_1 = 1/\eta_n - w`
 
-    .. math:: \frac{dZ}{d\varepsilon} = (\eta_n^{-1}-w)\,H'(\varepsilon^*)\frac{d\varepsilon^*}{d\varepsilon}
-              + w\,H'(\varepsilon) + (H-H^*)\otimes w'(t)\,\frac{dt}{d\varepsilon},
+    .. math:: \frac{dZ}{d\varepsilon} = c_1 H'(\varepsilon^*)\frac{d\varepsilon^*}{d\varepsilon}
+              + w\,H'(\varepsilon) + (H-H^*)\otimes w'(t)\,\frac{dt}{d\varepsilon}
+              = A\,I + u\otimes m + v\otimes\frac{d\alpha}{d\varepsilon}
+                + (H-H^*)w'(t)\otimes\frac{dt}{d\varepsilon},
 
+    :math:`H' = \beta I - \beta'\varepsilon\otimes m`,
     :math:`d\varepsilon^*/d\varepsilon = \alpha I + \Delta\varepsilon\otimes d\alpha/d\varepsilon`,
-    :math:`dt/d\varepsilon = -\partial_\varepsilon\phi/\partial_t\phi` on points still breaking at
-    the end of the step and 0 otherwise; :math:`d\sigma/d\varepsilon = \partial_Z\sigma\,dZ/d\varepsilon`.
-    This is the exact derivative of the algorithm above (the path quantities are the C1 Hermite
-    interpolants of the path table).
-
-    Every factor is a multiple of the identity plus a rank-one term along m:
-    :math:`H' = \beta I - \beta'\,\varepsilon\otimes m`,
-    :math:`d\varepsilon^*/d\varepsilon = \alpha I + \alpha'\,\Delta\varepsilon\otimes m`,
-    :math:`dt/d\varepsilon = g\,m`, so :math:`dZ/d\varepsilon = A\,I + u\otimes m` with
-
-    .. math:: A = (\eta_n^{-1}-w)\beta^*\alpha + w\beta,\qquad
-              u = (\eta_n^{-1}-w)\big(\beta^*\alpha'\Delta\varepsilon
-                  - \beta^{*\prime}(\alpha + \alpha'\,m\cdot\Delta\varepsilon)\varepsilon^*\big)
-                  - w\beta'\varepsilon + w'(t)\,g\,(H-H^*),
-
-    (:math:`\alpha' = \alpha/\Delta\varepsilon_v` for an interior onset, else 0). The Hertz law
-    with a constant secant Poisson ratio has :math:`\partial_Z\sigma = \mathrm{diag}(D_g) + r\otimes m`,
-    :math:`D_g = (2G, 2G, 2G, G, \dots)`, :math:`r_i = \tfrac32 p/Z_v - \tfrac23 G - (G/Z_v)\,
-    \mathrm{dev}Z_i` (normal), :math:`r_k = -G Z_k/(2Z_v)` (shear). Hence the tangent in closed form,
-
-    .. math:: \frac{d\sigma}{d\varepsilon} = A\,\mathrm{diag}(D_g) + q\otimes m,\qquad
-              q = (A + m\cdot u)\,r + D_g\odot u .
+    :math:`A = c_1\alpha\beta^* + w\beta`, :math:`u = -c_1\alpha\beta^{*\prime}\varepsilon^*
+    - w\beta'\varepsilon`, :math:`v = c_1(\beta^*\Delta\varepsilon - \beta^{*\prime}(m\cdot
+    \Delta\varepsilon)\varepsilon^*)`. For an interior onset :math:`d\alpha/d\varepsilon =
+    -\alpha\nabla\Phi/(\nabla\Phi\cdot\Delta\varepsilon)` with :math:`\Phi(\varepsilon^*)` the
+    yield of the elastic trial, :math:`\nabla\Phi = \tfrac53 m/(1-\varepsilon_v^*) +
+    H'(\varepsilon^*)^T g_Z(Z^*)/\eta_n`, :math:`g_Z = \partial_Z(\tfrac52\ln Z_v + G)`
+    (:meth:`ShenLiu2019._yield_gradient`); 0 otherwise. On points still breaking at the end
+    :math:`dt/d\varepsilon = -\partial_\varepsilon\phi/\partial_t\phi`,
+    :math:`\partial_\varepsilon\phi = \tfrac53 m/(1-\varepsilon_v) + K^Tg_Z` (K the first three
+    terms of dZ/d eps), :math:`\partial_t\phi = Q_t/Q + g_Z\cdot(H-H^*)w'(t)`; 0 otherwise. Both
+    gradients have a deviatoric part under shear. The tangent is
+    :math:`d\sigma/d\varepsilon = C' (A I + \sum_k a_k\otimes b_k) = A C' + \sum_k (C'a_k)
+    \otimes b_k`, :math:`C' = \partial_Z\sigma\,R'` with :math:`\partial_Z\sigma` the Hessian of
+    the potential (:func:`breakmat.elasticity.potential_cm`) and R' the derivative of the cone
+    return (identity where it is not active): the exact derivative of the algorithm above (the
+    path quantities are the C1 Hermite interpolants of the path table). Finite differences
+    check it on every branch (``tests/test_material.py``, ``tests/test_shear.py``).
 
 No tension
     :math:`Z_v \le 0` gives zero stress. The exact tangent is zero there; the returned tangent is
     ``tension_tangent`` (default 1e-3) times the isotropic elastic tangent of the seating state
     (``p0``), so that a global Newton solve stays regular where a whole region separates. The
-    stress is never floored. The factor is small on purpose: a factor of order 1 at a few
-    separated Gauss points lets a global Newton solve converge only linearly (the measurements
-    are in ``docs/performance.md``). Such points can also leave the stable range of the elastic
-    law, rho = |dev Z|/Z_v >= sqrt(12/g_s) (:mod:`breakmat.elasticity`, Material stability); the
-    output field ``stability`` is rho over that limit. No tangent choice cures that (see the
-    README's known limit).
+    stress is never floored. The output field ``stability`` is :math:`\rho/\rho_0`: the
+    potential is convex wherever :math:`p > 0`, i.e. :math:`\rho < \rho_0` (THEORY 3).
 
 Implementation
     :meth:`ShenLiu2019.update` groups the points by breakage path and processes each group in
@@ -102,12 +106,14 @@ from ._validate import as_float_array, check_initial_gradation
 from .breakage import LAM_FLOOR, BreakagePath, breakage_path
 from .contract import get_layout
 from .elasticity import (
+    HertzPotential,
+    dev_tensor,
     hertz_terms,
     invariants,
-    shear_factor,
+    potential_cm,
     shear_ratio,
-    stable_shear_ratio,
-    stress_from_Z,
+    yield_shear_term,
+    zv_rho2,
 )
 from .errors import BreakageError
 from .gradation import Gradation, einav_breakage, hardin_breakage
@@ -122,6 +128,39 @@ def _subset(idx, n):
     return slice(None) if idx.size == n else idx
 
 
+def _dot(x, y):
+    """Inner product of component-major tensors given by their tensor components (normal
+    components once, shear ones twice), (ncomp, m) -> (m,)."""
+    out = x[0] * y[0] + x[1] * y[1] + x[2] * y[2]
+    for k in range(3, x.shape[0]):
+        out = out + 2.0 * x[k] * y[k]
+    return out
+
+
+def _plain(x, y):
+    """Contraction of a covector with a vector, component by component, (ncomp, m) -> (m,)."""
+    return (x * y).sum(0)
+
+
+def _matvec(C, u):
+    """C u per point for component-major C (ncomp, ncomp, m) and u (ncomp, m), summed in a
+    fixed order (the result does not depend on m, unlike a BLAS or einsum reduction)."""
+    out = C[:, 0] * u[0]
+    for j in range(1, u.shape[0]):
+        out += C[:, j] * u[j]
+    return out
+
+
+def _matmul(C, R):
+    """C R per point for component-major matrices (ncomp, ncomp, m), fixed summation order."""
+    return np.stack([_matvec(C, R[:, k]) for k in range(R.shape[1])], axis=1)
+
+
+def _dev(X):
+    """dev X in tensor components of a component-major strain-like vector (engineering shear)."""
+    return dev_tensor(X, -(X[0] + X[1] + X[2]))
+
+
 @dataclass
 class _Trial:
     """The start of a step and its elastic trial in one block of m points on one path.
@@ -130,9 +169,10 @@ class _Trial:
     ``ev``, ``ev_n``: volumetric strain; ``h``, ``hp``, ``beta``, ``dbeta`` the Hertz terms at
     ``ev`` (:func:`~breakmat.elasticity.hertz_terms`), ``h_n``, ``beta_n``, ``dbeta_n`` at
     ``ev_n``; ``dh`` = h - h_n. ``Zv_n``: Z_v at the start. ``C`` (a float) and ``c0`` =
-    C - (5/3) ln(1+e) at the end: phi = ln Q + (5/2) ln Z_v - c0. ``i_n``, ``eta_n``, ``Q_n``,
-    ``Qt_n``, ``lnQ_n``: the path interval and the path quantities at the start. ``Zv_tr``,
-    ``phi_tr``: Z_v and phi of the elastic trial. All (m,) unless stated.
+    C - (5/3) ln(1+e) at the end: phi = ln Q + (5/2) ln Z_v + G(rho^2) - c0. ``i_n``,
+    ``eta_n``, ``Q_n``, ``Qt_n``, ``lnQ_n``: the path interval and the path quantities at the
+    start. ``Ztr`` (ncomp, m), ``Zv_tr``, ``r2_tr``, ``phi_tr``: Z, Z_v, rho^2 and phi of the
+    elastic trial. All (m,) unless stated.
     """
 
     E: np.ndarray
@@ -156,7 +196,9 @@ class _Trial:
     Q_n: np.ndarray
     Qt_n: np.ndarray
     lnQ_n: np.ndarray
+    Ztr: np.ndarray
     Zv_tr: np.ndarray
+    r2_tr: np.ndarray
     phi_tr: np.ndarray
 
 
@@ -164,27 +206,33 @@ class _Trial:
 class _Breaking:
     """What steps 1-3 give for a block of m points (values of the elastic trial where a point
     does not break): the onset fraction ``alpha``, eta at the landing point ``eta_j`` and at the
-    end ``eta_new``, ``w_tg`` = dw/dt dt/d eps_v at the end (dt/d eps = that / w_t times m),
-    the path interval ``i_new`` at the end, and eps*, beta and beta' at eps* (``Es``, (ncomp, m),
-    ``beta_s``, ``dbeta_s``)."""
+    end ``eta_new``, the path interval ``i_new`` at the end, eps*, beta and beta' at eps* and
+    Z* (``Es``, ``Zs``: (ncomp, m), ``beta_s``, ``dbeta_s``), and for the points still breaking
+    at the end of the step (``moving``) dw/dt (``wt``) and Q_t/Q (``Qt_Q``) there."""
 
     alpha: np.ndarray
     eta_j: np.ndarray
     eta_new: np.ndarray
-    w_tg: np.ndarray
     i_new: np.ndarray
+    moving: np.ndarray
+    wt: np.ndarray
+    Qt_Q: np.ndarray
     Es: np.ndarray | None = None
+    Zs: np.ndarray | None = None
     beta_s: np.ndarray | None = None
     dbeta_s: np.ndarray | None = None
 
 
 @dataclass
 class _Onset:
-    """Step 1 on the breaking points: the Hertz h at eps* (``h_s``), Z_v (``Zv_s``) and c0
-    (``c0_s``) there, and ``psi0``, phi at eps* with the start's Q."""
+    """Step 1 on the breaking points: the Hertz h at eps* (``h_s``), Z (``Zs``, (ncomp, k)),
+    Z_v (``Zv_s``), rho^2 (``r2_s``) and c0 (``c0_s``) there, and ``psi0``, phi at eps* with
+    the start's Q."""
 
     h_s: np.ndarray
+    Zs: np.ndarray
     Zv_s: np.ndarray
+    r2_s: np.ndarray
     c0_s: np.ndarray
     psi0: np.ndarray
 
@@ -201,58 +249,6 @@ class _Landing:
     eta_ja: np.ndarray
     Q_ja: np.ndarray
     lnQ_ja: np.ndarray
-
-
-def _dZ(tr: _Trial, b: _Breaking | None):
-    """Z at the end of the step and dZ/d eps = A I + u (x) m (module docstring), (ncomp, m);
-    ``b`` is None for a block without breaking points (eps* = eps, w = 1/eta_n)."""
-    E, En, eta_n, beta, dbeta = tr.E, tr.En, tr.eta_n, tr.beta, tr.dbeta
-    if b is None:
-        w = 1.0 / eta_n
-        Z = tr.Zn + (beta * E - tr.beta_n * En) / eta_n
-        return Z, w * beta, -(w * dbeta) * E
-    # Z = Z_n + (H* - H_n)/eta_n + (H - H*) w,  w = (1/eta_j + 1/eta_{n+1})/2
-    w = 0.5 * (1.0 / b.eta_j + 1.0 / b.eta_new)
-    H = beta * E
-    Hs = b.beta_s * b.Es
-    Z = tr.Zn + (Hs - tr.beta_n * En) / eta_n + (H - Hs) * w
-    alpha = b.alpha
-    interior = (alpha > 0) & (alpha < 1)
-    if interior.any():
-        # d eps*/d eps = alpha I + (eps - eps_n) (x) d alpha/d eps, d alpha/d eps = alpha m/d eps_v
-        # for an interior onset (eps_v* is then fixed), zero otherwise
-        dEps = E - En
-        dev_step = tr.ev - tr.ev_n
-        dal = np.zeros(alpha.size)
-        dal[interior] = alpha[interior] / dev_step[interior]
-        c1 = 1.0 / eta_n - w
-        A = c1 * b.beta_s * alpha + w * beta
-        m_dEps = dEps[0] + dEps[1] + dEps[2]
-        u = (
-            c1 * (b.beta_s * dal * dEps - b.dbeta_s * (alpha + dal * m_dEps) * b.Es)
-            - w * dbeta * E
-            + b.w_tg * (H - Hs)
-        )
-    else:  # alpha is 0 or 1 everywhere: (1/eta_n - w) alpha = 0, no onset terms
-        A = w * beta
-        u = -(w * dbeta * E) + b.w_tg * (H - Hs)
-    return Z, A, u
-
-
-def _tangent_into(tan_o, A, u, G, r, shear):
-    """tan_o[...] = A diag(Dg) + q (x) m, q = (A + m.u) r + Dg u, Dg = (2G, 2G, 2G, G, ...), for
-    dZ/d eps = A I + u (x) m and dsigma/dZ = diag(Dg) + r (x) m; ``tan_o`` is (m, ncomp, ncomp)."""
-    sh = list(shear)
-    Am = A + (u[0] + u[1] + u[2])
-    G2 = 2.0 * G
-    q = np.empty_like(u)
-    q[:3] = Am * r[:3] + G2 * u[:3]
-    q[sh] = Am * r[sh] + G * u[sh]
-    tan_o[:, :, :3] = q.T[:, :, None]
-    tan_o[:, :, 3:] = 0.0
-    AG2, AG = A * G2, A * G
-    for i in range(tan_o.shape[1]):
-        tan_o[:, i, i] += AG2 if i < 3 else AG
 
 
 def _gradation_into(path: BreakagePath, lam_o, D_o, t_o, t_n, lam_n, D_n, i_new):
@@ -325,7 +321,10 @@ class ShenLiu2019:
         self._path_index: dict[tuple[float, float], int] = {}
         self.theta_1 = float(theta_1(params.E, params.nu, params.c_s))
         self.theta_0 = self.theta_1 * (1.0 + params.e0) ** (2.0 / 3.0)
-        self.g_s = shear_factor(params.k0)
+        self.law = HertzPotential(self.theta_0, params.k0)
+        #: rho_M^2 of the shear cone (THEORY 6); inf: no cone
+        self.r2_max = np.inf
+        self.breakage_driver = "p"
         # ln of c G_f / (Theta_1 r_max): the yield threshold of ((1+e) p)^(5/3) Q
         self.log_kappa = float(np.log(params.c * params.G_f / (self.theta_1 * params.r_max)))
 
@@ -392,7 +391,7 @@ class ShenLiu2019:
 
     def stress(self, state: BreakageState) -> np.ndarray:
         """Stress of a state (a function of Z alone)."""
-        return stress_from_Z(state.Z, self.theta_0, self.g_s, self.layout, tangent=False)[0]
+        return self.law.stress(state.Z, self.layout, tangent=False)[0]
 
     def update(self, strain, state: BreakageState):
         """Stress, consistent tangent and new state at the end-of-step total ``strain``.
@@ -521,15 +520,112 @@ class ShenLiu2019:
         brk = None
         if a.size:  # steps 1-3 on the points that break
             brk = self._breaking(path, tr, a, t_n, t_o, sat_o, (base, shape, failed))
-        Z, A, u = _dZ(tr, brk)
-        sig, G, r, pos = self._stress_parts(Z)
-        _tangent_into(tan_o, A, u, G, r, self.layout.shear)
+        Ztr, A, u, terms = self._dZ(tr, brk)
+        Z, ret, Rp = self._cone_return(Ztr)
+        sig, C, _, _, pos = potential_cm(Z, self.law.A, self.law.b, self.layout.shear)
+        if ret.size:
+            C[:, :, ret] = _matmul(C[:, :, ret], Rp)
+        T = A * C
+        T[:, :3] += _matvec(C, u)[:, None]
+        for vec, cov in terms:
+            T += _matvec(C, vec)[:, None] * cov[None]
+        tan_o[...] = T.transpose(2, 0, 1)
         if not pos.all():
             tension = np.flatnonzero(~pos)
             tan_o[tension] = self._floor_tangent()[None] / tr.eta_n[tension, None, None]
         sig_o[...] = sig.T
         Z_o[...] = Z.T
         _gradation_into(path, lam_o, D_o, t_o, t_n, lam_n, D_n, None if brk is None else brk.i_new)
+
+    def _G(self, r2):
+        """G(rho^2) and dG/d(rho^2) of the yield of this material: its breakage driver and
+        cone (:func:`breakmat.elasticity.yield_shear_term`)."""
+        return yield_shear_term(r2, self.law.b, self.breakage_driver, self.r2_max)
+
+    def _yield_gradient(self, Z):
+        """d/dZ of (5/2) ln Z_v + G(rho^2) (the Z part of phi), (ncomp, m): -(5/2) m/Z_v +
+        G'(rho^2)(2/Z_v^2)(dev Z + rho^2 Z_v m); G' = 0 beyond the cone."""
+        Zv, r2, _ = zv_rho2(Z)
+        _, dG = self._G(r2)
+        iz = 1.0 / Zv
+        g = (2.0 * dG * iz * iz) * dev_tensor(Z, Zv)
+        g[:3] += -2.5 * iz + 2.0 * dG * r2 * iz
+        return g
+
+    def _dZ(self, tr: _Trial, b: _Breaking | None):
+        """Z at the end of the step (before the cone return) and dZ/d eps = A I + u (x) m +
+        sum of vec (x) cov over ``terms`` (module docstring, Consistent tangent), (ncomp, m);
+        ``b`` is None for a block without breaking points (eps* = eps, w = 1/eta_n)."""
+        E, En, eta_n, beta, dbeta = tr.E, tr.En, tr.eta_n, tr.beta, tr.dbeta
+        if b is None:
+            w = 1.0 / eta_n
+            return tr.Ztr, w * beta, -(w * dbeta) * E, []
+        # Z = Z_n + (H* - H_n)/eta_n + (H - H*) w,  w = (1/eta_j + 1/eta_{n+1})/2
+        w = 0.5 * (1.0 / b.eta_j + 1.0 / b.eta_new)
+        H = beta * E
+        Hs = b.beta_s * b.Es
+        Z = tr.Zn + (Hs - tr.beta_n * En) / eta_n + (H - Hs) * w
+        alpha = b.alpha
+        c1 = 1.0 / eta_n - w
+        A = c1 * b.beta_s * alpha + w * beta
+        u = -(c1 * alpha * b.dbeta_s) * b.Es - (w * dbeta) * E
+        terms = []
+        interior = np.flatnonzero((alpha > 0) & (alpha < 1))
+        if interior.size:
+            # d alpha/d eps = -alpha grad Phi / (grad Phi . d eps), Phi = phi of the elastic
+            # trial at eps*: grad Phi = (5/3) m/(1 - eps_v*) + H'(eps*)^T gZ(Z*) / eta_n
+            k = interior
+            dE = (E - En)[:, k]
+            Es, bs, dbs, en = b.Es[:, k], b.beta_s[k], b.dbeta_s[k], eta_n[k]
+            gZ = self._yield_gradient(b.Zs[:, k])
+            gphi = (bs / en) * gZ
+            gphi[:3] += (5.0 / 3.0) / (1.0 + (Es[0] + Es[1] + Es[2])) - dbs * _plain(Es, gZ) / en
+            dal = np.zeros_like(E)
+            dal[:, k] = -alpha[k] * gphi / _plain(gphi, dE)
+            v = np.zeros_like(E)
+            v[:, k] = c1[k] * (bs * dE - dbs * (dE[0] + dE[1] + dE[2]) * Es)
+            terms.append((v, dal))
+        mv = np.flatnonzero(b.moving)
+        if mv.size:
+            # dt/d eps = -(d phi/d eps at fixed t) / (d phi/dt) at the end of the step
+            gZ = self._yield_gradient(Z[:, mv])
+            kg = A[mv] * gZ
+            kg[:3] += _plain(u[:, mv], gZ) + (5.0 / 3.0) / (1.0 - tr.ev[mv])
+            for vec, cov in terms:
+                kg += _plain(vec[:, mv], gZ) * cov[:, mv]
+            y = (H - Hs) * b.wt
+            phi_t = b.Qt_Q[mv] + _plain(gZ, y[:, mv])
+            gt = np.zeros_like(E)
+            gt[:, mv] = -kg / phi_t
+            terms.append((y, gt))
+        return Z, A, u, terms
+
+    def _cone_return(self, Z):
+        """The radial return of THEORY 6 at fixed Z_v: dev Z -> (rho_M/rho) dev Z where
+        rho > rho_M (and Z_v > 0). Returns Z, the returned points and dZ/dZ_trial there,
+        (ncomp, ncomp, k): m (x) m/3 + s P_dev - (s/Z_v) delta (x) (m + d/(rho^2 Z_v)),
+        s = rho_M/rho, delta = dev Z (engineering shear), d its tensor components."""
+        Zv, r2, pos = zv_rho2(Z)
+        ret = np.flatnonzero(pos & (r2 > self.r2_max))
+        if not ret.size:
+            return Z, ret, None
+        nc = Z.shape[0]
+        Zr, zv, q2 = Z[:, ret], Zv[ret], r2[ret]
+        s = np.sqrt(self.r2_max / q2)
+        delta = Zr.copy()
+        delta[:3] += zv / 3.0
+        Z = Z.copy()
+        Z[:, ret] = s * delta
+        Z[:3, ret] -= zv / 3.0
+        d = delta.copy()
+        d[3:] *= 0.5
+        cov = d / (q2 * zv)
+        cov[:3] += 1.0
+        Rp = -(s / zv * delta)[:, None] * cov[None]
+        Rp[:3, :3] += 1.0 / 3.0 + s * (np.eye(3) - 1.0 / 3.0)[:, :, None]
+        for k in range(3, nc):
+            Rp[k, k] += s
+        return Z, ret, Rp
 
     def _trial(self, path: BreakagePath, eps, strain_n, Z_n, t_n) -> _Trial:
         """The start of the step and its elastic trial Z_n + (H(eps) - H_n)/eta_n (step 1)."""
@@ -551,10 +647,12 @@ class ShenLiu2019:
         u_n = tc - path.t.take(i_n)
         eta_n = cubic_value(path.cubics["eta"], i_n, u_n)
         Q_n, Qt_n = cubic(path.cubics["Q"], i_n, u_n)
+        Ztr = Zn + (beta * E - beta_n * En) / eta_n
         Zv_tr = Zv_n + dh / eta_n
         with np.errstate(divide="ignore", invalid="ignore"):
+            r2_tr = _dot(*(2 * (_dev(Ztr),))) / (Zv_tr * Zv_tr)
             lnQ_n = np.log(Q_n)
-            phi_tr = lnQ_n + 2.5 * np.log(Zv_tr) - c0
+            phi_tr = lnQ_n + 2.5 * np.log(Zv_tr) + self._G(r2_tr)[0] - c0
         return _Trial(
             E=E,
             En=En,
@@ -577,7 +675,9 @@ class ShenLiu2019:
             Q_n=Q_n,
             Qt_n=Qt_n,
             lnQ_n=lnQ_n,
+            Ztr=Ztr,
             Zv_tr=Zv_tr,
+            r2_tr=r2_tr,
             phi_tr=phi_tr,
         )
 
@@ -590,8 +690,10 @@ class ShenLiu2019:
             alpha=np.ones(m),
             eta_j=tr.eta_n.copy(),
             eta_new=tr.eta_n.copy(),
-            w_tg=np.zeros(m),
             i_new=tr.i_n.copy(),
+            moving=np.zeros(m, dtype=bool),
+            wt=np.zeros(m),
+            Qt_Q=np.zeros(m),
         )
         ons = self._onset_point(tr, a, ia, b)
         land = self._crushing_jump(path, tr, a, ia, ons, t_n, t_o, sat_o, b, where)
@@ -600,9 +702,15 @@ class ShenLiu2019:
 
     def _onset_point(self, tr: _Trial, a, ia, b: _Breaking) -> _Onset:
         """Step 1: elastic up to the yield onset, eps* = eps_n + alpha (eps - eps_n); fills
-        ``b.alpha``, ``b.Es``, ``b.beta_s``, ``b.dbeta_s``."""
+        ``b.alpha``, ``b.Es``, ``b.Zs``, ``b.beta_s``, ``b.dbeta_s``."""
         E, En, m = tr.E, tr.En, tr.ev.size
-        eta_a, h_na = tr.eta_n[ia], tr.h_n[ia]
+        eta_a, h_na, beta_na = tr.eta_n[ia], tr.h_n[ia], tr.beta_n[ia]
+        En_a, E_a, Zn_a = En[:, ia], E[:, ia], tr.Zn[:, ia]
+        # dev Z(alpha) = P + beta(eps_v(alpha)) (Q0 + alpha Q1), tensor components
+        dEn = _dev(En_a) / eta_a
+        Q1 = _dev(E_a - En_a) / eta_a
+        P = _dev(Zn_a) - beta_na * dEn
+        six = (_dot(P, P), _dot(P, dEn), _dot(P, Q1), _dot(dEn, dEn), _dot(dEn, Q1), _dot(Q1, Q1))
         al = onset_fraction(
             tr.ev_n[ia],
             tr.ev[ia],
@@ -612,27 +720,33 @@ class ShenLiu2019:
             tr.lnQ_n[ia] - tr.C,
             tr.phi_tr[ia],
             self.params.e0,
+            six,
+            self._G,
             yield_tol=self.yield_tol,
             max_iter=self.max_iter,
         )
         b.alpha[ia] = al
         if np.any(al != 0):
-            Ea = En[:, ia] + al * (E[:, ia] - En[:, ia])
+            Ea = En_a + al * (E_a - En_a)
             ev_sa = -(Ea[0] + Ea[1] + Ea[2])
             h_sa, _, beta_sa, dbeta_sa = hertz_terms(ev_sa)
+            Zs = Zn_a + (beta_sa * Ea - beta_na * En_a) / eta_a
         else:  # the start is on yield: eps* = eps_n
-            Ea, ev_sa, h_sa = En[:, ia], tr.ev_n[ia], h_na
-            beta_sa, dbeta_sa = tr.beta_n[ia], tr.dbeta_n[ia]
+            Ea, ev_sa, h_sa = En_a, tr.ev_n[ia], h_na
+            beta_sa, dbeta_sa = beta_na, tr.dbeta_n[ia]
+            Zs = Zn_a
         if a.size == m:
-            b.Es, b.beta_s, b.dbeta_s = Ea, beta_sa, dbeta_sa
+            b.Es, b.Zs, b.beta_s, b.dbeta_s = Ea, Zs, beta_sa, dbeta_sa
         else:
             b.Es, b.beta_s, b.dbeta_s = E.copy(), tr.beta.copy(), tr.dbeta.copy()
-            b.Es[:, a], b.beta_s[a], b.dbeta_s[a] = Ea, beta_sa, dbeta_sa
+            b.Zs = tr.Ztr.copy()
+            b.Es[:, a], b.Zs[:, a], b.beta_s[a], b.dbeta_s[a] = Ea, Zs, beta_sa, dbeta_sa
         Zv_s = tr.Zv_n[ia] + (h_sa - h_na) / eta_a
         c0_s = tr.C - (5.0 / 3.0) * np.log((1.0 + self.params.e0) * (1.0 - ev_sa))
         with np.errstate(divide="ignore", invalid="ignore"):
-            psi0 = tr.lnQ_n[ia] + 2.5 * np.log(Zv_s) - c0_s
-        return _Onset(h_sa, Zv_s, c0_s, psi0)
+            r2_s = _dot(*(2 * (_dev(Zs),))) / (Zv_s * Zv_s)
+            psi0 = tr.lnQ_n[ia] + 2.5 * np.log(Zv_s) + self._G(r2_s)[0] - c0_s
+        return _Onset(h_sa, Zs, Zv_s, r2_s, c0_s, psi0)
 
     def _crushing_jump(self, path, tr: _Trial, a, ia, ons: _Onset, t_n, t_o, sat_o, b, where):
         """Step 2: at the onset stress the gradation moves to where Q is back at its start
@@ -651,17 +765,20 @@ class ShenLiu2019:
             return _Landing(t_j, sat_j, start_j, eta_ja, Q_ja, lnQ_ja)
         start_j, Q_ja, lnQ_ja = start_j.copy(), Q_ja.copy(), lnQ_ja.copy()
         k = a[up]
+        zero = np.zeros(up.size)
+        zv = ons.Zv_s[up]
         fixed = self._walk(
             path,
             k,
             where,
             t_n[k],
             tr.eta_n[k],
-            ons.Zv_s[up],
-            np.zeros(up.size),
+            zv,
+            zero,
             ons.c0_s[up],
             np.maximum(ons.psi0[up], 0.0),
             tr.i_n[k],
+            (ons.r2_s[up] * zv * zv, zero, zero),
         )
         t_j[up], sat_j[up] = fixed["t"], fixed["saturated"]
         b.i_new[k] = fixed["interval"]
@@ -676,12 +793,19 @@ class ShenLiu2019:
 
     def _hardening(self, path, tr: _Trial, a, ia, ons: _Onset, land, t_o, sat_o, b, where):
         """Step 3: the rest of the step, trapezoidal in 1/eta from the landing point; fills
-        ``b.i_new``, ``b.eta_new`` and ``b.w_tg`` of the points still breaking."""
+        ``b.i_new``, ``b.eta_new``, ``b.moving``, ``b.wt`` and ``b.Qt_Q`` of the points still
+        breaking."""
         m = tr.ev.size
         dh_r = tr.h[ia] - ons.h_s
-        Zv_r = ons.Zv_s + dh_r / land.eta_ja
+        w_r = 1.0 / land.eta_ja
+        Zv_r = ons.Zv_s + dh_r * w_r
+        # |dev Z(w)|^2 = a0 + 2 a1 w + a2 w^2 along Z* + (H - H*) w
+        dZs = _dev(ons.Zs)
+        dDH = _dev(tr.beta[ia] * tr.E[:, ia] - b.beta_s[ia] * b.Es[:, ia])
+        a0, a1, a2 = _dot(dZs, dZs), _dot(dZs, dDH), _dot(dDH, dDH)
         with np.errstate(divide="ignore", invalid="ignore"):
-            phi_r = land.lnQ_ja + 2.5 * np.log(Zv_r) - tr.c0[ia]
+            r2_r = (a0 + w_r * (2.0 * a1 + a2 * w_r)) / (Zv_r * Zv_r)
+            phi_r = land.lnQ_ja + 2.5 * np.log(Zv_r) + self._G(r2_r)[0] - tr.c0[ia]
         go = np.flatnonzero((phi_r > 0) & (Zv_r > 0) & (land.Q_ja > 0) & ~land.sat_j)
         if not go.size:
             return
@@ -700,64 +824,33 @@ class ShenLiu2019:
             tr.c0[ib],
             phi_r[ig],
             land.start_j[ig],
+            (a0[ig], a1[ig], a2[ig]),
         )
         sat_g = res["saturated"]
         t_o[ib] = res["t"]
         sat_o[ib] = sat_g
         b.i_new[ib] = res["interval"]
         b.eta_new[ib] = res["eta"]
-        wt = -0.5 * res["eta_t"] / res["eta"] ** 2
         br = np.flatnonzero(~sat_g)
-        if br.size:  # dt/d eps_v = -(d phi/d eps_v)/(d phi/dt) on the points still breaking
-            ir = _subset(br, g.size)
+        if br.size:  # the points still breaking: dt/d eps from the yield at the end
             ic = _subset(g[br], m)
-            w = 0.5 * (1.0 / b.eta_j[ic] + 1.0 / b.eta_new[ic])
-            dr = dh_g[ir]
-            Zv = Zv_g[ir] + dr * w
-            phi_t = res["Q_t"][ir] / res["Q"][ir] + 2.5 * dr * wt[ir] / Zv
-            phi_e = (5.0 / 3.0) / (1.0 - tr.ev[ic]) - 2.5 * w * tr.hp[ic] / Zv
-            b.w_tg[ic] = wt[ir] * -(phi_e / phi_t)
+            b.moving[ic] = True
+            b.wt[ic] = -0.5 * res["eta_t"][br] / res["eta"][br] ** 2
+            b.Qt_Q[ic] = res["Q_t"][br] / res["Q"][br]
 
-    def _walk(self, path: BreakagePath, points, where, t0, eta0, Zv_n, dh, c0, phi0, start0):
+    def _walk(
+        self, path: BreakagePath, points, where, t0, eta0, Zv_n, dh, c0, phi0, start0, shear
+    ):
         """:meth:`breakmat.yield_roots.PathRoots.walk` on the block's ``points`` with this
-        material's tolerances (its root tables are built once per path); records the points
-        that do not converge (:meth:`_check`)."""
+        material's tolerances and yield shear term (its root tables are built once per path);
+        records the points that do not converge (:meth:`_check`)."""
         roots = self._roots.get(id(path))
         if roots is None:
             roots = self._roots[id(path)] = PathRoots(path)
         tol = dict(root_tol=self.root_tol, yield_tol=self.yield_tol, max_iter=self.max_iter)
-        res = roots.walk(t0, eta0, Zv_n, dh, c0, phi0, start0, **tol)
+        res = roots.walk(t0, eta0, Zv_n, dh, c0, phi0, start0, shear, self._G, **tol)
         self._check(res, points, where)
         return res
-
-    def _stress_parts(self, Z):
-        """sigma(Z) (THEORY 3) and the structure of dsigma/dZ = diag(Dg) + r (x) m, (ncomp, m).
-
-        Dg = (2G, 2G, 2G, G, ...), r_i = 3p/(2Z_v) - 2G/3 - (G/Z_v) dev Z_i on the normal and
-        r_k = -G Z_k/(2 Z_v) on the shear components; zero stress and tangent where Z_v <= 0.
-        Returns sigma, G, r and the mask Z_v > 0.
-        """
-        sh = list(self.layout.shear)
-        Zv = -(Z[0] + Z[1] + Z[2])
-        pos = Zv > 0
-        every = bool(pos.all())
-        Zvp = Zv if every else np.where(pos, Zv, 1.0)
-        p = (Zvp / (2.5 * self.theta_0)) ** 1.5
-        if not every:
-            p[~pos] = 0.0
-        G = self.g_s * p / Zvp
-        G2 = 2.0 * G
-        dev = Z[:3] + Zvp / 3.0
-        sig = np.empty_like(Z)
-        sig[:3] = -p + G2 * dev
-        sig[sh] = G * Z[sh]
-        Gz = G / Zvp
-        r = np.empty_like(Z)
-        r[:3] = (1.5 * p / Zvp - G2 / 3.0) - Gz * dev
-        r[sh] = -(0.5 * Gz) * Z[sh]
-        if not every:
-            sig[:, ~pos] = 0.0
-        return sig, G, r, pos
 
     def relative_breakage(self, state: BreakageState):
         """Einav's (D_u = 2.6) and Hardin's (0.074 mm cutoff) relative breakage against the initial
@@ -788,7 +881,7 @@ class ShenLiu2019:
         it is the tangent returned at points in tension."""
         if self._floor is None:
             Z0 = self.seating_Z("isotropic")
-            D0 = stress_from_Z(Z0[None], self.theta_0, self.g_s, self.layout)[1][0]
+            D0 = self.law.stress(Z0, self.layout)[1]
             self._floor = self.tension_tangent * D0
         return self._floor
 
@@ -823,11 +916,10 @@ class ShenLiu2019:
 
         K is the elastic bulk modulus (34) at the current state; B_r_einav is Einav's relative
         breakage against the ultimate fractal gradation (D_u = 2.6) from the initial gradation,
-        B_r_hardin Hardin's. ``stability`` is rho / rho_c = (|dev Z| / Z_v) / sqrt(12 / g_s): at
-        1 and above the elastic law has lost positive second-order work
-        (:mod:`breakmat.elasticity`, Material stability); separated points (Z_v <= 0, zero
-        stress and stiffness) give 0, so that the field and its volume mean stay finite (p = 0
-        marks them).
+        B_r_hardin Hardin's. ``stability`` is rho / rho_0 = (|dev Z| / Z_v) / rho_0: the
+        potential is convex (positive second-order work) for rho < rho_0, where p > 0
+        (:mod:`breakmat.elasticity`); separated points (Z_v <= 0, zero stress and stiffness)
+        give 0, so that the field and its volume mean stay finite (p = 0 marks them).
         """
         sig = self.stress(state) if stress is None else np.asarray(stress)
         p, q = invariants(sig)
@@ -849,7 +941,7 @@ class ShenLiu2019:
             "B_r_hardin": br_h,
             "stability": np.where(
                 -state.Z[..., :3].sum(-1) > 0, shear_ratio(state.Z), 0.0
-            ) / stable_shear_ratio(self.g_s),
+            ) / self.law.rho_0,
         }
 
     def _path_values(self, state: BreakageState) -> tuple[np.ndarray, np.ndarray]:

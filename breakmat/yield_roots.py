@@ -48,7 +48,7 @@ from __future__ import annotations
 import numpy as np
 
 from .breakage import BreakagePath
-from .elasticity import hertz_h
+from .elasticity import hertz_terms
 
 # ------------------------------------------------------------------ Hermite pieces of the path
 
@@ -87,18 +87,30 @@ def cubic_gathered(c, u):
     return ((c3 * u + c2) * u + c1) * u + c0, (c3x3 * u + c2x2) * u + c1
 
 
-def phi_piece(u, ce, cq, w0, Zv_n, dh, dh25, c0):
+def no_shear(r2):
+    """The shear term G of the yield for a law without one: G = 0, dG/d(rho^2) = 0."""
+    z = np.zeros_like(r2)
+    return z, z
+
+
+def phi_piece(u, ce, cq, args, gterm):
     """phi and dphi/dt of the walk on one path piece (eta and Q pieces ce, cq gathered by
-    :func:`gather`): phi = ln Q + (5/2) ln(Zv_n + dh w) - c0, w = (w0 + 1/eta)/2; -inf where
-    Q <= 0 or Zv <= 0. ``dh25`` is 2.5 dh."""
+    :func:`gather`): phi = ln Q + (5/2) ln Z_v + G(rho^2) - c0 (module docstring) with
+    ``args`` = (w0, Zv_n, dh, c0, a0, a1, a2); -inf where Q <= 0, Z_v <= 0 or G = -inf."""
+    w0, Zv_n, dh, c0, a0, a1, a2 = args
     eta, eta_t = cubic_gathered(ce, u)
     Q, Q_t = cubic_gathered(cq, u)
     w = 0.5 * (w0 + 1.0 / eta)
     Zv = Zv_n + dh * w
     with np.errstate(divide="ignore", invalid="ignore"):
-        phi = np.log(Q) + 2.5 * np.log(Zv) - c0
-        dphi = Q_t / Q + dh25 * (-0.5 * eta_t / eta**2) / Zv
-    ok = np.minimum(Q, Zv) > 0
+        iz = 1.0 / Zv
+        N2 = a0 + w * (2.0 * a1 + a2 * w)
+        r2 = N2 * iz * iz
+        G, dG = gterm(r2)
+        phi = np.log(Q) + 2.5 * np.log(Zv) + G - c0
+        dr2 = (2.0 * (a1 + a2 * w) - 2.0 * r2 * Zv * dh) * iz * iz
+        dphi = Q_t / Q + (2.5 * dh * iz + dG * dr2) * (-0.5 * eta_t / eta**2)
+    ok = (np.minimum(Q, Zv) > 0) & (G > -np.inf)
     if not ok.all():
         bad = ~ok
         phi[bad] = -np.inf
@@ -109,29 +121,64 @@ def phi_piece(u, ce, cq, w0, Zv_n, dh, dh25, c0):
 # ------------------------------------------------------------------ the onset along the step
 
 
-def onset_fraction(ev_n, ev, Zv_n, h_n, eta_n, lnQ_minus_C, phi1, e0, *, yield_tol, max_iter):
+def _onset_shear(six, al, beta, dbeta, dev):
+    """|dev Z(alpha)|^2 and its alpha-derivative for dev Z(alpha) = P + beta(x)(Q0 + alpha Q1),
+    ``six`` = (P.P, P.Q0, P.Q1, Q0.Q0, Q0.Q1, Q1.Q1), dbeta/dalpha = beta'(x) dev."""
+    pp, pq0, pq1, q00, q01, q11 = six
+    lin = pq0 + al * pq1
+    quad = q00 + al * (2.0 * q01 + al * q11)
+    N2 = pp + 2.0 * beta * lin + beta * beta * quad
+    db = dbeta * dev
+    dN2 = 2.0 * db * lin + 2.0 * beta * pq1 + 2.0 * beta * db * quad
+    dN2 += beta * beta * 2.0 * (q01 + al * q11)
+    return N2, dN2
+
+
+def onset_fraction(
+    ev_n,
+    ev,
+    Zv_n,
+    h_n,
+    eta_n,
+    lnQ_minus_C,
+    phi1,
+    e0,
+    six=None,
+    gterm=no_shear,
+    *,
+    yield_tol,
+    max_iter,
+):
     """Fraction alpha in [0, 1) of the step's strain at which the elastic trial reaches yield.
 
     All arrays are per point, (m,): ``ev_n``, ``ev`` the volumetric strain at the start and the
     end of the step, ``Zv_n``, ``h_n``, ``eta_n`` the start's Z_v, h and eta, ``lnQ_minus_C``
     = ln Q_n - C and ``phi1`` = phi_e(1) > 0 (module docstring); ``e0`` is the seating void
-    ratio. alpha = 0 where the start is within ``yield_tol`` of yield or above it (a point
-    committed after breaking), without iterating. Elsewhere a safeguarded Newton iteration on
-    [0, 1], started from the secant guess phi_e(0) / (phi_e(0) - phi_e(1)) (1/2 where that is
-    not in (0, 1)), runs on the shrinking set of points not yet converged until
-    |phi_e| <= ``yield_tol`` or the iterate or the bracket stops moving (1e-15), at most
-    ``max_iter`` times.
+    ratio. Under shear, dev Z(alpha) = P + beta(eps_v(alpha)) (Q0 + alpha Q1) (tensor
+    components; ``six`` holds the six inner products of P, Q0, Q1, see :func:`_onset_shear`;
+    None: no shear) adds G(rho^2) (``gterm``) to phi_e. alpha = 0 where the start is within
+    ``yield_tol`` of yield or above it (a point committed after breaking), without iterating.
+    Elsewhere a safeguarded Newton iteration on [0, 1], started from the secant guess
+    phi_e(0) / (phi_e(0) - phi_e(1)) (1/2 where that is not in (0, 1)), runs on the shrinking
+    set of points not yet converged until |phi_e| <= ``yield_tol`` or the iterate or the
+    bracket stops moving (1e-15), at most ``max_iter`` times.
     """
     out = np.zeros_like(ev)
-    # phi_e(0): eps_v(0) = eps_v,n and Zv(0) = Zv_n
+    if six is None:
+        z = np.zeros_like(ev)
+        six = (z,) * 6
+    # phi_e(0): eps_v(0) = eps_v,n and Zv(0) = Zv_n, |dev Z(0)|^2 = |dev Z_n|^2
     with np.errstate(divide="ignore", invalid="ignore"):
-        f0 = lnQ_minus_C + (5.0 / 3.0) * np.log((1.0 + e0) * (1.0 - ev_n)) + 2.5 * np.log(Zv_n)
-    f0[~(Zv_n > 0)] = -np.inf
+        N2n = six[0] + 2.0 * hertz_terms(ev_n)[2] * six[1] + hertz_terms(ev_n)[2] ** 2 * six[3]
+        G0 = gterm(N2n / (Zv_n * Zv_n))[0]
+        f0 = lnQ_minus_C + (5.0 / 3.0) * np.log((1.0 + e0) * (1.0 - ev_n)) + 2.5 * np.log(Zv_n) + G0
+    f0[~(Zv_n > 0) | ~(G0 > -np.inf)] = -np.inf
     idx = np.flatnonzero(f0 < -yield_tol)
     if not idx.size:
         return out
     x0, dev = ev_n[idx], (ev - ev_n)[idx]
     zv, hn, en, lq = Zv_n[idx], h_n[idx], eta_n[idx], lnQ_minus_C[idx]
+    sx = [v[idx] for v in six]
     lo = np.zeros(idx.size)
     hi = np.ones(idx.size)
     f0i, f1i = f0[idx], phi1[idx]
@@ -140,12 +187,18 @@ def onset_fraction(ev_n, ev, Zv_n, h_n, eta_n, lnQ_minus_C, phi1, e0, *, yield_t
     al = np.where(np.isfinite(al) & (al > 0) & (al < 1), al, 0.5)
     for _ in range(max_iter):
         x = x0 + al * dev
-        hx, hpx = hertz_h(x)
+        hx, hpx, bx, dbx = hertz_terms(x)
         Zv = zv + (hx - hn) / en
+        N2, dN2 = _onset_shear(sx, al, bx, dbx, dev)
         with np.errstate(divide="ignore", invalid="ignore"):
-            f = lq + (5.0 / 3.0) * np.log((1.0 + e0) * (1.0 - x)) + 2.5 * np.log(Zv)
-            df = (-(5.0 / 3.0) / (1.0 - x) + 2.5 * hpx / (en * Zv)) * dev
-        bad = ~(Zv > 0)
+            iz = 1.0 / Zv
+            r2 = N2 * iz * iz
+            G, dG = gterm(r2)
+            dZv = hpx * dev / en
+            f = lq + (5.0 / 3.0) * np.log((1.0 + e0) * (1.0 - x)) + 2.5 * np.log(Zv) + G
+            df = -(5.0 / 3.0) / (1.0 - x) * dev + 2.5 * dZv * iz
+            df += dG * (dN2 - 2.0 * r2 * Zv * dZv) * iz * iz
+        bad = ~(Zv > 0) | ~(G > -np.inf)
         if bad.any():
             f[bad] = -np.inf
             df[bad] = np.nan
@@ -168,6 +221,7 @@ def onset_fraction(ev_n, ev, Zv_n, h_n, eta_n, lnQ_minus_C, phi1, e0, *, yield_t
                 return out
             idx, al, lo, hi = idx[keep], al[keep], lo[keep], hi[keep]
             x0, dev, zv, hn, en, lq = (v[keep] for v in (x0, dev, zv, hn, en, lq))
+            sx = [v[keep] for v in sx]
     out[idx] = al
     return out
 
@@ -176,13 +230,13 @@ def onset_fraction(ev_n, ev, Zv_n, h_n, eta_n, lnQ_minus_C, phi1, e0, *, yield_t
 
 
 def bracketed_root(
-    path, lo, hi, flo, fhi, ti, ce, cq, args, done, *, root_tol, yield_tol, max_iter
+    path, lo, hi, flo, fhi, ti, ce, cq, args, done, *, gterm, root_tol, yield_tol, max_iter
 ):
     """Safeguarded Newton (bisection fallback) for phi = 0 in [lo, hi], one Hermite piece.
 
     Per point, (m,): the bracket ``lo``, ``hi`` with phi values ``flo`` > 0 and ``fhi`` <= 0
     (-inf allowed), the start ``ti`` of the point's piece and its eta and Q coefficients ``ce``,
-    ``cq`` (:func:`gather`), ``args`` = (w0, Zv_n, dh, 2.5 dh, c0) of :func:`phi_piece`, and the
+    ``cq`` (:func:`gather`), ``args`` and ``gterm`` of :func:`phi_piece`, and the
     points already ``done`` (their root is ``lo``). Iterates on the shrinking set of active
     points, from the secant (or, where ``fhi`` is not finite, the midpoint) guess. Returns t,
     phi at t and the convergence flags.
@@ -205,7 +259,8 @@ def bracketed_root(
     w_prev = np.zeros(w_t.size)  # |Newton correction| of the previous iteration (0: none)
     for it in range(max_iter):
         # the iterates after the first stay in [lo, hi], inside the table: no clipping
-        f, df = phi_piece((clip_to_path(path, w_t) if it == 0 else w_t) - w_ti, w_ce, w_cq, *w_args)
+        u = (clip_to_path(path, w_t) if it == 0 else w_t) - w_ti
+        f, df = phi_piece(u, w_ce, w_cq, w_args, gterm)
         pos = f > 0
         w_lo = np.where(pos, w_t, w_lo)
         w_hi = np.where(pos, w_hi, w_t)
@@ -334,28 +389,49 @@ class PathRoots:
         hit = levels[0].take(pos) <= q_star  # levels[0][N] = -inf
         return pos if hit.all() else np.where(hit, pos, N)
 
-    def walk(self, t0, eta0, Zv_n, dh, c0, phi0, start0=None, *, root_tol, yield_tol, max_iter):
+    def walk(
+        self,
+        t0,
+        eta0,
+        Zv_n,
+        dh,
+        c0,
+        phi0,
+        start0=None,
+        shear=None,
+        gterm=no_shear,
+        *,
+        root_tol,
+        yield_tol,
+        max_iter,
+    ):
         """Find, per point, the first t > t0 on the path where phi crosses down through 0.
 
-        Per point, (m,): phi(t) = ln Q(t) + (5/2) ln(Zv_n + dh (1/eta0 + 1/eta(t))/2) - c0 and
-        phi(t0) = phi0 > 0. ``start0`` is the interval holding t0 (``path.locate(t0)``).
-        ``root_tol`` (relative, on t), ``yield_tol`` (on phi) and ``max_iter`` control
-        :func:`bracketed_root`. Returns a dict with ``t``, ``saturated``, ``converged``, ``phi``,
-        the ``interval`` holding t and eta, eta_t, Q, Q_t at t.
+        Per point, (m,): with w(t) = (1/eta0 + 1/eta(t))/2, Z_v = Zv_n + dh w and
+        |dev Z|^2 = a0 + 2 a1 w + a2 w^2 (``shear`` = (a0, a1, a2); None: no shear),
+        phi(t) = ln Q(t) + (5/2) ln Z_v + G(|dev Z|^2 / Z_v^2) - c0 (``gterm`` gives G and
+        dG/d(rho^2)), and phi(t0) = phi0 > 0. ``start0`` is the interval holding t0
+        (``path.locate(t0)``). ``root_tol`` (relative, on t), ``yield_tol`` (on phi) and
+        ``max_iter`` control :func:`bracketed_root`. Returns a dict with ``t``, ``saturated``,
+        ``converged``, ``phi``, the ``interval`` holding t and eta, eta_t, Q, Q_t at t.
         """
         path = self.path
         w0 = 1.0 / eta0
+        if shear is None:
+            z = np.zeros_like(Zv_n)
+            shear = (z, z, z)
+        a0, a1, a2 = shear
         if start0 is None:
             start0 = path.locate(t0)  # interval holding t0
-        start = self._skip_ahead(start0, Zv_n, dh, w0, c0)
-        br = self._scan(t0, phi0, start0, start, Zv_n, dh, w0, c0)
+        args = (w0, Zv_n, dh, c0, a0, a1, a2)
+        start = self._skip_ahead(start0, args, gterm)
+        br = self._scan(t0, phi0, start0, start, args, gterm)
         saturated, interval, lo_t, lo_phi = br.saturated, br.interval, br.lo_t, br.lo_phi
         # the Hermite pieces holding the roots, gathered once per point
         ti = path.t.take(interval)
         cub = path.cubics
         ce = gather(cub["eta"], interval)
         cq = gather(cub["Q"], interval)
-        args = (w0, Zv_n, dh, 2.5 * dh, c0)
         # phi at lo where it came from a later node boundary: recompute (nan marks it)
         need = np.flatnonzero(np.isnan(lo_phi) & ~saturated)
         if need.size:
@@ -363,7 +439,8 @@ class PathRoots:
                 clip_to_path(path, lo_t[need]) - ti[need],
                 [c[need] for c in ce],
                 [c[need] for c in cq],
-                *(v[need] for v in args),
+                [v[need] for v in args],
+                gterm,
             )[0]
         t, phi, conv = bracketed_root(
             path,
@@ -376,6 +453,7 @@ class PathRoots:
             cq,
             args,
             saturated,
+            gterm=gterm,
             root_tol=root_tol,
             yield_tol=yield_tol,
             max_iter=max_iter,
@@ -395,45 +473,55 @@ class PathRoots:
             "Q_t": Q_t,
         }
 
-    def _skip_ahead(self, start0, Zv_n, dh, w0, c0):
+    def _skip_ahead(self, start0, args, gterm):
         """The last node that the scan can skip, per point (``start0`` where none can be).
 
-        With dh >= 0 and eta falling along the path, Zv(t) >= Zv_n + dh w0, so no node before
-        the first one where Q_k (Zv_n + dh w0)^(5/2) <= exp(c0) can cross; beyond node k,
-        1/eta >= 1/eta_k, which tightens the bound twice (the scan's windows then mostly hit at
-        once).
+        With dh >= 0 and eta falling along the path, w rises from w0 to at most
+        w1 = (w0 + max 1/eta)/2, so Z_v(t) >= Zv_n + dh w0 and rho <= rho_ub =
+        (sqrt(a0) + w1 sqrt(a2)) / (Zv_n + dh w0); G is concave in rho^2 (driver "p") or
+        increasing ("energy"), so G >= G_lb = min(G(0), G(rho_ub^2)). No node before the first
+        one where Q_k (Zv_n + dh w0)^(5/2) exp(G_lb) <= exp(c0) can cross; beyond node k,
+        1/eta >= 1/eta_k, which tightens the Z_v bound twice (the scan's windows then mostly hit
+        at once).
         """
+        w0, Zv_n, dh, c0, a0, _, a2 = args
         N = self.path.t.size
         start = start0.copy()  # last node scanned so far (next window begins at start + 1)
         ahead = dh >= 0
         every = bool(ahead.all())
         if every or np.any(ahead):
             sub = slice(None) if every else ahead
-            with np.errstate(divide="ignore", invalid="ignore"):
-                q_star = np.exp(c0[sub] - 2.5 * np.log(Zv_n[sub] + dh[sub] * w0[sub]))
-            k_f = self.first_below(start0[sub] + 1, np.nan_to_num(q_star, nan=np.inf))
-            inv_eta = self.inv_eta
             zs, hs, cs, ws = Zv_n[sub], 0.5 * dh[sub], c0[sub], w0[sub]
+            inv_eta = self.inv_eta
+            with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+                zlb = zs + 2.0 * hs * ws
+                w1 = 0.5 * (ws + inv_eta.max())
+                r_ub = (np.sqrt(a0[sub]) + w1 * np.sqrt(a2[sub])) / zlb
+                r2_ub = np.where(zlb > 0, r_ub * r_ub, np.inf)
+                g_lb = np.minimum(gterm(np.zeros_like(zs))[0], gterm(r2_ub)[0])
+                cg = cs - g_lb
+                q_star = np.exp(cg - 2.5 * np.log(zlb))
+            k_f = self.first_below(start0[sub] + 1, np.nan_to_num(q_star, nan=np.inf))
             for _ in range(2):
                 kk = np.minimum(k_f, N - 1)
-                with np.errstate(divide="ignore", invalid="ignore"):
-                    q2 = np.exp(cs - 2.5 * np.log(zs + hs * (ws + inv_eta.take(kk))))
+                with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+                    q2 = np.exp(cg - 2.5 * np.log(zs + hs * (ws + inv_eta.take(kk))))
                 k_f = np.maximum(k_f, self.first_below(k_f, np.nan_to_num(q2, nan=np.inf)))
             start[sub] = np.maximum(start0[sub], k_f - 1)
         return start
 
-    def _scan(self, t0, phi0, start0, start, Zv_n, dh, w0, c0) -> _Bracket:
+    def _scan(self, t0, phi0, start0, start, args, gterm) -> _Bracket:
         """Scan the nodes from ``start`` + 1 in windows of 2, 4, 8, ... nodes, on the points still
         walking, to the first node where phi <= 0, which brackets the crossing."""
         N = self.path.t.size
         br = _Bracket(self.path, t0, phi0)
         rows = np.arange(t0.size)
         nxt = start + 1
-        zv, hd, ww, cc = Zv_n, dh * 0.5, w0, c0
+        cols = list(args)  # (w0, Zv_n, dh, c0, a0, a1, a2) of the points still walking
         prev_ph = np.full(t0.size, np.nan)  # phi at the node before the window (nan: not scanned)
         width = 2
         while rows.size:
-            kc, ph = self._window(nxt[:, None] + np.arange(width), zv, hd, ww, cc)
+            kc, ph = self._window(nxt[:, None] + np.arange(width), cols, gterm)
             hit = ph <= 0
             if width == 2:  # the first window: two columns, no reductions over axis 1
                 h0 = hit[:, 0]
@@ -449,28 +537,32 @@ class PathRoots:
                     break
             rest = np.flatnonzero(~found)
             prev_ph = ph[rest, -1]
-            rows, zv, hd, ww, cc = rows[rest], zv[rest], hd[rest], ww[rest], cc[rest]
+            rows = rows[rest]
+            cols = [v[rest] for v in cols]
             nxt = nxt[rest] + width
             ended = nxt > N - 1  # every node scanned, no crossing
             if np.any(ended):
                 br.path_end(rows[ended], t0)
                 keep = ~ended
-                rows, zv, hd, ww, cc = rows[keep], zv[keep], hd[keep], ww[keep], cc[keep]
-                nxt, prev_ph = nxt[keep], prev_ph[keep]
+                rows, nxt, prev_ph = rows[keep], nxt[keep], prev_ph[keep]
+                cols = [v[keep] for v in cols]
             width *= 2
         return br
 
-    def _window(self, k, zv, hd, ww, cc):
-        """phi at the nodes k, (rows, width), of a window: -inf where Q <= 0 or Zv <= 0, +inf
-        beyond the table end (the node indices returned are clipped to it)."""
+    def _window(self, k, cols, gterm):
+        """phi at the nodes k, (rows, width), of a window: -inf where Q <= 0, Z_v <= 0 or
+        G = -inf, +inf beyond the table end (the node indices returned are clipped to it)."""
+        w0, Zv_n, dh, c0, a0, a1, a2 = (v[:, None] for v in cols)
         N = self.path.t.size
         valid = k <= N - 1
         every = bool(valid.all())
         kc = k if every else np.minimum(k, N - 1)
+        w = 0.5 * (w0 + self.inv_eta[kc])
         with np.errstate(divide="ignore", invalid="ignore"):
-            Zv = zv[:, None] + hd[:, None] * (ww[:, None] + self.inv_eta[kc])
-            ph = self.lnQ[kc] + 2.5 * np.log(Zv) - cc[:, None]
-        bad = ~(Zv > 0)
+            Zv = Zv_n + dh * w
+            G = gterm((a0 + w * (2.0 * a1 + a2 * w)) / (Zv * Zv))[0]
+            ph = self.lnQ[kc] + 2.5 * np.log(Zv) + G - c0
+        bad = ~(Zv > 0) | ~(G > -np.inf)
         if bad.any():
             ph[bad] = -np.inf
         if not every:

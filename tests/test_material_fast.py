@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import breakmat as bm
-from breakmat.elasticity import hertz_strain, stress_from_Z
+from breakmat.elasticity import hertz_strain
 
 P = bm.Parameters(E=100e9, nu=0.09, G_f=300.0, c_s=3.0, r_max=1e-3, e0=0.6)
 # gradations whose paths harden, soften then harden (partial jump), crush to lam_floor, reach D = 3
@@ -71,13 +71,13 @@ def test_closed_form_tangent_equals_dense_composition_on_elastic_steps():
     eps[:3] = 0.0  # eps_v = 0: the series branch of beta
     s, C, new = mat.update(eps, st)
     assert np.all(new.t == 0)
-    _, Cz, _, _ = stress_from_Z(new.Z, mat.theta_0, mat.g_s, mat.layout)
+    sz, Cz = mat.law.stress(new.Z, mat.layout)
     dH = hertz_strain(eps, mat.layout)[4]
     eta = bm.eta(0.1, 1.5)
     dense = np.einsum("pij,pjk->pik", Cz, dH) / eta
     scale = np.abs(dense).max(axis=(1, 2), keepdims=True)
     assert np.max(np.abs(C - dense) / scale) < 1e-12
-    assert np.allclose(s, stress_from_Z(new.Z, mat.theta_0, mat.g_s, mat.layout)[0], rtol=1e-14)
+    assert np.allclose(s, sz, rtol=1e-14)
 
 
 def test_power_form_pieces_equal_hermite():

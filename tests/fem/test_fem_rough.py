@@ -65,39 +65,24 @@ def test_rough_wall_displacement_control():
         )
 
 
-@pytest.mark.parametrize("factor, ok", [(1e-3, True), (1.0, False)])
-def test_rough_ring_breakage_material_separated_corner_points(monkeypatch, factor, ok):
-    """Rough ring, ShenLiu2019, 16 x 12 mesh: Gauss points at the top corner of the ring separate
-    (no tension). With the small tension tangent (the default) Newton keeps converging in a few
-    iterations per step; with the full seating tangent (factor 1) it converges only linearly and
-    a step fails at a few kPa."""
-    import functools
-
-    import breakmat.specs.shen_liu_2019 as spec
+def test_rough_ring_breakage_material_converges_without_separation():
+    """Rough ring, ShenLiu2019, 16 x 12 mesh, to 80 kPa. Under the old secant law (no
+    potential) Gauss points at the top corner of the ring separated and a step failed at a few
+    kPa unless the tension tangent was tiny; with the hyperelastic law of THEORY 3 no point
+    separates and Newton converges in a few iterations per step."""
     from fem import config
     from fem.oedometer import build, programme
-    from fem.solver import StepCutLimitError
 
-    cls = spec.ShenLiu2019
-    monkeypatch.setattr(spec, "ShenLiu2019", functools.partial(cls, tension_tangent=factor))
     cfg = config.load({"boundary": {"wall": "rough"}, "mesh": {"nr": 16, "nz": 12}})
     oed = build(cfg)
-    assert oed.material.tension_tangent == factor
     c = oed.initial()
-    ts = programme(c.t, cfg.targets, cfg.steps, cfg.spacing)[:12]  # to 80 kPa
     its, separated = [], 0
-    try:
-        for t in ts:
-            c, rep = oed.advance(c, t)
-            its.append(rep.iterations)
-            Zv = -c.state.Z[..., :3].sum(-1)
-            separated = max(separated, int((Zv <= 0).sum()))
-    except StepCutLimitError:
-        assert not ok, its
-        return
-    assert ok, its
-    assert separated >= 1  # the case is the one it claims to be
-    assert max(its) <= 6, its
+    for t in programme(c.t, cfg.targets, cfg.steps, cfg.spacing)[:12]:
+        c, rep = oed.advance(c, t)
+        its.append(rep.iterations)
+        separated = max(separated, int((-c.state.Z[..., :3].sum(-1) <= 0).sum()))
+    print("\nrough ring 16 x 12 to 80 kPa: Newton iterations per step", its)
+    assert max(its) <= 8 and separated == 0, its
 
 
 def test_tension_tangent_is_validated():
