@@ -322,8 +322,9 @@ class ShenLiu2019:
         self.theta_1 = float(theta_1(params.E, params.nu, params.c_s))
         self.theta_0 = self.theta_1 * (1.0 + params.e0) ** (2.0 / 3.0)
         self.law = HertzPotential(self.theta_0, params.k0)
-        #: rho_M^2 of the shear cone (THEORY 6); inf: no cone
-        self.r2_max = np.inf
+        #: rho_M of the shear cone q <= M p (THEORY 6): R(rho_M) = M, and rho_M^2
+        self.rho_M = self.law.cone_ratio(params.M)
+        self.r2_max = self.rho_M**2
         self.breakage_driver = "p"
         # ln of c G_f / (Theta_1 r_max): the yield threshold of ((1+e) p)^(5/3) Q
         self.log_kappa = float(np.log(params.c * params.G_f / (self.theta_1 * params.r_max)))

@@ -34,6 +34,12 @@ class Parameters:
         the surface dissipation (32) equal the released elastic energy (THEORY section 4).
     p0 : float
         Seating mean stress, Pa, which sets the initial elastic state. Default 1 kPa.
+    friction_angle : float or None
+        Friction angle phi of the shear strength q <= M p (THEORY 6), degrees, in (0, 60).
+        Default (None): Jaky's sin(phi) = 1 - k0 (36.87 degrees for k0 = 0.4).
+        M = 6 sin(phi) / (3 - sin(phi)) (Drucker-Prager matched to triaxial compression). With
+        M <= x = 3(1 - k0)/(1 + 2 k0) the oedometric path reaches the cone and the lateral
+        ratio rises above k0.
     """
 
     E: float
@@ -45,10 +51,13 @@ class Parameters:
     k0: float = 0.4
     yield_rule: str = "paper"
     p0: float = 1e3
+    friction_angle: float | None = None
 
     def __post_init__(self):
         for f in fields(self):
-            if f.name == "yield_rule":
+            if f.name == "yield_rule" or (
+                f.name == "friction_angle" and self.friction_angle is None
+            ):
                 continue
             v = getattr(self, f.name)
             if isinstance(v, bool) or not isinstance(v, (int, float)):
@@ -65,6 +74,12 @@ class Parameters:
             raise ValueError(f"nu must lie in (-1, 0.5); got {self.nu!r}")
         if not 0.0 < self.k0 < 1.0:
             raise ValueError(f"k0 must lie in (0, 1); got {self.k0!r}")
+        if self.friction_angle is None:
+            object.__setattr__(self, "friction_angle", math.degrees(math.asin(1.0 - self.k0)))
+        if not 0.0 < self.friction_angle < 60.0:
+            raise ValueError(
+                f"friction_angle must lie in (0, 60) degrees; got {self.friction_angle!r}"
+            )
         if self.yield_rule not in YIELD_RULES:
             raise ValueError(
                 f"yield_rule must be one of {sorted(YIELD_RULES)}; got {self.yield_rule!r}"
@@ -74,6 +89,12 @@ class Parameters:
     def c(self) -> float:
         """Factor c of the yield function: 1 for ``"paper"``, 2 for ``"energy"``."""
         return YIELD_RULES[self.yield_rule]
+
+    @property
+    def M(self) -> float:
+        """Slope of the shear strength q <= M p: M = 6 sin(phi) / (3 - sin(phi)) (THEORY 6)."""
+        s = math.sin(math.radians(self.friction_angle))
+        return 6.0 * s / (3.0 - s)
 
     def replace(self, **changes) -> Parameters:
         """A copy with some fields changed (validated again)."""

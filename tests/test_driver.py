@@ -89,25 +89,28 @@ class Flaky:
         return self.inner.update(eps, st)
 
 
-def test_unconfined_compression_with_zero_side_stresses(mat):
-    """Uniaxial stress (sigma_rr = sigma_tt = 0, axial strain prescribed) into breakage and back.
-
-    A zero stress target is met to the rounding of the axial stress (the Newton tolerance is
-    relative to the stress level), q = sigma_v = 3 p, and unloading leaves the gradation alone.
-    """
+def test_unconfined_compression_carries_nothing_and_a_cell_pressure_reaches_the_cone(mat):
+    """Uniaxial stress (sigma_rr = sigma_tt = 0, axial strain prescribed): q = 3p exceeds the
+    cone q <= M p (M < 3 for every admissible friction angle), so the cohesionless material
+    carries no axial stress (THEORY 6). With a constant cell pressure s_c the axial stress
+    rises to the closed form of the cone, sigma_v = s_c (3 + 2M)/(3 - M), and stays there;
+    the side stresses are met to 1e-9."""
     state = mat.initial_state((), 0.1, 1.5)
-    ez = np.r_[np.linspace(0.0, -0.06, 31)[1:], np.linspace(-0.06, -0.04, 11)[1:]]
+    ez = np.linspace(0.0, -0.02, 21)[1:]
     vals = np.zeros((ez.size, 4))
     vals[:, 1] = ez
     t, _ = driver.mixed(mat, state, "sese", vals)
-    sv = t["sigma_v"][1:]
-    assert np.all(np.abs(t["sigma_h"][1:]) <= 1e-9 * sv)
-    np.testing.assert_allclose(t["q"][1:], sv, rtol=1e-9)
-    np.testing.assert_allclose(t["p"][1:], sv / 3, rtol=1e-9)
-    k = 1 + 30  # the last loading row
-    assert t["D"][k] > t["D"][1] + 0.1  # it broke
-    np.testing.assert_array_equal(t["D"][k:], t["D"][k])
-    assert np.all(np.diff(sv[30:]) < 0)  # unloading
+    assert np.all(np.abs(t["sigma_v"][1:]) <= 1e-9 * mat.params.p0)
+    sc = 1e5
+    vals[:, 0] = vals[:, 2] = -sc
+    state = mat.initial_state((), 0.1, 1.5, seating="isotropic")
+    t, _ = driver.mixed(mat, state, "sese", vals)
+    np.testing.assert_allclose(t["sigma_h"][1:], sc, rtol=1e-9)
+    M = mat.params.M
+    peak = sc * (3 + 2 * M) / (3 - M)
+    assert np.all(t["sigma_v"] <= peak * (1 + 1e-9))
+    np.testing.assert_allclose(t["sigma_v"][-5:], peak, rtol=1e-9)
+    np.testing.assert_allclose(t["q"][-5:] / t["p"][-5:], M, rtol=1e-9)
 
 
 def test_step_cutting_succeeds_and_fails_clearly():

@@ -159,6 +159,8 @@ def strain_cycle_residual(mat, corners, n=400):
         Z = np.array([mat.update(e, st)[2].Z for e in eps[:: 2 * n // 8]])
         Umax = max(Umax, float((mat.law.energy(Z) * bm.eta(0.1, 1.5)).max()))
         assert mat.update(eps[-1], st)[2].t == 0
+        p, q = invariants(sig)
+        assert np.all(q < 0.999 * mat.params.M * p)  # elastic: no sliding either
     return W / Umax
 
 
@@ -169,7 +171,7 @@ def test_strain_cycle_residual_is_of_the_order_of_the_strain():
     # G_f large enough that the cycles stay elastic (no breakage)
     mat = bm.ShenLiu2019(bm.Parameters(E=100e9, nu=0.09, G_f=3e6, c_s=3.0, r_max=1e-3, e0=0.6))
     out = []
-    for ev0, ev1, g in ((1e-4, 3e-4, 2e-4), (0.01, 0.03, 0.02)):
+    for ev0, ev1, g in ((1e-4, 3e-4, 1e-4), (0.01, 0.03, 0.01)):
         c = [np.array([-ev0 / 3] * 3 + [0.0]), np.array([-ev1 / 3] * 3 + [0.0])]
         corners = [c[0], c[1], c[1] + [0, 0, 0, g], c[0] + [0, 0, 0, g]]
         out.append(strain_cycle_residual(mat, corners))

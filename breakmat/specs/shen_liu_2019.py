@@ -3,7 +3,8 @@
 The one place that reads the model's config tables, for the FE and the point configs alike.
 
 ``[material]``
-    E, nu, G_f, c_s, r_max, e0 (required), k0, yield_rule, p0 (optional): the fields of
+    E, nu, G_f, c_s, r_max, e0 (required), k0, yield_rule, p0, friction_angle (degrees)
+    (optional): the fields of
     :class:`breakmat.params.Parameters` (SI units), checked there, and each also within the
     range of :data:`SANITY` outside which runs are meaningless.
 ``[gradation]`` (the initial fields)
@@ -20,7 +21,7 @@ from ..material import ShenLiu2019
 from ..params import Parameters
 
 REQUIRED = ("E", "nu", "G_f", "c_s", "r_max", "e0")
-OPTIONAL = ("k0", "yield_rule", "p0")
+OPTIONAL = ("k0", "yield_rule", "p0", "friction_angle")
 #: Ranges of the material parameters outside which runs are meaningless (lo, hi, unit).
 SANITY = {
     "E": (1e3, 1e15, "Pa"),
