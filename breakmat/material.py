@@ -325,7 +325,7 @@ class ShenLiu2019:
         #: rho_M of the shear cone q <= M p (THEORY 6): R(rho_M) = M, and rho_M^2
         self.rho_M = self.law.cone_ratio(params.M)
         self.r2_max = self.rho_M**2
-        self.breakage_driver = "p"
+        self.breakage_driver = params.breakage_driver
         # ln of c G_f / (Theta_1 r_max): the yield threshold of ((1+e) p)^(5/3) Q
         self.log_kappa = float(np.log(params.c * params.G_f / (self.theta_1 * params.r_max)))
 

@@ -6,6 +6,7 @@ import math
 from dataclasses import asdict, dataclass, fields
 
 YIELD_RULES = {"paper": 1.0, "energy": 2.0}
+BREAKAGE_DRIVERS = ("p", "energy")
 
 
 @dataclass(frozen=True)
@@ -40,6 +41,11 @@ class Parameters:
         M = 6 sin(phi) / (3 - sin(phi)) (Drucker-Prager matched to triaxial compression). With
         M <= x = 3(1 - k0)/(1 + 2 k0) the oedometric path reaches the cone and the lateral
         ratio rises above k0.
+    breakage_driver : str
+        What drives breakage in the yield (41) (THEORY 7): ``"p"`` (default, the paper) the mean
+        stress p; ``"energy"`` the pressure p_Psi = (Psi(Z)/Theta_0)^(3/5) with the same stored
+        energy, equal to p on the isotropic axis and larger under shear (the oedometer breaks
+        earlier, by the factor (1 + 16 b/9)^(-3/5) on the onset p).
     """
 
     E: float
@@ -52,10 +58,11 @@ class Parameters:
     yield_rule: str = "paper"
     p0: float = 1e3
     friction_angle: float | None = None
+    breakage_driver: str = "p"
 
     def __post_init__(self):
         for f in fields(self):
-            if f.name == "yield_rule" or (
+            if f.name in ("yield_rule", "breakage_driver") or (
                 f.name == "friction_angle" and self.friction_angle is None
             ):
                 continue
@@ -79,6 +86,11 @@ class Parameters:
         if not 0.0 < self.friction_angle < 60.0:
             raise ValueError(
                 f"friction_angle must lie in (0, 60) degrees; got {self.friction_angle!r}"
+            )
+        if self.breakage_driver not in BREAKAGE_DRIVERS:
+            raise ValueError(
+                f"breakage_driver must be one of {list(BREAKAGE_DRIVERS)}; got "
+                f"{self.breakage_driver!r}"
             )
         if self.yield_rule not in YIELD_RULES:
             raise ValueError(

@@ -114,3 +114,35 @@ def test_oedometer_is_inside_the_default_cone_and_reaches_a_low_one():
     p, q = invariants(s)
     assert q / p == pytest.approx(low.params.M, rel=1e-12)
     assert s[0] / s[1] > P.k0 + 0.05
+
+
+def test_energy_driver_recovers_the_paper_on_the_isotropic_axis_and_breaks_earlier_in_shear():
+    """THEORY 7: p_Psi = p on the isotropic axis (the same onset and gradation as the paper's
+    driver); in the oedometer Psi = (1 + 16 b/9) Theta_0 p^(5/3), so the onset p falls by
+    (1 + 16 b/9)^(-3/5) (closed form from the breakage stress (47))."""
+    pd = bm.ShenLiu2019(P)
+    en = bm.ShenLiu2019(P.replace(breakage_driver="energy"))
+    st = pd.initial_state((), 0.1, 1.5, seating="isotropic")
+    st_e = en.initial_state((), 0.1, 1.5, seating="isotropic")
+    for ev in (0.02, 0.05, 0.08):
+        a, b = pd.update(iso(ev), st), en.update(iso(ev), st_e)
+        np.testing.assert_allclose(a[0], b[0], rtol=1e-12)
+        assert a[2].t == pytest.approx(float(b[2].t), rel=1e-10, abs=1e-14)
+    with pytest.raises(ValueError, match="breakage_driver"):
+        P.replace(breakage_driver="q")
+    # oedometric onset: bisect the axial strain at which t first moves
+    b_ = en.law.b
+    ratios = []
+    for mat in (pd, en):
+        s0 = mat.initial_state((), 0.1, 1.5, seating="k0")
+        lo, hi = 1e-4, 0.2
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (
+                (mid, hi) if mat.update(np.array([0, -mid, 0, 0.0]), s0)[2].t == 0 else (lo, mid)
+            )
+        s = mat.update(np.array([0, -lo, 0, 0.0]), s0)[0]
+        e = float(mat.void_ratio(np.array([0, -lo, 0, 0.0])))
+        ratios.append(invariants(s)[0] / bm.breakage_stress(P, 0.1, 1.5, e))
+    assert ratios[0] == pytest.approx(1.0, rel=1e-9)
+    assert ratios[1] == pytest.approx((1 + 16 * b_ / 9) ** -0.6, rel=1e-9)

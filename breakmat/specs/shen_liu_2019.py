@@ -3,8 +3,8 @@
 The one place that reads the model's config tables, for the FE and the point configs alike.
 
 ``[material]``
-    E, nu, G_f, c_s, r_max, e0 (required), k0, yield_rule, p0, friction_angle (degrees)
-    (optional): the fields of
+    E, nu, G_f, c_s, r_max, e0 (required), k0, yield_rule, p0, friction_angle (degrees),
+    breakage_driver (optional): the fields of
     :class:`breakmat.params.Parameters` (SI units), checked there, and each also within the
     range of :data:`SANITY` outside which runs are meaningless.
 ``[gradation]`` (the initial fields)
@@ -18,10 +18,12 @@ from __future__ import annotations
 from .._validate import check_initial_gradation
 from ..io.toml import Section
 from ..material import ShenLiu2019
-from ..params import Parameters
+from ..params import BREAKAGE_DRIVERS, Parameters
 
+#: The string-valued parameters and their choices.
+CHOICES = {"yield_rule": ("paper", "energy"), "breakage_driver": BREAKAGE_DRIVERS}
 REQUIRED = ("E", "nu", "G_f", "c_s", "r_max", "e0")
-OPTIONAL = ("k0", "yield_rule", "p0", "friction_angle")
+OPTIONAL = ("k0", "yield_rule", "p0", "friction_angle", "breakage_driver")
 #: Ranges of the material parameters outside which runs are meaningless (lo, hi, unit).
 SANITY = {
     "E": (1e3, 1e15, "Pa"),
@@ -39,9 +41,7 @@ def parameter_values(sec: Section, keys=REQUIRED + OPTIONAL) -> dict:
     out = {}
     for key in keys:
         if key in sec.table:
-            out[key] = (
-                sec.choice(key, ("paper", "energy")) if key == "yield_rule" else sec.number(key)
-            )
+            out[key] = sec.choice(key, CHOICES[key]) if key in CHOICES else sec.number(key)
     sec.done()
     for key, (lo, hi, unit) in SANITY.items():
         if key in out and not lo <= out[key] <= hi:
