@@ -6,6 +6,7 @@ import math
 from dataclasses import asdict, dataclass, fields
 
 YIELD_RULES = {"paper": 1.0, "energy": 2.0}
+BREAKAGE_DRIVERS = ("p", "energy")
 
 
 @dataclass(frozen=True)
@@ -34,6 +35,17 @@ class Parameters:
         the surface dissipation (32) equal the released elastic energy (THEORY section 4).
     p0 : float
         Seating mean stress, Pa, which sets the initial elastic state. Default 1 kPa.
+    friction_angle : float or None
+        Friction angle phi of the shear strength q <= M p (THEORY 6), degrees, in (0, 60).
+        Default (None): Jaky's sin(phi) = 1 - k0 (36.87 degrees for k0 = 0.4).
+        M = 6 sin(phi) / (3 - sin(phi)) (Drucker-Prager matched to triaxial compression). With
+        M <= x = 3(1 - k0)/(1 + 2 k0) the oedometric path reaches the cone and the lateral
+        ratio rises above k0.
+    breakage_driver : str
+        What drives breakage in the yield (41) (THEORY 7): ``"p"`` (default, the paper) the mean
+        stress p; ``"energy"`` the pressure p_Psi = (Psi(Z)/Theta_0)^(3/5) with the same stored
+        energy, equal to p on the isotropic axis and larger under shear (the oedometer breaks
+        earlier, by the factor (1 + 16 b/9)^(-3/5) on the onset p).
     """
 
     E: float
@@ -45,10 +57,14 @@ class Parameters:
     k0: float = 0.4
     yield_rule: str = "paper"
     p0: float = 1e3
+    friction_angle: float | None = None
+    breakage_driver: str = "p"
 
     def __post_init__(self):
         for f in fields(self):
-            if f.name == "yield_rule":
+            if f.name in ("yield_rule", "breakage_driver") or (
+                f.name == "friction_angle" and self.friction_angle is None
+            ):
                 continue
             v = getattr(self, f.name)
             if isinstance(v, bool) or not isinstance(v, (int, float)):
@@ -65,6 +81,17 @@ class Parameters:
             raise ValueError(f"nu must lie in (-1, 0.5); got {self.nu!r}")
         if not 0.0 < self.k0 < 1.0:
             raise ValueError(f"k0 must lie in (0, 1); got {self.k0!r}")
+        if self.friction_angle is None:
+            object.__setattr__(self, "friction_angle", math.degrees(math.asin(1.0 - self.k0)))
+        if not 0.0 < self.friction_angle < 60.0:
+            raise ValueError(
+                f"friction_angle must lie in (0, 60) degrees; got {self.friction_angle!r}"
+            )
+        if self.breakage_driver not in BREAKAGE_DRIVERS:
+            raise ValueError(
+                f"breakage_driver must be one of {list(BREAKAGE_DRIVERS)}; got "
+                f"{self.breakage_driver!r}"
+            )
         if self.yield_rule not in YIELD_RULES:
             raise ValueError(
                 f"yield_rule must be one of {sorted(YIELD_RULES)}; got {self.yield_rule!r}"
@@ -74,6 +101,12 @@ class Parameters:
     def c(self) -> float:
         """Factor c of the yield function: 1 for ``"paper"``, 2 for ``"energy"``."""
         return YIELD_RULES[self.yield_rule]
+
+    @property
+    def M(self) -> float:
+        """Slope of the shear strength q <= M p: M = 6 sin(phi) / (3 - sin(phi)) (THEORY 6)."""
+        s = math.sin(math.radians(self.friction_angle))
+        return 6.0 * s / (3.0 - s)
 
     def replace(self, **changes) -> Parameters:
         """A copy with some fields changed (validated again)."""
