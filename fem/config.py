@@ -56,7 +56,7 @@ from pathlib import Path
 
 from breakmat import registry
 from breakmat.io.pointconfig import SLAG_GRADATION_TOML, SLAG_MATERIAL_TOML
-from breakmat.io.toml import Section, loads, merge
+from breakmat.io.toml import Section, loads, merge, read_config_text
 from breakmat.io.toml import to_toml as _to_toml
 
 from .assembly import ASSEMBLY
@@ -175,9 +175,7 @@ def load(source=None) -> OedometerConfig:
         return from_dict(source)
     if isinstance(source, Path) or (isinstance(source, str) and "\n" not in source):
         path = Path(source)
-        if not path.is_file():
-            raise ValueError(f"config file {str(path)!r} does not exist")
-        text = path.read_text()
+        text = read_config_text(path)
         where = str(path)
     elif isinstance(source, str):
         text, where = source, "<string>"

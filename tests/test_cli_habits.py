@@ -97,3 +97,24 @@ def test_no_progress_bar_when_stderr_is_a_file(tmp_path):
     assert rc == 0
     text = log.read_text()
     assert "it/s" not in text and "step/s" not in text and "\r" not in text
+
+
+@pytest.mark.parametrize("command", list(cli.COMMANDS))
+def test_help_has_no_docstring_markup(command, capsys):
+    assert cli.main([command, "--help"]) == 0
+    text = capsys.readouterr().out
+    for markup in (":func:", ":class:", ":mod:", ":data:", ":meth:", "``"):
+        assert markup not in text, (command, markup)
+
+
+@pytest.mark.parametrize("command", ["point", "oedometer"])
+def test_a_folder_or_a_binary_file_as_config_is_named(tmp_path, capsys, command):
+    (tmp_path / "cfg").mkdir()
+    binary = tmp_path / "bin.toml"
+    binary.write_bytes(b"\x7fELF\x02\x01\x01\x00\xff\xfe\x00")
+    assert cli.main([command, str(tmp_path / "cfg"), "--out", str(tmp_path / "o")]) == 2
+    assert "is a folder, not a TOML file" in capsys.readouterr().err
+    assert cli.main([command, str(binary), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "bin.toml" in err and "not UTF-8 text" in err
+    assert not (tmp_path / "o").exists()

@@ -144,7 +144,11 @@ def report(out: dict) -> str:
         f"Fig. 3a argmin_D eta at Lam = 0.01: {out['argmin_D']:.4f} (paper 1.65)",
         f"Fig. 4  slope of log sigma_f against log r_max: {out['slope_sigma_f']:.12f} (-3/5)",
         f"Fig. 5  sigma_f rises with D at every Lam: {out['sigma_f_monotone_in_D']}; "
-        f"rises as Lam falls, by D: {out['sigma_f_rises_as_lam_falls']}",
+        "rises as Lam falls (Lam from 1e-3 to 0.8) at D = "
+        + ", ".join(
+            f"{d:g}: {'yes' if ok else 'no'}"
+            for d, ok in out["sigma_f_rises_as_lam_falls"].items()
+        ),
         f"Fig. 6  breakage from sigma_v ~ {out['onset_sigma_v'] / 1e6:.0f} MPa; D at "
         + ", ".join(f"{s / 1e6:g}: {d:.3f}" for s, d in out["D_levels"].items())
         + f" MPa; D_u = {out['D_ultimate']:.3f}; "

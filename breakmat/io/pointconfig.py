@@ -40,7 +40,7 @@ Point-run schema (:func:`load_point`)::
                  (unit Pa, kPa, MPa or GPa; "sigma_v [Pa]" also works, so a point CSV is
                  accepted) and a column e;
                  [[measured.gradation]] sigma_v = ... (or p = ...), Pa; csv = "sieve.csv";
-                 unit = "percent" | "fraction" (optional, see :func:`read_sieve_csv`)
+                 unit = "percent" | "fraction" (optional, see breakmat fit --help)
 
 Calibration schema (:func:`load_calibrate`)::
 

@@ -39,13 +39,25 @@ def read_toml(source) -> tuple[dict, Path]:
     if isinstance(source, dict):
         return copy.deepcopy(source), Path.cwd()
     path = Path(source)
+    return loads(read_config_text(path), repr(str(path))), path.resolve().parent
+
+
+def read_config_text(path) -> str:
+    """The text of a config file; a clear ValueError naming the file when it is missing, a
+    folder, unreadable or not UTF-8 text."""
+    path = Path(path)
+    if path.is_dir():
+        raise ValueError(f"config file {str(path)!r} is a folder, not a TOML file")
     if not path.is_file():
         raise ValueError(f"config file {str(path)!r} does not exist")
     try:
-        text = path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ValueError(f"config file {str(path)!r} cannot be read: {exc}") from exc
-    return loads(text, repr(str(path))), path.resolve().parent
+        return path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise ValueError(
+            f"config file {str(path)!r} is not UTF-8 text (byte {exc.start}): not a TOML file"
+        ) from exc
+    except OSError as exc:
+        raise ValueError(f"config file {str(path)!r} cannot be read: {exc.strerror}") from exc
 
 
 def merge(default: dict, user: dict, optional=(), base_of=None) -> dict:
