@@ -118,3 +118,37 @@ def test_a_folder_or_a_binary_file_as_config_is_named(tmp_path, capsys, command)
     err = capsys.readouterr().err
     assert "bin.toml" in err and "not UTF-8 text" in err
     assert not (tmp_path / "o").exists()
+
+
+def test_every_run_records_its_provenance(tmp_path, capsys):
+    import json
+
+    from breakmat.app.provenance import git_revision
+
+    cfg = tmp_path / "fe.toml"
+    cfg.write_text(TINY_FE)
+    out = tmp_path / "o"
+
+    def stop(step, committed, oed):
+        if step == 2:
+            raise KeyboardInterrupt
+
+    import fem.run
+
+    real = fem.run.run
+    fem.run.run = lambda *a, **k: real(*a, **{**k, "on_step": stop})
+    try:
+        assert cli.main(["oedometer", str(cfg), "--out", str(out), "--no-plots"]) == 130
+    finally:
+        fem.run.run = real
+    assert cli.main(["oedometer", str(cfg), "--out", str(out), "--no-plots", "--resume"]) == 0
+    runs = json.loads((out / "oedometer_provenance.json").read_text())["runs"]
+    assert len(runs) == 2  # the interrupted run and the resume
+    first = runs[0]
+    assert first["versions"]["breakmat"] == breakmat.__version__
+    assert first["command"] == "breakmat oedometer" and "--out" in first["command_line"]
+    assert "[mesh]\nnr = 2\nnz = 2" in first["config_toml"]
+    assert first["date"].endswith("+00:00") and first["git_revision"] == git_revision()
+    assert cli.main(["point", "--out", str(tmp_path / "p"), "--no-progress"]) == 0
+    point = json.loads((tmp_path / "p" / "point_provenance.json").read_text())["runs"]
+    assert point[0]["command"] == "breakmat point" and "[material]" in point[0]["config_toml"]

@@ -406,6 +406,7 @@ def _point(argv) -> int:
     table = _run_point(cfg, progress=not args.no_progress)
     from ..io.toml import to_toml
     from . import plots, point
+    from .provenance import provenance_json
 
     comparison = point.compare(cfg, table)
     levels = point.gradation_levels(cfg, table)
@@ -415,6 +416,7 @@ def _point(argv) -> int:
     files.update({k: out / f"{stem}_{k}.png" for k in figs})
     files["summary"] = out / f"{stem}_summary.json"
     files["config"] = out / f"{stem}_config.toml"
+    files["provenance"] = out / f"{stem}_provenance.json"
     summary = _point_summary(cfg, table, levels, comparison, files)
     out.mkdir(parents=True, exist_ok=True)
     table.to_csv(files["csv"])
@@ -422,7 +424,10 @@ def _point(argv) -> int:
         plots.save(fig, files[k], dpi=cfg.dpi)
     summary["seconds"] = time.perf_counter() - t0
     _write_text(files["summary"], json.dumps(_json_ready(summary), indent=2) + "\n")
-    _write_text(files["config"], "# merged config of this run\n" + to_toml(cfg.raw))
+    config_toml = to_toml(cfg.raw)
+    _write_text(files["config"], "# merged config of this run\n" + config_toml)
+    command_line = ["breakmat", "point", *argv]
+    _write_text(files["provenance"], provenance_json("breakmat point", config_toml, command_line))
     print("\n".join(_point_report(cfg, table, summary, comparison, files)))
     return 0
 

@@ -269,6 +269,20 @@ def _write_figures(table, out: Path, basename: str, comparison, gradations, fold
     print(f"wrote {len(pngs)} figures: " + ", ".join(p.name for p in pngs))
 
 
+def _write_provenance(folder, cfg, prog: str, command_line) -> None:
+    """``<basename>_provenance.json``: versions, git revision, command line, date and the
+    merged config of this run, after those of the run it resumes."""
+    from fem import config as _config
+    from fem.output import atomic_write_text
+
+    from .provenance import provenance_json
+
+    path = folder.add(folder.path / f"{cfg.basename}_provenance.json")
+    earlier = path.read_text(encoding="utf-8") if path.is_file() else None
+    text = provenance_json(prog, _config.to_toml(cfg.raw), command_line, earlier=earlier)
+    atomic_write_text(path, text)
+
+
 def main(argv=None, prog: str = "breakmat oedometer") -> int:
     """Run the command; returns the exit status (0 success, 1 failed run, 2 bad input,
     130 interrupted)."""
@@ -296,6 +310,9 @@ def main(argv=None, prog: str = "breakmat oedometer") -> int:
         return _bad_input(exc)
     print(f"run: {size.summary()}")
     with RunFolder(out, prog, overwrite=args.overwrite, resume=args.resume) as folder:
+        _write_provenance(
+            folder, cfg, prog, [*prog.split(), *(sys.argv[1:] if argv is None else argv)]
+        )
         try:
             result = _run(cfg, out, args, folder)
         except (ValueError, StepCutLimitError, KeyboardInterrupt) as exc:

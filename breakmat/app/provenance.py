@@ -1,0 +1,77 @@
+"""Where a result came from: the versions, the git revision, the command line, the date and
+the merged config, written beside the results of every run (``<stem>_provenance.json``)."""
+
+from __future__ import annotations
+
+import datetime
+import json
+import platform
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import scipy
+
+import breakmat
+
+__all__ = ["git_revision", "provenance", "provenance_json"]
+
+
+def git_revision() -> str | None:
+    """The git commit of the breakmat source (with ``-dirty`` for local changes), or None when
+    breakmat is not run from a git checkout."""
+    root = Path(breakmat.__file__).resolve().parent.parent
+    if not (root / ".git").exists():
+        return None
+    try:
+        rev = subprocess.run(
+            ["git", "-C", str(root), "describe", "--always", "--dirty", "--abbrev=12"],
+            capture_output=True,
+            text=True,
+            timeout=10,
+        )
+    except (OSError, subprocess.SubprocessError):
+        return None
+    if rev.returncode != 0:
+        return None
+    return rev.stdout.strip() or None
+
+
+def provenance(command: str, config_toml: str | None = None, argv=None) -> dict:
+    """The record of a run: ``command`` (e.g. ``"breakmat oedometer"``), the merged config
+    text, the command line (``sys.argv`` unless ``argv``) and the software it ran on."""
+    versions = {
+        "breakmat": breakmat.__version__,
+        "numpy": np.__version__,
+        "scipy": scipy.__version__,
+    }
+    try:
+        import skfem
+
+        versions["scikit-fem"] = skfem.__version__
+    except ImportError:  # pragma: no cover - the FE extra is part of the install
+        pass
+    return {
+        "command": command,
+        "command_line": list(sys.argv if argv is None else argv),
+        "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "git_revision": git_revision(),
+        "versions": versions,
+        "python": platform.python_version(),
+        "platform": platform.platform(),
+        "config_toml": config_toml,
+    }
+
+
+def provenance_json(command: str, config_toml: str | None = None, argv=None, earlier=None) -> str:
+    """The JSON text of the sidecar: ``{"runs": [record, ...]}``, the records of ``earlier``
+    (the text of the sidecar of the run this one resumes) followed by this run's."""
+    runs = []
+    if earlier:
+        try:
+            runs = list(json.loads(earlier).get("runs", []))
+        except (ValueError, AttributeError):
+            runs = []
+    runs.append(provenance(command, config_toml, argv))
+    return json.dumps({"runs": runs}, indent=1) + "\n"
