@@ -152,3 +152,31 @@ def test_every_run_records_its_provenance(tmp_path, capsys):
     assert cli.main(["point", "--out", str(tmp_path / "p"), "--no-progress"]) == 0
     point = json.loads((tmp_path / "p" / "point_provenance.json").read_text())["runs"]
     assert point[0]["command"] == "breakmat point" and "[material]" in point[0]["config_toml"]
+
+
+def test_plot_redraws_an_fe_run_from_its_csv_exactly(tmp_path, capsys):
+    cfg = tmp_path / "fe.toml"
+    cfg.write_text(TINY_FE)
+    run_dir, again = tmp_path / "run", tmp_path / "again"
+    assert cli.main(["oedometer", str(cfg), "--out", str(run_dir)]) == 0
+    assert cli.main(["plot", str(run_dir / "oedometer.csv"), "--out", str(again)]) == 0
+    pngs = sorted(again.glob("*.png"))
+    assert len(pngs) >= 3
+    for png in pngs:  # the same figures, byte for byte (the CSV keeps every float exactly)
+        assert png.read_bytes() == (run_dir / png.name).read_bytes(), png.name
+
+
+def test_plot_redraws_a_point_run_and_rejects_other_csvs(tmp_path, capsys):
+    import matplotlib.image
+
+    assert cli.main(["point", "--out", str(tmp_path / "p"), "--no-progress"]) == 0
+    assert cli.main(["plot", str(tmp_path / "p" / "point.csv"), "--out", str(tmp_path / "q")]) == 0
+    for name in ("compression", "gradation_state", "energy"):
+        img = matplotlib.image.imread(tmp_path / "q" / f"point_{name}.png")
+        ref = matplotlib.image.imread(tmp_path / "p" / f"point_{name}.png")
+        assert img.shape == ref.shape
+    other = tmp_path / "other.csv"
+    other.write_text("a,b\n1,2\n")
+    capsys.readouterr()
+    assert cli.main(["plot", str(other)]) == 2
+    assert "neither a point run" in capsys.readouterr().err

@@ -44,6 +44,7 @@ COMMANDS = {
     "oedometer": "axisymmetric FE oedometer with scikit-fem (VTU/PVD, CSV)",
     "sweep": "parameter sweep of point or FE oedometer runs (breakmat.app.sweep)",
     "figures": "the paper's Figs. 2-7 recomputed (PNGs)",
+    "plot": "re-draw the figures of a point or FE run from its CSV (PNGs)",
 }
 
 
@@ -596,6 +597,81 @@ def _sweep(argv) -> int:
     return sweep.main(argv)
 
 
+# -------------------------------------------------------------------------------- plot
+
+
+def _plot_parser() -> argparse.ArgumentParser:
+    ap = _parser(
+        "breakmat plot",
+        "Re-draw the figures of a run from its results CSV: a point run's table (point.csv:\n"
+        "compression, gradation state and energies) or an FE run's response (oedometer.csv:\n"
+        "the figures of breakmat oedometer, without the measured data).",
+    )
+    ap.add_argument("csv", help="the results CSV of a point or FE run")
+    ap.add_argument("--out", metavar="DIR", help="folder for the PNGs (default: the CSV's folder)")
+    ap.add_argument(
+        "--stress",
+        choices=["sigma_v", "p"],
+        default="sigma_v",
+        help="point runs: the stress on the horizontal axes (default: %(default)s; p for an "
+        "isotropic path)",
+    )
+    ap.add_argument(
+        "--dpi",
+        type=int,
+        help="resolution (default: that of the run's own figures, 130 for a "
+        "point run, 120 for an FE run)",
+    )
+    return ap
+
+
+def _read_point_table(path: Path) -> dict:
+    """The columns of a driver table CSV (header ``name [unit]``), by name."""
+    import numpy as np
+
+    from ..io.csvdata import read_table_csv
+
+    header, rows = read_table_csv(path)
+    names = [h.split(" [")[0] for h in header]
+    cols = np.array(rows, dtype=float).T if rows else np.zeros((len(names), 0))
+    return dict(zip(names, cols, strict=True))
+
+
+def _plot(argv) -> int:
+    args = _plot_parser().parse_args(argv)
+    path = Path(args.csv)
+    if not path.is_file():
+        raise UsageError(f"results file {str(path)!r} does not exist")
+    out = _outdir(args.out) if args.out else path.parent
+    if args.dpi is not None and not 20 <= args.dpi <= 1200:
+        raise UsageError(f"--dpi must lie in [20, 1200]; got {args.dpi}")
+    with open(path, encoding="utf-8", errors="replace") as fh:
+        first = fh.readline()
+    if "sigma_v_platen_Pa" in first.split(","):
+        from .oedometer_plots import response_figures
+
+        pngs = response_figures(path, out, path.stem, dpi=args.dpi or 120)
+    elif "sigma_v [Pa]" in first:
+        from . import plots
+
+        table = _read_point_table(path)
+        figs = {
+            "compression": plots.compression_figure(table, args.stress),
+            "gradation_state": plots.gradation_state_figure(table, args.stress),
+            "energy": plots.energy_figure(table, args.stress),
+        }
+        out.mkdir(parents=True, exist_ok=True)
+        dpi = args.dpi or 130
+        pngs = [plots.save(f, out / f"{path.stem}_{k}.png", dpi=dpi) for k, f in figs.items()]
+    else:
+        raise UsageError(
+            f"{str(path)!r} is neither a point run's table (a 'sigma_v [Pa]' column) nor an FE "
+            "run's response (a 'sigma_v_platen_Pa' column)"
+        )
+    print(f"wrote {len(pngs)} figures: " + ", ".join(str(p) for p in pngs))
+    return 0
+
+
 HANDLERS = {
     "fit": _fit,
     "calibrate": _calibrate,
@@ -603,6 +679,7 @@ HANDLERS = {
     "oedometer": _oedometer,
     "sweep": _sweep,
     "figures": _figures,
+    "plot": _plot,
 }
 
 

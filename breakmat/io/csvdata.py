@@ -67,6 +67,20 @@ def _read_rows(path: Path, what: str):
     return [h.strip() for h in header], body
 
 
+def read_table_csv(path, what: str = "results file") -> tuple[list[str], list[list[float]]]:
+    """(header, rows of numbers) of a numeric CSV such as a driver table; a ValueError names
+    the file, line and column of a cell that is not a number, or a row of the wrong length."""
+    header, body = _read_rows(Path(path), what)
+    rows = []
+    for num, cells in body:
+        if len(cells) != len(header):
+            raise ValueError(
+                f"{what} {str(path)!r} line {num}: {len(cells)} cells, not {len(header)}"
+            )
+        rows.append([_cell(path, num, cells, i, header[i]) for i in range(len(header))])
+    return header, rows
+
+
 def _column(header, names, path, what, kind) -> int | None:
     hits = [i for i, h in enumerate(header) if h.lower() in names]
     if len(hits) > 1:
