@@ -76,7 +76,7 @@ def test_subcommand_help_lists_options_with_units(cmd, units, capsys):
     text = capsys.readouterr().out
     for u in units:
         assert u in text, (cmd, u)
-    assert set(COMMANDS) == {"fit", "calibrate", "point", "oedometer", "sweep", "figures"}
+    assert set(COMMANDS) == {"fit", "calibrate", "point", "oedometer", "sweep", "figures", "plot"}
 
 
 def test_unknown_command_is_an_error(capsys):
