@@ -278,6 +278,8 @@ class _Recorder:
             write_checkpoint(
                 self.files["checkpoint"], step, self.t_values, c, self.config_toml, self.digests
             )
+        if self.folder is not None:
+            self.folder.keep()  # a result is on disk: the folder stays whatever happens next
         if self.on_step is not None:
             self.on_step(step, c, oed)
         return row

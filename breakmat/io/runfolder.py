@@ -11,8 +11,9 @@
 
 The run then names every file it writes with :meth:`RunFolder.add`; the manifest
 ``.breakmat-manifest.json`` is rewritten atomically at each new name, so it is complete even
-after a kill. A folder that the run created and in which it named no file (bad input found
-before anything was written) is removed again on exit: bad input leaves no output folder.
+after a kill. A folder that the run created and in which no result was kept (:meth:`keep`:
+bad input found before the first result) is removed again on exit, with the files it named:
+bad input leaves no output folder.
 """
 
 from __future__ import annotations
@@ -56,6 +57,7 @@ class RunFolder:
         self.files: list[str] = []
         self._lock = None
         self._created = False
+        self._kept = False
 
     @property
     def manifest(self) -> Path:
@@ -86,8 +88,8 @@ class RunFolder:
     def __exit__(self, *exc) -> None:
         if self._lock is None:
             return
-        if self._created and not self.files:
-            for name in (MANIFEST_NAME, LOCK_NAME):
+        if self._created and not self._kept:
+            for name in (*self.files, MANIFEST_NAME, LOCK_NAME):
                 (self.path / name).unlink(missing_ok=True)
             with contextlib.suppress(OSError):
                 self.path.rmdir()  # only if nothing else was put there meanwhile
@@ -128,6 +130,10 @@ class RunFolder:
         if not isinstance(data, dict) or not isinstance(data.get("files", []), list):
             raise ValueError(f"{str(self.manifest)!r} is not a breakmat manifest")
         return data
+
+    def keep(self) -> None:
+        """The run has results on disk: keep the folder whatever happens next."""
+        self._kept = True
 
     def add(self, path) -> Path:
         """Record a file of the run (a path in the folder); returns it."""
