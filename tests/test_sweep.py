@@ -23,7 +23,7 @@ def point_study(**parameters):
         "base": {
             "material": dict(MATERIAL),
             "gradation": {"lam_min": 0.25, "D": 1.0},
-            "path": {"sigma_v": [200e6], "n_steps": 8},
+            "path": {"targets": [200e6], "n_steps": 8},
         },
     }
 
@@ -60,7 +60,7 @@ def test_a_failed_run_does_not_stop_the_study(tmp_path):
     res = sweep.run_sweep(study, tmp_path, serial=True)
     status = [r["status"] for r in res.rows]
     assert status[1:] == ["ok", "ok"]
-    assert status[0].startswith("ValueError: G_f must be > 0")
+    assert status[0].startswith("ValueError: material.G_f must lie in [1e-06, 1e+09]")
     assert math.isnan(res.rows[0]["sigma_f_Pa"]) and math.isnan(res.rows[0]["e_final"])
     rows = sweep.read_summary(tmp_path / "summary.csv")
     assert [r["status"] for r in rows] == status and rows[0]["e_final"] == "nan"
@@ -112,9 +112,14 @@ def test_bad_study_config(change, match):
 
 def test_bad_base_and_sections():
     study = point_study()
-    del study["base"]["path"]["sigma_v"]
-    with pytest.raises(ValueError, match="base.path.sigma_v"):
+    study["base"]["path"]["sigma_v"] = [1e6]  # the old spelling: `breakmat point` says targets
+    with pytest.raises(
+        ValueError, match=r"\[base\] of the point study: unknown config key path\.sigma_v"
+    ):
         sweep.load_config(study)
+    partial = point_study()
+    del partial["base"]["material"]  # like `breakmat point`, only the keys that differ
+    assert sweep.load_config(partial).kind == "point"
     with pytest.raises(ValueError, match=r"unknown sweep config section \[runs\]"):
         sweep.load_config({**point_study(), "runs": {}})
     bad = {"sweep": {"kind": "oedometer", "parameters": {"mesh.nr": [1]}}, "base": {"mesh": {}}}
@@ -164,7 +169,7 @@ def test_cli(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(sweep, "have_dask", lambda: False)  # no Dask: serial by itself
     assert sweep.main([str(study), "--out", str(tmp_path / "o"), "--no-progress"]) == 0
     text = capsys.readouterr().out
-    assert "2 runs on serial: 1 ok, 1 failed" in text and "run 0: ValueError: G_f" in text
+    assert "2 runs on serial: 1 ok, 1 failed" in text and "run 0: ValueError: material.G_f must lie in" in text
     study.write_text(study.read_text().replace("[-1.0, 80.0]", "[-1.0]"))
     assert sweep.main([str(study), "--out", str(tmp_path / "o2"), "--no-progress"]) == 1
     assert sweep.main([str(tmp_path / "nope.toml"), "--out", str(tmp_path)]) == 2

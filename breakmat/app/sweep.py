@@ -17,17 +17,11 @@
     [base]                    # the run every sample changes
     ...
 
-``[base]`` of ``kind = "point"`` (SI units)::
-
-    [base.material]   E (Pa), nu, G_f (J/m^2), c_s, r_max (m), e0 and optionally k0,
-                      yield_rule, p0 (Pa): the fields of breakmat.Parameters
-    [base.gradation]  lam_min, D: the initial gradation
-    [base.path]       sigma_v = [...] vertical stress targets (Pa, compression positive:
-                      load, unload, reload ...), n_steps (steps per target),
-                      spacing = "log" | "linear" (default "log")
-
-``[base]`` of ``kind = "oedometer"`` is an FE config (the schema of :mod:`fem.config`; only the
-keys that differ from the embedded default are needed). A sample's parameters override it key by
+``[base]`` of ``kind = "point"`` is a ``breakmat point`` config (the schema of
+:mod:`breakmat.io.pointconfig`: ``[material]``, ``[gradation]``, ``[path]`` with ``kind``,
+``targets``, ``n_steps``, ``spacing``), and ``[base]`` of ``kind = "oedometer"`` a
+``breakmat oedometer`` config (the schema of :mod:`fem.config`); either needs only the keys that
+differ from its embedded default. A sample's parameters override it key by
 key, e.g. ``"material.G_f"``, ``"gradation.D"``, ``"mesh.nr"`` or ``"loading.targets"``.
 
 Output in the study folder
@@ -77,12 +71,6 @@ else:  # pragma: no cover
 KINDS = ("point", "oedometer")
 MODES = ("grid", "random")
 RESULT_COLUMNS = ("sigma_f_Pa", "D_final", "e_final", "sigma_v_final_Pa", "time_s", "status")
-POINT_SECTIONS = {
-    "material": ("E", "nu", "G_f", "c_s", "r_max", "e0", "k0", "yield_rule", "p0"),
-    "gradation": ("lam_min", "D"),
-    "path": ("sigma_v", "n_steps", "spacing"),
-}
-
 EXAMPLE_POINT_TOML = """\
 # breakmat sweep: material-point oedometer runs (SI units)
 [sweep]
@@ -105,8 +93,8 @@ e0 = 0.8
 lam_min = 0.25
 D = 1.0
 
-[base.path]
-sigma_v = [690e6, 1e6]        # Pa: load, unload
+[base.path]                   # the [path] of `breakmat point` (kind oedometer, k0, isotropic)
+targets = [690e6, 1e6]        # Pa: load, unload
 n_steps = 40                  # per target
 spacing = "log"
 """
@@ -272,19 +260,32 @@ def _check_parameters(kind: str, mode: str, params: dict):
 
 
 def _check_base(kind: str, base: dict):
-    """Fail loudly on a bad ``[base]`` (not on a bad sample): a point run's sections and keys,
-    or an FE config that :func:`fem.config.load` accepts."""
+    """Fail loudly on a bad ``[base]`` (not on a bad sample): a config that
+    :func:`breakmat.io.pointconfig.load_point` (point runs) or :func:`fem.config.load` (FE
+    runs) accepts; like those, it needs only the keys that differ from their defaults."""
     if kind == "point":
-        _check_point_base(base)
+        _load_point_base(base)
     else:
         from fem import config as _config
 
         _config.load(base)
 
 
+def _load_point_base(base: dict):
+    """The point config of ``base``; its errors say that they are about ``[base]``."""
+    from ..io.pointconfig import load_point
+
+    try:
+        return load_point(base)
+    except ValueError as exc:
+        raise ValueError(f"[base] of the point study: {exc}") from exc
+
+
 def _allowed_keys(kind: str) -> dict:
     if kind == "point":
-        return POINT_SECTIONS
+        from ..io.pointconfig import default_point_dict
+
+        return {sec: tuple(table) for sec, table in default_point_dict().items()}
     from fem import config as _config
 
     from .. import registry
@@ -298,27 +299,6 @@ def _allowed_keys(kind: str) -> dict:
 
 def _flat_keys(allowed: dict) -> list:
     return sorted(f"{s}.{k}" for s, ks in allowed.items() for k in ks)
-
-
-def _check_point_base(base: dict):
-    for sec in base:
-        if sec not in POINT_SECTIONS:
-            raise ValueError(
-                f"unknown section [base.{sec}] of a point run; expected {sorted(POINT_SECTIONS)}"
-            )
-    for sec, keys in POINT_SECTIONS.items():
-        table = base.get(sec, {})
-        if not isinstance(table, dict):
-            raise ValueError(f"[base.{sec}] must be a table; got {table!r}")
-        for key in table:
-            if key not in keys:
-                raise ValueError(f"unknown config key base.{sec}.{key} = {table[key]!r}")
-    for key in ("lam_min", "D"):
-        if key not in base.get("gradation", {}):
-            raise ValueError(f"base.gradation.{key} is required for a point run")
-    path = base.get("path", {})
-    if "sigma_v" not in path:
-        raise ValueError("base.path.sigma_v (vertical stress targets, Pa) is required")
 
 
 def _apply(base: dict, overrides: dict) -> dict:
@@ -338,20 +318,19 @@ def _breakage_stress(material: dict, gradations) -> float:
 
 
 def _point_run(base: dict, overrides: dict):
-    from breakmat import Parameters, ShenLiu2019, driver
+    """One point run of the study: the config of ``base`` with ``overrides``, run as
+    ``breakmat point`` runs it (:mod:`breakmat.app.point`)."""
+    from ..io.pointconfig import load_point
+    from . import point
 
-    cfg = _apply(base, overrides)
-    grad, path = cfg["gradation"], cfg.get("path", {})
-    row = {"sigma_f_Pa": _breakage_stress(cfg["material"], [(grad["lam_min"], grad["D"])])}
-    mat = ShenLiu2019(Parameters(**cfg["material"]))
-    state = mat.initial_state((), grad["lam_min"], grad["D"], seating="k0")
-    table, _ = driver.oedometer(
-        mat,
-        state,
-        sigma_v=path["sigma_v"],
-        n_steps=path.get("n_steps", 100),
-        spacing=path.get("spacing", "log"),
-    )
+    cfg = load_point(_apply(base, overrides))
+    row = {"sigma_f_Pa": _breakage_stress(cfg.material, [(cfg.lam_min, cfg.D)])}
+    mat, state = point.build_material(cfg)
+    tables = []
+    for seg in point.segments(cfg):
+        table, state = seg(mat, state)
+        tables.append(table)
+    table = point.stitch(tables)
     row.update(
         D_final=table["D"][-1], e_final=table["e"][-1], sigma_v_final_Pa=table["sigma_v"][-1]
     )
