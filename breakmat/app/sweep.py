@@ -546,7 +546,7 @@ def _collect(results, samples, out: Path, columns, progress: bool) -> list:
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=len(samples), desc="sweep", unit="run")
+        bar = tqdm(total=len(samples), desc="sweep", unit="run", disable=None)  # a terminal only
     try:
         for i, (res, table) in results:
             rows[i] = {"run": i, **samples[i], **res}
