@@ -180,3 +180,19 @@ def test_plot_redraws_a_point_run_and_rejects_other_csvs(tmp_path, capsys):
     capsys.readouterr()
     assert cli.main(["plot", str(other)]) == 2
     assert "neither a point run" in capsys.readouterr().err
+
+
+def test_the_calibrated_material_file_is_an_fe_config_as_it_is(tmp_path, capsys):
+    """README tour step 4: no numbers copied by hand from step 2."""
+    assert cli.main(["calibrate", "--out", str(tmp_path / "cal")]) == 0
+    material = tmp_path / "cal" / "material.toml"
+    out = tmp_path / "fe"
+    assert cli.main(["oedometer", str(material), "--out", str(out), "--no-plots"]) == 0
+    from fem import config
+
+    cfg = config.load(out / "oedometer.toml")
+    from breakmat.io.toml import read_toml
+
+    calibrated = read_toml(material)[0]["material"]
+    for key, value in calibrated.items():
+        assert cfg.material[key] == value, key

@@ -333,7 +333,10 @@ def _calibrate(argv) -> int:
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
         path = out / "material.toml"
-        head = "# written by `breakmat calibrate`; a valid `breakmat point` config\n"
+        head = (
+            "# written by `breakmat calibrate`; a valid `breakmat point` and "
+            "`breakmat oedometer` config\n"
+        )
         _write_text(path, head + block)
         lines.append(f"\nwrote {path}")
     print("\n".join(lines))
