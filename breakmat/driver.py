@@ -7,20 +7,27 @@ step (a :class:`~breakmat.contract.MaterialError` or no Newton convergence) is c
 retried, up to ``max_cuts`` times, then a :class:`DriverError` names the step.
 
 Paths: :func:`isotropic`, :func:`oedometer` (axial strain or stress control, zero lateral strain),
-:func:`k0_path` (sigma_h = K0 sigma_v, the paper's Fig. 6), and the generic :func:`mixed`. Each
-accepts a list of targets, so load, unload and reload are one call, e.g.
-``oedometer(mat, st, sigma_v=[690e6, 1e6, 690e6], n_steps=40)``.
+:func:`k0_path` (sigma_h = K0 sigma_v, the paper's Fig. 6), the shear paths :func:`triaxial`
+(drained compression at constant cell pressure, axial strain control), :func:`constant_p` (shear
+at constant mean stress, deviatoric strain control) and :func:`undrained` (constant volume,
+axial strain control), and the generic :func:`mixed`, whose components may be taken in a rotated
+basis (``basis``: the mean stress and the deviatoric strain of :func:`constant_p` are not
+components). Each accepts a list of targets, so load, unload and reload (or cycles) are one
+call, e.g. ``oedometer(mat, st, sigma_v=[690e6, 1e6, 690e6], n_steps=40)`` or
+``triaxial(mat, st, eps_a=[0.02, 0.0, 0.02])``.
 
 The result is a :class:`Table` (dict of column arrays, one row per converged step or cut substep, row 0 the
 initial state) with :meth:`Table.to_csv`. Its columns: the strain and stress invariants, the
 material's output fields (:attr:`~breakmat.contract.Material.output_units`), the tangent bulk
 modulus ``K_tan``, and the energies per unit volume (J/m^3):
 
-- ``work``: :math:`\int\sigma:d\varepsilon` (trapezoidal), per unit reference volume;
+- ``work``: :math:`\sum\tfrac12(\sigma_n+\sigma_{n+1})\cdot\Delta\varepsilon` (trapezoidal
+  in the stress), per unit reference volume;
 - ``stored``: the material's stored energy (:meth:`~breakmat.contract.Material.stored_energy`);
 - one cumulative column per name of :attr:`~breakmat.contract.Material.energy_terms`, the sums
   of :meth:`~breakmat.contract.Material.energy_increments` over the steps (for
-  :class:`~breakmat.material.ShenLiu2019`: ``released`` and ``dissipated``).
+  :class:`~breakmat.material.ShenLiu2019` the audit of THEORY 8: ``work_H``, ``released``,
+  ``dissipated_shear`` and ``surface``).
 
 The driver needs nothing of a material beyond :class:`breakmat.contract.Material`.
 """
@@ -96,22 +103,28 @@ class Table(dict):
         return len(next(iter(self.values()))) if self else 0
 
 
-def _newton(material, state, eps, control, target, tol, max_iter):
-    """Solve the stress-controlled components of one step; returns (eps, stress, C, state, iters)."""
+def _newton(material, state, x, control, target, tol, max_iter, B=None):
+    """Solve the stress-controlled components of one step; returns (eps, stress, C, state, iters).
+
+    ``x`` is the guess of the controlled strains (the strain itself, or ``B eps`` in a rotated
+    basis ``B``), ``target`` the prescribed values in the same basis."""
     s_idx = np.flatnonzero(control == "s")
-    eps = eps.copy()
+    x = x.copy()
     t_scale = max(np.max(np.abs(target[s_idx])) if s_idx.size else 0.0, 1.0)
     for it in range(1, max_iter + 1):
+        eps = x if B is None else B.T @ x
         sig, C, new = material.update(eps, state)
         if s_idx.size == 0:
             return eps, sig, C, new, it
-        r = sig[s_idx] - target[s_idx]
+        y = sig if B is None else B @ sig
+        r = y[s_idx] - target[s_idx]
         # relative to the stress level: a zero target (unconfined sides) is met to rounding
         # of the largest stress component, not to 1e-10 Pa
-        scale = max(t_scale, float(np.max(np.abs(sig))))
+        scale = max(t_scale, float(np.max(np.abs(y))))
         if np.max(np.abs(r)) <= tol * scale:
             return eps, sig, C, new, it
-        J = C[np.ix_(s_idx, s_idx)]
+        Cb = C if B is None else B @ C @ B.T
+        J = Cb[np.ix_(s_idx, s_idx)]
         try:
             d = np.linalg.solve(J, -r)
         except np.linalg.LinAlgError as exc:
@@ -119,12 +132,13 @@ def _newton(material, state, eps, control, target, tol, max_iter):
         # keep the volumetric strain admissible
         step = 1.0
         while True:
-            trial = eps.copy()
+            trial = x.copy()
             trial[s_idx] += step * d
-            if -trial[:3].sum() < 0.95 or step < 1e-6:
+            et = trial if B is None else B.T @ trial
+            if -et[:3].sum() < 0.95 or step < 1e-6:
                 break
             step *= 0.5
-        eps = trial
+        x = trial
     raise _NotConverged(f"mixed-control Newton did not converge: {max_iter} iterations")
 
 
@@ -137,6 +151,7 @@ def mixed(
     max_iter: int = 50,
     max_cuts: int = 10,
     record=None,
+    basis=None,
 ):
     """Drive one material point through prescribed steps in mixed control.
 
@@ -154,6 +169,10 @@ def mixed(
         stresses and the current stress components.
     max_cuts : int
         How often a failed step may be halved before :class:`DriverError`.
+    basis : (ncomp, ncomp) orthonormal array, optional
+        Take the components in the rotated basis ``B``: controlled strains ``B eps`` and
+        stresses ``B sigma`` (the work ``sigma . eps`` is the same in both), e.g. the mean stress
+        and the deviatoric strain of :func:`constant_p`. Default: the layout's components.
 
     Returns
     -------
@@ -167,21 +186,29 @@ def mixed(
     values = as_float_array(values, "values")
     if values.ndim != 2 or values.shape[1] != nc:
         raise ValueError(f"values must have shape (n_steps, {nc}); got {values.shape}")
+    B = None
+    if basis is not None:
+        B = as_float_array(basis, "basis")
+        if B.shape != (nc, nc) or not np.allclose(B @ B.T, np.eye(nc), rtol=0, atol=1e-12):
+            raise ValueError(f"basis must be an orthonormal ({nc}, {nc}) array; got {B!r}")
     rec = _Recorder(material, state)
     eps_c = np.asarray(state.strain, dtype=float).copy()
     sig_c = material.stress(state)
-    cur = np.where(control == "e", eps_c, sig_c)
+    if B is None:
+        cur = np.where(control == "e", eps_c, sig_c)
+    else:
+        cur = np.where(control == "e", B @ eps_c, B @ sig_c)
     for k, goal in enumerate(values):
         sub = [(cur, goal)]
         cuts = 0
         while sub:
             a, b = sub.pop(0)
             target = b
-            guess = eps_c.copy()
+            guess = eps_c.copy() if B is None else B @ eps_c
             guess[control == "e"] = target[control == "e"]
             try:
                 eps_n, sig_n, C_n, st_n, its = _newton(
-                    material, state, guess, control, target, tol, max_iter
+                    material, state, guess, control, target, tol, max_iter, B
                 )
             except (MaterialError, _NotConverged) as exc:
                 cuts += 1
@@ -285,6 +312,92 @@ def k0_path(material, state, sigma_v, k0=None, n_steps: int = 100, spacing: str 
     vals[:, :3] = -k0 * seq[:, None]
     vals[:, ax] = -seq
     return mixed(material, state, "sss" + "e" * (nc - 3), vals, **kw)
+
+
+def _check_strains(name, targets):
+    t = as_float_array(targets, name)
+    if np.any(np.abs(t) >= 1):
+        raise ValueError(f"{name} must lie in (-1, 1) (compression positive); got {t!r}")
+    return t
+
+
+def _lateral(material):
+    lay = material.layout
+    return lay.ncomp, lay.axial, [i for i in range(3) if i != lay.axial]
+
+
+def triaxial(material, state, eps_a, sigma_c=None, n_steps: int = 100, **kw):
+    """Drained triaxial compression at constant cell pressure: axial strain control, the
+    lateral normal stresses held at ``-sigma_c``, the shear strains held.
+
+    ``eps_a``: targets of the total axial compressive strain ``-eps_zz`` (a list gives cycles,
+    e.g. ``[0.02, 0.0, 0.02]``), linear steps from the start; ``sigma_c`` (Pa, > 0): the cell
+    pressure, by default the start's mean lateral stress (start from a state consolidated to it,
+    e.g. by :func:`isotropic`). At failure on the cone q = M p (THEORY 6) the axial stress is
+    ``sigma_c (3 + 2M)/(3 - M)``. Returns ``(Table, final_state)``.
+    """
+    t = _check_strains("eps_a", eps_a)
+    nc, ax, lat = _lateral(material)
+    if sigma_c is None:
+        sigma_c = -float(material.stress(state)[lat].mean())
+    sc = float(_check_stress_targets("sigma_c", sigma_c).ravel()[0])
+    seq = _targets(-float(state.strain[ax]), t, _check_steps(n_steps), "linear")
+    vals = np.tile(np.asarray(state.strain, dtype=float), (seq.size, 1))
+    vals[:, ax] = -seq
+    vals[:, lat] = -sc
+    control = ["s" if i in lat else "e" for i in range(nc)]
+    return mixed(material, state, "".join(control), vals, **kw)
+
+
+def undrained(material, state, eps_a, n_steps: int = 100, **kw):
+    """Constant-volume (undrained) triaxial shear in strain control: the axial compressive
+    strain ``-eps_zz`` goes through the targets ``eps_a`` (linear steps; a list gives cycles)
+    while each lateral strain changes by half the axial change, so that the volume stays that
+    of the start; the shear strains are held. Returns ``(Table, final_state)``."""
+    t = _check_strains("eps_a", eps_a)
+    nc, ax, lat = _lateral(material)
+    e0 = np.asarray(state.strain, dtype=float)
+    seq = _targets(-float(e0[ax]), t, _check_steps(n_steps), "linear")
+    d = seq + float(e0[ax])  # the axial compression since the start
+    vals = np.tile(e0, (seq.size, 1))
+    vals[:, ax] -= d
+    vals[:, lat] += 0.5 * d[:, None]
+    return mixed(material, state, "e" * nc, vals, **kw)
+
+
+def triaxial_basis(material) -> np.ndarray:
+    """The orthonormal basis of :func:`constant_p`: rows m/sqrt(3) (on the normal components),
+    (2 e_axial - e_lat1 - e_lat2)/sqrt(6), (e_lat1 - e_lat2)/sqrt(2), then the shear
+    components. In it the first stress component is -sqrt(3) p and the second strain component
+    -sqrt(3/2) eps_q, eps_q = -(2/3)(eps_zz - (eps_lat1 + eps_lat2)/2)."""
+    nc, ax, (l1, l2) = _lateral(material)
+    B = np.eye(nc)
+    B[:3, :3] = 0.0
+    B[0, :3] = 1.0 / np.sqrt(3.0)
+    B[1, ax], B[1, l1], B[1, l2] = 2.0 / np.sqrt(6.0), -1.0 / np.sqrt(6.0), -1.0 / np.sqrt(6.0)
+    B[2, l1], B[2, l2] = 1.0 / np.sqrt(2.0), -1.0 / np.sqrt(2.0)
+    return B
+
+
+def constant_p(material, state, eps_q, p=None, n_steps: int = 100, **kw):
+    """Triaxial shear at constant mean stress: the mean stress held at ``p`` (Pa, default the
+    start's), the triaxial deviatoric strain eps_q = -(2/3)(eps_zz - eps_lateral) through the
+    targets ``eps_q`` (compression positive; negative values shear in extension; a list gives
+    cycles), linear steps, the lateral strains equal and the shear strains held (components in
+    :func:`triaxial_basis`). On the cone q -> M p (THEORY 6). Returns ``(Table, final_state)``.
+    """
+    t = _check_strains("eps_q", eps_q)
+    nc = material.layout.ncomp
+    if p is None:
+        p = -float(material.stress(state)[:3].mean())
+    p = float(_check_stress_targets("p", p).ravel()[0])
+    B = triaxial_basis(material)
+    x0 = B @ np.asarray(state.strain, dtype=float)
+    seq = _targets(-x0[1] / np.sqrt(1.5), t, _check_steps(n_steps), "linear")
+    vals = np.tile(x0, (seq.size, 1))
+    vals[:, 0] = -np.sqrt(3.0) * p
+    vals[:, 1] = -np.sqrt(1.5) * seq
+    return mixed(material, state, "s" + "e" * (nc - 1), vals, basis=B, **kw)
 
 
 class _Recorder:

@@ -108,6 +108,7 @@ from .contract import get_layout
 from .elasticity import (
     HertzPotential,
     dev_tensor,
+    hertz_h,
     hertz_terms,
     invariants,
     potential_cm,
@@ -205,12 +206,14 @@ class _Trial:
 @dataclass
 class _Breaking:
     """What steps 1-3 give for a block of m points (values of the elastic trial where a point
-    does not break): the onset fraction ``alpha``, eta at the landing point ``eta_j`` and at the
+    does not break): the onset fraction ``alpha``, the path coordinate ``t_j`` and eta ``eta_j``
+    at the landing point of the crushing jump, eta at the
     end ``eta_new``, the path interval ``i_new`` at the end, eps*, beta and beta' at eps* and
     Z* (``Es``, ``Zs``: (ncomp, m), ``beta_s``, ``dbeta_s``), and for the points still breaking
     at the end of the step (``moving``) dw/dt (``wt``) and Q_t/Q (``Qt_Q``) there."""
 
     alpha: np.ndarray
+    t_j: np.ndarray
     eta_j: np.ndarray
     eta_new: np.ndarray
     i_new: np.ndarray
@@ -249,6 +252,13 @@ class _Landing:
     eta_ja: np.ndarray
     Q_ja: np.ndarray
     lnQ_ja: np.ndarray
+
+
+def _path_s(path: BreakagePath, t):
+    """The dimensionless specific surface s at path coordinates ``t`` (Hermite pieces)."""
+    tc = clip_to_path(path, t)
+    i = path.locate(tc)
+    return cubic_value(path.cubics["s"], i, tc - path.t.take(i))
 
 
 def _gradation_into(path: BreakagePath, lam_o, D_o, t_o, t_n, lam_n, D_n, i_new):
@@ -381,6 +391,9 @@ class ShenLiu2019:
             path_id=pid,
             saturated=sat,
             ultimate=ult,
+            released=np.zeros(shape),
+            dissipated_shear=np.zeros(shape),
+            surface=np.zeros(shape),
         )
 
     # ------------------------------------------------------------------ the update
@@ -448,6 +461,9 @@ class ShenLiu2019:
             np.empty(n, dtype=bool),  # saturated
             np.empty(n),  # lam_min
             np.empty(n),  # D
+            np.empty(n),  # released in the step
+            np.empty(n),  # dissipated in shear in the step
+            np.empty(n),  # surface energy of the step
         )
         inputs = (eps, st.strain, st.Z, st.t, st.saturated, st.lam_min, st.D)
         failed = self._blocks(inputs, out, st.path_id, shape)
@@ -459,7 +475,7 @@ class ShenLiu2019:
                 idx,
                 f"{self.max_iter} iterations, residual {max(f[1] for f in failed):.3e}",
             )
-        sig, tangent, Z, t_new, saturated, lam_new, D_new = out
+        sig, tangent, Z, t_new, saturated, lam_new, D_new, rel, shear, surf = out
         new = BreakageState(
             Z=Z.reshape(shape + (nc,)),
             strain=eps.reshape(shape + (nc,)).copy(),
@@ -471,6 +487,9 @@ class ShenLiu2019:
             path_id=state.path_id,
             saturated=saturated.reshape(shape),
             ultimate=state.ultimate,
+            released=state.released + rel.reshape(shape),
+            dissipated_shear=state.dissipated_shear + shear.reshape(shape),
+            surface=state.surface + surf.reshape(shape),
         )
         return sig.reshape(shape + (nc,)), tangent.reshape(shape + (nc, nc)), new
 
@@ -505,14 +524,15 @@ class ShenLiu2019:
         """The update of one block of points on one breakage path (see :meth:`update`).
 
         ``inputs`` are (strain, strain_n, Z_n, t_n, saturated_n, lam_min_n, D_n) of the block's
-        points, ``out`` the arrays that receive (stress, tangent, Z, t, saturated, lam_min, D);
+        points, ``out`` the arrays that receive (stress, tangent, Z, t, saturated, lam_min, D
+        and the step's released, shear and surface energies, :meth:`_step_energies`);
         ``base`` maps block-local indices to flat indices of the call (an offset or an index
         array), ``shape`` is the call's leading shape; points whose return mapping does not
         converge are appended to ``failed`` as (flat indices, largest residual).
         Vectors are handled component-major, (ncomp, m), so that every operation is contiguous.
         """
         eps, strain_n, Z_n, t_n, sat_n, lam_n, D_n = inputs
-        sig_o, tan_o, Z_o, t_o, sat_o, lam_o, D_o = out
+        sig_o, tan_o, Z_o, t_o, sat_o, lam_o, D_o = out[:7]
         tr = self._trial(path, eps, strain_n, Z_n, t_n)
         active = (tr.Zv_tr > 0) & (tr.Q_n > 0) & ~sat_n & (tr.phi_tr > 0)
         a = np.flatnonzero(active)
@@ -537,6 +557,38 @@ class ShenLiu2019:
         sig_o[...] = sig.T
         Z_o[...] = Z.T
         _gradation_into(path, lam_o, D_o, t_o, t_n, lam_n, D_n, None if brk is None else brk.i_new)
+        self._step_energies(path, tr, brk, Ztr, Z, sig, ret, t_n, t_o, out[7:])
+
+    def _psi(self, Z):
+        """Psi(Z) of component-major ``Z`` (ncomp, k); 0 where Z_v <= 0."""
+        Zv, r2, pos = zv_rho2(Z)
+        b = self.law.b
+        return self.law.A * np.where(pos, Zv, 0.0) ** 2.5 * (1.0 + 2.0 * b * r2 + b * r2 * r2)
+
+    def _step_energies(self, path, tr: _Trial, brk, Ztr, Z, sig, ret, t_n, t_o, out):
+        """The step's released energy, shear dissipation and surface energy per point (module
+        docstring, Energy audit) into the three arrays ``out``."""
+        rel_o, shear_o, surf_o = out
+        rel_o[...] = 0.0
+        shear_o[...] = 0.0
+        surf_o[...] = 0.0
+        eta_1 = tr.eta_n if brk is None else brk.eta_new
+        if ret.size:  # backward Euler: eta_{n+1} sigma_{n+1} : (Z_trial - Z_{n+1})
+            shear_o[ret] = eta_1[ret] * _plain(sig[:, ret], Ztr[:, ret] - Z[:, ret])
+        if brk is None:
+            return
+        mv = np.flatnonzero(t_o != t_n)
+        if not mv.size:
+            return
+        psi_s, psi_1 = self._psi(brk.Zs[:, mv]), self._psi(Z[:, mv])
+        eta_n, eta_j, eta1 = tr.eta_n[mv], brk.eta_j[mv], eta_1[mv]
+        rel_o[mv] = -psi_s * (eta_j - eta_n) - 0.5 * (psi_s + psi_1) * (eta1 - eta_j)
+        s_n, s_j, s_1 = (_path_s(path, x[mv]) for x in (t_n, brk.t_j, t_o))
+        Es = brk.Es[:, mv]
+        hp_s = hertz_h(-(Es[0] + Es[1] + Es[2]))[1]
+        P = self.params
+        k = P.G_f / (P.r_max * (1.0 + P.e0))
+        surf_o[mv] = k * ((s_j - s_n) * hp_s + 0.5 * (s_1 - s_j) * (hp_s + tr.hp[mv]))
 
     def _G(self, r2):
         """G(rho^2) and dG/d(rho^2) of the yield of this material: its breakage driver and
@@ -689,6 +741,7 @@ class ShenLiu2019:
         ia = _subset(a, m)  # a slice where every point is active (views, no gathers)
         b = _Breaking(
             alpha=np.ones(m),
+            t_j=t_n.copy(),
             eta_j=tr.eta_n.copy(),
             eta_new=tr.eta_n.copy(),
             i_new=tr.i_n.copy(),
@@ -788,6 +841,7 @@ class ShenLiu2019:
         with np.errstate(divide="ignore", invalid="ignore"):
             lnQ_ja[up] = np.log(Q_ja[up])
         b.eta_j[ia] = b.eta_new[ia] = eta_ja
+        b.t_j[ia] = t_j
         t_o[ia] = t_j
         sat_o[ia] = sat_j
         return _Landing(t_j, sat_j, start_j, eta_ja, Q_ja, lnQ_ja)
@@ -903,8 +957,8 @@ class ShenLiu2019:
         "B_r_hardin": "-",
         "stability": "-",
     }
-    #: The names of :meth:`energy_increments`.
-    energy_terms = ("released", "dissipated")
+    #: The names of :meth:`energy_increments` (THEORY 8).
+    energy_terms = ("work_H", "released", "dissipated_shear", "surface")
 
     @property
     def k0(self) -> float:
@@ -957,58 +1011,44 @@ class ShenLiu2019:
 
     # ------------------------------------------------------------------ energy terms
 
-    def stored_energy(self, state: BreakageState, stress) -> np.ndarray:
-        r"""The elastic energy (27) :math:`u = \Theta(e)\,\eta\,p^{5/3}` per point, J/m^3."""
-        p, _ = invariants(np.asarray(stress))
-        e = self.void_ratio(state.strain)
+    def stored_energy(self, state: BreakageState, stress=None) -> np.ndarray:
+        r"""The stored energy :math:`U = \eta(\Gamma)\,\Psi(Z)` per point (THEORY 8), J/m^3.
+
+        On the isotropic axis :math:`U = \Theta_0\eta p^{5/3}`: the paper's (27) with
+        :math:`\Theta_0` for :math:`\Theta(e)`, the form whose work conjugate is the Hertz
+        strain H (module docstring, Energy audit). ``stress`` is not needed (U is a function of
+        the state); it is accepted for the contract.
+        """
         eta, _ = self._path_values(state)
-        return self.theta_1 * (1.0 + e) ** (2.0 / 3.0) * eta * p ** (5 / 3)
+        return eta * self.law.energy(state.Z)
 
     def energy_increments(self, state0: BreakageState, state1: BreakageState) -> dict:
-        r"""Energy released and dissipated by breakage from ``state0`` to ``state1``, J/m^3.
+        r"""The energy terms of THEORY 8 from ``state0`` to ``state1`` (a later state of the same
+        points), J/m^3, per name of :attr:`energy_terms` (module docstring, Energy audit):
 
-        ``released``: the elastic energy released by breakage, :math:`\int -\partial
-        u/\partial\Gamma\,d\Gamma`, evaluated along the path on the yield surface, where
-        :math:`\Theta(e)p^{5/3} = cG_f/(r_{max}Q(1+e))`, so that :math:`d(\mathrm{released}) =
-        cG_f/(r_{max}(1+e))\,(-\eta_t/Q)\,dt` (Gauss-Legendre on every path piece; exact on
-        hardening steps; on a crushing jump the stress exceeds the yield stress, and this is a
-        lower bound). ``dissipated``: the surface dissipation (32), :math:`G_f\int dS/(1+e)`.
-        Both with the void ratio of ``state1``. Along the flow (42) :math:`-\eta_t/Q = s_t/2`,
-        so ``dissipated/released = 2/c``.
+        - ``work_H``: the Hertz work :math:`\tfrac12(\sigma_0+\sigma_1)\cdot(H_1-H_0)`
+          (trapezoidal in the stress over the interval);
+        - ``released``: :math:`\Phi_b`, the elastic energy released by breakage;
+        - ``dissipated_shear``: :math:`\Phi_s`, the dissipation of the cone's return;
+        - ``surface``: the surface energy of the :math:`cG_f\,dS` term of the yield (41).
+
+        The last three are the differences of the totals the update carries in the state, so
+        they are exact sums over every update between the two states (cut steps included).
         """
-        released = np.zeros(state1.shape)
-        dissipated = np.zeros(state1.shape)
-        e1 = self.void_ratio(state1.strain)
-        for idx in np.ndindex(state1.shape):
-            if not state1.t[idx] > state0.t[idx]:
-                continue
-            released[idx], dissipated[idx] = self._breakage_energy(
-                self.paths[int(state0.path_id[idx])], float(state0.t[idx]),
-                float(state1.t[idx]), float(e1[idx]),
-            )
-        return {"released": released, "dissipated": dissipated}
+        s0, s1 = self.stress(state0), self.stress(state1)
+        H0, H1 = (_hertz(st.strain) for st in (state0, state1))
+        return {
+            "work_H": 0.5 * ((s0 + s1) * (H1 - H0)).sum(-1),
+            "released": state1.released - state0.released,
+            "dissipated_shear": state1.dissipated_shear - state0.dissipated_shear,
+            "surface": state1.surface - state0.surface,
+        }
 
-    def _breakage_energy(self, path: BreakagePath, t0, t1, e1, nodes: int = 8):
-        """(released, dissipated) along ``path`` from t0 to t1 at void ratio e1 (one point)."""
-        P = self.params
-        i0, i1 = int(path.locate(t0)), int(path.locate(t1))
-        edges = np.concatenate([[t0], path.t[i0 + 1 : i1 + 1], [t1]])
-        edges = edges[(edges >= t0) & (edges <= t1)]
-        x, w = np.polynomial.legendre.leggauss(nodes)
-        a, b = edges[:-1, None], edges[1:, None]
-        tq = (0.5 * (b - a) * (x + 1) + a).ravel()
-        wq = (0.5 * (b - a) * w).ravel()
-        pt = path.at(tq)
-        good = pt.Q > 0
-        released = (
-            P.c
-            * P.G_f
-            / (P.r_max * (1.0 + e1))
-            * float(np.sum(wq[good] * -pt.eta_t[good] / pt.Q[good]))
-        )
-        s0, s1 = path.at(np.array([t0, t1])).s
-        dissipated = P.G_f * (s1 - s0) / (P.r_max * (1.0 + e1))
-        return released, float(dissipated)
+
+def _hertz(strain):
+    """The Hertz strain H = beta(eps_v) eps (engineering shear), (..., ncomp)."""
+    strain = np.asarray(strain, dtype=float)
+    return hertz_terms(-strain[..., :3].sum(-1))[2][..., None] * strain
 
 
 __all__ = ["ShenLiu2019", "BreakageState"]

@@ -9,7 +9,7 @@ import numpy as np
 
 @dataclass(frozen=True)
 class BreakageState:
-    """State of the breakage material at a set of points (leading shape ``shape``).
+    r"""State of the breakage material at a set of points (leading shape ``shape``).
 
     Attributes
     ----------
@@ -30,6 +30,12 @@ class BreakageState:
         The path reached D = 3 or lam_floor: no further breakage is possible.
     ultimate : (...) bool array
         The gradation is ultimate (Q <= 0): no stress breaks it.
+    released, dissipated_shear, surface : (...) arrays, J/m^3
+        Totals since the initial state (0 there), in the units of the Hertz work (THEORY 8;
+        :meth:`breakmat.material.ShenLiu2019.energy_increments`): the elastic energy released
+        by breakage :math:`\Phi_b`, the dissipation of the shear cone's return :math:`\Phi_s`
+        and the surface energy of the yield's :math:`cG_f\,dS` term. The update adds what its
+        step did; it reads nothing else of them.
     """
 
     Z: np.ndarray
@@ -42,6 +48,9 @@ class BreakageState:
     path_id: np.ndarray
     saturated: np.ndarray
     ultimate: np.ndarray
+    released: np.ndarray
+    dissipated_shear: np.ndarray
+    surface: np.ndarray
 
     @property
     def shape(self) -> tuple:

@@ -182,7 +182,14 @@ class _Recorder:
         self.folder = folder
         self.digests: dict[str, str] = {}  # of the committed files, kept in the checkpoint
         fields0 = oed.fields(oed.initial())
-        self.columns = list(RESPONSE_COLUMNS) + [f"mean_{k}" for k in fields0]
+        mat = oed.material
+        self.energies = ("work", "stored", *mat.energy_terms)
+        self.columns = (
+            list(RESPONSE_COLUMNS)
+            + [f"mean_{k}" for k in fields0]
+            + [f"energy_{k}_J" for k in self.energies]
+        )
+        self.previous: Committed | None = None  # the last recorded state (energy increments)
         self.table = {k: [] for k in self.columns}
         self.files: dict = {}
         self.csv = self.series = None
@@ -209,6 +216,7 @@ class _Recorder:
             self._name(path)
         if resume:
             c, start = self._reopen(out)
+            self.previous = c
         else:
             atomic_write_text(files["config"], self.config_toml)
             self.csv = ResponseCSV(files["csv"], self.columns)
@@ -261,6 +269,7 @@ class _Recorder:
         }
         for k, v in fields.items():
             row[f"mean_{k}"] = float(np.sum(w * v) / np.sum(w))
+        row.update(self._energies(c))
         for k in self.columns:
             self.table[k].append(row[k])
         if self.series is not None:
@@ -281,6 +290,23 @@ class _Recorder:
         if self.on_step is not None:
             self.on_step(step, c, oed)
         return row
+
+    def _energies(self, c: Committed) -> dict:
+        """Volume integrals (J) of the material's energy terms (cumulative since step 0), of the
+        strain work (trapezoidal in the stress per recorded step) and of the stored energy."""
+        mat, w, prev = self.oed.material, self.w, self.previous
+        out = {"energy_stored_J": float(np.sum(w * mat.stored_energy(c.state, c.stress)))}
+        inc = dict.fromkeys(("work", *mat.energy_terms), 0.0)
+        if prev is not None:
+            de = np.asarray(c.state.strain) - np.asarray(prev.state.strain)
+            inc["work"] = float(np.sum(w * (0.5 * (prev.stress + c.stress) * de).sum(-1)))
+            for k, v in mat.energy_increments(prev.state, c.state).items():
+                inc[k] = float(np.sum(w * v))
+        for k, v in inc.items():
+            col = self.table[f"energy_{k}_J"]
+            out[f"energy_{k}_J"] = (float(col[-1]) if col else 0.0) + v
+        self.previous = c
+        return out
 
     def log_attempts(self, step: int, report: StepReport):
         if "newton_log" in self.files:

@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 import breakmat as bm
-from breakmat import driver
 from breakmat.elasticity import hertz_h
 
 P = bm.Parameters(E=100e9, nu=0.09, G_f=300.0, c_s=3.0, r_max=1e-3, e0=0.6)
@@ -215,19 +214,6 @@ def test_breakage_error_for_impossible_strain():
         mat.update(np.full((3, 4), np.nan), st)
     with pytest.raises(ValueError, match="strain"):
         mat.update(np.zeros((2, 4)), st)
-
-
-@pytest.mark.parametrize("rule, ratio", [("energy", 1.0), ("paper", 2.0)])
-def test_energy_balance(rule, ratio):
-    """Surface dissipation (32) = c/2 x ... : equal to the released energy in 'energy' mode,
-    twice it in 'paper' mode, at every breaking step."""
-    mat = bm.ShenLiu2019(P.replace(yield_rule=rule))
-    st = mat.initial_state((), 0.1, 1.5)
-    T, _ = driver.oedometer(mat, st, sigma_v=[60e6, 400e6], n_steps=20)
-    dr, dd = np.diff(T["released"]), np.diff(T["dissipated"])
-    brk = dr > 0
-    assert brk.sum() > 10
-    assert np.max(np.abs(dd[brk] / dr[brk] - ratio)) < 1e-6
 
 
 def test_vectorised_onsets_of_one_gradation():

@@ -183,14 +183,18 @@ def gradation_figure(table, stress: str, levels, state_at, r_max, measured=(), r
 
 
 def energy_figure(table, stress: str):
-    """Work, stored, released and dissipated energy (kJ/m^3) against the step number."""
+    """The energy audit (THEORY 8, kJ/m^3) against the step number: the Hertz work and the strain
+    work, the stored energy, the released energy, the shear dissipation and the surface energy
+    (the columns of the driver table that it has)."""
     fig, ax = plt.subplots(figsize=(6.4, 4.6))
     step = table["step"]
     for name, style in (
-        ("work", "k-"),
+        ("work_H", "k-"),
+        ("work", "k:"),
         ("stored", "C0-"),
         ("released", "C1--"),
-        ("dissipated", "C3-."),
+        ("dissipated_shear", "C2-."),
+        ("surface", "C3-."),
     ):
         if name in table:
             ax.plot(step, table[name] / 1e3, style, label=name)
@@ -208,7 +212,7 @@ def energy_figure(table, stress: str):
         )
     ax.set_xlabel("step")
     ax.set_ylabel(r"energy per unit volume (kJ/m$^3$)")
-    ax.set_title("energies (dissipated/released = 2/c)")
+    ax.set_title(r"energy audit: $W_H = \Delta U + \Phi_b + \Phi_s$")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8)
     fig.tight_layout()

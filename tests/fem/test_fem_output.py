@@ -34,7 +34,9 @@ def test_files_read_back(tmp_path):
     assert len(log) == 1 + nsteps and log[1].startswith("1 ") and " True " in log[1]
     rows = _rows(f["csv"])
     assert len(rows) == nsteps + 1  # step 0 is the seated state, then one row per step
-    assert list(rows[0]) == list(RESPONSE_COLUMNS) + ["mean_p", "mean_q", "mean_K"]
+    # then the volume integrals of the energy audit: a linear material has work and stored only
+    energy = ["energy_work_J", "energy_stored_J"]
+    assert list(rows[0]) == list(RESPONSE_COLUMNS) + ["mean_p", "mean_q", "mean_K"] + energy
     assert [int(r["step"]) for r in rows] == list(range(nsteps + 1))
     for key in ("sigma_v_platen_Pa", "axial_strain", "sigma_h_ring_Pa"):
         np.testing.assert_array_equal([float(r[key]) for r in rows], res.table[key])
