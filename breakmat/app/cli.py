@@ -381,7 +381,7 @@ def _point_parser() -> argparse.ArgumentParser:
         "Outputs in DIR (stem = output.basename): <stem>.csv (driver table, SI units, header\n"
         "'name [unit]'), <stem>_compression.png (e against log stress), <stem>_gradation_state.png\n"
         "(D and Lam against stress), <stem>_gradation.png (gradation curves at output.gradation_at),\n"
-        "<stem>_energy.png (work, stored, released, dissipated [J/m^3]), <stem>_summary.json and\n"
+        "<stem>_energy.png (work_H, work, stored, released, dissipated_shear, surface [J/m^3]),\n<stem>_summary.json and\n"
         "<stem>_config.toml (the merged config).",
         "config schema (SI units):\n"
         + _schema("Point-run schema (:func:`load_point`)::", "Calibration schema"),
