@@ -33,9 +33,16 @@ Schema (SI units)::
                 steps = int or [int, ...] (one per target, >= 1);
                 spacing = "linear" | "geometric" (geometric needs every segment's ends > 0)
     [solver]    rtol (>= 0), atol (N, >= 0), max_iter (>= 1), max_cuts (>= 0),
-                max_stall (>= 1); linear = "superlu" | "umfpack" | "amg" (the linear solver:
-                umfpack needs scikit-umfpack, amg needs pyamg); assembly = "fast" | "skfem"
-                (the assembly path); see fem.solver.NewtonOptions
+                max_stall (>= 1); linear = the linear solver, a name of
+                fem.linalg.LINEAR_SOLVERS: "superlu-reuse" (default; a kept SuperLU
+                factorisation preconditions GMRES on the exact tangent, refactorised when GMRES
+                slows down or a step is cut) | "pardiso-reuse" | "mumps-reuse" (the same with
+                PARDISO or MUMPS) | "superlu" | "pardiso" | "mumps" | "umfpack" (a fresh
+                factorisation of every tangent) | "amg" (pyamg + Krylov); pardiso needs the
+                extra pardiso (pypardiso, MKL), mumps the extra mumps (python-mumps and the
+                system's libmumps), umfpack scikit-umfpack, amg pyamg; every choice gives the
+                same answer to the Newton tolerance (a resumed run may change it);
+                assembly = "fast" | "skfem" (the assembly path); see fem.solver.NewtonOptions
     [output]    basename (file stem), vtu (bool: write the VTU/PVD series)
     [measured]  csv = "path/to/file.csv" (measurements to compare with; "" for none): columns
                 e and the vertical stress with its unit in the name, sigma_v_Pa, sigma_v_kPa
@@ -100,7 +107,7 @@ atol = 0.0              # N
 max_iter = 25
 max_cuts = 8            # halvings of a step's increment before giving up
 max_stall = 4           # iterations without a new smallest residual before an attempt fails
-linear = "superlu"      # "superlu" | "umfpack" (scikit-umfpack) | "amg" (pyamg + Krylov)
+linear = "superlu-reuse"  # a name of fem.linalg.LINEAR_SOLVERS (breakmat oedometer --help)
 assembly = "fast"       # "fast" (precomputed B operator) | "skfem" (scikit-fem forms)
 
 [output]

@@ -2,17 +2,35 @@ r"""Linear solves of the Newton corrections: the free-DOF split and the solver b
 
 The correction solves :math:`K_{ff}\,\delta u_f = r_f - K_{fc}\,\delta u_c` on the free
 DOFs (:class:`Condensation`). Back ends (:data:`LINEAR_SOLVERS`, chosen by ``[solver] linear``):
-``"superlu"`` (scipy, the default), ``"umfpack"`` (scikit-umfpack) and ``"amg"`` (pyamg
-smoothed aggregation as preconditioner of CG or GMRES). A direct back end solves to round-off;
-an iterative one is an inexact Newton step that stops at the absolute residual ``atol`` it is
-given (:func:`solve_condensed`, the forcing term of :mod:`fem.solver`). SuperLU is the
-default: it was the fastest back end measured on this project's benchmark machine
-(``docs/performance.md``, ``tests/benchmarks/bench_fem_scaling.py``).
+
+- direct, a fresh factorisation of every tangent: ``"superlu"`` (scipy), ``"pardiso"`` (MKL
+  PARDISO through pypardiso, the extra ``pardiso``), ``"mumps"`` (MUMPS through
+  python-mumps, the extra ``mumps``, which builds against the system's libmumps) and
+  ``"umfpack"`` (scikit-umfpack). PARDISO and MUMPS do the symbolic analysis (fill-reducing
+  ordering, METIS) once per sparsity pattern, i.e. once per run, and only the numerical
+  factorisation per tangent; scipy's SuperLU cannot keep a symbolic factorisation;
+- ``"<direct>-reuse"`` (``"superlu-reuse"``, ``"pardiso-reuse"``, ``"mumps-reuse"``,
+  :class:`ReusedFactorisation`): the factorisation of an earlier tangent preconditions
+  GMRES (:func:`fgmres`) on the exact current tangent, across Newton iterations and steps;
+- ``"amg"``: pyamg smoothed aggregation as preconditioner of CG or GMRES.
+
+A direct back end solves to round-off; an iterative one is an inexact Newton step that stops at
+the absolute residual :math:`\|b - K_{ff}\,x\| \le a` it is given (:func:`solve_condensed`,
+:math:`a = c\,\max(\eta\,\min(\|b\|, s),\ a_0)` with the back end's ``tolerance_factor``
+:math:`c`, the forcing term :math:`\eta` and the floor :math:`a_0` of :mod:`fem.solver`). ``"superlu-reuse"`` is the default:
+of the back ends that install with the package's own dependencies it was the fastest on this
+project's benchmark (``tests/benchmarks/bench_fem_scaling.py``, ``docs/performance.md``).
+Every back end has ``reset()``, which drops a kept numerical factorisation (the Newton solver
+calls it when a step is cut) and keeps the symbolic analysis.
 """
 
 from __future__ import annotations
 
+import functools
+import time
+
 import numpy as np
+from scipy.linalg import solve_triangular
 from scipy.sparse import csc_matrix, csr_matrix
 from scipy.sparse.linalg import splu
 
@@ -20,7 +38,9 @@ __all__ = [
     "LINEAR_SOLVERS",
     "Condensation",
     "NewtonFailure",
+    "ReusedFactorisation",
     "available_linear_solvers",
+    "fgmres",
     "linear_solver",
     "solve_condensed",
 ]
@@ -113,18 +133,146 @@ class _SuperLU:
     The CSR arrays of :math:`K_{ff}` read as CSC are :math:`K_{ff}^T`; it is factorised without
     a copy and :math:`K_{ff}\,x = b` solved as the transposed system (``trans="T"``).
     FE matrices are structurally symmetric: minimum degree on :math:`A^T + A` fills about half
-    as much as the default COLAMD (2-3x faster at 20k DOFs).
+    as much as the default COLAMD (2-3x faster at 20k DOFs). scipy does not expose SuperLU's
+    symbolic factorisation, so the ordering is recomputed with every factorisation.
     """
 
     name = "superlu"
 
-    def solve(self, A: csr_matrix, b: np.ndarray, atol: float) -> np.ndarray:
+    def factorize(self, A: csr_matrix):
+        r"""A function ``b -> x`` that solves :math:`A\,x = b` with a new factorisation of ``A``."""
         At = csc_matrix((A.data, A.indices, A.indptr), shape=A.shape[::-1])
         try:
             lu = splu(At, permc_spec="MMD_AT_PLUS_A")
         except RuntimeError as exc:  # "Factor is exactly singular"
             raise NewtonFailure(f"singular tangent stiffness ({exc})") from exc
-        return lu.solve(b, trans="T")
+        return lambda b: lu.solve(b, trans="T")
+
+    def solve(self, A: csr_matrix, b: np.ndarray, atol: float) -> np.ndarray:
+        return self.factorize(A)(b)
+
+    def reset(self):
+        """Nothing is kept between solves."""
+
+
+class _Pattern:
+    """The sparsity pattern a symbolic analysis was done for; ``changed(A)`` compares cheaply
+    (the condensed matrices of one run share their index arrays, :class:`Condensation`)."""
+
+    def __init__(self):
+        self._indptr = self._indices = None
+
+    def changed(self, A) -> bool:
+        p, i = self._indptr, self._indices
+        if p is not None and (
+            (_same_array(p, A.indptr) and _same_array(i, A.indices))
+            or (
+                p.shape == A.indptr.shape
+                and i.shape == A.indices.shape
+                and np.array_equal(p, A.indptr)
+                and np.array_equal(i, A.indices)
+            )
+        ):
+            return False
+        self._indptr, self._indices = A.indptr.copy(), A.indices.copy()
+        return True
+
+
+class _Pardiso:
+    r"""MKL PARDISO (real non-symmetric, ``mtype = 11``) through pypardiso.
+
+    Phase 11 (METIS nested-dissection ordering and symbolic factorisation) runs once per
+    sparsity pattern, phase 22 (numerical LU with MKL's default static pivoting, scaling and
+    matching) once per tangent, phase 33 (solve with iterative refinement) per right-hand side.
+    MKL threads: ``MKL_NUM_THREADS`` (default: all cores).
+    """
+
+    name = "pardiso"
+
+    def __init__(self):
+        try:
+            from pypardiso import PyPardisoSolver
+        except ImportError as exc:
+            raise ValueError(
+                "solver.linear = 'pardiso' needs pypardiso (pip install 'breakmat[pardiso]'), "
+                f"which is not installed ({exc}); use linear = 'superlu-reuse'"
+            ) from exc
+        self._solver = PyPardisoSolver(mtype=11)
+        self._pattern = _Pattern()
+        self._A = None
+
+    def _call(self, phase: int, A, b):
+        from pypardiso.pardiso_wrapper import PyPardisoError
+
+        self._solver.set_phase(phase)
+        try:
+            return self._solver._call_pardiso(A, b)
+        except PyPardisoError as exc:
+            raise NewtonFailure(f"PARDISO phase {phase} failed: {exc}") from exc
+
+    def factorize(self, A: csr_matrix):
+        r"""A function ``b -> x`` that solves :math:`A\,x = b` with a new numerical factorisation
+        of ``A`` (the symbolic one is redone only when the pattern changed)."""
+        A = csr_matrix(A)
+        if not A.has_sorted_indices:
+            A.sort_indices()
+        dummy = np.zeros(A.shape[0])
+        if self._pattern.changed(A):
+            self._call(11, A, dummy)
+        self._call(22, A, dummy)
+        self._A = A  # phase 33 reads A for its iterative refinement
+
+        def solve(b, A=A):
+            return self._call(33, A, np.asfortranarray(b, dtype=np.float64))
+
+        return solve
+
+    def solve(self, A, b, atol):
+        return self.factorize(A)(b)
+
+    def reset(self):
+        """The numerical factorisation is overwritten by the next one; the analysis is kept."""
+        self._A = None
+
+
+class _Mumps:
+    """MUMPS (sequential, METIS ordering) through python-mumps.
+
+    The analysis (ordering and symbolic factorisation) runs once per sparsity pattern; every
+    tangent then gets a numerical factorisation that reuses it.
+    """
+
+    name = "mumps"
+
+    def __init__(self):
+        try:
+            import mumps
+        except ImportError as exc:
+            raise ValueError(
+                "solver.linear = 'mumps' needs python-mumps (pip install 'breakmat[mumps]', "
+                "which builds against the system's MUMPS, e.g. apt install libmumps-seq-dev), "
+                f"which is not installed ({exc}); use linear = 'superlu-reuse'"
+            ) from exc
+        self._mumps = mumps
+        self._ctx = mumps.Context()
+        self._pattern = _Pattern()
+
+    def factorize(self, A: csr_matrix):
+        r"""A function ``b -> x`` that solves :math:`A\,x = b` with a new numerical factorisation
+        of ``A`` (the analysis is redone only when the pattern changed)."""
+        try:
+            if self._pattern.changed(A):
+                self._ctx.analyze(A, ordering="metis")
+            self._ctx.factor(A, ordering="metis", reuse_analysis=True)
+        except self._mumps.MUMPSError as exc:
+            raise NewtonFailure(f"MUMPS factorisation failed: {exc}") from exc
+        return self._ctx.solve
+
+    def solve(self, A, b, atol):
+        return self.factorize(A)(b)
+
+    def reset(self):
+        """The numerical factorisation is overwritten by the next one; the analysis is kept."""
 
 
 class _Umfpack:
@@ -137,9 +285,9 @@ class _Umfpack:
             import scikits.umfpack as umfpack
         except ImportError as exc:
             raise ValueError(
-                "linear = 'umfpack' needs scikit-umfpack (pip install scikit-umfpack, which "
+                "solver.linear = 'umfpack' needs scikit-umfpack (pip install scikit-umfpack, which "
                 f"builds against SuiteSparse), which cannot be imported ({exc}); use linear = "
-                "'superlu' or 'amg'"
+                "'superlu-reuse'"
             ) from exc
         self._umfpack = umfpack
 
@@ -153,6 +301,9 @@ class _Umfpack:
                 return self._umfpack.spsolve(A.tocsc(), b)
             except (RuntimeError, Warning) as exc:
                 raise NewtonFailure(f"UMFPACK failed: {exc}") from exc
+
+    def reset(self):
+        """Nothing is kept between solves."""
 
 
 class _AMG:
@@ -168,14 +319,15 @@ class _AMG:
     """
 
     name = "amg"
+    tolerance_factor = 1.0
 
     def __init__(self, maxiter: int = 500):
         try:
             import pyamg
         except ImportError as exc:
             raise ValueError(
-                "linear = 'amg' needs pyamg (pip install 'breakmat[amg]'), which cannot be "
-                f"imported ({exc}); use linear = 'superlu'"
+                "solver.linear = 'amg' needs pyamg (pip install 'breakmat[amg]'), which cannot be "
+                f"imported ({exc}); use linear = 'superlu-reuse'"
             ) from exc
         self._pyamg = pyamg
         self.maxiter = maxiter
@@ -225,8 +377,165 @@ class _AMG:
             )
         return x
 
+    def reset(self):
+        """Nothing is kept between solves (the hierarchy is rebuilt for every tangent)."""
 
-LINEAR_SOLVERS = {"superlu": _SuperLU, "umfpack": _Umfpack, "amg": _AMG}
+
+def fgmres(A, b: np.ndarray, precondition, atol: float, maxiter: int = 40):
+    r"""Right-preconditioned (flexible) GMRES for :math:`A\,x = b` from :math:`x_0 = 0`.
+
+    With :math:`z_j = M^{-1} v_j` (``precondition``) the Arnoldi process builds
+    :math:`A\,Z_k = V_{k+1} \bar H_k` (classical Gram-Schmidt with one reorthogonalisation),
+    and :math:`x_k = Z_k\,y_k` minimises :math:`\|b - A\,x\|` over :math:`\mathrm{span}(Z_k)`
+    (Givens rotations give the residual norm of every iterate). Right preconditioning makes that
+    norm the true, unpreconditioned residual; it is recomputed as :math:`\|b - A\,x\|` at the
+    end of each cycle and a new cycle starts from :math:`x` while it exceeds ``atol``.
+
+    Returns ``(x, iterations, residual)``: ``residual`` :math:`= \|b - A\,x\|`, which exceeds
+    ``atol`` only when ``maxiter`` iterations did not reach it.
+    """
+    x = np.zeros_like(b)
+    r = b
+    res = float(np.linalg.norm(r))
+    its = 0
+    while res > atol and its < maxiter:
+        m = maxiter - its
+        V, Z = [r / res], []
+        R = np.zeros((m + 1, m))  # the rotated Hessenberg matrix (upper triangular part)
+        cs, sn = np.zeros(m), np.zeros(m)
+        g = np.zeros(m + 1)
+        g[0] = res
+        k = 0
+        for j in range(m):
+            Z.append(precondition(V[j]))
+            w = A @ Z[j]
+            Vm = np.array(V)
+            h = Vm @ w
+            w -= h @ Vm
+            h2 = Vm @ w
+            w -= h2 @ Vm
+            h += h2
+            hn = float(np.linalg.norm(w))
+            col = np.append(h, hn)
+            for i in range(j):
+                col[i], col[i + 1] = (
+                    cs[i] * col[i] + sn[i] * col[i + 1],
+                    -sn[i] * col[i] + cs[i] * col[i + 1],
+                )
+            d = float(np.hypot(col[j], col[j + 1]))
+            cs[j], sn[j] = col[j] / d, col[j + 1] / d
+            col[j], col[j + 1] = d, 0.0
+            g[j], g[j + 1] = cs[j] * g[j], -sn[j] * g[j]
+            R[: j + 2, j] = col
+            k = j + 1
+            if abs(g[j + 1]) <= atol or hn == 0.0:
+                break
+            V.append(w / hn)
+        its += k
+        y = solve_triangular(R[:k, :k], g[:k])
+        x = x + y @ np.array(Z)
+        r = b - A @ x
+        res = float(np.linalg.norm(r))
+    return x, its, res
+
+
+class ReusedFactorisation:
+    r"""A kept factorisation of an earlier tangent as the preconditioner of GMRES on the exact
+    current one (the ``"<direct>-reuse"`` back ends of :data:`LINEAR_SOLVERS`).
+
+    The tangent's sparsity pattern is fixed and the matrix changes little from one Newton
+    iteration, and one step, to the next, so :math:`M = K_{old}` is a close preconditioner:
+    GMRES (:func:`fgmres`) solves :math:`K\,x = b` with the current :math:`K` and stops at the
+    absolute residual it is given, so Newton's convergence does not depend on the age of
+    :math:`M`. The solve never goes below :math:`10^{-12}\,\|b\|` (``min_rtol``, about the
+    backward error of a direct solve of these tangents). The direct back end ``direct``
+    factorises afresh (and solves directly, to round-off)
+
+    - at the first solve, after :meth:`reset` (the Newton solver calls it when a step is cut:
+      the failed attempt's iterates may have been far from the solution),
+    - when GMRES does not reach the tolerance in ``max_iter`` iterations (then the current
+      tangent is factorised and the system solved directly),
+    - at the solve after one that took more than ``refactor_iterations`` iterations or more
+      than ``refactor_time`` times the wall time of the last factorisation and its solve.
+
+    The time criterion makes the instants of refactorisation depend on the machine's load, so
+    two runs agree to the Krylov tolerance, not bitwise. ``factorisations`` counts the
+    factorisations; ``iterations`` holds the GMRES iterations of every solve (0: a direct
+    solve after a new factorisation).
+
+    ``tolerance_factor`` :math:`c` scales the tolerance of :func:`solve_condensed`: with
+    :math:`\eta_k = \min(\eta_{max}, \|r_k\|/s)` the linear residual :math:`c\,\eta_k\|b\|` is
+    a fraction :math:`c` of Newton's own quadratic term, so the Newton iterates (and their
+    number) are those of exact solves, and the last correction leaves a residual :math:`c`
+    times the floor :math:`a_0` (a tenth of the Newton tolerance): the converged answer is
+    that of a direct solve to a small fraction of the Newton tolerance.
+    """
+
+    tolerance_factor = 1e-2
+
+    def __init__(
+        self,
+        direct,
+        max_iter: int = 40,
+        refactor_iterations: int = 15,
+        refactor_time: float = 0.5,
+        min_rtol: float = 1e-12,
+    ):
+        self.direct = direct
+        self.name = f"{direct.name}-reuse"
+        self.max_iter = max_iter
+        self.refactor_iterations = refactor_iterations
+        self.refactor_time = refactor_time
+        self.min_rtol = min_rtol
+        self.factorisations = 0
+        self.iterations: list[int] = []
+        self.reset()
+
+    def reset(self):
+        """Drop the kept factorisation: the next solve factorises afresh."""
+        self._factor = None
+        self._t_factor = np.inf
+        self.direct.reset()
+
+    def solve(self, A: csr_matrix, b: np.ndarray, atol: float) -> np.ndarray:
+        if not np.any(b):
+            return np.zeros_like(b)
+        if self._factor is not None:
+            t0 = time.perf_counter()
+            tol = max(atol, self.min_rtol * float(np.linalg.norm(b)))
+            x, its, res = fgmres(A, b, self._factor, tol, self.max_iter)
+            elapsed = time.perf_counter() - t0
+            if res <= tol:
+                self.iterations.append(its)
+                if its > self.refactor_iterations or elapsed > self.refactor_time * self._t_factor:
+                    self._factor = None
+                return x
+        t0 = time.perf_counter()
+        self._factor = self.direct.factorize(A)
+        x = self._factor(b)
+        self._t_factor = time.perf_counter() - t0
+        self.factorisations += 1
+        self.iterations.append(0)
+        return x
+
+
+def _reused(direct):
+    return lambda: ReusedFactorisation(direct())
+
+
+LINEAR_SOLVERS = {
+    "superlu-reuse": _reused(_SuperLU),
+    "superlu": _SuperLU,
+    "pardiso-reuse": _reused(_Pardiso),
+    "pardiso": _Pardiso,
+    "mumps-reuse": _reused(_Mumps),
+    "mumps": _Mumps,
+    "umfpack": _Umfpack,
+    "amg": _AMG,
+}
+"""Linear solvers by ``[solver] linear`` name (a factory each); the first is the default."""
+
+DEFAULT_LINEAR_SOLVER = next(iter(LINEAR_SOLVERS))
 
 
 def linear_solver(name: str):
@@ -237,7 +546,13 @@ def linear_solver(name: str):
 
 
 def available_linear_solvers() -> list[str]:
-    """The names of :data:`LINEAR_SOLVERS` whose packages can be imported here."""
+    """The names of :data:`LINEAR_SOLVERS` whose packages can be imported here (probed once
+    per process: loading MKL and pyamg takes about half a second)."""
+    return list(_available())
+
+
+@functools.cache
+def _available() -> tuple[str, ...]:
     out = []
     for name in LINEAR_SOLVERS:
         try:
@@ -245,7 +560,7 @@ def available_linear_solvers() -> list[str]:
         except ValueError:
             continue
         out.append(name)
-    return out
+    return tuple(out)
 
 
 def solve_condensed(
@@ -253,9 +568,10 @@ def solve_condensed(
 ) -> np.ndarray:
     r"""Correction ``du`` (N,) of :math:`K\,du = r` with ``du[fixed] = du_fixed``.
 
-    An iterative ``solver`` stops at :math:`\|b - K_{ff}\,du_f\| \le \max(\eta
-    \min(\|b\|, s),\ a)` with ``eta`` :math:`=\eta`, ``scale`` :math:`= s` and ``floor``
-    :math:`= a`; a direct one solves to round-off.
+    An iterative ``solver`` stops at :math:`\|b - K_{ff}\,du_f\| \le c\,\max(\eta
+    \min(\|b\|, s),\ a)` with ``eta`` :math:`=\eta`, ``scale`` :math:`= s`, ``floor``
+    :math:`= a` and the solver's ``tolerance_factor`` :math:`c` (default 1); a direct one
+    solves to round-off.
     """
     solver = _SuperLU() if solver is None else solver
     condensation = Condensation(free, fixed, K.shape[0]) if condensation is None else condensation
@@ -263,7 +579,8 @@ def solve_condensed(
     du = np.zeros(K.shape[0])
     du[fixed] = du_fixed
     b = r[free] - K_fc @ du_fixed
-    atol = max(eta * min(float(np.linalg.norm(b)), scale), floor)
+    c = getattr(solver, "tolerance_factor", 1.0)
+    atol = c * max(eta * min(float(np.linalg.norm(b)), scale), floor)
     du[free] = solver.solve(K_ff, b, atol)
     if not np.all(np.isfinite(du)):
         raise NewtonFailure("the linear solve returned non-finite values")

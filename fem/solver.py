@@ -25,16 +25,21 @@ Linear solves (``NewtonOptions.linear``, :mod:`fem.linalg`)
     The correction solves the free-DOF system of :class:`~fem.linalg.Condensation` with the
     back end ``linear``. An iterative back end gives an inexact Newton step: it stops at
 
-    .. math:: \|r_f - K\,\delta u\| \le \max\big(\eta_k \min(\|b\|, s_n),\
+    .. math:: \|r_f - K\,\delta u\| \le c\,\max\big(\eta_k \min(\|b\|, s_n),\
               0.1\,(\text{rtol}\,s + \text{atol})\big),\qquad
               \eta_k = \min(\eta_{max}, \|r_k\|/s_n),
 
-    with :math:`s_n` the force scale of the committed state and :math:`\eta_{max}` =
-    ``forcing``. :math:`\eta_k \propto \|r_k\|` keeps the convergence quadratic
-    (Dembo-Eisenstat-Steihaug), the floor a tenth of the Newton tolerance makes the converged
-    answer the same as with a direct solver to that tolerance, and the cap
+    with :math:`s_n` the force scale of the committed state, :math:`\eta_{max}` =
+    ``forcing`` and the back end's factor :math:`c` (1 for ``"amg"``, 0.01 for the
+    ``"*-reuse"`` back ends, whose GMRES is preconditioned by a kept factorisation).
+    :math:`\eta_k \propto \|r_k\|` keeps the convergence quadratic (Dembo-Eisenstat-Steihaug),
+    :math:`c = 0.01` makes the linear residual a hundredth of Newton's quadratic term (the
+    iterates are those of exact solves), the floor a tenth of the Newton tolerance (times
+    :math:`c`) makes the converged answer the same as with a direct solver to that tolerance
+    (to a hundredth of it with :math:`c = 0.01`), and the cap
     :math:`\min(\|b\|, s_n)` asks for the exact-Newton step when a predictor overshoots far
-    (residual >> force scale).
+    (residual >> force scale). When a step is cut the back end's ``reset()`` drops a kept
+    factorisation: the retry starts with a fresh one.
 
 Commit, revert and step cutting
     After convergence :math:`S_{n+1} = S_k` is
@@ -61,6 +66,7 @@ from breakmat.contract import MaterialError
 from .assembly import ASSEMBLY, make_assembler
 from .boundary import BoundaryTerm
 from .linalg import (
+    DEFAULT_LINEAR_SOLVER,
     LINEAR_SOLVERS,
     Condensation,
     NewtonFailure,
@@ -108,14 +114,20 @@ class NewtonOptions:
     max_stall : int
         An attempt fails early when this many iterations in a row bring no residual below the
         best one so far (divergence or a cycle, e.g. across a kink of the material response).
-    linear : {"superlu", "umfpack", "amg"}
-        Linear solver of the Newton corrections (:data:`LINEAR_SOLVERS`, :func:`linear_solver`).
+    linear : str
+        Linear solver of the Newton corrections, a name of :data:`LINEAR_SOLVERS`
+        (:func:`linear_solver`): ``"superlu-reuse"`` (the default), ``"pardiso-reuse"`` or
+        ``"mumps-reuse"`` keep a factorisation as the preconditioner of GMRES on the exact
+        tangent (:class:`~fem.linalg.ReusedFactorisation`); ``"superlu"``, ``"pardiso"``,
+        ``"mumps"`` and ``"umfpack"`` factorise every tangent afresh; ``"amg"`` is
+        pyamg-preconditioned Krylov. All give the same answer to the Newton tolerance.
     assembly : {"fast", "skfem"}
         Assembly path (:mod:`fem.forms`): precomputed strain-displacement operator, or
         scikit-fem's form assembly; both give the same matrices to round-off.
     forcing : float
-        Largest relative residual :math:`\eta_{max}` an iterative linear solve (``"amg"``) may
-        leave (:meth:`NewtonSolver.solve_step`); direct solvers ignore it. With 0.1 the inexact
+        Largest relative residual :math:`\eta_{max}` an iterative linear solve may leave, before
+        the back end's factor (1 for ``"amg"``, 0.01 for ``"*-reuse"``; see the module
+        docstring); direct solvers ignore it. With 0.1 the inexact
         early corrections of a large breaking step stalled where exact Newton converged
         (``tests/fem/test_fem_solvers.py``); 1e-3 follows exact Newton.
     """
@@ -125,7 +137,7 @@ class NewtonOptions:
     max_iter: int = 25
     max_cuts: int = 8
     max_stall: int = 4
-    linear: str = "superlu"
+    linear: str = DEFAULT_LINEAR_SOLVER
     assembly: str = "fast"
     forcing: float = 1e-3
 
@@ -431,6 +443,7 @@ class NewtonSolver:
                         report.attempts,
                     ) from exc
                 dt = 0.5 * (target - committed.t)
+                self.linear.reset()  # a kept factorisation may be of a far-off iterate
                 continue
             logger.info(
                 "t %.6g -> %.6g converged in %d iterations; residuals %s (scale %.3e N)",

@@ -24,7 +24,7 @@ from pathlib import Path
 
 
 def build_parser(prog: str = "breakmat oedometer") -> argparse.ArgumentParser:
-    from fem.linalg import LINEAR_SOLVERS
+    from fem.linalg import LINEAR_SOLVERS, available_linear_solvers
 
     ap = argparse.ArgumentParser(
         prog=prog,
@@ -55,7 +55,8 @@ def build_parser(prog: str = "breakmat oedometer") -> argparse.ArgumentParser:
         "--linear",
         choices=list(LINEAR_SOLVERS),
         help="linear solver of the Newton corrections (overrides [solver] linear; default "
-        "superlu: SuperLU; umfpack needs scikit-umfpack, amg needs pyamg)",
+        f"{next(iter(LINEAR_SOLVERS))}); installed here: "
+        f"{', '.join(available_linear_solvers())}",
     )
     ap.add_argument(
         "-v", "--verbose", action="store_true", help="log the Newton residual history of every step"

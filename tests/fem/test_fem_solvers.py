@@ -1,9 +1,9 @@
 """Every linear solver gives the same oedometer response, to the Newton tolerance.
 
 The same small rough-wall oedometer (non-homogeneous: wall friction) is loaded into breakage
-with each available linear solver (:data:`fem.linalg.LINEAR_SOLVERS`: SuperLU, UMFPACK when
-scikit-umfpack is installed, pyamg-preconditioned Krylov when pyamg is) and with both assembly
-paths; the global responses and the committed stresses agree to 1e-7 relative (the Newton
+with each available linear solver (:data:`fem.linalg.LINEAR_SOLVERS`: SuperLU, PARDISO, MUMPS
+and UMFPACK when installed, fresh or reused as GMRES preconditioner, and pyamg-preconditioned
+Krylov) and with both assembly paths; the global responses and the committed stresses agree to 1e-7 relative (the Newton
 tolerance is rtol = 1e-10 on the residual; a direct and an iterative solve of the last
 correction differ by far less than that correction).
 """
@@ -22,21 +22,17 @@ from fem.mesh import cylinder_mesh
 from fem.oedometer import Oedometer, build, programme
 from fem.solver import NewtonOptions
 
-HAVE = {
-    "superlu": True,
-    "umfpack": importlib.util.find_spec("scikits") is not None
-    and importlib.util.find_spec("scikits.umfpack") is not None,
-    "amg": importlib.util.find_spec("pyamg") is not None,
-}
+INSTALLED = available_linear_solvers()
+NEEDS = {"pardiso": "pypardiso", "mumps": "python-mumps", "umfpack": "scikit-umfpack", "amg": "pyamg"}
 RTOL = 1e-7
 
 SOLVERS = [
     pytest.param(
         name,
         marks=pytest.mark.skipif(
-            not HAVE[name],
-            reason=f"linear = {name!r} needs "
-            f"{'scikit-umfpack' if name == 'umfpack' else 'pyamg'}, which is not installed",
+            name not in INSTALLED,
+            reason=f"linear = {name!r} needs {NEEDS.get(name.removesuffix('-reuse'))}, which is not "
+            "installed",
         ),
     )
     for name in LINEAR_SOLVERS
@@ -141,15 +137,15 @@ def test_config_selects_the_solver():
         oed = build(cfg)
         assert oed.solver.options.linear == name
         assert oed.solver.linear.name == name
-    assert "superlu" in available_linear_solvers()
+    assert {"superlu", "superlu-reuse"} <= set(available_linear_solvers())
 
 
 @pytest.mark.parametrize(
     ("user", "match"),
     [
         (
-            {"solver": {"linear": "mumps"}},
-            r"solver\.linear must be one of \['superlu', 'umfpack', 'amg'\]; got 'mumps'",
+            {"solver": {"linear": "lu"}},
+            r"solver\.linear must be one of \['superlu-reuse', 'superlu', .*'amg'\]; got 'lu'",
         ),
         (
             {"solver": {"assembly": "numba"}},
@@ -169,7 +165,7 @@ def test_bad_options_name_the_field():
         NewtonOptions(assembly="x")
 
 
-@pytest.mark.skipif(HAVE["umfpack"], reason="scikit-umfpack is installed")
+@pytest.mark.skipif("umfpack" in INSTALLED, reason="scikit-umfpack is installed")
 def test_missing_umfpack_says_what_to_install():
     with pytest.raises(ValueError, match=r"linear = 'umfpack' needs scikit-umfpack"):
         linear_solver("umfpack")
