@@ -61,12 +61,13 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 
 from fem import config  # noqa: E402
-from fem.linalg import available_linear_solvers  # noqa: E402
+from fem.linalg import DEFAULT_LINEAR_SOLVER, available_linear_solvers  # noqa: E402
 from fem.oedometer import build, programme  # noqa: E402
 from fem.solver import NewtonSolver, StepCutLimitError  # noqa: E402
 
 PRELOAD = 27201885.32691603  # Pa: the default programme's step just before breakage
 MEASURED = 3  # steps of the default programme after PRELOAD
+GOALS = [(80e3, 300.0), (200e3, 800.0)]  # (DOFs, ms per iteration): issue 13
 
 
 def setup(n: int, wall: str, rtol: float, max_iter: int, max_stall: int, p0=None):
@@ -118,41 +119,51 @@ def fit_exponent(x, y) -> float:
 
 
 def plot(rows, path: Path):
+    """Per wall: the iteration time of every back end, and the phases of the default one."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     walls = sorted({r["wall"] for r in rows}, key=["smooth", "rough"].index)
-    fig, axes = plt.subplots(1, len(walls), figsize=(6.2 * len(walls), 5.0), sharey=True)
+    fig, axes = plt.subplots(1, len(walls), figsize=(6.8 * len(walls), 5.4), sharey=True)
     axes = np.atleast_1d(axes)
-    styles = {
-        "update": ("tab:green", "s"),
-        "assembly": ("tab:orange", "^"),
-        "solve": ("tab:blue", "o"),
-        "iteration": ("k", "D"),
-    }
+    names = list(dict.fromkeys(r["linear"] for r in rows))
+    colors = dict(zip(names, plt.rcParams["axes.prop_cycle"].by_key()["color"] * 2, strict=False))
     for ax, wall in zip(axes, walls, strict=True):
         sub = [r for r in rows if r["wall"] == wall]
-        dofs = np.array([r["dofs"] for r in sub], dtype=float)
-        pre = np.array([not np.isfinite(float(r["iters_per_step"])) for r in sub])
-        for key, (color, marker) in styles.items():
-            y = np.array([r[f"{key}_ms"] for r in sub])
-            p = fit_exponent(dofs, y) if len(sub) > 1 else float("nan")
-            ax.loglog(dofs, y, color=color, label=f"{key}  ~ N^{p:.2f}")
-            ax.loglog(dofs[~pre], y[~pre], marker, color=color, ls="none")
-            ax.loglog(dofs[pre], y[pre], marker, color=color, ls="none", mfc="none")
-        title = f"{wall} wall: time per Newton iteration"
-        if pre.any():
+        for name in names:
+            curve = [r for r in sub if r["linear"] == name]
+            if not curve:
+                continue
+            dofs = np.array([r["dofs"] for r in curve], dtype=float)
+            y = np.array([r["iteration_ms"] for r in curve])
+            pre = np.array([not np.isfinite(float(r["iters_per_step"])) for r in curve])
+            p = fit_exponent(dofs, y) if len(curve) > 1 else float("nan")
+            ls = "-" if name.endswith("-reuse") else "--"
+            ax.loglog(dofs, y, ls, color=colors[name], label=f"iteration, {name}  ~ N^{p:.2f}")
+            ax.loglog(dofs[~pre], y[~pre], "o", color=colors[name])
+            ax.loglog(dofs[pre], y[pre], "o", color=colors[name], mfc="none")
+        base = [r for r in sub if r["linear"] == DEFAULT_LINEAR_SOLVER]
+        if len(base) > 1:
+            dofs = np.array([r["dofs"] for r in base], dtype=float)
+            for key, color in (("update", "tab:green"), ("assembly", "tab:orange")):
+                y = np.array([r[f"{key}_ms"] for r in base])
+                p = fit_exponent(dofs, y)
+                ax.loglog(dofs, y, ":", color=color, lw=2, label=f"{key}  ~ N^{p:.2f}")
+        for goal in GOALS:
+            ax.plot(goal[0], goal[1], "k*", ms=12)
+        title = f"{wall} wall: time per Newton iteration (update + assembly + solve)"
+        if any(not np.isfinite(float(r["iters_per_step"])) for r in sub):
             title += "\n(open markers: pre-load stalled, iterations before breakage)"
-        ax.set_title(title, fontsize=10)
-        ax.set_xlabel("DOFs N")
+        ax.set_title(title, fontsize=9)
+        ax.set_xlabel("DOFs N (stars: the goals of issue 13)")
         ax.grid(True, which="both", alpha=0.3)
-        ax.legend(title="fitted exponent", loc="upper left")
+        ax.legend(title="fitted exponent", loc="upper left", fontsize=7)
     axes[0].set_ylabel("wall time per iteration (ms)")
     fig.suptitle(
-        "breakmat FE oedometer (ShenLiu2019, default config), 2 cores: "
-        "material update, assembly (fast), solve (SuperLU)",
+        "breakmat FE oedometer (ShenLiu2019, default config), 2 cores: every linear solver "
+        "(solid: factorisation reused as GMRES preconditioner)",
         fontsize=10,
     )
     fig.tight_layout()
@@ -160,23 +171,38 @@ def plot(rows, path: Path):
     plt.close(fig)
 
 
+def preload(oed, c, pre, rtol, cuts):
+    """Take ``c`` through the pre-load steps with a loose tolerance; None when it stalls (then
+    the solver's counters hold the iterations that ran)."""
+    base = oed.solver
+    opts = base.options
+    base.options = dataclasses.replace(opts, rtol=rtol, max_cuts=cuts)
+    try:
+        for t in pre:
+            c, _ = oed.advance(c, float(t))
+    except StepCutLimitError:
+        return None
+    finally:
+        base.options = opts
+    return c
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--out", default="/tmp/bench_fem_scaling")
     ap.add_argument("--sizes", default="25,50,100,158")
     ap.add_argument("--walls", default="smooth,rough")
-    ap.add_argument("--solvers-at", default="50,100")
+    ap.add_argument(
+        "--linear", default="", help="linear solvers, comma separated (default: every installed)"
+    )
+    ap.add_argument("--rounds", type=int, default=1, help="interleaved rounds over the solvers")
     ap.add_argument("--rtol", type=float, default=1e-8)
     ap.add_argument("--max-iter", type=int, default=60)
     ap.add_argument("--max-stall", type=int, default=10)
     ap.add_argument("--preload-rtol", type=float, default=1e-5)
     ap.add_argument("--rough-p0", type=float, default=1e5)
     ap.add_argument("--preload-cuts", type=int, default=1)
-    ap.add_argument(
-        "--threads",
-        default="2,1",
-        help="assembly thread counts (FastAssembler.threads), comma separated",
-    )
+    ap.add_argument("--threads", type=int, default=2, help="assembly threads")
     ap.add_argument(
         "--replot", action="store_true", help="only redraw the PNG from DIR/fem_scaling.csv"
     )
@@ -186,24 +212,21 @@ def main(argv=None):
     if args.replot:
         with open(out / "fem_scaling.csv") as fh:
             rows = [
-                {k: (v if k == "wall" else float(v)) for k, v in r.items()}
+                {k: (v if k in ("wall", "linear") else float(v)) for k, v in r.items()}
                 for r in csv.DictReader(fh)
             ]
-        if rows and "assembly_threads" in rows[0]:
-            a0 = rows[0]["assembly_threads"]
-            rows = [r for r in rows if r["assembly_threads"] == a0]
         plot(rows, out / "fem_scaling.png")
         print(f"wrote {out / 'fem_scaling.png'}")
         return
-    specs = [int(x) for x in args.threads.split(",") if x]
+    names = [s for s in args.linear.split(",") if s] or available_linear_solvers()
     sizes = [int(s) for s in args.sizes.split(",") if s]
-    solvers_at = {int(s) for s in args.solvers_at.split(",") if s}
     walls = [w for w in args.walls.split(",") if w]
-    rows, solver_rows = [], []
+    rows = []
     print(f"load average before: {os.getloadavg()}", flush=True)
     print(
-        f"{'wall':6s} {'n':>4s} {'DOFs':>7s} {'thr':>4s} {'update':>8s} {'assembly':>9s} "
-        f"{'solve':>8s} {'iter':>8s} {'its/step':>8s} {'ratio':>6s}  (ms per iteration)",
+        f"{'wall':6s} {'n':>4s} {'DOFs':>7s} {'linear':>14s} {'update':>7s} {'assem':>6s} "
+        f"{'solve':>7s} {'iter':>7s} {'its/st':>6s} {'fact':>4s} {'kryl':>5s}"
+        "  (ms per iteration; fact: factorisations, kryl: mean Krylov iterations per solve)",
         flush=True,
     )
     for wall in walls:
@@ -213,107 +236,105 @@ def main(argv=None):
                 n, wall, args.rtol, args.max_iter, args.max_stall, p0
             )
             base = oed.solver
-            base.assembler.threads = specs[0]
-            c_pre = None
-            # the pre-load is not timed: a loose tolerance gets it through the low-stress
-            # steps of the rough wall
-            opts = base.options
-            base.options = dataclasses.replace(
-                opts, rtol=args.preload_rtol, max_cuts=args.preload_cuts
-            )
-            try:
-                for t in pre:
-                    c, _ = oed.advance(c, float(t))
-            except StepCutLimitError as exc:
-                # keep the cost per iteration of the iterations that ran (pre-breakage)
+            base.assembler.threads = args.threads
+            c_pre = preload(oed, c, pre, args.preload_rtol, args.preload_cuts)
+            if c_pre is None:
+                # report the cost per iteration of the iterations that ran (pre-breakage)
                 ns = base.counts["solve"]
                 m = {k: v / ns for k, v in base.timings.items()}
                 m.update(iters_per_step=float("nan"), cuts=args.preload_cuts + 1, dD=0.0)
                 print(
-                    f"{wall:6s} {n:4d} {oed.basis.N:7d} pre-load failed after {ns} iterations "
-                    f"(times below are theirs, before breakage): {str(exc)[:160]}",
+                    f"{wall:6s} {n:4d} {oed.basis.N:7d} pre-load failed after {ns} iterations; "
+                    f"the {base.options.linear} row holds their times (before breakage)",
                     flush=True,
                 )
-            else:
-                base.options = opts
-                c_pre = c
-            for k, a_thr in enumerate(specs):
-                if c_pre is None and k:  # a failed pre-load is reported once (first setting)
-                    break
-                base.assembler.threads = a_thr
-                if c_pre is not None:
-                    _, m = measure(oed, base, c_pre, measured)
-                it = m["update"] + m["assembly"] + m["solve"]
-                row = {
-                    "wall": wall,
-                    "n": n,
-                    "dofs": oed.basis.N,
-                    "assembly_threads": a_thr,
-                    "update_ms": 1e3 * m["update"],
-                    "assembly_ms": 1e3 * m["assembly"],
-                    "solve_ms": 1e3 * m["solve"],
-                    "iteration_ms": 1e3 * it,
-                    "iters_per_step": m["iters_per_step"],
-                    "ratio": it / m["solve"],
-                    "cuts": m["cuts"],
-                    "dD": m["dD"],
-                    "setup_s": t_build,
-                }
-                rows.append(row)
-                print(
-                    f"{wall:6s} {n:4d} {row['dofs']:7d} {a_thr:>4d} "
-                    f"{row['update_ms']:8.1f} {row['assembly_ms']:9.1f} {row['solve_ms']:8.1f} "
-                    f"{row['iteration_ms']:8.1f} {row['iters_per_step']:8.2f} "
-                    f"{row['ratio']:6.2f}  cuts {m['cuts']}, mean dD {m['dD']:.3f}, "
-                    f"build {t_build:.1f} s",
-                    flush=True,
-                )
-            base.assembler.threads = specs[0]
-            if n in solvers_at and np.isfinite(m["iters_per_step"]):
-                for name in available_linear_solvers():
-                    opts = base.options.__class__(**{**base.options.__dict__, "linear": name})
+                rows.append(row_of(wall, n, oed, base.options.linear, 0, m, base.linear))
+                continue
+            finals, first = {}, len(rows)
+            for rnd in range(args.rounds):
+                for name in names:
+                    opts = dataclasses.replace(base.options, linear=name)
                     s = NewtonSolver(oed.problem, oed.material, opts)
-                    _, ms = measure(oed, s, c_pre, measured)
-                    solver_rows.append(
-                        {
-                            "wall": wall,
-                            "n": n,
-                            "dofs": oed.basis.N,
-                            "linear": name,
-                            "solve_ms": 1e3 * ms["solve"],
-                            "iters_per_step": ms["iters_per_step"],
-                            "step_s": ms["wall_s"] / len(measured),
-                        }
-                    )
-                    r = solver_rows[-1]
-                    print(
-                        f"    linear = {name:8s} solve {r['solve_ms']:8.1f} ms/iteration, "
-                        f"{r['iters_per_step']:.2f} its/step, {r['step_s']:.2f} s/step",
-                        flush=True,
-                    )
-                oed.solver = base
-    for name, table in (("fem_scaling.csv", rows), ("fem_scaling_solvers.csv", solver_rows)):
-        if table:
-            with open(out / name, "w", newline="") as fh:
-                w = csv.DictWriter(fh, fieldnames=list(table[0]))
-                w.writeheader()
-                w.writerows(table)
-    first = [r for r in rows if r["assembly_threads"] == specs[0]]
-    for wall in walls:
-        sub = [r for r in first if r["wall"] == wall]
-        if len(sub) > 1:
-            dofs = [r["dofs"] for r in sub]
-            print(
-                f"{wall}: fitted exponents "
-                + ", ".join(
-                    f"{k} {fit_exponent(dofs, [r[f'{k}_ms'] for r in sub]):.2f}"
-                    for k in ("update", "assembly", "solve", "iteration")
+                    s.assembler = base.assembler  # one operator in memory; same threads
+                    c_end, m = measure(oed, s, c_pre, measured)
+                    finals[name] = c_end.u
+                    rows.append(row_of(wall, n, oed, name, rnd, m, s.linear))
+                    oed.solver = base
+            ref = finals.get("superlu")
+            if ref is not None:  # the answer of every solver against fresh SuperLU's
+                for r in rows[first:]:
+                    u = finals[r["linear"]]
+                    r["du_rel_superlu"] = float(np.max(np.abs(u - ref)) / np.max(np.abs(ref)))
+                print(
+                    "    max |u - u_superlu| / max |u|: "
+                    + ", ".join(
+                        f"{k} {float(np.max(np.abs(u - ref)) / np.max(np.abs(ref))):.1e}"
+                        for k, u in finals.items()
+                    ),
+                    flush=True,
                 )
-            )
+    with open(out / "fem_scaling.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    best = best_of_rounds(rows)
+    for wall in walls:
+        for name in names:
+            sub = [r for r in best if r["wall"] == wall and r["linear"] == name]
+            if len(sub) > 1:
+                dofs = [r["dofs"] for r in sub]
+                print(
+                    f"{wall} {name}: fitted exponents "
+                    + ", ".join(
+                        f"{k} {fit_exponent(dofs, [r[f'{k}_ms'] for r in sub]):.2f}"
+                        for k in ("update", "assembly", "solve", "iteration")
+                    )
+                )
     print(f"load average after: {os.getloadavg()}", flush=True)
     png = out / "fem_scaling.png"
-    plot(first, png)
+    plot(best, png)
     print(f"wrote {png}")
+
+
+def row_of(wall, n, oed, name, rnd, m, lin) -> dict:
+    """One table row; prints it."""
+    it = m["update"] + m["assembly"] + m["solve"]
+    its = list(getattr(lin, "iterations", ()))
+    row = {
+        "wall": wall,
+        "n": n,
+        "dofs": oed.basis.N,
+        "linear": name,
+        "round": rnd,
+        "update_ms": 1e3 * m["update"],
+        "assembly_ms": 1e3 * m["assembly"],
+        "solve_ms": 1e3 * m["solve"],
+        "iteration_ms": 1e3 * it,
+        "iters_per_step": m["iters_per_step"],
+        "factorisations": getattr(lin, "factorisations", m.get("solves", np.nan)),
+        "krylov_per_solve": float(np.mean(its)) if its else 0.0,
+        "cuts": m["cuts"],
+        "dD": m["dD"],
+        "du_rel_superlu": np.nan,  # filled in when every solver of the size has run
+    }
+    print(
+        f"{wall:6s} {n:4d} {row['dofs']:7d} {name:>14s} {row['update_ms']:7.1f} "
+        f"{row['assembly_ms']:6.1f} {row['solve_ms']:7.1f} {row['iteration_ms']:7.1f} "
+        f"{row['iters_per_step']:6.2f} {row['factorisations']:4.0f} "
+        f"{row['krylov_per_solve']:5.2f}  cuts {m['cuts']}, mean dD {m['dD']:.3f}",
+        flush=True,
+    )
+    return row
+
+
+def best_of_rounds(rows) -> list[dict]:
+    """Per (wall, n, linear) the row of the round with the smallest iteration time."""
+    best = {}
+    for r in rows:
+        key = (r["wall"], r["n"], r["linear"])
+        if key not in best or r["iteration_ms"] < best[key]["iteration_ms"]:
+            best[key] = r
+    return list(best.values())
 
 
 if __name__ == "__main__":
