@@ -461,7 +461,8 @@ class ReusedFactorisation:
     The time criterion makes the instants of refactorisation depend on the machine's load, so
     two runs agree to the Krylov tolerance, not bitwise. ``factorisations`` counts the
     factorisations; ``iterations`` holds the GMRES iterations of every solve (0: a direct
-    solve after a new factorisation).
+    solve after a new factorisation); ``seconds`` the wall time spent in factorisations with
+    their direct solves (``"factorise"``) and in GMRES (``"gmres"``, failed attempts included).
 
     ``tolerance_factor`` :math:`c` scales the tolerance of :func:`solve_condensed`: with
     :math:`\eta_k = \min(\eta_{max}, \|r_k\|/s)` the linear residual :math:`c\,\eta_k\|b\|` is
@@ -489,6 +490,7 @@ class ReusedFactorisation:
         self.min_rtol = min_rtol
         self.factorisations = 0
         self.iterations: list[int] = []
+        self.seconds = {"factorise": 0.0, "gmres": 0.0}
         self.reset()
 
     def reset(self):
@@ -505,6 +507,7 @@ class ReusedFactorisation:
             tol = max(atol, self.min_rtol * float(np.linalg.norm(b)))
             x, its, res = fgmres(A, b, self._factor, tol, self.max_iter)
             elapsed = time.perf_counter() - t0
+            self.seconds["gmres"] += elapsed
             if res <= tol:
                 self.iterations.append(its)
                 if its > self.refactor_iterations or elapsed > self.refactor_time * self._t_factor:
@@ -514,6 +517,7 @@ class ReusedFactorisation:
         self._factor = self.direct.factorize(A)
         x = self._factor(b)
         self._t_factor = time.perf_counter() - t0
+        self.seconds["factorise"] += self._t_factor
         self.factorisations += 1
         self.iterations.append(0)
         return x

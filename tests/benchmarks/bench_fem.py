@@ -7,7 +7,8 @@ Not collected by pytest (``tests/benchmarks`` is ignored). Run:
 Times (best of ``repeat``) the pieces of one iteration with the ShenLiu2019 material at a breaking
 state: strain interpolation, material update, internal force, stiffness, linear solve, with the
 fast assembly (:class:`fem.assembly.FastAssembler`) and with scikit-fem's forms
-(:class:`fem.assembly.SkfemAssembler`), and every available linear solver; then the same
+(:class:`fem.assembly.SkfemAssembler`), and every available linear solver (a ``*-reuse`` one:
+its GMRES solve of the next, slightly different tangent with the factorisation of this one); then the same
 assembly + solve with the linear-elastic stand-in. Prints the pieces and the ratio. The scaling
 with the mesh size is ``bench_fem_scaling.py``.
 """
@@ -22,7 +23,13 @@ from _timing import best
 
 from breakmat.linear import LinearElastic
 from fem.assembly import FastAssembler, SkfemAssembler
-from fem.linalg import Condensation, available_linear_solvers, linear_solver, solve_condensed
+from fem.linalg import (
+    Condensation,
+    ReusedFactorisation,
+    available_linear_solvers,
+    linear_solver,
+    solve_condensed,
+)
 from fem.mesh import cylinder_mesh
 from fem.oedometer import Oedometer
 
@@ -73,13 +80,30 @@ def main(n=50):
     t_f_s, _ = best(lambda: ref.internal_force(sig))
     t_K_s, _ = best(lambda: ref.stiffness(D))
     r = -f
-    solves = {}
+    # the next Newton iterate: a slightly different, non-homogeneous tangent and residual
+    u2 = u.copy()
+    u2[prob.free] *= 1.002
+    u2[0::2] += 2e-7 * np.cos(basis.doflocs[1, 0::2] / 0.020 * np.pi)
+    sig2, D2, _ = mat.update(fast.strain(u2), state)
+    K2, r2 = fast.stiffness(D2), -fast.internal_force(sig2)
+    solves, reused = {}, {}
     for name in available_linear_solvers():
         lin = linear_solver(name)
         if name == "amg":
             B = np.zeros((basis.N, 2))
             B[0::2, 0], B[1::2, 1] = 1.0, 1.0
             lin.near_null = B[prob.free]
+        if isinstance(lin, ReusedFactorisation):
+            # factorise K, then solve with K2 by GMRES on that factorisation (eta = 1e-3)
+            lin.refactor_time = np.inf
+            solve_condensed(K, r, prob.free, prob.fixed, zero, lin, cond)
+            t, _ = best(
+                lambda lin=lin: solve_condensed(
+                    K2, r2, prob.free, prob.fixed, zero, lin, cond, 1e-3
+                )
+            )
+            reused[name] = (t, lin.iterations[-1])
+            continue
         # eta = 1e-3 of |b|: the loosest an AMG solve of the Newton loop may be
         solves[name], _ = best(
             lambda lin=lin: solve_condensed(K, r, prob.free, prob.fixed, zero, lin, cond, 1e-3)
@@ -104,6 +128,8 @@ def main(n=50):
     print(f"  stiffness assembly       {t_K * 1e3:8.1f} {t_K_s * 1e3:8.1f} ms")
     for name, t in solves.items():
         print(f"  linear solve ({name:8s}) {t * 1e3:8.1f} ms")
+    for name, (t, its) in reused.items():
+        print(f"  next tangent ({name}) {t * 1e3:8.1f} ms ({its} GMRES iterations)")
     print(f"  one Newton iteration     {newton * 1e3:8.1f} ms (fast assembly, SuperLU)")
     print(
         f"linear elastic: assembly {t_Kl * 1e3:.1f} ms + solve {t_sl * 1e3:.1f} ms = "

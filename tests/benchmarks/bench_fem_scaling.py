@@ -225,8 +225,9 @@ def main(argv=None):
     print(f"load average before: {os.getloadavg()}", flush=True)
     print(
         f"{'wall':6s} {'n':>4s} {'DOFs':>7s} {'linear':>14s} {'update':>7s} {'assem':>6s} "
-        f"{'solve':>7s} {'iter':>7s} {'its/st':>6s} {'fact':>4s} {'kryl':>5s}"
-        "  (ms per iteration; fact: factorisations, kryl: mean Krylov iterations per solve)",
+        f"{'solve':>7s} {'iter':>7s} {'its/st':>6s} {'fact':>4s} {'kryl':>5s} {'gmres':>6s}"
+        "  (ms per iteration; fact: factorisations, kryl: mean Krylov iterations per solve, "
+        "gmres: of the solve, ms in GMRES)",
         flush=True,
     )
     for wall in walls:
@@ -242,7 +243,7 @@ def main(argv=None):
                 # report the cost per iteration of the iterations that ran (pre-breakage)
                 ns = base.counts["solve"]
                 m = {k: v / ns for k, v in base.timings.items()}
-                m.update(iters_per_step=float("nan"), cuts=args.preload_cuts + 1, dD=0.0)
+                m.update(iters_per_step=float("nan"), cuts=args.preload_cuts + 1, dD=0.0, solves=ns)
                 print(
                     f"{wall:6s} {n:4d} {oed.basis.N:7d} pre-load failed after {ns} iterations; "
                     f"the {base.options.linear} row holds their times (before breakage)",
@@ -313,6 +314,8 @@ def row_of(wall, n, oed, name, rnd, m, lin) -> dict:
         "iters_per_step": m["iters_per_step"],
         "factorisations": getattr(lin, "factorisations", m.get("solves", np.nan)),
         "krylov_per_solve": float(np.mean(its)) if its else 0.0,
+        # of the solve: ms per iteration in GMRES (the cost once factorisations are rare)
+        "gmres_ms": 1e3 * getattr(lin, "seconds", {}).get("gmres", np.nan) / max(m["solves"], 1),
         "cuts": m["cuts"],
         "dD": m["dD"],
         "du_rel_superlu": np.nan,  # filled in when every solver of the size has run
@@ -321,7 +324,7 @@ def row_of(wall, n, oed, name, rnd, m, lin) -> dict:
         f"{wall:6s} {n:4d} {row['dofs']:7d} {name:>14s} {row['update_ms']:7.1f} "
         f"{row['assembly_ms']:6.1f} {row['solve_ms']:7.1f} {row['iteration_ms']:7.1f} "
         f"{row['iters_per_step']:6.2f} {row['factorisations']:4.0f} "
-        f"{row['krylov_per_solve']:5.2f}  cuts {m['cuts']}, mean dD {m['dD']:.3f}",
+        f"{row['krylov_per_solve']:5.2f} {row['gmres_ms']:6.1f}  cuts {m['cuts']}, mean dD {m['dD']:.3f}",
         flush=True,
     )
     return row
