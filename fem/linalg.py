@@ -27,6 +27,7 @@ calls it when a step is cut) and keeps the symbolic analysis.
 from __future__ import annotations
 
 import functools
+import math
 import time
 
 import numpy as np
@@ -391,25 +392,28 @@ def fgmres(A, b: np.ndarray, precondition, atol: float, maxiter: int = 40):
     norm the true, unpreconditioned residual; it is recomputed as :math:`\|b - A\,x\|` at the
     end of each cycle and a new cycle starts from :math:`x` while it exceeds ``atol``.
 
-    Returns ``(x, iterations, residual)``: ``residual`` :math:`= \|b - A\,x\|`, which exceeds
-    ``atol`` only when ``maxiter`` iterations did not reach it.
+    After three iterations it gives up as soon as the mean reduction per iteration so far
+    would need more than ``maxiter`` iterations in all. Returns ``(x, iterations,
+    residual)``: ``residual`` :math:`= \|b - A\,x\|`, which exceeds ``atol`` only when it gave
+    up or ``maxiter`` iterations did not reach it.
     """
     x = np.zeros_like(b)
     r = b
     res = float(np.linalg.norm(r))
-    its = 0
-    while res > atol and its < maxiter:
+    its, hopeless = 0, False
+    while res > atol and its < maxiter and not hopeless:
         m = maxiter - its
-        V, Z = [r / res], []
+        V, Z = np.empty((m + 1, b.size)), np.empty((m, b.size))  # pages touched when used
+        V[0] = r / res
         R = np.zeros((m + 1, m))  # the rotated Hessenberg matrix (upper triangular part)
         cs, sn = np.zeros(m), np.zeros(m)
         g = np.zeros(m + 1)
         g[0] = res
         k = 0
         for j in range(m):
-            Z.append(precondition(V[j]))
+            Z[j] = precondition(V[j])
             w = A @ Z[j]
-            Vm = np.array(V)
+            Vm = V[: j + 1]
             h = Vm @ w
             w -= h @ Vm
             h2 = Vm @ w
@@ -430,10 +434,16 @@ def fgmres(A, b: np.ndarray, precondition, atol: float, maxiter: int = 40):
             k = j + 1
             if abs(g[j + 1]) <= atol or hn == 0.0:
                 break
-            V.append(w / hn)
+            reduction = abs(g[j + 1]) / g[0]
+            if k >= 3 and (
+                reduction >= 1.0 or its + k * math.log(atol / g[0]) / math.log(reduction) > maxiter
+            ):
+                hopeless = True  # at this rate the tolerance lies beyond maxiter
+                break
+            V[j + 1] = w / hn
         its += k
         y = solve_triangular(R[:k, :k], g[:k])
-        x = x + y @ np.array(Z)
+        x = x + y @ Z[:k]
         r = b - A @ x
         res = float(np.linalg.norm(r))
     return x, its, res

@@ -8,7 +8,8 @@ Times (best of ``repeat``) the pieces of one iteration with the ShenLiu2019 mate
 state: strain interpolation, material update, internal force, stiffness, linear solve, with the
 fast assembly (:class:`fem.assembly.FastAssembler`) and with scikit-fem's forms
 (:class:`fem.assembly.SkfemAssembler`), and every available linear solver (a ``*-reuse`` one:
-its GMRES solve of the next, slightly different tangent with the factorisation of this one); then the same
+its GMRES solve of the next, slightly different tangent with the factorisation of this one, for
+the next Newton residual and for a random right-hand side to 1e-10 relative); then the same
 assembly + solve with the linear-elastic stand-in. Prints the pieces and the ratio. The scaling
 with the mesh size is ``bench_fem_scaling.py``.
 """
@@ -102,7 +103,16 @@ def main(n=50):
                     K2, r2, prob.free, prob.fixed, zero, lin, cond, 1e-3
                 )
             )
-            reused[name] = (t, lin.iterations[-1])
+            its_next = lin.iterations[-1]
+            # and a random right-hand side to 1e-10 relative (eta 1e-8 times the factor 0.01):
+            # the smooth ring's Newton right-hand sides are special, a random one is not
+            noise = np.random.default_rng(0).standard_normal(basis.N) * np.linalg.norm(r2)
+            t_rand, _ = best(
+                lambda lin=lin, noise=noise: solve_condensed(
+                    K2, noise, prob.free, prob.fixed, zero, lin, cond, 1e-8
+                )
+            )
+            reused[name] = (t, its_next, t_rand, lin.iterations[-1])
             continue
         # eta = 1e-3 of |b|: the loosest an AMG solve of the Newton loop may be
         solves[name], _ = best(
@@ -128,8 +138,11 @@ def main(n=50):
     print(f"  stiffness assembly       {t_K * 1e3:8.1f} {t_K_s * 1e3:8.1f} ms")
     for name, t in solves.items():
         print(f"  linear solve ({name:8s}) {t * 1e3:8.1f} ms")
-    for name, (t, its) in reused.items():
-        print(f"  next tangent ({name}) {t * 1e3:8.1f} ms ({its} GMRES iterations)")
+    for name, (t, its, t_rand, its_rand) in reused.items():
+        print(
+            f"  next tangent ({name}) {t * 1e3:8.1f} ms ({its} GMRES iterations); random "
+            f"right-hand side to 1e-10: {t_rand * 1e3:.1f} ms ({its_rand} iterations)"
+        )
     print(f"  one Newton iteration     {newton * 1e3:8.1f} ms (fast assembly, SuperLU)")
     print(
         f"linear elastic: assembly {t_Kl * 1e3:.1f} ms + solve {t_sl * 1e3:.1f} ms = "
