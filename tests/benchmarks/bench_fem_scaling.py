@@ -1,45 +1,52 @@
-"""Scaling of one global Newton iteration with the mesh size: update, assembly, solve.
+"""Scaling of one global Newton iteration with the mesh size, for every linear solver.
 
 Not collected by pytest (``tests/benchmarks`` is ignored). Run:
 
     python tests/benchmarks/bench_fem_scaling.py [--out DIR] [--sizes 25,50,100,158]
-        [--walls smooth,rough] [--solvers-at 50,100] [--rtol 1e-8] [--threads 2,1]
+        [--walls smooth,rough] [--linear superlu-reuse,superlu,...] [--rounds 2]
+        [--rtol 1e-8] [--threads 2]
 
 For each n in ``--sizes`` (an n x n mesh of ``ElementQuad2`` on the default specimen,
 2 (2n+1)^2 DOFs: 25 -> 5.2k, 50 -> 20k, 100 -> 81k, 158 -> 201k) and each wall, the default
 configuration of :mod:`fem.config` (ShenLiu2019, calibrated slag, pressure control) is
 pre-loaded (not timed, Newton tolerance ``--preload-rtol`` 1e-5) in three geometric steps to
-27.2 MPa, the value of the default programme just before breakage starts, and then taken through the next three steps of the default programme
-(37.6, 51.9, 71.8 MPa), in which the gradation evolves at every point. Over those measured steps
-the benchmark reports the wall time per Newton iteration (per linear solve, predictor
-included) split into
+27.2 MPa, the value of the default programme just before breakage starts, and then taken
+through the next three steps of the default programme (37.6, 51.9, 71.8 MPa), in which the
+gradation evolves at every point. Those measured steps are repeated from the same pre-loaded
+solution with every linear solver of ``--linear`` (default: every installed one,
+:func:`fem.linalg.available_linear_solvers`), each with a new solver (a ``*-reuse`` back end
+starts without a factorisation, so its first solve factorises), in ``--rounds`` interleaved
+rounds (solver A, B, ..., A, B, ...); the figure and the fits take each solver's best round.
+Per solver and size the benchmark reports the wall time per Newton iteration (per linear
+solve, predictor included) split into
 
 - material update (``material.update``, one call for all points),
-- assembly (strain at the quadrature points, internal force and tangent stiffness, fast path),
-- solve (condensation + factorisation + solve, the default linear solver),
+- assembly (strain at the quadrature points, internal force and tangent stiffness, fast path,
+  ``--threads`` threads),
+- solve (condensation + factorisation or GMRES + solve),
 
-the Newton iterations per step and the ratio iteration / solve. ``--threads`` lists assembly
-thread counts (``FastAssembler.threads``); the measured steps are repeated from the same
-pre-loaded solution for each, in one run, one table row each; the plot shows the first
-(default 2, the assembler's default on 2 cores). The material update runs in the calling
-thread (threads over its blocks were measured slower; see :mod:`breakmat.material`). The
-Newton tolerance is
-``--rtol`` (default 1e-8, not the config's 1e-10), with ``--max-iter`` 60 and ``--max-stall``
-10, and the rough wall is seated at ``--rough-p0`` = 100 kPa instead of the config's 1 kPa:
-with a rough wall a few points at the top of the ring go into tension, and seated at 1 kPa
-the 5k-DOF case needs 11.3 iterations per step and a cut (3.67 and none at 100 kPa). From
-20k DOFs on the rough pre-load stalls (cycling at a
-residual of 1e-4 - 1e-3 of the force scale, also with a backtracking line search), because the
-corner points leave the stable range of the elastic law (``breakmat.elasticity``, Material
-stability; at 20k DOFs seated at 100 kPa, with the default 8 cuts, the stall comes at 669 kPa
-with 30 points past the limit, rho / rho_c up to 5e4, and 16 separated): after
-``--preload-cuts`` = 1 cut the case is reported with the cost per iteration of the
-iterations that ran (before breakage) and no iterations per step. At the sizes of ``--solvers-at`` the same measured steps are repeated from the
-same pre-loaded solution with every available linear solver.
+the Newton iterations per step, the factorisations, the mean Krylov iterations per solve, the
+part of the solve spent in GMRES (the cost per iteration once factorisations are rare, as in a
+long run), and the largest difference of the final displacement from fresh SuperLU's. For the
+``*-reuse`` back ends it also solves, on the first four recorded tangents with the
+factorisation kept at that solve, a random right-hand side to 1e-10 relative: the smooth
+ring's solution is homogeneous and its Newton right-hand sides need about one GMRES iteration;
+a random one stands for a non-homogeneous problem. The material update runs in the calling
+thread. The Newton tolerance is ``--rtol`` (default 1e-8, not the config's 1e-10), with
+``--max-iter`` 60 and ``--max-stall`` 10, and the rough wall is seated at ``--rough-p0`` =
+100 kPa instead of the config's 1 kPa: with a rough wall a few points at the top of the ring
+go into tension, and seated at 1 kPa the 5k-DOF case needs 11.3 iterations per step and a cut
+(3.67 and none at 100 kPa). From 20k DOFs on the rough pre-load stalls (the corner points
+leave the stable range of the elastic law, ``breakmat.elasticity``, Material stability):
+after ``--preload-cuts`` = 1 cut the case is reported once, with the default solver's cost per
+iteration of the iterations that ran (before breakage, cuts and refactorisations included)
+and no iterations per step.
 
-A log-log plot of time per iteration against DOFs, with the least-squares exponent of each
-curve in the legend, is written to ``DIR/fem_scaling.png`` (default /tmp/bench_fem_scaling/),
-and the table to ``DIR/fem_scaling.csv``.
+A log-log plot of time per iteration against DOFs for every solver, with the least-squares
+exponent in the legend (over the converged cases), the default solver's update and assembly,
+and the goals of issue 13 (80k DOFs: 0.3 s, 200k: 0.8 s), is written to
+``DIR/fem_scaling.png`` (default /tmp/bench_fem_scaling/), the table (every round) to
+``DIR/fem_scaling.csv``; ``--replot`` redraws the figure from the table.
 """
 
 from __future__ import annotations
@@ -144,9 +151,10 @@ def plot(rows, path: Path):
             dofs = np.array([r["dofs"] for r in curve], dtype=float)
             y = np.array([r["iteration_ms"] for r in curve])
             pre = np.array([not np.isfinite(float(r["iters_per_step"])) for r in curve])
-            p = fit_exponent(dofs, y) if len(curve) > 1 else float("nan")
+            ok = ~pre  # the exponent of the converged (breaking) steps only
+            fit = f"  ~ N^{fit_exponent(dofs[ok], y[ok]):.2f}" if ok.sum() > 1 else ""
             ls = "-" if name.endswith("-reuse") else "--"
-            ax.loglog(dofs, y, ls, color=colors[name], label=f"iteration, {name}  ~ N^{p:.2f}")
+            ax.loglog(dofs, y, ls, color=colors[name], label=f"iteration, {name}{fit}")
             ax.loglog(dofs[~pre], y[~pre], "o", color=colors[name])
             ax.loglog(dofs[pre], y[pre], "o", color=colors[name], mfc="none")
         base = [r for r in sub if r["linear"] == DEFAULT_LINEAR_SOLVER]
@@ -220,7 +228,7 @@ def main(argv=None):
                 {k: (v if k in ("wall", "linear") else float(v)) for k, v in r.items()}
                 for r in csv.DictReader(fh)
             ]
-        plot(rows, out / "fem_scaling.png")
+        plot(best_of_rounds(rows), out / "fem_scaling.png")
         print(f"wrote {out / 'fem_scaling.png'}")
         return
     names = [s for s in args.linear.split(",") if s] or available_linear_solvers()
