@@ -382,6 +382,18 @@ class _AMG:
         """Nothing is kept between solves (the hierarchy is rebuilt for every tangent)."""
 
 
+def _hopeless(its: int, k: int, atol: float, r0: float, rk: float, maxiter: int) -> bool:
+    """True when the mean rate from ``r0`` to ``rk`` over ``k`` iterations cannot reach
+    ``atol`` within ``maxiter`` iterations in all (``its`` done so far), or ``rk`` did not
+    decrease (or is not finite)."""
+    if not atol > 0:
+        return False
+    if not 0 < rk < r0:
+        return True
+    rate = (math.log(rk) - math.log(r0)) / k  # < 0
+    return its + (math.log(atol) - math.log(rk)) / rate > maxiter
+
+
 def fgmres(A, b: np.ndarray, precondition, atol: float, maxiter: int = 40):
     r"""Right-preconditioned (flexible) GMRES for :math:`A\,x = b` from :math:`x_0 = 0`.
 
@@ -400,6 +412,8 @@ def fgmres(A, b: np.ndarray, precondition, atol: float, maxiter: int = 40):
     x = np.zeros_like(b)
     r = b
     res = float(np.linalg.norm(r))
+    if not math.isfinite(res):
+        return x, 0, res  # nothing to iterate on; the caller sees residual > atol
     its, hopeless = 0, False
     while res > atol and its < maxiter and not hopeless:
         m = maxiter - its
@@ -434,10 +448,7 @@ def fgmres(A, b: np.ndarray, precondition, atol: float, maxiter: int = 40):
             k = j + 1
             if abs(g[j + 1]) <= atol or hn == 0.0:
                 break
-            reduction = abs(g[j + 1]) / g[0]
-            if k >= 3 and (
-                reduction >= 1.0 or its + k * math.log(atol / g[0]) / math.log(reduction) > maxiter
-            ):
+            if k >= 3 and _hopeless(its + k, k, atol, g[0], abs(g[j + 1]), maxiter):
                 hopeless = True  # at this rate the tolerance lies beyond maxiter
                 break
             V[j + 1] = w / hn
@@ -487,13 +498,15 @@ class ReusedFactorisation:
     def __init__(
         self,
         direct,
+        across_steps: bool = False,
         max_iter: int = 40,
         refactor_iterations: int = 15,
-        refactor_time: float = 0.5,
+        refactor_time: float | None = None,
         min_rtol: float = 1e-12,
     ):
         self.direct = direct
-        self.name = f"{direct.name}-reuse"
+        self.across_steps = across_steps
+        self.name = f"{direct.name}-reuse" + ("-run" if across_steps else "")
         self.max_iter = max_iter
         self.refactor_iterations = refactor_iterations
         self.refactor_time = refactor_time
@@ -509,6 +522,11 @@ class ReusedFactorisation:
         self._t_factor = np.inf
         self.direct.reset()
 
+    def new_step(self):
+        """A new step (attempt) starts: without ``across_steps``, drop the kept factorisation."""
+        if not self.across_steps:
+            self.reset()
+
     def solve(self, A: csr_matrix, b: np.ndarray, atol: float) -> np.ndarray:
         if not np.any(b):
             return np.zeros_like(b)
@@ -520,7 +538,10 @@ class ReusedFactorisation:
             self.seconds["gmres"] += elapsed
             if res <= tol:
                 self.iterations.append(its)
-                if its > self.refactor_iterations or elapsed > self.refactor_time * self._t_factor:
+                slow = (
+                    self.refactor_time is not None and elapsed > self.refactor_time * self._t_factor
+                )
+                if its > self.refactor_iterations or slow:
                     self._factor = None
                 return x
         t0 = time.perf_counter()
@@ -533,16 +554,19 @@ class ReusedFactorisation:
         return x
 
 
-def _reused(direct):
-    return lambda: ReusedFactorisation(direct())
+def _reused(direct, across_steps=False):
+    return lambda: ReusedFactorisation(direct(), across_steps)
 
 
 LINEAR_SOLVERS = {
     "superlu-reuse": _reused(_SuperLU),
+    "superlu-reuse-run": _reused(_SuperLU, across_steps=True),
     "superlu": _SuperLU,
     "pardiso-reuse": _reused(_Pardiso),
+    "pardiso-reuse-run": _reused(_Pardiso, across_steps=True),
     "pardiso": _Pardiso,
     "mumps-reuse": _reused(_Mumps),
+    "mumps-reuse-run": _reused(_Mumps, across_steps=True),
     "mumps": _Mumps,
     "umfpack": _Umfpack,
     "amg": _AMG,

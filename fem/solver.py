@@ -70,6 +70,7 @@ from .linalg import (
     LINEAR_SOLVERS,
     Condensation,
     NewtonFailure,
+    ReusedFactorisation,
     linear_solver,
     solve_condensed,
 )
@@ -368,6 +369,8 @@ class NewtonSolver:
         """
         p, opt = self.problem, self.options
         log = AttemptLog(committed.t, t) if log is None else log
+        if isinstance(self.linear, ReusedFactorisation):
+            self.linear.new_step()  # "*-reuse": factorise the predictor's tangent afresh
         f_ext, K_b, _ = p.boundary(committed.u, t, committed.boundary)
         u = committed.u.copy()
         du_fixed = p.prescribed(t) - u[p.fixed]

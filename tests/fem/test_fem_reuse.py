@@ -27,7 +27,7 @@ from fem.run import run
 from fem.solver import NewtonOptions
 
 INSTALLED = available_linear_solvers()
-REUSE = [n for n in INSTALLED if n.endswith("-reuse")]
+REUSE = [n for n in INSTALLED if "-reuse" in n]
 SAME = 1e-9
 
 
@@ -43,10 +43,6 @@ def breaking_run(linear: str, wall: str):
     if wall == "rough":
         user["material"] = {"p0": 1e5}  # seated: no tension at the top corner
     oed = build(config.load(user))
-    if isinstance(oed.solver.linear, ReusedFactorisation):
-        # on this small mesh a factorisation is cheaper than a GMRES iteration in Python, and
-        # the time criterion would refactorise at every solve: test the reuse itself
-        oed.solver.linear.refactor_time = np.inf
     c = oed.initial()
     cs, reports = [], []
     for t in programme(c.t, [100e6], [8], "geometric"):
@@ -95,8 +91,10 @@ def test_reuse_equals_fresh_factorisations(linear, wall):
     assert float(cs[-1].state.D.mean()) > float(ref_cs[0].state.D.mean()) + 0.05  # breaking
     assert_same_newton(reports, ref_reports, oed)
     assert_same_answer(cs, ref_cs)
-    # the factorisation was reused: far fewer factorisations than solves
-    assert lin.factorisations <= len(lin.iterations) // 3
+    # the factorisation was reused: one per step at most, far fewer across steps
+    assert lin.factorisations <= len(reports)
+    if lin.across_steps:
+        assert lin.factorisations <= 2
 
 
 class BreaksOnLargeIncrements(CubicVolumetric):
@@ -127,7 +125,6 @@ def cut_run(linear):
     c = oed.initial()
     mat.armed = True
     lin = oed.solver.linear
-    lin.refactor_time = np.inf  # as in breaking_run
     resets = []
     reset = lin.reset
     lin.reset = lambda: (resets.append(len(getattr(lin, "iterations", ()))), reset())[1]
@@ -144,7 +141,9 @@ def test_reuse_across_step_cuts(linear):
     got, lin, resets, oed = cut_run(linear)
     cuts = [r.cuts for _, r in got]
     assert cuts == [r.cuts for _, r in ref] and cuts[0] >= 2
-    assert len(resets) == len(ref_resets) == sum(cuts)  # the cut branch told the back end
+    assert len(ref_resets) == sum(cuts)  # the cut branch told the back end
+    attempts = sum(len(r.attempts) for _, r in got)
+    assert len(resets) == (sum(cuts) if lin.across_steps else sum(cuts) + attempts)
     for k in resets:  # the solve after each cut factorised afresh
         assert lin.iterations[k] == 0
     assert any(i > 0 for i in lin.iterations)  # and GMRES ran between factorisations

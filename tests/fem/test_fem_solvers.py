@@ -23,7 +23,12 @@ from fem.oedometer import Oedometer, build, programme
 from fem.solver import NewtonOptions
 
 INSTALLED = available_linear_solvers()
-NEEDS = {"pardiso": "pypardiso", "mumps": "python-mumps", "umfpack": "scikit-umfpack", "amg": "pyamg"}
+NEEDS = {
+    "pardiso": "pypardiso",
+    "mumps": "python-mumps",
+    "umfpack": "scikit-umfpack",
+    "amg": "pyamg",
+}
 RTOL = 1e-7
 
 SOLVERS = [
@@ -145,7 +150,7 @@ def test_config_selects_the_solver():
     [
         (
             {"solver": {"linear": "lu"}},
-            r"solver\.linear must be one of \['superlu-reuse', 'superlu', .*'amg'\]; got 'lu'",
+            r"solver\.linear must be one of \['superlu-reuse', .*'amg'\]; got 'lu'",
         ),
         (
             {"solver": {"assembly": "numba"}},
