@@ -34,11 +34,15 @@ Schema (SI units)::
                 spacing = "linear" | "geometric" (geometric needs every segment's ends > 0)
     [solver]    rtol (>= 0), atol (N, >= 0), max_iter (>= 1), max_cuts (>= 0),
                 max_stall (>= 1); linear = the linear solver, a name of
-                fem.linalg.LINEAR_SOLVERS: "superlu-reuse" (default; a kept SuperLU
-                factorisation preconditions GMRES on the exact tangent, refactorised when GMRES
-                slows down or a step is cut) | "pardiso-reuse" | "mumps-reuse" (the same with
-                PARDISO or MUMPS) | "superlu" | "pardiso" | "mumps" | "umfpack" (a fresh
-                factorisation of every tangent) | "amg" (pyamg + Krylov); pardiso needs the
+                fem.linalg.LINEAR_SOLVERS: "superlu-reuse" (default; the SuperLU
+                factorisation of each step's predictor tangent preconditions GMRES on the exact
+                tangent of the step's iterations; refactorised when GMRES slows down) |
+                "superlu-reuse-run" (the factorisation kept across steps: fewer of them, a
+                resumed run equal to the Newton tolerance instead of bit for bit) |
+                "pardiso-reuse" | "pardiso-reuse-run" | "mumps-reuse" | "mumps-reuse-run"
+                (the same with PARDISO or MUMPS) | "superlu" | "pardiso" | "mumps" |
+                "umfpack" (a fresh factorisation of every tangent) | "amg" (pyamg + Krylov);
+                pardiso needs the
                 extra pardiso (pypardiso, MKL), mumps the extra mumps (python-mumps and the
                 system's libmumps), umfpack scikit-umfpack, amg pyamg; every choice gives the
                 same answer to the Newton tolerance (a resumed run may change it);

@@ -10,8 +10,9 @@ DOFs (:class:`Condensation`). Back ends (:data:`LINEAR_SOLVERS`, chosen by ``[so
   ordering, METIS) once per sparsity pattern, i.e. once per run, and only the numerical
   factorisation per tangent; scipy's SuperLU cannot keep a symbolic factorisation;
 - ``"<direct>-reuse"`` (``"superlu-reuse"``, ``"pardiso-reuse"``, ``"mumps-reuse"``,
-  :class:`ReusedFactorisation`): the factorisation of an earlier tangent preconditions
-  GMRES (:func:`fgmres`) on the exact current tangent, across Newton iterations and steps;
+  :class:`ReusedFactorisation`): the factorisation of the step's predictor tangent
+  preconditions GMRES (:func:`fgmres`) on the exact current tangent for the step's Newton
+  iterations; ``"<direct>-reuse-run"``: the same, the factorisation kept across steps;
 - ``"amg"``: pyamg smoothed aggregation as preconditioner of CG or GMRES.
 
 A direct back end solves to round-off; an iterative one is an inexact Newton step that stops at
@@ -462,7 +463,8 @@ def fgmres(A, b: np.ndarray, precondition, atol: float, maxiter: int = 40):
 
 class ReusedFactorisation:
     r"""A kept factorisation of an earlier tangent as the preconditioner of GMRES on the exact
-    current one (the ``"<direct>-reuse"`` back ends of :data:`LINEAR_SOLVERS`).
+    current one (the ``"<direct>-reuse"`` and ``"<direct>-reuse-run"`` back ends of
+    :data:`LINEAR_SOLVERS`).
 
     The tangent's sparsity pattern is fixed and the matrix changes little from one Newton
     iteration, and one step, to the next, so :math:`M = K_{old}` is a close preconditioner:
@@ -472,18 +474,27 @@ class ReusedFactorisation:
     backward error of a direct solve of these tangents). The direct back end ``direct``
     factorises afresh (and solves directly, to round-off)
 
-    - at the first solve, after :meth:`reset` (the Newton solver calls it when a step is cut:
-      the failed attempt's iterates may have been far from the solution),
-    - when GMRES does not reach the tolerance in ``max_iter`` iterations (then the current
-      tangent is factorised and the system solved directly),
-    - at the solve after one that took more than ``refactor_iterations`` iterations or more
-      than ``refactor_time`` times the wall time of the last factorisation and its solve.
+    - at the first solve, and after :meth:`reset` (the Newton solver calls it when a step is
+      cut: the failed attempt's iterates may have been far from the solution);
+    - without ``across_steps`` (``"*-reuse"``), at the predictor of every step
+      (:meth:`new_step`, called by the Newton solver): the kept factorisation is then a
+      function of the committed solution, so a run is reproducible bit for bit and a resumed
+      run equals the uninterrupted one bit for bit; with ``across_steps`` (``"*-reuse-run"``)
+      it is kept from step to step, fewer factorisations, and a resumed run equals the
+      uninterrupted one to the Krylov tolerance;
+    - when GMRES does not reach the tolerance within ``max_iter`` iterations, or its rate
+      shows it will not (then the current tangent is factorised and the system solved
+      directly);
+    - at the solve after one that took more than ``refactor_iterations`` GMRES iterations, or,
+      when ``refactor_time`` is set (default None: off), more than ``refactor_time`` times
+      the wall time of the last factorisation and its solve. A time criterion would make the
+      instants of refactorisation, and so the round-off of the answer, depend on the
+      machine's load; the iteration count alone keeps runs reproducible.
 
-    The time criterion makes the instants of refactorisation depend on the machine's load, so
-    two runs agree to the Krylov tolerance, not bitwise. ``factorisations`` counts the
-    factorisations; ``iterations`` holds the GMRES iterations of every solve (0: a direct
-    solve after a new factorisation); ``seconds`` the wall time spent in factorisations with
-    their direct solves (``"factorise"``) and in GMRES (``"gmres"``, failed attempts included).
+    ``factorisations`` counts the factorisations; ``iterations`` holds the GMRES iterations
+    of every solve (0: a direct solve after a new factorisation); ``seconds`` the wall time
+    spent in factorisations with their direct solves (``"factorise"``) and in GMRES
+    (``"gmres"``, failed attempts included).
 
     ``tolerance_factor`` :math:`c` scales the tolerance of :func:`solve_condensed`: with
     :math:`\eta_k = \min(\eta_{max}, \|r_k\|/s)` the linear residual :math:`c\,\eta_k\|b\|` is

@@ -39,7 +39,8 @@ Linear solves (``NewtonOptions.linear``, :mod:`fem.linalg`)
     (to a hundredth of it with :math:`c = 0.01`), and the cap
     :math:`\min(\|b\|, s_n)` asks for the exact-Newton step when a predictor overshoots far
     (residual >> force scale). When a step is cut the back end's ``reset()`` drops a kept
-    factorisation: the retry starts with a fresh one.
+    factorisation: the retry starts with a fresh one; a ``"*-reuse"`` back end also starts
+    every attempt with a fresh one (``new_step()``).
 
 Commit, revert and step cutting
     After convergence :math:`S_{n+1} = S_k` is
@@ -118,8 +119,9 @@ class NewtonOptions:
     linear : str
         Linear solver of the Newton corrections, a name of :data:`LINEAR_SOLVERS`
         (:func:`linear_solver`): ``"superlu-reuse"`` (the default), ``"pardiso-reuse"`` or
-        ``"mumps-reuse"`` keep a factorisation as the preconditioner of GMRES on the exact
-        tangent (:class:`~fem.linalg.ReusedFactorisation`); ``"superlu"``, ``"pardiso"``,
+        ``"mumps-reuse"`` factorise the predictor's tangent of every step and use it as the
+        preconditioner of GMRES on the exact tangent of the step's iterations
+        (:class:`~fem.linalg.ReusedFactorisation`), ``"*-reuse-run"`` keep it across steps; ``"superlu"``, ``"pardiso"``,
         ``"mumps"`` and ``"umfpack"`` factorise every tangent afresh; ``"amg"`` is
         pyamg-preconditioned Krylov. All give the same answer to the Newton tolerance.
     assembly : {"fast", "skfem"}
