@@ -42,9 +42,9 @@ Schema (SI units)::
                 "pardiso-reuse" | "pardiso-reuse-run" | "mumps-reuse" | "mumps-reuse-run"
                 (the same with PARDISO or MUMPS) | "superlu" | "pardiso" | "mumps" |
                 "umfpack" (a fresh factorisation of every tangent) | "amg" (pyamg + Krylov);
-                pardiso needs the
-                extra pardiso (pypardiso, MKL), mumps the extra mumps (python-mumps and the
-                system's libmumps), umfpack scikit-umfpack, amg pyamg; every choice gives the
+                pardiso needs the extra pardiso (pypardiso, MKL), mumps the extra mumps
+                (python-mumps and the system's libmumps), umfpack scikit-umfpack, amg pyamg;
+                every choice gives the
                 same answer to the Newton tolerance (a resumed run may change it);
                 assembly = "fast" | "skfem" (the assembly path); see fem.solver.NewtonOptions
     [output]    basename (file stem), vtu (bool: write the VTU/PVD series)
