@@ -18,9 +18,12 @@ DOFs (:class:`Condensation`). Back ends (:data:`LINEAR_SOLVERS`, chosen by ``[so
 A direct back end solves to round-off; an iterative one is an inexact Newton step that stops at
 the absolute residual :math:`\|b - K_{ff}\,x\| \le a` it is given (:func:`solve_condensed`,
 :math:`a = c\,\max(\eta\,\min(\|b\|, s),\ a_0)` with the back end's ``tolerance_factor``
-:math:`c`, the forcing term :math:`\eta` and the floor :math:`a_0` of :mod:`fem.solver`). ``"superlu-reuse"`` is the default:
-of the back ends that install with the package's own dependencies it was the fastest on this
-project's benchmark (``tests/benchmarks/bench_fem_scaling.py``, ``docs/performance.md``).
+:math:`c`, the forcing term :math:`\eta` and the floor :math:`a_0` of :mod:`fem.solver`).
+
+``"superlu-reuse"`` is the default: it installs with the package's own dependencies, and a
+run with it, interrupted or not, is reproducible bit for bit; ``"superlu-reuse-run"`` was
+faster on this project's benchmark but makes a resumed run equal to the uninterrupted one only
+to the Krylov tolerance (``tests/benchmarks/bench_fem_scaling.py``, ``docs/performance.md``).
 Every back end has ``reset()``, which drops a kept numerical factorisation (the Newton solver
 calls it when a step is cut) and keeps the symbolic analysis.
 """
