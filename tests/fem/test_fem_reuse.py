@@ -257,3 +257,11 @@ def test_symbolic_analysis_once_per_pattern(name):
     assert calls.count(11) == 1
     lin.solve(A(0.0)[:200, :200].tocsr(), b[:200], 0.0)  # another pattern: analysed again
     assert calls.count(11) == 2
+
+
+def test_cli_help_lists_the_installed_back_ends():
+    from breakmat.app.oedometer_cli import build_parser
+
+    (action,) = [a for a in build_parser()._actions if "--linear" in a.option_strings]
+    assert action.help.endswith("installed here: " + ", ".join(INSTALLED))
+    assert "default superlu-reuse)" in action.help
