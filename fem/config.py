@@ -33,9 +33,20 @@ Schema (SI units)::
                 steps = int or [int, ...] (one per target, >= 1);
                 spacing = "linear" | "geometric" (geometric needs every segment's ends > 0)
     [solver]    rtol (>= 0), atol (N, >= 0), max_iter (>= 1), max_cuts (>= 0),
-                max_stall (>= 1); linear = "superlu" | "umfpack" | "amg" (the linear solver:
-                umfpack needs scikit-umfpack, amg needs pyamg); assembly = "fast" | "skfem"
-                (the assembly path); see fem.solver.NewtonOptions
+                max_stall (>= 1); linear = the linear solver, a name of
+                fem.linalg.LINEAR_SOLVERS: "superlu-reuse" (default; the SuperLU
+                factorisation of each step's predictor tangent preconditions GMRES on the exact
+                tangent of the step's iterations; refactorised when GMRES slows down) |
+                "superlu-reuse-run" (the factorisation kept across steps: fewer of them, a
+                resumed run equal to the Newton tolerance instead of bit for bit) |
+                "pardiso-reuse" | "pardiso-reuse-run" | "mumps-reuse" | "mumps-reuse-run"
+                (the same with PARDISO or MUMPS) | "superlu" | "pardiso" | "mumps" |
+                "umfpack" (a fresh factorisation of every tangent) | "amg" (pyamg + Krylov);
+                pardiso needs the extra pardiso (pypardiso, MKL), mumps the extra mumps
+                (python-mumps and the system's libmumps), umfpack scikit-umfpack, amg pyamg;
+                every choice gives the
+                same answer to the Newton tolerance (a resumed run may change it);
+                assembly = "fast" | "skfem" (the assembly path); see fem.solver.NewtonOptions
     [output]    basename (file stem), vtu (bool: write the VTU/PVD series)
     [measured]  csv = "path/to/file.csv" (measurements to compare with; "" for none): columns
                 e and the vertical stress with its unit in the name, sigma_v_Pa, sigma_v_kPa
@@ -100,7 +111,7 @@ atol = 0.0              # N
 max_iter = 25
 max_cuts = 8            # halvings of a step's increment before giving up
 max_stall = 4           # iterations without a new smallest residual before an attempt fails
-linear = "superlu"      # "superlu" | "umfpack" (scikit-umfpack) | "amg" (pyamg + Krylov)
+linear = "superlu-reuse"  # a name of fem.linalg.LINEAR_SOLVERS (breakmat oedometer --help)
 assembly = "fast"       # "fast" (precomputed B operator) | "skfem" (scikit-fem forms)
 
 [output]

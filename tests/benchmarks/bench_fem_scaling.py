@@ -1,45 +1,52 @@
-"""Scaling of one global Newton iteration with the mesh size: update, assembly, solve.
+"""Scaling of one global Newton iteration with the mesh size, for every linear solver.
 
 Not collected by pytest (``tests/benchmarks`` is ignored). Run:
 
     python tests/benchmarks/bench_fem_scaling.py [--out DIR] [--sizes 25,50,100,158]
-        [--walls smooth,rough] [--solvers-at 50,100] [--rtol 1e-8] [--threads 2,1]
+        [--walls smooth,rough] [--linear superlu-reuse,superlu,...] [--rounds 2]
+        [--rtol 1e-8] [--threads 2]
 
 For each n in ``--sizes`` (an n x n mesh of ``ElementQuad2`` on the default specimen,
 2 (2n+1)^2 DOFs: 25 -> 5.2k, 50 -> 20k, 100 -> 81k, 158 -> 201k) and each wall, the default
 configuration of :mod:`fem.config` (ShenLiu2019, calibrated slag, pressure control) is
 pre-loaded (not timed, Newton tolerance ``--preload-rtol`` 1e-5) in three geometric steps to
-27.2 MPa, the value of the default programme just before breakage starts, and then taken through the next three steps of the default programme
-(37.6, 51.9, 71.8 MPa), in which the gradation evolves at every point. Over those measured steps
-the benchmark reports the wall time per Newton iteration (per linear solve, predictor
-included) split into
+27.2 MPa, the value of the default programme just before breakage starts, and then taken
+through the next three steps of the default programme (37.6, 51.9, 71.8 MPa), in which the
+gradation evolves at every point. Those measured steps are repeated from the same pre-loaded
+solution with every linear solver of ``--linear`` (default: every installed one,
+:func:`fem.linalg.available_linear_solvers`), each with a new solver (a ``*-reuse`` back end
+starts without a factorisation, so its first solve factorises), in ``--rounds`` interleaved
+rounds (solver A, B, ..., A, B, ...); the figure and the fits take each solver's best round.
+Per solver and size the benchmark reports the wall time per Newton iteration (per linear
+solve, predictor included) split into
 
 - material update (``material.update``, one call for all points),
-- assembly (strain at the quadrature points, internal force and tangent stiffness, fast path),
-- solve (condensation + factorisation + solve, the default linear solver),
+- assembly (strain at the quadrature points, internal force and tangent stiffness, fast path,
+  ``--threads`` threads),
+- solve (condensation + factorisation or GMRES + solve),
 
-the Newton iterations per step and the ratio iteration / solve. ``--threads`` lists assembly
-thread counts (``FastAssembler.threads``); the measured steps are repeated from the same
-pre-loaded solution for each, in one run, one table row each; the plot shows the first
-(default 2, the assembler's default on 2 cores). The material update runs in the calling
-thread (threads over its blocks were measured slower; see :mod:`breakmat.material`). The
-Newton tolerance is
-``--rtol`` (default 1e-8, not the config's 1e-10), with ``--max-iter`` 60 and ``--max-stall``
-10, and the rough wall is seated at ``--rough-p0`` = 100 kPa instead of the config's 1 kPa:
-with a rough wall a few points at the top of the ring go into tension, and seated at 1 kPa
-the 5k-DOF case needs 11.3 iterations per step and a cut (3.67 and none at 100 kPa). From
-20k DOFs on the rough pre-load stalls (cycling at a
-residual of 1e-4 - 1e-3 of the force scale, also with a backtracking line search), because the
-corner points leave the stable range of the elastic law (``breakmat.elasticity``, Material
-stability; at 20k DOFs seated at 100 kPa, with the default 8 cuts, the stall comes at 669 kPa
-with 30 points past the limit, rho / rho_c up to 5e4, and 16 separated): after
-``--preload-cuts`` = 1 cut the case is reported with the cost per iteration of the
-iterations that ran (before breakage) and no iterations per step. At the sizes of ``--solvers-at`` the same measured steps are repeated from the
-same pre-loaded solution with every available linear solver.
+the Newton iterations per step, the factorisations, the mean Krylov iterations per solve, the
+part of the solve spent in GMRES (the cost per iteration once factorisations are rare, as in a
+long run), and the largest difference of the final displacement from fresh SuperLU's. For the
+``*-reuse`` back ends it also solves, on the first four recorded tangents with the
+factorisation kept at that solve, a random right-hand side to 1e-10 relative: the smooth
+ring's solution is homogeneous and its Newton right-hand sides need about one GMRES iteration;
+a random one stands for a non-homogeneous problem. The material update runs in the calling
+thread. The Newton tolerance is ``--rtol`` (default 1e-8, not the config's 1e-10), with
+``--max-iter`` 60 and ``--max-stall`` 10, and the rough wall is seated at ``--rough-p0`` =
+100 kPa instead of the config's 1 kPa: with a rough wall a few points at the top of the ring
+go into tension, and seated at 1 kPa the 5k-DOF case needs 11.3 iterations per step and a cut
+(3.67 and none at 100 kPa). From 20k DOFs on the rough pre-load stalls (the corner points
+leave the stable range of the elastic law, ``breakmat.elasticity``, Material stability):
+after ``--preload-cuts`` = 1 cut the case is reported once, with the default solver's cost per
+iteration of the iterations that ran (before breakage, cuts and refactorisations included)
+and no iterations per step.
 
-A log-log plot of time per iteration against DOFs, with the least-squares exponent of each
-curve in the legend, is written to ``DIR/fem_scaling.png`` (default /tmp/bench_fem_scaling/),
-and the table to ``DIR/fem_scaling.csv``.
+A log-log plot of time per iteration against DOFs for every solver, with the least-squares
+exponent in the legend (over the converged cases), the default solver's update and assembly,
+and the goals of issue 13 (80k DOFs: 0.3 s, 200k: 0.8 s), is written to
+``DIR/fem_scaling.png`` (default /tmp/bench_fem_scaling/), the table (every round) to
+``DIR/fem_scaling.csv``; ``--replot`` redraws the figure from the table.
 """
 
 from __future__ import annotations
@@ -61,12 +68,18 @@ from pathlib import Path  # noqa: E402
 import numpy as np  # noqa: E402
 
 from fem import config  # noqa: E402
-from fem.linalg import available_linear_solvers  # noqa: E402
+from fem.linalg import (  # noqa: E402
+    DEFAULT_LINEAR_SOLVER,
+    ReusedFactorisation,
+    available_linear_solvers,
+    fgmres,
+)
 from fem.oedometer import build, programme  # noqa: E402
 from fem.solver import NewtonSolver, StepCutLimitError  # noqa: E402
 
 PRELOAD = 27201885.32691603  # Pa: the default programme's step just before breakage
 MEASURED = 3  # steps of the default programme after PRELOAD
+GOALS = [(80e3, 300.0), (200e3, 800.0)]  # (DOFs, ms per iteration): issue 13
 
 
 def setup(n: int, wall: str, rtol: float, max_iter: int, max_stall: int, p0=None):
@@ -118,41 +131,52 @@ def fit_exponent(x, y) -> float:
 
 
 def plot(rows, path: Path):
+    """Per wall: the iteration time of every back end, and the phases of the default one."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     walls = sorted({r["wall"] for r in rows}, key=["smooth", "rough"].index)
-    fig, axes = plt.subplots(1, len(walls), figsize=(6.2 * len(walls), 5.0), sharey=True)
+    fig, axes = plt.subplots(1, len(walls), figsize=(6.8 * len(walls), 5.4), sharey=True)
     axes = np.atleast_1d(axes)
-    styles = {
-        "update": ("tab:green", "s"),
-        "assembly": ("tab:orange", "^"),
-        "solve": ("tab:blue", "o"),
-        "iteration": ("k", "D"),
-    }
+    names = list(dict.fromkeys(r["linear"] for r in rows))
+    colors = dict(zip(names, plt.rcParams["axes.prop_cycle"].by_key()["color"] * 2, strict=False))
     for ax, wall in zip(axes, walls, strict=True):
         sub = [r for r in rows if r["wall"] == wall]
-        dofs = np.array([r["dofs"] for r in sub], dtype=float)
-        pre = np.array([not np.isfinite(float(r["iters_per_step"])) for r in sub])
-        for key, (color, marker) in styles.items():
-            y = np.array([r[f"{key}_ms"] for r in sub])
-            p = fit_exponent(dofs, y) if len(sub) > 1 else float("nan")
-            ax.loglog(dofs, y, color=color, label=f"{key}  ~ N^{p:.2f}")
-            ax.loglog(dofs[~pre], y[~pre], marker, color=color, ls="none")
-            ax.loglog(dofs[pre], y[pre], marker, color=color, ls="none", mfc="none")
-        title = f"{wall} wall: time per Newton iteration"
-        if pre.any():
+        for name in names:
+            curve = [r for r in sub if r["linear"] == name]
+            if not curve:
+                continue
+            dofs = np.array([r["dofs"] for r in curve], dtype=float)
+            y = np.array([r["iteration_ms"] for r in curve])
+            pre = np.array([not np.isfinite(float(r["iters_per_step"])) for r in curve])
+            ok = ~pre  # the exponent of the converged (breaking) steps only
+            fit = f"  ~ N^{fit_exponent(dofs[ok], y[ok]):.2f}" if ok.sum() > 1 else ""
+            ls = "-" if name.endswith("-reuse") else "--"
+            ax.loglog(dofs, y, ls, color=colors[name], label=f"iteration, {name}{fit}")
+            ax.loglog(dofs[~pre], y[~pre], "o", color=colors[name])
+            ax.loglog(dofs[pre], y[pre], "o", color=colors[name], mfc="none")
+        base = [r for r in sub if r["linear"] == DEFAULT_LINEAR_SOLVER]
+        if len(base) > 1:
+            dofs = np.array([r["dofs"] for r in base], dtype=float)
+            for key, color in (("update", "tab:green"), ("assembly", "tab:orange")):
+                y = np.array([r[f"{key}_ms"] for r in base])
+                p = fit_exponent(dofs, y)
+                ax.loglog(dofs, y, ":", color=color, lw=2, label=f"{key}  ~ N^{p:.2f}")
+        for goal in GOALS:
+            ax.plot(goal[0], goal[1], "k*", ms=12)
+        title = f"{wall} wall: time per Newton iteration (update + assembly + solve)"
+        if any(not np.isfinite(float(r["iters_per_step"])) for r in sub):
             title += "\n(open markers: pre-load stalled, iterations before breakage)"
-        ax.set_title(title, fontsize=10)
-        ax.set_xlabel("DOFs N")
+        ax.set_title(title, fontsize=9)
+        ax.set_xlabel("DOFs N (stars: the goals of issue 13)")
         ax.grid(True, which="both", alpha=0.3)
-        ax.legend(title="fitted exponent", loc="upper left")
+        ax.legend(title="fitted exponent", loc="upper left", fontsize=7)
     axes[0].set_ylabel("wall time per iteration (ms)")
     fig.suptitle(
-        "breakmat FE oedometer (ShenLiu2019, default config), 2 cores: "
-        "material update, assembly (fast), solve (SuperLU)",
+        "breakmat FE oedometer (ShenLiu2019, default config), 2 cores: every linear solver "
+        "(solid: factorisation reused as GMRES preconditioner)",
         fontsize=10,
     )
     fig.tight_layout()
@@ -160,23 +184,38 @@ def plot(rows, path: Path):
     plt.close(fig)
 
 
+def preload(oed, c, pre, rtol, cuts):
+    """Take ``c`` through the pre-load steps with a loose tolerance; None when it stalls (then
+    the solver's counters hold the iterations that ran)."""
+    base = oed.solver
+    opts = base.options
+    base.options = dataclasses.replace(opts, rtol=rtol, max_cuts=cuts)
+    try:
+        for t in pre:
+            c, _ = oed.advance(c, float(t))
+    except StepCutLimitError:
+        return None
+    finally:
+        base.options = opts
+    return c
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--out", default="/tmp/bench_fem_scaling")
     ap.add_argument("--sizes", default="25,50,100,158")
     ap.add_argument("--walls", default="smooth,rough")
-    ap.add_argument("--solvers-at", default="50,100")
+    ap.add_argument(
+        "--linear", default="", help="linear solvers, comma separated (default: every installed)"
+    )
+    ap.add_argument("--rounds", type=int, default=1, help="interleaved rounds over the solvers")
     ap.add_argument("--rtol", type=float, default=1e-8)
     ap.add_argument("--max-iter", type=int, default=60)
     ap.add_argument("--max-stall", type=int, default=10)
     ap.add_argument("--preload-rtol", type=float, default=1e-5)
     ap.add_argument("--rough-p0", type=float, default=1e5)
     ap.add_argument("--preload-cuts", type=int, default=1)
-    ap.add_argument(
-        "--threads",
-        default="2,1",
-        help="assembly thread counts (FastAssembler.threads), comma separated",
-    )
+    ap.add_argument("--threads", type=int, default=2, help="assembly threads")
     ap.add_argument(
         "--replot", action="store_true", help="only redraw the PNG from DIR/fem_scaling.csv"
     )
@@ -186,24 +225,22 @@ def main(argv=None):
     if args.replot:
         with open(out / "fem_scaling.csv") as fh:
             rows = [
-                {k: (v if k == "wall" else float(v)) for k, v in r.items()}
+                {k: (v if k in ("wall", "linear") else float(v)) for k, v in r.items()}
                 for r in csv.DictReader(fh)
             ]
-        if rows and "assembly_threads" in rows[0]:
-            a0 = rows[0]["assembly_threads"]
-            rows = [r for r in rows if r["assembly_threads"] == a0]
-        plot(rows, out / "fem_scaling.png")
+        plot(best_of_rounds(rows), out / "fem_scaling.png")
         print(f"wrote {out / 'fem_scaling.png'}")
         return
-    specs = [int(x) for x in args.threads.split(",") if x]
+    names = [s for s in args.linear.split(",") if s] or available_linear_solvers()
     sizes = [int(s) for s in args.sizes.split(",") if s]
-    solvers_at = {int(s) for s in args.solvers_at.split(",") if s}
     walls = [w for w in args.walls.split(",") if w]
-    rows, solver_rows = [], []
+    rows = []
     print(f"load average before: {os.getloadavg()}", flush=True)
     print(
-        f"{'wall':6s} {'n':>4s} {'DOFs':>7s} {'thr':>4s} {'update':>8s} {'assembly':>9s} "
-        f"{'solve':>8s} {'iter':>8s} {'its/step':>8s} {'ratio':>6s}  (ms per iteration)",
+        f"{'wall':6s} {'n':>4s} {'DOFs':>7s} {'linear':>14s} {'update':>7s} {'assem':>6s} "
+        f"{'solve':>7s} {'iter':>7s} {'its/st':>6s} {'fact':>4s} {'kryl':>5s} {'gmres':>6s} {'r-its':>5s} {'r-ms':>6s} {'rf':>2s}"
+        "  (ms per iteration; fact: factorisations, kryl: mean Krylov iterations per solve, "
+        "gmres: of the solve, ms in GMRES; r-: GMRES on a random right-hand side, rf: gave up)",
         flush=True,
     )
     for wall in walls:
@@ -213,107 +250,148 @@ def main(argv=None):
                 n, wall, args.rtol, args.max_iter, args.max_stall, p0
             )
             base = oed.solver
-            base.assembler.threads = specs[0]
-            c_pre = None
-            # the pre-load is not timed: a loose tolerance gets it through the low-stress
-            # steps of the rough wall
-            opts = base.options
-            base.options = dataclasses.replace(
-                opts, rtol=args.preload_rtol, max_cuts=args.preload_cuts
-            )
-            try:
-                for t in pre:
-                    c, _ = oed.advance(c, float(t))
-            except StepCutLimitError as exc:
-                # keep the cost per iteration of the iterations that ran (pre-breakage)
+            base.assembler.threads = args.threads
+            c_pre = preload(oed, c, pre, args.preload_rtol, args.preload_cuts)
+            if c_pre is None:
+                # report the cost per iteration of the iterations that ran (pre-breakage)
                 ns = base.counts["solve"]
                 m = {k: v / ns for k, v in base.timings.items()}
-                m.update(iters_per_step=float("nan"), cuts=args.preload_cuts + 1, dD=0.0)
+                m.update(iters_per_step=float("nan"), cuts=args.preload_cuts + 1, dD=0.0, solves=ns)
                 print(
-                    f"{wall:6s} {n:4d} {oed.basis.N:7d} pre-load failed after {ns} iterations "
-                    f"(times below are theirs, before breakage): {str(exc)[:160]}",
+                    f"{wall:6s} {n:4d} {oed.basis.N:7d} pre-load failed after {ns} iterations; "
+                    f"the {base.options.linear} row holds their times (before breakage)",
                     flush=True,
                 )
-            else:
-                base.options = opts
-                c_pre = c
-            for k, a_thr in enumerate(specs):
-                if c_pre is None and k:  # a failed pre-load is reported once (first setting)
-                    break
-                base.assembler.threads = a_thr
-                if c_pre is not None:
-                    _, m = measure(oed, base, c_pre, measured)
-                it = m["update"] + m["assembly"] + m["solve"]
-                row = {
-                    "wall": wall,
-                    "n": n,
-                    "dofs": oed.basis.N,
-                    "assembly_threads": a_thr,
-                    "update_ms": 1e3 * m["update"],
-                    "assembly_ms": 1e3 * m["assembly"],
-                    "solve_ms": 1e3 * m["solve"],
-                    "iteration_ms": 1e3 * it,
-                    "iters_per_step": m["iters_per_step"],
-                    "ratio": it / m["solve"],
-                    "cuts": m["cuts"],
-                    "dD": m["dD"],
-                    "setup_s": t_build,
-                }
-                rows.append(row)
-                print(
-                    f"{wall:6s} {n:4d} {row['dofs']:7d} {a_thr:>4d} "
-                    f"{row['update_ms']:8.1f} {row['assembly_ms']:9.1f} {row['solve_ms']:8.1f} "
-                    f"{row['iteration_ms']:8.1f} {row['iters_per_step']:8.2f} "
-                    f"{row['ratio']:6.2f}  cuts {m['cuts']}, mean dD {m['dD']:.3f}, "
-                    f"build {t_build:.1f} s",
-                    flush=True,
-                )
-            base.assembler.threads = specs[0]
-            if n in solvers_at and np.isfinite(m["iters_per_step"]):
-                for name in available_linear_solvers():
-                    opts = base.options.__class__(**{**base.options.__dict__, "linear": name})
+                rows.append(row_of(wall, n, oed, base.options.linear, 0, m, base.linear))
+                continue
+            finals, first = {}, len(rows)
+            for rnd in range(args.rounds):
+                for name in names:
+                    opts = dataclasses.replace(base.options, linear=name)
                     s = NewtonSolver(oed.problem, oed.material, opts)
-                    _, ms = measure(oed, s, c_pre, measured)
-                    solver_rows.append(
-                        {
-                            "wall": wall,
-                            "n": n,
-                            "dofs": oed.basis.N,
-                            "linear": name,
-                            "solve_ms": 1e3 * ms["solve"],
-                            "iters_per_step": ms["iters_per_step"],
-                            "step_s": ms["wall_s"] / len(measured),
-                        }
-                    )
-                    r = solver_rows[-1]
-                    print(
-                        f"    linear = {name:8s} solve {r['solve_ms']:8.1f} ms/iteration, "
-                        f"{r['iters_per_step']:.2f} its/step, {r['step_s']:.2f} s/step",
-                        flush=True,
-                    )
-                oed.solver = base
-    for name, table in (("fem_scaling.csv", rows), ("fem_scaling_solvers.csv", solver_rows)):
-        if table:
-            with open(out / name, "w", newline="") as fh:
-                w = csv.DictWriter(fh, fieldnames=list(table[0]))
-                w.writeheader()
-                w.writerows(table)
-    first = [r for r in rows if r["assembly_threads"] == specs[0]]
-    for wall in walls:
-        sub = [r for r in first if r["wall"] == wall]
-        if len(sub) > 1:
-            dofs = [r["dofs"] for r in sub]
-            print(
-                f"{wall}: fitted exponents "
-                + ", ".join(
-                    f"{k} {fit_exponent(dofs, [r[f'{k}_ms'] for r in sub]):.2f}"
-                    for k in ("update", "assembly", "solve", "iteration")
+                    s.assembler = base.assembler  # one operator in memory; same threads
+                    seen = record_factorisations(s.linear)
+                    c_end, m = measure(oed, s, c_pre, measured)
+                    m.update(random_rhs(seen, s.linear))
+                    finals[name] = c_end.u
+                    rows.append(row_of(wall, n, oed, name, rnd, m, s.linear))
+                    oed.solver = base
+            ref = finals.get("superlu")
+            if ref is not None:  # the answer of every solver against fresh SuperLU's
+                for r in rows[first:]:
+                    u = finals[r["linear"]]
+                    r["du_rel_superlu"] = float(np.max(np.abs(u - ref)) / np.max(np.abs(ref)))
+                print(
+                    "    max |u - u_superlu| / max |u|: "
+                    + ", ".join(
+                        f"{k} {float(np.max(np.abs(u - ref)) / np.max(np.abs(ref))):.1e}"
+                        for k, u in finals.items()
+                    ),
+                    flush=True,
                 )
-            )
+    with open(out / "fem_scaling.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    best = best_of_rounds(rows)
+    for wall in walls:
+        for name in names:
+            sub = [r for r in best if r["wall"] == wall and r["linear"] == name]
+            if len(sub) > 1:
+                dofs = [r["dofs"] for r in sub]
+                print(
+                    f"{wall} {name}: fitted exponents "
+                    + ", ".join(
+                        f"{k} {fit_exponent(dofs, [r[f'{k}_ms'] for r in sub]):.2f}"
+                        for k in ("update", "assembly", "solve", "iteration")
+                    )
+                )
     print(f"load average after: {os.getloadavg()}", flush=True)
     png = out / "fem_scaling.png"
-    plot(first, png)
+    plot(best, png)
     print(f"wrote {png}")
+
+
+def record_factorisations(lin, most: int = 4) -> list:
+    """For a ``*-reuse`` back end: the first ``most`` (tangent, kept factorisation) pairs of the
+    solves that ran GMRES; filled in while the measured steps run."""
+    seen = []
+    if not isinstance(lin, ReusedFactorisation):
+        return seen
+    solve = lin.solve
+
+    def recording(A, b, atol):
+        if lin._factor is not None and len(seen) < most:
+            seen.append((A, lin._factor))
+        return solve(A, b, atol)
+
+    lin.solve = recording
+    return seen
+
+
+def random_rhs(seen, lin) -> dict:
+    """GMRES on the recorded tangents with their kept factorisations for a random right-hand
+    side to 1e-10 relative: the smooth ring's Newton right-hand sides are special (its solution
+    is homogeneous), a random one stands for a non-homogeneous problem. Mean iterations and ms
+    per solve; ``random_fail``: the solves that gave up (the back end would refactorise)."""
+    if not seen:
+        return {"random_its": np.nan, "random_ms": np.nan, "random_fail": 0}
+    its, ms, fail = [], [], 0
+    for k, (A, M) in enumerate(seen):
+        b = np.random.default_rng(k).standard_normal(A.shape[0])
+        t0 = time.perf_counter()
+        _, i, res = fgmres(A, b, M, 1e-10 * np.linalg.norm(b), lin.max_iter)
+        ms.append(1e3 * (time.perf_counter() - t0))
+        its.append(i)
+        fail += res > 1e-10 * np.linalg.norm(b)
+    return {"random_its": float(np.mean(its)), "random_ms": float(np.mean(ms)), "random_fail": fail}
+
+
+def row_of(wall, n, oed, name, rnd, m, lin) -> dict:
+    """One table row; prints it."""
+    it = m["update"] + m["assembly"] + m["solve"]
+    its = list(getattr(lin, "iterations", ()))
+    row = {
+        "wall": wall,
+        "n": n,
+        "dofs": oed.basis.N,
+        "linear": name,
+        "round": rnd,
+        "update_ms": 1e3 * m["update"],
+        "assembly_ms": 1e3 * m["assembly"],
+        "solve_ms": 1e3 * m["solve"],
+        "iteration_ms": 1e3 * it,
+        "iters_per_step": m["iters_per_step"],
+        "factorisations": getattr(lin, "factorisations", m.get("solves", np.nan)),
+        "krylov_per_solve": float(np.mean(its)) if its else 0.0,
+        # of the solve: ms per iteration in GMRES (the cost once factorisations are rare)
+        "gmres_ms": 1e3 * getattr(lin, "seconds", {}).get("gmres", np.nan) / max(m["solves"], 1),
+        "random_its": m.get("random_its", np.nan),
+        "random_ms": m.get("random_ms", np.nan),
+        "random_fail": m.get("random_fail", 0),
+        "cuts": m["cuts"],
+        "dD": m["dD"],
+        "du_rel_superlu": np.nan,  # filled in when every solver of the size has run
+    }
+    print(
+        f"{wall:6s} {n:4d} {row['dofs']:7d} {name:>14s} {row['update_ms']:7.1f} "
+        f"{row['assembly_ms']:6.1f} {row['solve_ms']:7.1f} {row['iteration_ms']:7.1f} "
+        f"{row['iters_per_step']:6.2f} {row['factorisations']:4.0f} "
+        f"{row['krylov_per_solve']:5.2f} {row['gmres_ms']:6.1f} "
+        f"{row['random_its']:5.1f} {row['random_ms']:6.1f} {row['random_fail']:2d}  cuts {m['cuts']}, mean dD {m['dD']:.3f}",
+        flush=True,
+    )
+    return row
+
+
+def best_of_rounds(rows) -> list[dict]:
+    """Per (wall, n, linear) the row of the round with the smallest iteration time."""
+    best = {}
+    for r in rows:
+        key = (r["wall"], r["n"], r["linear"])
+        if key not in best or r["iteration_ms"] < best[key]["iteration_ms"]:
+            best[key] = r
+    return list(best.values())
 
 
 if __name__ == "__main__":
