@@ -40,7 +40,7 @@ from ..io.runfolder import FolderInUse
 COMMANDS = {
     "fit": "fit the fractal gradation eq. (2) to a sieve CSV (r_max, Lam, D; PNG)",
     "calibrate": "E from a bulk modulus K_B, G_f from a breakage stress sigma_f (TOML block)",
-    "point": "material-point path: oedometer, K0, isotropic or mixed (CSV, PNGs, JSON)",
+    "point": "material-point path: oedometer, K0, isotropic, mixed or shear (CSV, PNGs, JSON)",
     "oedometer": "axisymmetric FE oedometer with scikit-fem (VTU/PVD, CSV)",
     "sweep": "parameter sweep of point or FE oedometer runs (breakmat.app.sweep)",
     "figures": "the paper's Figs. 2-7 recomputed (PNGs)",
@@ -375,13 +375,18 @@ def _point_parser() -> argparse.ArgumentParser:
         "breakmat point",
         "Material-point path of the Shen & Liu (2019) model from a TOML config: oedometer\n"
         "(zero lateral strain, sigma_v [Pa] control), k0 (sigma_h = K0 sigma_v), isotropic\n"
-        "(p [Pa] control) or mixed (strain [-] / stress [Pa] per component). Without a config:\n"
+        "(p [Pa] control), mixed (strain [-] / stress [Pa] per component), or the shear paths\n"
+        "triaxial (drained, cell pressure sigma_c [Pa]), undrained (constant volume) and\n"
+        "constant_p (mean stress p [Pa]) with strain targets [-] after an isotropic\n"
+        "compression. Without a config:\n"
         "the calibrated slag in the oedometer to sigma_v = 690 MPa, unloaded to 1 MPa and\n"
         "reloaded to 690 MPa.\n\n"
         "Outputs in DIR (stem = output.basename): <stem>.csv (driver table, SI units, header\n"
         "'name [unit]'), <stem>_compression.png (e against log stress), <stem>_gradation_state.png\n"
         "(D and Lam against stress), <stem>_gradation.png (gradation curves at output.gradation_at),\n"
-        "<stem>_energy.png (work_H, work, stored, released, dissipated_shear, surface [J/m^3]),\n<stem>_summary.json and\n"
+        "<stem>_energy.png (work_H, work, stored, released, dissipated_shear, surface [J/m^3]);\n"
+        "for the shear paths <stem>_shear.png (q and eps_v against eps_a, the p-q path with\n"
+        "q = M p, D against eps_a) and <stem>_energy.png instead; <stem>_summary.json and\n"
         "<stem>_config.toml (the merged config).",
         "config schema (SI units):\n"
         + _schema("Point-run schema (:func:`load_point`)::", "Calibration schema"),
@@ -487,6 +492,17 @@ def _point_figures(cfg, table, levels, comparison) -> dict:
     from . import plots, point
 
     s = cfg.stress_name
+    if cfg.shear:
+        title = {
+            "triaxial": f"drained triaxial compression, sigma_c = {cfg.pressure / 1e6:.4g} MPa",
+            "undrained": f"undrained (constant volume) shear from p = {cfg.pressure / 1e6:.4g} MPa",
+            "constant_p": f"shear at constant p = {cfg.pressure / 1e6:.4g} MPa",
+        }[cfg.kind]
+        M = point.build_material(cfg)[0].params.M
+        return {
+            "shear": plots.shear_figure(table, M, title, point.shear_start(table)),
+            "energy": plots.energy_figure(table, "eps_a"),
+        }
     return {
         "compression": plots.compression_figure(
             table, s, cfg.measured_curve, comparison.get("rms_e")

@@ -5,6 +5,14 @@ call per path segment (the runner steps over them, so a progress bar can follow)
 joins their tables; :func:`compare` measures the prediction against the config's measurements
 and :func:`gradation_levels` picks the stresses of the gradation curves. The first loading
 branch (:func:`loading_branch`) is where the gradation is read off (:func:`state_at`).
+
+The shear kinds (``triaxial``, ``undrained``, ``constant_p``) start from the isotropic seating,
+compress isotropically to the cell pressure ``sigma_c`` (or the mean stress ``p``) in
+``n_steps`` log steps, then shear through the strain targets, measured from the start of
+shearing. Their table has two more columns: ``eps_a`` (the axial compressive strain
+``-eps_zz`` since the seating, :class:`AxialStrain`) and ``segment`` (0 for the isotropic
+compression, k for the k-th shear target); :func:`shear_start` is the row where shearing
+starts.
 """
 
 from __future__ import annotations
@@ -22,19 +30,40 @@ from ..params import Parameters
 if TYPE_CHECKING:
     from ..io.pointconfig import PointConfig
 
+
+class AxialStrain(ShenLiu2019):
+    """:class:`~breakmat.material.ShenLiu2019` with one more output field, ``eps_a``: the axial
+    compressive strain ``-eps_zz`` (the total strain since the seating state)."""
+
+    output_units = {**ShenLiu2019.output_units, "eps_a": "-"}
+
+    def output_fields(self, state, stress=None) -> dict:
+        f = super().output_fields(state, stress)
+        f["eps_a"] = -np.asarray(state.strain, dtype=float)[..., self.layout.axial]
+        return f
+
+
+def shear_start(table) -> int:
+    """The row of a shear-kind table where shearing starts (the end of the compression)."""
+    return int(np.flatnonzero(np.asarray(table["segment"]) == 0)[-1])
+
+
 def build_material(cfg: PointConfig):
-    """(material, initial state) of a point config."""
-    mat = ShenLiu2019(Parameters(**cfg.material))
+    """(material, initial state) of a point config (:class:`AxialStrain` for the shear kinds)."""
+    mat = (AxialStrain if cfg.shear else ShenLiu2019)(Parameters(**cfg.material))
     try:
         state = mat.initial_state((), cfg.lam_min, cfg.D, seating=cfg.seating)
     except (ValueError, RuntimeError) as exc:
         raise ValueError(f"gradation (lam_min = {cfg.lam_min!r}, D = {cfg.D!r}): {exc}") from exc
     return mat, state
 
+
 def segments(cfg: PointConfig) -> list:
     """One callable per path segment (target or row of values): ``f(mat, state) -> (table,
     state)``; the driver has no progress callback, so the runner steps over these."""
     n = cfg.n_steps
+    if cfg.shear:
+        return _shear_segments(cfg)
     if cfg.kind == "mixed":
         out = []
         for row in cfg.values:
@@ -62,6 +91,43 @@ def segments(cfg: PointConfig) -> list:
     f = funcs[cfg.kind]
     return [lambda m, s, t=t: f(m, s, t) for t in cfg.targets]
 
+
+def _labelled(table, k: int):
+    table["segment"] = np.full(table.n_rows, float(k))
+    table.units["segment"] = "-"
+    return table
+
+
+def _shear_segments(cfg: PointConfig) -> list:
+    """The isotropic compression to ``cfg.pressure``, then one shear segment per target, the
+    targets measured from the strain at the start of shearing."""
+    n, origin = cfg.n_steps, {}
+
+    def compress(mat, state):
+        table, end = driver.isotropic(mat, state, p_max=[cfg.pressure], n_steps=n, spacing="log")
+        strain = np.asarray(end.strain, dtype=float)
+        origin["eps_a"] = -float(strain[mat.layout.axial])
+        origin["eps_q"] = -float((driver.triaxial_basis(mat) @ strain)[1]) / np.sqrt(1.5)
+        return _labelled(table, 0), end
+
+    def shear(mat, state, t, k):
+        if cfg.kind == "triaxial":
+            table, end = driver.triaxial(
+                mat, state, eps_a=[origin["eps_a"] + t], sigma_c=cfg.pressure, n_steps=n
+            )
+        elif cfg.kind == "undrained":
+            table, end = driver.undrained(mat, state, eps_a=[origin["eps_a"] + t], n_steps=n)
+        else:
+            table, end = driver.constant_p(
+                mat, state, eps_q=[origin["eps_q"] + t], p=cfg.pressure, n_steps=n
+            )
+        return _labelled(table, k), end
+
+    return [compress] + [
+        lambda m, s, t=t, k=k: shear(m, s, t, k) for k, t in enumerate(cfg.targets, start=1)
+    ]
+
+
 def stitch(tables: list):
     """One driver Table from consecutive segment tables: row 0 of each later table (the end of
     the previous one) dropped, ``step`` renumbered, the cumulative energies continued."""
@@ -77,11 +143,13 @@ def stitch(tables: list):
     cols["step"] = np.arange(cols["step"].size)
     return Table(cols, tables[0].units, tables[0].cumulative)
 
+
 def loading_branch(stress) -> int:
     """Number of leading rows on which ``stress`` does not decrease (the first loading)."""
     s = np.asarray(stress)
     down = np.flatnonzero(np.diff(s) < 0)
     return int(down[0]) + 1 if down.size else s.size
+
 
 def state_at(table, stress_name: str, values):
     """(lam_min, D, e) interpolated in log stress on the first loading branch, at ``values``.
@@ -95,6 +163,7 @@ def state_at(table, stress_name: str, values):
     D = np.interp(x, s, table["D"][:k])
     e = np.interp(x, s, table["e"][:k])
     return lam, D, e
+
 
 def compare(cfg: PointConfig, table) -> dict:
     """Errors of the prediction at the measurements (on the first loading branch).
@@ -138,9 +207,12 @@ def compare(cfg: PointConfig, table) -> dict:
         out["rms_passing_percent"] = rms
     return out
 
+
 def gradation_levels(cfg: PointConfig, table) -> np.ndarray:
     """Stresses (Pa) of the gradation curves: ``output.gradation_at`` or 6 log-spaced values from
-    1/20 of the first loading peak to the peak."""
+    1/20 of the first loading peak to the peak; none for the shear kinds (strain targets)."""
+    if cfg.shear:
+        return np.array([])
     s = table[cfg.stress_name]
     top = float(s[loading_branch(s) - 1])
     if cfg.gradation_at is None:

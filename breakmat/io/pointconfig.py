@@ -18,7 +18,8 @@ Point-run schema (:func:`load_point`)::
                  e.g. E in [1e3, 1e15] Pa)
     [gradation]  lam_min in (1e-8, 0.97], D in [0, 3]: the initial gradation (the breakage
                  path of a near-uniform gradation, lam_min > 0.97, cannot always be tabulated)
-    [path]       kind = "oedometer" | "k0" | "isotropic" | "mixed"
+    [path]       kind = "oedometer" | "k0" | "isotropic" | "mixed" | "triaxial" | "undrained"
+                        | "constant_p"
                  oedometer, k0, isotropic:
                    targets = [...]  stresses, Pa, compression positive, in (0, 1e10]:
                                     sigma_v (oedometer, k0) or p (isotropic); load, unload, reload
@@ -32,7 +33,21 @@ Point-run schema (:func:`load_point`)::
                               for "e", stresses (Pa, |value| <= 1e10, normal stresses <= 0,
                               i.e. no tension) for "s"
                    n_steps  = int, linear steps per segment
-                 seating = "k0" | "isotropic" (default: isotropic for kind = "isotropic", else k0)
+                 triaxial (drained, constant cell pressure), undrained (constant volume),
+                 constant_p (constant mean stress): isotropic seating, an isotropic
+                 compression to sigma_c (triaxial, undrained) or p (constant_p) in n_steps
+                 log steps, then shearing in n_steps linear steps per target:
+                   targets = [...]  strains (-), compression positive, in (-1, 1), measured
+                                    from the start of shearing: axial strain eps_a
+                                    (triaxial, undrained) or deviatoric strain
+                                    eps_q = eps_a - eps_r (constant_p; < 0: extension);
+                                    a list gives cycles, e.g. [0.05, 0.0, 0.05]
+                   sigma_c  = cell pressure, Pa, in (0, 1e10] (triaxial, undrained)
+                   p        = mean stress, Pa, in (0, 1e10] (constant_p)
+                   n_steps  = int in [1, 10000], steps per target (and of the compression)
+                   ([output] gradation_at and [measured] do not apply to these kinds)
+                 seating = "k0" | "isotropic" (default: isotropic for kind = "isotropic" and
+                 the shear kinds, which need it; else k0)
     [output]     basename (file stem), dpi (int in [50, 600]),
                  gradation_at = [...] stresses (Pa) of the gradation curves, on the first loading
                  branch (default: 6 values, log-spaced from 1/20 of its top to its top)
@@ -146,7 +161,10 @@ sigma_f = 18e6          # Pa, breakage stress of eq. (47)
 sigma_f_kind = "mean"   # "mean" | "vertical"
 """
 
-KINDS = ("oedometer", "k0", "isotropic", "mixed")
+KINDS = ("oedometer", "k0", "isotropic", "mixed", "triaxial", "undrained", "constant_p")
+
+#: The shear kinds: strain targets after an isotropic compression (see the module docstring).
+SHEAR_KINDS = ("triaxial", "undrained", "constant_p")
 
 
 # --------------------------------------------------------------------------------- values
@@ -186,13 +204,14 @@ class PointConfig:
     lam_min: float
     D: float
     kind: str
-    targets: tuple  # Pa, compression positive (not for mixed)
+    targets: tuple  # Pa, compression positive; strains (-) for SHEAR_KINDS; () for mixed
     n_steps: int
     spacing: str
     k0: float | None
     control: str | None  # mixed only
     values: np.ndarray | None  # mixed only, (n_segments, 4)
     seating: str
+    pressure: float | None  # Pa: sigma_c (triaxial, undrained) or p (constant_p)
     basename: str
     dpi: int
     gradation_at: tuple | None  # Pa, None: automatic
@@ -202,8 +221,14 @@ class PointConfig:
 
     @property
     def stress_name(self) -> str:
-        """The stress the plots and comparisons use: ``p`` for isotropic, else ``sigma_v``."""
-        return "p" if self.kind == "isotropic" else "sigma_v"
+        """The stress the plots and comparisons use: ``p`` for isotropic and the shear kinds,
+        else ``sigma_v``."""
+        return "p" if self.kind == "isotropic" or self.shear else "sigma_v"
+
+    @property
+    def shear(self) -> bool:
+        """True for the shear kinds (:data:`SHEAR_KINDS`: strain targets)."""
+        return self.kind in SHEAR_KINDS
 
 
 def default_point_dict() -> dict:
@@ -226,9 +251,15 @@ def load_point(source=None) -> PointConfig:
     lam, D = gradation_values(sec["gradation"])
     sec["gradation"].done()
     path = _path(sec["path"], material)
-    stress_name = "p" if path["kind"] == "isotropic" else "sigma_v"
+    shear = path["kind"] in SHEAR_KINDS
+    stress_name = "p" if path["kind"] == "isotropic" or shear else "sigma_v"
     basename, dpi, gat = _output(sec["output"], path, stress_name)
     curve, grads = None, ()
+    if "measured" in sec and shear:
+        raise ValueError(
+            f"[measured] (a compression curve e(stress) and gradations at stresses) does not "
+            f"apply to path.kind = {path['kind']!r}; remove it"
+        )
     if "measured" in sec:
         curve, grads = _measured(sec["measured"], base, stress_name)
     return PointConfig(
@@ -250,7 +281,18 @@ def _path(p: Section, material: dict) -> dict:
     kind = p.choice("kind", KINDS)
     n_steps = p.integer("n_steps", 1, MAX_STEPS)
     targets, control, values, k0, spacing = (), None, None, None, "linear"
-    if kind == "mixed":
+    pressure = None
+    if kind in SHEAR_KINDS:
+        name = "p" if kind == "constant_p" else "sigma_c"
+        what = "deviatoric strain eps_q" if kind == "constant_p" else "axial strain eps_a"
+        targets = tuple(
+            check_number(
+                v, f"path.targets[{i}] ({what}, -, compression positive)", -1.0, 1.0, False, False
+            )
+            for i, v in enumerate(_list(p.pop("targets"), "path.targets"))
+        )
+        pressure = _stress(p.pop(name), f"path.{name}")
+    elif kind == "mixed":
         control = p.string("control")
         if len(control) != 4 or set(control) - {"e", "s"}:
             raise ValueError(
@@ -267,7 +309,12 @@ def _path(p: Section, material: dict) -> dict:
             k0 = p.number("k0", 0.0, 1.0, required=False)
             k0 = material.get("k0", 0.4) if k0 is None else k0
     seating = p.choice("seating", ("k0", "isotropic"), required=False)
-    seating = seating or ("isotropic" if kind == "isotropic" else "k0")
+    if kind in SHEAR_KINDS and seating == "k0":
+        raise ValueError(
+            f"path.seating = 'k0' does not apply to path.kind = {kind!r}: the shear paths start "
+            "from an isotropic seating and an isotropic compression (use 'isotropic' or omit it)"
+        )
+    seating = seating or ("isotropic" if kind in ("isotropic", *SHEAR_KINDS) else "k0")
     p.done()
     return dict(
         kind=kind,
@@ -278,6 +325,7 @@ def _path(p: Section, material: dict) -> dict:
         control=control,
         values=values,
         seating=seating,
+        pressure=pressure,
     )
 
 
@@ -291,10 +339,16 @@ def _output(o: Section, path: dict, stress_name: str) -> tuple:
         )
     dpi = o.integer("dpi", 50, 600) if o.has("dpi") else 130
     gat = o.number_list("gradation_at", required=False)
+    if gat is not None and path["kind"] in SHEAR_KINDS:
+        raise ValueError(
+            f"output.gradation_at (stresses on a first loading) does not apply to path.kind = "
+            f"{path['kind']!r}, whose targets are strains; remove it"
+        )
     if gat is not None:
         gat = tuple(_stress(v, f"output.gradation_at[{i}]") for i, v in enumerate(gat))
     o.done()
-    top = _first_peak(path["targets"]) if path["kind"] != "mixed" else None
+    stress_targets = path["kind"] not in ("mixed", *SHEAR_KINDS)
+    top = _first_peak(path["targets"]) if stress_targets else None
     if gat is not None and top is not None:
         for i, v in enumerate(gat):
             if v > top * (1 + 1e-12):
