@@ -172,3 +172,48 @@ def test_slag_compression_breaks_the_grains(slag):
     assert header.startswith("step [-],") and "D [-]" in header
     assert len(Path(csv).read_text().splitlines()) == table.n_rows + 1
     assert_png(Path(out["files"]["png"]))
+
+
+# ------------------------------------------------------------------------- triaxial_drivers
+
+
+@pytest.fixture(scope="module")
+def triaxial(tmp_path_factory):
+    module = load_example("triaxial_drivers")
+    outdir = tmp_path_factory.mktemp("triaxial_drivers")
+    return module, module.main(outdir, coarse=True), outdir
+
+
+def test_triaxial_drivers_fail_on_the_cone(triaxial):
+    module, out, outdir = triaxial
+    M, sc = out["M"], module.SIGMA_C
+    for t in out["tables"].values():
+        np.testing.assert_allclose(t["sigma_h"], sc, rtol=1e-9)  # constant cell pressure
+        assert t["q"][-1] / t["p"][-1] == pytest.approx(M, rel=1e-9)
+        assert t["sigma_v"][-1] == pytest.approx(sc * (3 + 2 * M) / (3 - M), rel=1e-9)
+    assert_png(Path(out["files"]["png"]))
+    assert all(Path(f).parent == outdir for f in out["files"].values())
+
+
+def test_triaxial_energy_driver_breaks_earlier_and_more(triaxial):
+    """Both drivers break (p at failure, 2 sigma_c = 60 MPa, passes the isotropic onset); the
+    "p" driver only once p passes the isotropic onset, the "energy" driver well below it, and
+    more."""
+    module, out, _ = triaxial
+    D0 = module.GRADATION[1]
+    assert out["D_final"]["energy"] > out["D_final"]["p"] + 0.1
+    assert out["D_final"]["p"] > D0
+    mat = bm.ShenLiu2019(module.PARAMS)
+    iso, _ = bm.driver.isotropic(
+        mat, mat.initial_state((), *module.GRADATION, seating="isotropic"), p_max=100e6, n_steps=400
+    )
+    p_on = iso["p"][np.flatnonzero(np.diff(iso["D"]) > 0)[0]]
+    before, after = {}, {}  # p of the last unbroken row and of the first broken one
+    for k, t in out["tables"].items():
+        assert np.all(np.diff(t["D"]) >= 0)
+        i = np.flatnonzero(np.diff(t["D"]) > 0)[0]
+        before[k], after[k] = t["p"][i], t["p"][i + 1]
+    # the "p" driver: the onset within its step, up to the effect of the void ratio (the
+    # sheared specimen reaches p at another e than the isotropic one): 2 %
+    assert before["p"] <= 1.02 * p_on and after["p"] >= 0.98 * p_on
+    assert after["energy"] < 0.9 * p_on
