@@ -26,8 +26,9 @@ What to look at
     panel. The returned dict has the final D of each driver (``D_final``).
 
 Run time
-    ``python examples/triaxial_drivers.py OUTDIR``: 100 shear steps per driver, about 2 s;
-    ``main(outdir, coarse=True)`` (30 steps, what the tests run) under 1 s.
+    ``python examples/triaxial_drivers.py OUTDIR``: 100 shear steps per driver, about 3 s;
+    ``main(outdir, coarse=True)`` (30 steps, what the tests run) about 1 s. The README's
+    ``docs/triaxial.png`` is this figure (``main(OUTDIR)``, dpi 100).
 """
 
 from __future__ import annotations

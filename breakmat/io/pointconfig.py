@@ -12,7 +12,8 @@ the folder of the config file.
 
 Point-run schema (:func:`load_point`)::
 
-    [material]   E (Pa), nu, G_f (J/m^2), c_s, r_max (m), e0, k0, yield_rule, p0 (Pa):
+    [material]   E (Pa), nu, G_f (J/m^2), c_s, r_max (m), e0, k0, yield_rule, p0 (Pa),
+                 friction_angle (degrees, the cone q <= M p), breakage_driver = "p" | "energy":
                  the fields of breakmat.Parameters
                  (each also within a sanity range, breakmat.specs.shen_liu_2019.SANITY,
                  e.g. E in [1e3, 1e15] Pa)
