@@ -221,8 +221,9 @@ def energy_figure(table, stress: str):
 
 def shear_figure(table, M: float, title: str = "", start: int = 0, tables=None):
     """A 2 x 2 panel of a shear path: q against the axial strain, the volumetric strain against
-    the axial strain, the stress path in p-q with the cone q = M p, and D against the axial
-    strain. The strains (percent, compression positive) are measured from row ``start`` (the
+    the axial strain, the stress path in p-q with the cone q = M p (and q = -M p if the path
+    goes into extension), and D against the axial strain. Here q = sigma_v - sigma_h, signed
+    (negative in extension; the table's ``q`` column is the invariant, its absolute value). The strains (percent, compression positive) are measured from row ``start`` (the
     start of shearing); ``tables`` (a dict label -> (table, start)) draws several runs
     side by side instead of ``table``."""
     runs = tables if tables is not None else {None: (table, start)}
@@ -233,7 +234,7 @@ def shear_figure(table, M: float, title: str = "", start: int = 0, tables=None):
         c = (f"C{j}", ("-", "--", "-.", ":")[j % 4])  # dashes show overlapping paths
         ea = 100.0 * (t["eps_a"][k:] - t["eps_a"][k])
         ev = 100.0 * (t["eps_v"][k:] - t["eps_v"][k])
-        p, q = t["p"][k:] / 1e6, t["q"][k:] / 1e6
+        p, q = t["p"][k:] / 1e6, (t["sigma_v"][k:] - t["sigma_h"][k:]) / 1e6  # signed q
         style = dict(color=c[0], ls=c[1], label=label)
         aq.plot(ea, q, **style)
         av.plot(ea, ev, **style)
@@ -243,15 +244,15 @@ def shear_figure(table, M: float, title: str = "", start: int = 0, tables=None):
         p_max, q_max = max(p_max, float(p.max())), max(q_max, float(np.abs(q).max()))
     pl = np.array([0.0, 1.1 * max(p_max, q_max / M)])
     apq.plot(pl, M * pl, "k--", lw=1, label=rf"cone $q = Mp$, M = {M:.3g}")
-    if any(float(t["q"][k:].min()) < 0 for t, k in runs.values()):
+    if any(float((t["sigma_v"][k:] - t["sigma_h"][k:]).min()) < 0 for t, k in runs.values()):
         apq.plot(pl, -M * pl, "k--", lw=1)
-    aq.set_ylabel(r"deviator stress $q$ (MPa)")
+    aq.set_ylabel(r"$q = \sigma_v - \sigma_h$ (MPa)")
     av.set_ylabel(r"volumetric strain $\varepsilon_v$ (%, compression +)")
     aD.set_ylabel("fractal dimension D")
     for a in (aq, av, aD):
         a.set_xlabel(r"axial strain $\varepsilon_a$ since the start of shearing (%)")
     apq.set_xlabel(r"mean stress $p$ (MPa)")
-    apq.set_ylabel(r"deviator stress $q$ (MPa)")
+    apq.set_ylabel(r"$q = \sigma_v - \sigma_h$ (MPa)")
     apq.set_xlim(left=0.0)
     aq.set_title("stress-strain")
     av.set_title("volume change")
