@@ -133,14 +133,17 @@ def test_every_run_records_its_provenance(tmp_path, capsys):
         if step == 2:
             raise KeyboardInterrupt
 
-    import fem.run
+    import sys
 
-    real = fem.run.run
-    fem.run.run = lambda *a, **k: real(*a, **{**k, "on_step": stop})
+    import fem.run  # noqa: F401 (the module; the package's attribute `fem.run` is the function)
+
+    module = sys.modules["fem.run"]
+    real = module.run
+    module.run = lambda *a, **k: real(*a, **{**k, "on_step": stop})
     try:
         assert cli.main(["oedometer", str(cfg), "--out", str(out), "--no-plots"]) == 130
     finally:
-        fem.run.run = real
+        module.run = real
     assert cli.main(["oedometer", str(cfg), "--out", str(out), "--no-plots", "--resume"]) == 0
     runs = json.loads((out / "oedometer_provenance.json").read_text())["runs"]
     assert len(runs) == 2  # the interrupted run and the resume
