@@ -35,14 +35,13 @@ The driver needs nothing of a material beyond :class:`breakmat.contract.Material
 from __future__ import annotations
 
 import csv
-import os
-import tempfile
 
 import numpy as np
 
 from ._validate import as_float_array
 from .contract import MaterialError
 from .elasticity import invariants, strain_invariants
+from .io.atomic import atomic_path
 
 #: Units of the driver's own columns; the material's columns carry the units of its
 #: ``output_units``, the energy terms J/m^3.
@@ -82,21 +81,11 @@ class Table(dict):
     def to_csv(self, path) -> None:
         """Write the table as CSV with a header line ``name [unit]``; atomic (no partial file)."""
         names = list(self)
-        path = os.fspath(path)
-        d = os.path.dirname(os.path.abspath(path))
-        fd, tmp = tempfile.mkstemp(dir=d, suffix=".csv.tmp")
-        os.chmod(tmp, 0o644)
-        try:
-            with os.fdopen(fd, "w", newline="") as f:
-                w = csv.writer(f, lineterminator="\n")
-                w.writerow([f"{n} [{self.units.get(n, '-')}]" for n in names])
-                for row in zip(*(self[n] for n in names), strict=True):
-                    w.writerow([f"{v + 0.0:.10g}" for v in row])
-            os.replace(tmp, path)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
+        with atomic_path(path, durable=False) as tmp, open(tmp, "w", newline="") as f:
+            w = csv.writer(f, lineterminator="\n")
+            w.writerow([f"{n} [{self.units.get(n, '-')}]" for n in names])
+            for row in zip(*(self[n] for n in names), strict=True):
+                w.writerow([f"{v + 0.0:.10g}" for v in row])
 
     @property
     def n_rows(self) -> int:

@@ -20,13 +20,10 @@ What ParaView sees
 
 from __future__ import annotations
 
-import contextlib
 import csv
 import hashlib
 import io
 import json
-import os
-import tempfile
 import zipfile
 from pathlib import Path
 from xml.sax.saxutils import quoteattr
@@ -35,39 +32,11 @@ import meshio
 import numpy as np
 from skfem import Basis, ElementQuad2
 
+from breakmat.io.atomic import atomic_path, atomic_write_text
+
 from .forms import volume_weights
 
 STRESS_NAMES = ("sigma_rr", "sigma_zz", "sigma_tt", "sigma_rz")
-
-
-@contextlib.contextmanager
-def atomic_path(path, durable: bool = True):
-    """Yield a temporary path next to ``path``; on success move it over ``path`` (atomic).
-
-    Write the file to the yielded path. When the block raises, the temporary file is removed and
-    ``path`` keeps its old content. ``durable`` syncs the file to disk before the move.
-    """
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
-    try:
-        yield Path(tmp)
-        if durable:
-            with open(tmp, "rb+") as fh:
-                os.fsync(fh.fileno())
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(FileNotFoundError):
-            os.unlink(tmp)
-        raise
-
-
-def atomic_write_text(path, text: str, durable: bool = True) -> Path:
-    """Write ``text`` to ``path`` atomically (see :func:`atomic_path`)."""
-    with atomic_path(path, durable) as tmp:
-        tmp.write_text(text)
-    return Path(path)
 
 
 def quad9_geometry(basis) -> tuple[np.ndarray, np.ndarray]:

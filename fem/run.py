@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from breakmat.io.atomic import atomic_write_text
 from breakmat.io.runfolder import RunFolder
 
 from . import config as _config
@@ -26,7 +27,6 @@ from .output import (
     INT_COLUMNS,
     ResponseCSV,
     VTKSeries,
-    atomic_write_text,
     cell_fields,
     file_digest,
     nodal_displacement,

@@ -31,10 +31,10 @@ import json
 import math
 import os
 import sys
-import tempfile
 import time
 from pathlib import Path
 
+from ..io.atomic import atomic_write_text
 from ..io.runfolder import FolderInUse
 
 COMMANDS = {
@@ -59,19 +59,6 @@ class RunFailed(Exception):
 def _fail(msg: str, code: int = 2) -> int:
     print(f"error: {msg}", file=sys.stderr)
     return code
-
-
-def _write_text(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` atomically."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(text)
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
-    finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
 
 
 def _outdir(path) -> Path:
@@ -278,7 +265,7 @@ def _write_fit(out: Path, path: Path, data, fit, r_max, warnings=()) -> tuple[Pa
     out.mkdir(parents=True, exist_ok=True)
     png = plots.save(fig, out / f"{path.stem}_fit.png", dpi=130)
     js = out / f"{path.stem}_fit.json"
-    _write_text(js, json.dumps(_json_ready(summary), indent=2) + "\n")
+    atomic_write_text(js, json.dumps(_json_ready(summary), indent=2) + "\n")
     return png, js
 
 
@@ -337,7 +324,7 @@ def _calibrate(argv) -> int:
             "# written by `breakmat calibrate`; a valid `breakmat point` and "
             "`breakmat oedometer` config\n"
         )
-        _write_text(path, head + block)
+        atomic_write_text(path, head + block)
         lines.append(f"\nwrote {path}")
     print("\n".join(lines))
     return 0
@@ -432,11 +419,11 @@ def _point(argv) -> int:
     for k, fig in figs.items():
         plots.save(fig, files[k], dpi=cfg.dpi)
     summary["seconds"] = time.perf_counter() - t0
-    _write_text(files["summary"], json.dumps(_json_ready(summary), indent=2) + "\n")
+    atomic_write_text(files["summary"], json.dumps(_json_ready(summary), indent=2) + "\n")
     config_toml = to_toml(cfg.raw)
-    _write_text(files["config"], "# merged config of this run\n" + config_toml)
+    atomic_write_text(files["config"], "# merged config of this run\n" + config_toml)
     command_line = ["breakmat", "point", *argv]
-    _write_text(files["provenance"], provenance_json("breakmat point", config_toml, command_line))
+    atomic_write_text(files["provenance"], provenance_json("breakmat point", config_toml, command_line))
     print("\n".join(_point_report(cfg, table, summary, comparison, files)))
     return 0
 
@@ -644,18 +631,6 @@ def _plot_parser() -> argparse.ArgumentParser:
     return ap
 
 
-def _read_point_table(path: Path) -> dict:
-    """The columns of a driver table CSV (header ``name [unit]``), by name."""
-    import numpy as np
-
-    from ..io.csvdata import read_table_csv
-
-    header, rows = read_table_csv(path)
-    names = [h.split(" [")[0] for h in header]
-    cols = np.array(rows, dtype=float).T if rows else np.zeros((len(names), 0))
-    return dict(zip(names, cols, strict=True))
-
-
 def _plot(argv) -> int:
     args = _plot_parser().parse_args(argv)
     path = Path(args.csv)
@@ -671,9 +646,10 @@ def _plot(argv) -> int:
 
         pngs = response_figures(path, out, path.stem, dpi=args.dpi or 120)
     elif "sigma_v [Pa]" in first:
+        from ..io.csvdata import read_columns
         from . import plots
 
-        table = _read_point_table(path)
+        table = read_columns(path)
         figs = {
             "compression": plots.compression_figure(table, args.stress),
             "gradation_state": plots.gradation_state_figure(table, args.stress),

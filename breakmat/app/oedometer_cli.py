@@ -274,8 +274,8 @@ def _write_provenance(folder, cfg, prog: str, command_line) -> None:
     """``<basename>_provenance.json``: versions, git revision, command line, date and the
     merged config of this run, after those of the run it resumes."""
     from fem import config as _config
-    from fem.output import atomic_write_text
 
+    from ..io.atomic import atomic_write_text
     from .provenance import provenance_json
 
     path = folder.add(folder.path / f"{cfg.basename}_provenance.json")

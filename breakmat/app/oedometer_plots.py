@@ -49,7 +49,8 @@ from pathlib import Path
 
 import numpy as np
 
-from fem.output import atomic_path, atomic_write_text, read_response_csv
+from ..io.atomic import atomic_path, atomic_write_text
+from ..io.csvdata import read_columns
 
 SIGMA_UNITS = {"Pa": 1.0, "kPa": 1e3, "MPa": 1e6, "GPa": 1e9}
 _SIGMA_RE = re.compile(r"^sigma_v[ _]*[\[(]?(Pa|kPa|MPa|GPa)[\])]?$")
@@ -420,7 +421,7 @@ def response_figures(
     ``<basename>_sieve_curves.png``. Each figure is written before the next one is made.
     """
     if not isinstance(table, dict):
-        table = read_response_csv(table)
+        table = read_columns(table)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     return [

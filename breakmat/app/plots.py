@@ -8,8 +8,6 @@ are :mod:`breakmat.app.figures`.
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import matplotlib
@@ -19,6 +17,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ..gradation import Gradation  # noqa: E402
+from ..io.atomic import atomic_path  # noqa: E402
 from .point import loading_branch  # noqa: E402
 
 LABELS = {"sigma_v": r"vertical stress $\sigma_v$ (MPa)", "p": r"mean stress $p$ (MPa)"}
@@ -27,16 +26,11 @@ LABELS = {"sigma_v": r"vertical stress $\sigma_v$ (MPa)", "p": r"mean stress $p$
 def save(fig, path, dpi: int = 130) -> Path:
     """Write ``fig`` as PNG to ``path`` atomically and close it."""
     path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".png")
-    os.close(fd)
     try:
-        fig.savefig(tmp, dpi=dpi, format="png")
-        os.chmod(tmp, 0o644)
-        os.replace(tmp, path)
+        with atomic_path(path, durable=False) as tmp:
+            fig.savefig(tmp, dpi=dpi, format="png")
     finally:
         plt.close(fig)
-        if os.path.exists(tmp):
-            os.unlink(tmp)
     return path
 
 

@@ -8,6 +8,7 @@ import json
 import platform
 import subprocess
 import sys
+from importlib import metadata
 from pathlib import Path
 
 import numpy as np
@@ -46,11 +47,9 @@ def provenance(command: str, config_toml: str | None = None, argv=None) -> dict:
         "numpy": np.__version__,
         "scipy": scipy.__version__,
     }
-    try:
-        import skfem
-
-        versions["scikit-fem"] = skfem.__version__
-    except ImportError:  # pragma: no cover - the FE extra is part of the install
+    try:  # the FE host's version from the package metadata, without importing it
+        versions["scikit-fem"] = metadata.version("scikit-fem")
+    except metadata.PackageNotFoundError:  # pragma: no cover - a dependency of the install
         pass
     return {
         "command": command,

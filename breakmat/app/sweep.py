@@ -61,7 +61,7 @@ from pathlib import Path
 
 import numpy as np
 
-from fem.output import atomic_write_text
+from ..io.atomic import atomic_write_text
 
 if sys.version_info >= (3, 11):
     import tomllib

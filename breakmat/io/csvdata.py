@@ -81,6 +81,14 @@ def read_table_csv(path, what: str = "results file") -> tuple[list[str], list[li
     return header, rows
 
 
+def read_columns(path, what: str = "results file") -> dict[str, np.ndarray]:
+    """The columns of a results CSV (a driver table or an FE response) by name, as float
+    arrays; a ``name [unit]`` header gives the name ``name``."""
+    header, rows = read_table_csv(path, what)
+    cols = np.array(rows, dtype=float).T
+    return {h.split(" [")[0]: c for h, c in zip(header, cols, strict=True)}
+
+
 def _column(header, names, path, what, kind) -> int | None:
     hits = [i for i, h in enumerate(header) if h.lower() in names]
     if len(hits) > 1:

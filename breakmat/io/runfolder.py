@@ -21,9 +21,9 @@ from __future__ import annotations
 import contextlib
 import fcntl
 import json
-import os
-import tempfile
 from pathlib import Path
+
+from .atomic import atomic_write_text
 
 __all__ = ["LOCK_NAME", "MANIFEST_NAME", "FolderInUse", "RunFolder"]
 
@@ -147,12 +147,4 @@ class RunFolder:
 
     def _write_manifest(self) -> None:
         text = json.dumps({"command": self.command, "files": self.files}, indent=1) + "\n"
-        fd, tmp = tempfile.mkstemp(dir=self.path, prefix=".manifest.", suffix=".tmp")
-        try:
-            with os.fdopen(fd, "w") as fh:
-                fh.write(text)
-            os.replace(tmp, self.manifest)
-        except BaseException:
-            if os.path.exists(tmp):
-                os.unlink(tmp)
-            raise
+        atomic_write_text(self.manifest, text, durable=False)

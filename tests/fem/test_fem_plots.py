@@ -10,9 +10,10 @@ from fem_helpers import requires_shenliu
 
 from breakmat.app import oedometer_plots as plots
 from breakmat.app.oedometer_cli import main as cli_main
+from breakmat.io.atomic import atomic_path
 from breakmat.io.csvdata import read_sieve_csv
 from fem.config import load
-from fem.output import atomic_path, read_response_csv
+from fem.output import read_response_csv
 
 PNG = b"\x89PNG\r\n\x1a\n"
 
