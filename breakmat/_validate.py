@@ -65,15 +65,17 @@ def check_fractal_dim(value, name: str = "D") -> np.ndarray:
 
 
 def check_gradation(lam_min, D) -> tuple[np.ndarray, np.ndarray]:
-    lam = check_lam_min(lam_min)
-    d = check_fractal_dim(D)
+    return _broadcast_pair(check_lam_min(lam_min), check_fractal_dim(D), "")
+
+
+def _broadcast_pair(lam, d, prefix: str) -> tuple[np.ndarray, np.ndarray]:
     try:
-        lam, d = np.broadcast_arrays(lam, d)
+        return tuple(np.broadcast_arrays(lam, d))
     except ValueError as exc:
         raise ValueError(
-            f"lam_min and D must broadcast together; got shapes {np.shape(lam)} and {np.shape(d)}"
+            f"{prefix}lam_min and {prefix}D must broadcast together; got shapes "
+            f"{np.shape(lam)} and {np.shape(d)}"
         ) from exc
-    return lam, d
 
 
 #: The initial gradation a material state may start from: lam_min in (LAM_MIN_FLOOR,
@@ -99,12 +101,4 @@ def check_initial_gradation(lam_min, D, prefix: str = "") -> tuple[np.ndarray, n
             f"path of a near-uniform gradation cannot always be tabulated above "
             f"{LAM_MIN_CEILING:g}); got {_first_bad(lam, bad)}"
         )
-    d = check_fractal_dim(D, f"{prefix}D")
-    try:
-        lam, d = np.broadcast_arrays(lam, d)
-    except ValueError as exc:
-        raise ValueError(
-            f"{prefix}lam_min and {prefix}D must broadcast together; got shapes "
-            f"{np.shape(lam)} and {np.shape(d)}"
-        ) from exc
-    return lam, d
+    return _broadcast_pair(lam, check_fractal_dim(D, f"{prefix}D"), prefix)

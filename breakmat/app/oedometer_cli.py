@@ -300,8 +300,6 @@ def main(argv=None, prog: str = "breakmat oedometer") -> int:
         measured, sieves = _read_measurements(cfg)
     except (ValueError, KeyboardInterrupt) as exc:
         return _run_failed(exc, out, args, prog)
-    if args.resume and not out.is_dir():
-        return _bad_input(f"cannot resume: there is no output folder {str(out)!r}")
     from fem import budget
 
     size = budget.estimate(cfg)
@@ -310,7 +308,13 @@ def main(argv=None, prog: str = "breakmat oedometer") -> int:
     except ValueError as exc:
         return _bad_input(exc)
     print(f"run: {size.summary()}")
-    with RunFolder(out, prog, overwrite=args.overwrite, resume=args.resume) as folder:
+    with contextlib.ExitStack() as stack:
+        try:
+            folder = stack.enter_context(
+                RunFolder(out, prog, overwrite=args.overwrite, resume=args.resume)
+            )
+        except ValueError as exc:  # no folder to resume, or an earlier run's files in it
+            return _bad_input(exc)
         _write_provenance(
             folder, cfg, prog, [*prog.split(), *(sys.argv[1:] if argv is None else argv)]
         )

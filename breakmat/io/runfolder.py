@@ -66,6 +66,11 @@ class RunFolder:
     def __enter__(self) -> RunFolder:
         if self.path.exists() and not self.path.is_dir():
             raise ValueError(f"output folder {str(self.path)!r} is a file, not a folder")
+        if self.resume and not self.path.is_dir():
+            raise ValueError(
+                f"cannot resume: there is no output folder {str(self.path)!r} (and so no config "
+                "of the interrupted run)"
+            )
         self._created = not self.path.exists()
         self.path.mkdir(parents=True, exist_ok=True)
         self._lock = open(self.path / LOCK_NAME, "a+")  # noqa: SIM115 (held until __exit__)
