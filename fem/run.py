@@ -157,11 +157,11 @@ def run(
     c = oed.initial()
     t_values = programme(c.t, cfg.targets, cfg.steps, cfg.spacing)
     with contextlib.ExitStack() as stack:
-        if out_dir is not None and folder is None and not (resume and not Path(out_dir).is_dir()):
+        if out_dir is not None and folder is None:
             folder = stack.enter_context(
                 RunFolder(out_dir, "fem.run", overwrite=overwrite, resume=resume)
             )
-        rec = _Recorder(oed, t_values, on_step, folder)
+        rec = _Recorder(oed, c, t_values, on_step, folder)
         start = 0
         if out_dir is not None:
             c, start = rec.open(Path(out_dir), checkpoint, resume, c)
@@ -177,11 +177,11 @@ class _Recorder:
     """The output of a run: the response table, and in an output folder the CSV, the VTU/PVD
     series, the Newton log and the checkpoint, each brought up to date after every step."""
 
-    def __init__(self, oed: Oedometer, t_values, on_step, folder: RunFolder | None = None):
+    def __init__(self, oed: Oedometer, c0, t_values, on_step, folder: RunFolder | None = None):
         self.oed, self.cfg, self.t_values, self.on_step = oed, oed.config, t_values, on_step
         self.folder = folder
         self.digests: dict[str, str] = {}  # of the committed files, kept in the checkpoint
-        fields0 = oed.fields(oed.initial())
+        fields0 = oed.fields(c0)  # the output fields the columns are named for
         mat = oed.material
         self.energies = ("work", "stored", *mat.energy_terms)
         self.columns = (
