@@ -2,13 +2,21 @@ r"""Boundary terms: the supports, walls and platens of a boundary-value problem.
 
 The Newton solver (:mod:`fem.solver`) knows a problem only as its basis and a tuple of terms.
 A term may prescribe the displacement of some DOFs (:attr:`BoundaryTerm.dofs`, values
-:meth:`BoundaryTerm.prescribed`) and may add a force :math:`f_b(u, t)` with its stiffness
-:math:`K_b = -\partial f_b/\partial u` (:meth:`BoundaryTerm.force`). The residual of the problem
-is
+:meth:`BoundaryTerm.prescribed`) and may add a force :math:`f_b(u, t, f_{int})`
+(:meth:`BoundaryTerm.force`), which may depend on the internal force :math:`f_{int}(u)` (a
+friction force is bounded by the normal reaction, a rigid platen under force control balances
+the internal forces of its nodes). The residual of the problem and its Newton matrix are
 
-.. math:: r(u) = \sum_b f_b(u, t) - f_{int}(u),\qquad K = K_{mat} + \sum_b K_b ,
+.. math:: r(u) = \sum_b f_b - f_{int}(u),\qquad
+          K = -\frac{dr}{du} = K_{mat} + \sum_b \big(K_b + C_b\,K_{mat}\big),\qquad
+          K_b = -\frac{\partial f_b}{\partial u},\quad
+          C_b = -\frac{\partial f_b}{\partial f_{int}},
 
-on the DOFs that no term prescribes. A term may carry a state (for example the stick/slip state
+on the DOFs that no term prescribes (:class:`BoundaryForce` carries :math:`f_b, K_b, C_b`).
+A term that depends on :math:`f_{int}` can replace a row of the equations: with
+:math:`f_i = f_{int,i} + c\,(a - u_i)` (:math:`C_{ii} = -1`, :math:`K_{ii} = c`) row i of the
+residual is :math:`c\,(a - u_i)`, a constraint :math:`u_i = a` that is exact at convergence and
+keeps the DOF set of the problem fixed (stick, a tie to a rigid platen). A term may carry a state (for example the stick/slip state
 of a frictional wall). It follows the material's state: :meth:`BoundaryTerm.force` takes the
 committed state and returns a trial state, which the solver commits with the material's after
 global convergence, and drops when it cuts the step.
@@ -22,16 +30,31 @@ The terms here (axisymmetric, DOFs of ``ElementVector``: component 1 is u_r, 2 i
       ring u_r = 0, a bonded ring u_r = u_z = 0);
     - :class:`RigidPlaten`: u_z = -t H on a DOF set (displacement control, t the axial strain);
     - :class:`TractionPlaten`: the force t f_1 of a unit load vector f_1 (a flexible platen under
-      the pressure t).
+      the pressure t);
+    - :class:`ForcePlaten`: a rigid platen under force control (equal u_z on its DOFs, the sum
+      of their internal forces equal to t sum(f_1));
+    - :class:`CoulombFriction`: Coulomb friction on the tangential DOFs of a wall whose normal
+      DOFs another term holds (THEORY section 9).
 """
 
 from __future__ import annotations
 
-from typing import Any, Protocol, runtime_checkable
+from dataclasses import dataclass
+from typing import Any, NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
+from scipy.sparse import coo_matrix
 
-__all__ = ["BoundaryTerm", "RigidPlaten", "Support", "TractionPlaten"]
+__all__ = [
+    "BoundaryForce",
+    "BoundaryTerm",
+    "CoulombFriction",
+    "ForcePlaten",
+    "FrictionState",
+    "RigidPlaten",
+    "Support",
+    "TractionPlaten",
+]
 
 _NO_DOFS = np.zeros(0, dtype=np.int64)
 
@@ -60,11 +83,31 @@ class BoundaryTerm(Protocol):
         """The term's state before the first step (None for a stateless term)."""
         ...
 
-    def force(self, u: np.ndarray, t: float, state: Any):
-        """``(f, K, trial_state)`` at ``u``, ``t`` from the committed ``state``: the force
-        vector (N,) in N or None, its stiffness :math:`-\\partial f/\\partial u` (sparse, N x N)
-        or None, and the trial state."""
+    def force(self, u: np.ndarray, t: float, state: Any, f_int: np.ndarray) -> BoundaryForce:
+        """The term's force at ``u``, ``t`` and internal force ``f_int`` (N,), from the
+        committed ``state``, with its derivatives and the trial state (:class:`BoundaryForce`)."""
         ...
+
+
+class BoundaryForce(NamedTuple):
+    r"""What :meth:`BoundaryTerm.force` returns (module docstring).
+
+    Attributes
+    ----------
+    f : numpy.ndarray or None
+        The force on the soil (N,), N.
+    K : sparse matrix or None
+        :math:`-\partial f/\partial u` (N x N), N/m.
+    C : sparse matrix or None
+        :math:`-\partial f/\partial f_{int}` (N x N), dimensionless.
+    state : Any
+        The trial state (committed with the material's state after global convergence).
+    """
+
+    f: np.ndarray | None = None
+    K: Any = None
+    C: Any = None
+    state: Any = None
 
 
 class _Stateless:
@@ -78,8 +121,8 @@ class _Stateless:
     def initial_state(self):
         return None
 
-    def force(self, u, t, state):
-        return None, None, state
+    def force(self, u, t, state, f_int):
+        return BoundaryForce(state=state)
 
 
 class Support(_Stateless):
@@ -119,8 +162,161 @@ class TractionPlaten(_Stateless):
         self.name = name
         self.unit_force = np.asarray(unit_force, dtype=float)
 
-    def force(self, u, t, state):
-        return t * self.unit_force, None, state
+    def force(self, u, t, state, f_int):
+        return BoundaryForce(f=t * self.unit_force, state=state)
 
     def __repr__(self) -> str:
         return f"TractionPlaten({self.name!r})"
+
+
+def _rows(n: int, rows, cols, vals):
+    """An N x N sparse matrix (CSR) with ``vals`` at ``(rows, cols)``."""
+    return coo_matrix((vals, (rows, cols)), shape=(n, n)).tocsr()
+
+
+class ForcePlaten(_Stateless):
+    r"""A rigid platen under force control: one settlement for all its DOFs, the platen force
+    equal to the target.
+
+    ``dofs`` are the vertical DOFs of the top; the first of them (after sorting) is the master
+    m. With :math:`F(t) = t \sum_j f_{1,j}` (``unit_force`` the load vector of a unit pressure,
+    so t is the mean platen stress, Pa, compression positive) the rows of the top are
+
+    .. math:: r_j = c\,(u_m - u_j)\quad (j \ne m),\qquad
+              r_m = F(t) - \sum_{j} f_{int,j},
+
+    a tie of every top DOF to the master and the platen's equilibrium, both exact at
+    convergence. The tie's scale :math:`c = \max(|F(t)|, F_1)/\ell` (N/m, :math:`F_1` the force
+    of 1 Pa, :math:`\ell` = ``tie_length``) only conditions the equations; the solution does not
+    depend on it.
+    """
+
+    def __init__(self, dofs, unit_force: np.ndarray, tie_length: float, name: str = "platen"):
+        self.name = name
+        self.top = np.unique(np.asarray(dofs, dtype=np.int64))
+        if len(self.top) == 0:
+            raise ValueError("a force-controlled platen needs at least one DOF")
+        self.master, self.slaves = self.top[0], self.top[1:]
+        self.unit_force = np.asarray(unit_force, dtype=float)
+        self.unit_total = float(self.unit_force[self.top].sum())
+        if not tie_length > 0:
+            raise ValueError(f"tie_length must be > 0; got {tie_length!r}")
+        self.tie_length = float(tie_length)
+
+    def force(self, u, t, state, f_int):
+        n, m, s = len(u), self.master, self.slaves
+        total = t * self.unit_total
+        c = max(abs(total), abs(self.unit_total)) / self.tie_length
+        f = np.zeros(n)
+        f[s] = f_int[s] + c * (u[m] - u[s])
+        f[m] = total - f_int[s].sum()
+        ones = np.ones(len(s))
+        K = _rows(
+            n,
+            np.concatenate([s, s]),
+            np.concatenate([s, np.full(len(s), m)]),
+            np.concatenate([c * ones, -c * ones]),
+        )
+        C = _rows(
+            n,
+            np.concatenate([s, np.full(len(s), m)]),
+            np.concatenate([s, s]),
+            np.concatenate([-ones, ones]),
+        )
+        return BoundaryForce(f, K, C, state)
+
+    def __repr__(self) -> str:
+        return f"ForcePlaten({len(self.top)} DOFs)"
+
+
+@dataclass(frozen=True)
+class FrictionState:
+    """The committed state of a frictional wall, one entry per tangential DOF.
+
+    Attributes
+    ----------
+    anchor : numpy.ndarray
+        Tangential displacement at the last commit, m (stick holds it).
+    slip : numpy.ndarray of int8
+        1 where the node slid in the step that led to this state, 0 where it stuck.
+    """
+
+    anchor: np.ndarray
+    slip: np.ndarray
+
+
+class CoulombFriction(_Stateless):
+    r"""Coulomb friction on a wall: stick or slip with :math:`|\tau| \le \mu\,t_n` at every node.
+
+    The wall's normal DOFs (``normal``) are held by another term (a :class:`Support`, a platen),
+    so the normal nodal force is the internal force there, :math:`N_i = -n\,f_{int}` at the
+    normal DOF (``outward`` = n = +1 for the ring and the top, -1 for the base; positive in
+    compression). On the tangential DOF of the same node (``tangential``) the wall's force on
+    the soil is :math:`\lambda_i`, the slip of the step :math:`g_i = u_i - a_i` (a_i the
+    committed position, :class:`FrictionState`). The discrete law (THEORY section 9) is
+
+    .. math:: |\lambda_i| \le \mu N_i^+,\qquad g_i = 0 \ \text{(stick)}\quad\text{or}\quad
+              \lambda_i = -\mu N_i^+ \operatorname{sign} g_i \ \text{(slip)} ,
+
+    solved by a semismooth Newton on the nodal forces (Alart-Curnier): with
+    :math:`\xi_i = f_{int,i} - c_i g_i` the node sticks if :math:`|\xi_i| \le \mu N_i^+`
+    (row :math:`r_i = -c_i g_i`: the stick constraint) and slips otherwise with
+    :math:`\lambda_i = \mu N_i^+ \operatorname{sign}\xi_i` (its derivative through
+    :math:`N_i(f_{int})` is in :attr:`BoundaryForce.C`). At convergence either row holds to
+    the solver's tolerance, so the law is exact there and slip opposes the motion; the scale
+    :math:`c_i = \mu N_i^+/\ell` (``slip_length`` :math:`\ell`) only steers the active set.
+    A node that slid in the committed step keeps sliding while :math:`|\xi_i|` is within
+    1e-6 of the bound (the predictor's guess under monotonic loading). With :math:`\mu = 0`, or
+    :math:`N_i \le 0`, the node is free (the smooth wall).
+    """
+
+    def __init__(self, name, normal, tangential, outward: float, mu: float, slip_length: float):
+        self.name = name
+        self.normal = np.asarray(normal, dtype=np.int64)
+        self.tangential = np.asarray(tangential, dtype=np.int64)
+        if self.normal.shape != self.tangential.shape:
+            raise ValueError("normal and tangential DOFs must pair up node by node")
+        if outward not in (-1, 1):
+            raise ValueError(f"outward must be +1 or -1; got {outward!r}")
+        if isinstance(mu, bool) or not isinstance(mu, (int, float)) or not mu >= 0:
+            raise ValueError(f"the friction coefficient must be a number >= 0; got {mu!r}")
+        if not slip_length > 0:
+            raise ValueError(f"slip_length must be > 0; got {slip_length!r}")
+        self.outward, self.mu, self.slip_length = float(outward), float(mu), float(slip_length)
+
+    def initial_state(self) -> FrictionState:
+        n = len(self.tangential)
+        return FrictionState(np.zeros(n), np.zeros(n, dtype=np.int8))
+
+    def normal_force(self, f_int: np.ndarray) -> np.ndarray:
+        """N_i, the compressive normal nodal force of the wall, N."""
+        return -self.outward * f_int[self.normal]
+
+    def force(self, u, t, state, f_int):
+        n, tan, nor = len(u), self.tangential, self.normal
+        ut = u[tan]
+        N = self.normal_force(f_int)
+        bound = self.mu * np.maximum(N, 0.0)
+        c = bound / self.slip_length
+        xi = f_int[tan] - c * (ut - state.anchor)
+        kept = (state.slip == 1) & (np.abs(xi) >= bound * (1 - 1e-6))
+        slip = (bound <= 0) | (np.abs(xi) > bound) | kept
+        s = np.sign(xi)
+        f = np.zeros(n)
+        f[tan] = np.where(slip, bound * s, f_int[tan] - c * (ut - state.anchor))
+        st = ~slip
+        a = np.where(slip & (N > 0), self.mu * self.outward * s, 0.0)
+        on = a != 0
+        K = _rows(n, tan[st], tan[st], c[st]) if st.any() else None
+        C = None
+        if st.any() or on.any():
+            C = _rows(
+                n,
+                np.concatenate([tan[st], tan[on]]),
+                np.concatenate([tan[st], nor[on]]),
+                np.concatenate([-np.ones(int(st.sum())), a[on]]),
+            )
+        return BoundaryForce(f, K, C, FrictionState(ut.copy(), slip.astype(np.int8)))
+
+    def __repr__(self) -> str:
+        return f"CoulombFriction({self.name!r}, {len(self.tangential)} nodes, mu={self.mu!r})"

@@ -16,7 +16,11 @@ Schema (SI units)::
     [geometry]  radius (m, > 0), height (m, > 0)
     [mesh]      nr, nz (int >= 1), distortion (fraction of the element size, [0, 0.3)),
                 seed (int), intorder (int >= 2, Gauss order in each direction)
-    [boundary]  wall = "smooth" | "rough"   (rough: no slip, u_z = 0 on the ring too)
+    [boundary]  wall = "smooth" | "rough" | "coulomb" (the ring: free to slide; bonded, u_z = 0
+                on the ring too; Coulomb friction, THEORY section 9), wall_friction = mu
+                (tan delta, >= 0; only with "coulomb"); platen, base = "smooth" | "bonded" |
+                "coulomb" (the platen-soil and base-soil contact along r), platen_friction,
+                base_friction (>= 0; only with "coulomb")
     [material]  model = a name of breakmat.registry, whose spec checks the other keys:
                 "shen_liu_2019" with E, nu, G_f, c_s, r_max, e0, k0, yield_rule, p0
                 (see breakmat.params.Parameters), or model = "linear_elastic" with E, nu and
@@ -27,8 +31,10 @@ Schema (SI units)::
                 layers = [{z_top = ..., lam_min = ..., D = ...}, ...] bottom first, z_top in m
                 increasing, the last one >= geometry.height; an element belongs to the first
                 layer whose z_top lies above its centroid. Not used by linear_elastic.
-    [loading]   control = "pressure" (targets: vertical platen stress, Pa, compression
-                positive, >= 0) | "displacement" (targets: axial strain, compression positive,
+    [loading]   control = "pressure" (a flexible platen; targets: vertical platen stress, Pa,
+                compression positive, >= 0) | "force" (a rigid platen under force control, as
+                in a loading frame; targets: the mean platen stress, force / pi R^2, Pa, >= 0)
+                | "displacement" (a rigid platen; targets: axial strain, compression positive,
                 in (-1, 1)); targets = [...] (load, unload, reload ...);
                 steps = int or [int, ...] (one per target, >= 1);
                 spacing = "linear" | "geometric" (geometric needs every segment's ends > 0)
@@ -72,7 +78,7 @@ from breakmat.io.toml import to_toml as _to_toml
 
 from .assembly import ASSEMBLY
 from .linalg import LINEAR_SOLVERS
-from .walls import PLATENS, WALLS
+from .walls import BASE_CONTACTS, PLATENS, TOP_CONTACTS, WALLS
 
 DEFAULT_TOML = f"""\
 # breakmat oedometer: the calibrated slag example of examples/hagerty_slag.py, SI units.
@@ -92,7 +98,12 @@ seed = 0
 intorder = 4            # Gauss order (3 x 3 points per quadrilateral)
 
 [boundary]
-wall = "smooth"         # "smooth" | "rough" (no slip on the ring)
+wall = "smooth"         # "smooth" | "rough" (bonded: no slip on the ring) | "coulomb"
+wall_friction = 0.0     # mu = tan(delta) of the ring, with wall = "coulomb" (steel: 0.2-0.45)
+platen = "smooth"       # platen-soil contact along r: "smooth" | "bonded" | "coulomb"
+platen_friction = 0.0
+base = "smooth"         # base-soil contact along r: "smooth" | "bonded" | "coulomb"
+base_friction = 0.0
 
 [material]
 model = "shen_liu_2019"
@@ -100,7 +111,7 @@ model = "shen_liu_2019"
 [gradation]
 {SLAG_GRADATION_TOML}
 [loading]
-control = "pressure"    # "pressure" (targets in Pa) | "displacement" (targets: axial strain)
+control = "pressure"    # "pressure" (flexible, Pa) | "force" (rigid, Pa) | "displacement" (strain)
 targets = [690e6, 1e6]  # load to 690 MPa, unload to 1 MPa
 steps = [40, 20]
 spacing = "geometric"   # "linear" | "geometric"
@@ -145,6 +156,11 @@ class OedometerConfig:
     seed: int
     intorder: int
     wall: str
+    wall_friction: float
+    platen: str
+    platen_friction: float
+    base: str
+    base_friction: float
     model: str
     material: dict
     layers: tuple
@@ -255,7 +271,23 @@ def _mesh(m: Section) -> dict:
 
 
 def _boundary(b: Section) -> dict:
-    out = {"wall": b.choice("wall", tuple(WALLS))}
+    out = {
+        "wall": b.choice("wall", tuple(WALLS)),
+        "platen": b.choice("platen", tuple(TOP_CONTACTS)),
+        "base": b.choice("base", tuple(BASE_CONTACTS)),
+    }
+    for side, key in (
+        ("wall", "wall_friction"),
+        ("platen", "platen_friction"),
+        ("base", "base_friction"),
+    ):
+        mu = b.number(key, lo=0.0, lo_closed=True)
+        if mu != 0 and out[side] != "coulomb":
+            raise ValueError(
+                f'boundary.{key} = {mu!r} needs boundary.{side} = "coulomb"; got '
+                f"boundary.{side} = {out[side]!r}"
+            )
+        out[key] = mu
     b.done()
     return out
 

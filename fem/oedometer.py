@@ -2,11 +2,16 @@ r"""The oedometer: an axisymmetric cylinder in a rigid ring, loaded by a platen.
 
 Geometry and boundary conditions (r in [0, R], z in [0, H], tension positive)
     - axis r = 0: u_r = 0;
-    - base z = 0: u_z = 0 (smooth);
-    - ring r = R: u_r = 0; with ``wall="rough"`` also u_z = 0 (no slip);
-    - platen z = H: ``control="displacement"``: rigid smooth platen, u_z = -t H with the
-      control value t the axial strain (compression positive); ``control="pressure"``: the
-      traction -t n with t the vertical stress (Pa, compression positive).
+    - base z = 0: u_z = 0; along r smooth (default), bonded (u_r = 0) or Coulomb
+      (``base``, ``base_friction``);
+    - ring r = R: u_r = 0; along z smooth (``wall="smooth"``), bonded (``"rough"``, u_z = 0)
+      or Coulomb friction ``wall_friction`` (``"coulomb"``, THEORY section 9);
+    - platen z = H: ``control="displacement"``: rigid platen, u_z = -t H with the control value
+      t the axial strain (compression positive); ``control="force"``: rigid platen under force
+      control, one settlement and the platen force t pi R^2 (t the mean platen stress, Pa);
+      ``control="pressure"``: a flexible platen, the traction -t n (t in Pa, compression
+      positive); along r smooth (default), bonded or Coulomb (``platen``,
+      ``platen_friction``).
 
     With a rough wall and a displacement-controlled platen the top corner node (R, H) is given to
     the platen. The displacement then jumps from -t H to 0 across one element at the corner, a
@@ -17,17 +22,24 @@ Global response per step (compression positive, full 360-degree specimen)
     - ``settlement_m``: platen displacement downwards, m (the area-weighted mean of -u_z on the
       top under pressure control, where the top need not stay flat);
     - ``axial_strain``: settlement / H;
-    - ``sigma_v_platen_Pa``: minus the sum of the vertical reactions on the platen DOFs over
-      pi R^2 (displacement control), or the applied pressure (pressure control);
-    - ``sigma_v_base_Pa``: the sum of the vertical base reactions over pi R^2;
+    - ``F_platen_N``, ``F_base_N``, ``F_ring_N``: the vertical forces of the platen (downwards),
+      the base and the ring (upwards: the wall friction) on the soil, N; the statics of the
+      specimen give ``F_platen_N = F_base_N + F_ring_N`` to the solver's tolerance;
+    - ``sigma_v_platen_Pa``: ``F_platen_N`` over pi R^2, or the target under force and
+      pressure control;
+    - ``sigma_v_base_Pa``: ``F_base_N`` over pi R^2;
     - ``sigma_h_ring_Pa``: minus the sum of the radial ring reactions over the ring area
       2 pi R H (the mean lateral stress on the ring);
-    - ``tau_ring_Pa``: the sum of the vertical ring reactions over 2 pi R H (wall friction;
-      zero for a smooth wall);
+    - ``tau_ring_Pa``: ``F_ring_N`` over 2 pi R H (the mean wall friction; zero for a smooth
+      wall);
+    - ``lateral_ratio``: ``sigma_h_ring_Pa`` over the specimen-mean vertical stress
+      (the volume mean of -sigma_zz);
     - ``newton_iterations`` and ``cuts`` of the step, and the volume-weighted specimen means
       ``mean_<field>`` of the material's output fields.
 
-The reactions are :math:`f_{int} - f_{ext}` on the constrained DOFs.
+The boundary's forces on the soil are the internal forces :math:`f_{int}` on the boundary DOFs
+(at convergence the residual there is zero or the DOF is held; either way :math:`f_{int}` is
+what the wall, the base or the platen applies).
 """
 
 from __future__ import annotations
@@ -38,20 +50,25 @@ from skfem import Basis, ElementQuad2, ElementVector, FacetBasis, LinearForm
 from breakmat import registry
 
 from . import config as _config
+from .boundary import CoulombFriction
 from .forms import TWO_PI, normal_pressure_load, volume_weights
 from .mesh import cylinder_mesh, layer_index
 from .solver import Committed, NewtonOptions, NewtonSolver, Problem, StepReport
-from .walls import PLATENS, WALLS, CellDofs, cell_terms
+from .walls import BASE_CONTACTS, PLATENS, TOP_CONTACTS, WALLS, CellDofs, cell_terms
 
 RESPONSE_COLUMNS = (
     "step",
     "control",
     "settlement_m",
     "axial_strain",
+    "F_platen_N",
+    "F_base_N",
+    "F_ring_N",
     "sigma_v_platen_Pa",
     "sigma_v_base_Pa",
     "sigma_h_ring_Pa",
     "tau_ring_Pa",
+    "lateral_ratio",
     "newton_iterations",
     "cuts",
 )
@@ -60,6 +77,11 @@ RESPONSE_COLUMNS = (
 @LinearForm
 def _vertical_mean(v, w):
     return v[1] * (TWO_PI * np.asarray(w.x)[0])
+
+
+@LinearForm
+def _facet_area(v, w):
+    return (v[0] + v[1]) * (TWO_PI * np.asarray(w.x)[0])
 
 
 class Oedometer:
@@ -77,13 +99,18 @@ class Oedometer:
         or a callable ``state0(shape)`` that makes it, e.g. ``material.initial_state``. May
         also be set later as the attribute ``state0``.
     wall : str
-        A key of :data:`fem.walls.WALLS`: ``"smooth"`` or ``"rough"`` (bonded).
+        A key of :data:`fem.walls.WALLS`: ``"smooth"``, ``"rough"`` (bonded) or ``"coulomb"``.
     control : str
-        A key of :data:`fem.walls.PLATENS`: ``"displacement"`` (rigid platen) or
-        ``"pressure"`` (flexible platen).
+        A key of :data:`fem.walls.PLATENS`: ``"displacement"`` or ``"force"`` (a rigid platen)
+        or ``"pressure"`` (a flexible platen).
     intorder : int
         Gauss integration order (4: 3 x 3 points).
     options : NewtonOptions, optional
+    wall_friction, platen_friction, base_friction : float
+        Coulomb coefficients (tan delta) of the ring, the platen and the base contact.
+    platen, base : str
+        Keys of :data:`fem.walls.TOP_CONTACTS` and :data:`fem.walls.BASE_CONTACTS`: ``"smooth"``
+        (the default), ``"bonded"`` or ``"coulomb"``.
     """
 
     def __init__(
@@ -95,11 +122,21 @@ class Oedometer:
         control="displacement",
         intorder=4,
         options=None,
+        *,
+        wall_friction=0.0,
+        platen="smooth",
+        platen_friction=0.0,
+        base="smooth",
+        base_friction=0.0,
     ):
-        if wall not in WALLS:
-            raise ValueError(f"wall must be one of {list(WALLS)}; got {wall!r}")
-        if control not in PLATENS:
-            raise ValueError(f"control must be one of {list(PLATENS)}; got {control!r}")
+        for key, value, table in (
+            ("wall", wall, WALLS),
+            ("control", control, PLATENS),
+            ("platen", platen, TOP_CONTACTS),
+            ("base", base, BASE_CONTACTS),
+        ):
+            if value not in table:
+                raise ValueError(f"{key} must be one of {list(table)}; got {value!r}")
         self.mesh, self.material, self.wall, self.control = mesh, material, wall, control
         self.radius = float(mesh.p[0].max())
         self.height = float(mesh.p[1].max())
@@ -112,29 +149,58 @@ class Oedometer:
         self.top_mean = _vertical_mean.assemble(top_fb) / self.area
         top_z = b.get_dofs("top").all("u^2")
         base_z = b.get_dofs("bottom").all("u^2")
+        axis_r = b.get_dofs("inner").all("u^1")
+        ring_r = b.get_dofs("outer").all("u^1")
         ring_z = np.setdiff1d(b.get_dofs("outer").all("u^2"), base_z)
+        # a flexible platen leaves the top corner's u_z to the ring (the top corner's vertical
+        # DOF is in ring_z); a rigid platen takes it
         if PLATENS[control].rigid:
             ring_z = np.setdiff1d(ring_z, top_z)
+        elif wall == "coulomb":
+            ring_z = np.setdiff1d(ring_z, top_z)  # the pressure loads it, no friction there
+        edge = np.concatenate([axis_r, ring_r])
         dofs = CellDofs(
-            axis_r=b.get_dofs("inner").all("u^1"),
+            axis_r=axis_r,
             base_z=base_z,
-            ring_r=b.get_dofs("outer").all("u^1"),
+            ring_r=ring_r,
             ring_z=ring_z,
             top_z=top_z,
             unit_pressure=self.unit_pressure,
             height=self.height,
+            base_r=np.setdiff1d(b.get_dofs("bottom").all("u^1"), edge),
+            top_r=np.setdiff1d(b.get_dofs("top").all("u^1"), edge),
         )
-        terms = cell_terms(dofs, wall, control)
-        fixed = np.concatenate([t.dofs for t in terms])
-        # the reactions of the response: the DOF sets, and the ring's u_z that the wall holds
-        self.axis_r, self.base_z, self.ring_r, self.top_z = (
-            dofs.axis_r,
-            dofs.base_z,
-            dofs.ring_r,
-            dofs.top_z,
+        terms = cell_terms(
+            dofs,
+            wall,
+            control,
+            wall_friction=wall_friction,
+            platen=platen,
+            platen_friction=platen_friction,
+            base=base,
+            base_friction=base_friction,
         )
-        self.ring_z = np.intersect1d(ring_z, fixed)
+        self.wall_friction, self.platen, self.base = float(wall_friction), platen, base
+        self.axis_r, self.base_z, self.ring_r, self.top_z, self.ring_z = (
+            axis_r,
+            base_z,
+            ring_r,
+            top_z,
+            ring_z,
+        )
+        # the consistent area of each boundary DOF (the load of a unit traction), m^2
+        self.facet_area = np.zeros(b.N)
+        for name in ("top", "bottom", "outer"):
+            fb = FacetBasis(mesh, b.elem, facets=mesh.boundaries[name], intorder=intorder)
+            self.facet_area = np.maximum(self.facet_area, _facet_area.assemble(fb))
         self.problem = Problem(b, terms)
+        # the ring's u_z DOFs on which the wall acts (held, or frictional)
+        acted = [self.problem.fixed]
+        acted += [t.tangential for t in terms if isinstance(t, CoulombFriction)]
+        self.ring_wall = np.intersect1d(b.get_dofs("outer").all("u^2"), np.concatenate(acted))
+        self.ring_wall = np.setdiff1d(self.ring_wall, base_z)
+        if PLATENS[control].rigid:
+            self.ring_wall = np.setdiff1d(self.ring_wall, top_z)
         self.solver = NewtonSolver(self.problem, material, options)
         self.state0 = state0(self.points_shape) if callable(state0) else state0
         self.config = None  # the OedometerConfig when built by :func:`build`
@@ -147,14 +213,14 @@ class Oedometer:
     def initial(self, state0=None) -> Committed:
         """The seated initial solution (u = 0) and its control value.
 
-        Under pressure control the initial control value is the vertical stress of the seating
-        state (the volume average of -sigma_zz), so the platen load balances it.
+        Under pressure and force control the initial control value is the vertical stress of
+        the seating state (the volume average of -sigma_zz), so the platen load balances it.
         """
         state0 = self.state0 if state0 is None else state0
         if state0 is None:
             raise ValueError("no initial material state given")
         c = self.solver.initial(state0, 0.0)
-        if self.control == "pressure":
+        if self.control != "displacement":
             w = volume_weights(self.basis)
             t0 = float(-np.sum(w * c.stress[..., 1]) / np.sum(w)) + 0.0
             c = Committed(t0, c.u, c.state, c.stress, c.tangent, c.f_int, c.boundary)
@@ -162,22 +228,89 @@ class Oedometer:
 
     def response(self, c: Committed) -> dict:
         """Global response of a committed solution (see the module docstring)."""
-        react = c.f_int - self.problem.boundary(c.u, c.t, c.boundary)[0]
+        f = c.f_int
+        if self.control == "pressure":
+            applied = c.t * self.unit_pressure  # the flexible platen's load
+            F_platen = -float(applied.sum()) + 0.0
+        else:
+            applied = 0.0
+            F_platen = -float(f[self.top_z].sum()) + 0.0
+        F_base = float(f[self.base_z].sum()) + 0.0
+        F_ring = float((f - applied)[self.ring_wall].sum()) + 0.0
         if self.control == "displacement":
             settlement = c.t * self.height
-            sigma_v = -react[self.top_z].sum() / self.area
+            sigma_v = F_platen / self.area
+        elif self.control == "force":
+            settlement = -float(c.u[self.top_z[0]]) + 0.0
+            sigma_v = c.t
         else:
             settlement = -float(self.top_mean @ c.u) + 0.0
             sigma_v = c.t
+        w = volume_weights(self.basis)
+        sigma_v_mean = float(-np.sum(w * c.stress[..., 1]) / np.sum(w))
+        sigma_h = -float(f[self.ring_r].sum()) / self.ring_area + 0.0
         return {
             "control": c.t,
             "settlement_m": settlement,
             "axial_strain": settlement / self.height,
+            "F_platen_N": F_platen,
+            "F_base_N": F_base,
+            "F_ring_N": F_ring,
             "sigma_v_platen_Pa": sigma_v,
-            "sigma_v_base_Pa": react[self.base_z].sum() / self.area,
-            "sigma_h_ring_Pa": -react[self.ring_r].sum() / self.ring_area,
-            "tau_ring_Pa": react[self.ring_z].sum() / self.ring_area,
+            "sigma_v_base_Pa": F_base / self.area,
+            "sigma_h_ring_Pa": sigma_h,
+            "tau_ring_Pa": F_ring / self.ring_area,
+            "lateral_ratio": sigma_h / sigma_v_mean if sigma_v_mean > 0 else 0.0,
         }
+
+    def wall_nodes(self, c: Committed) -> list[dict]:
+        """The Coulomb walls' nodes of a committed solution, one dict per frictional term:
+        ``name``, ``normal`` and ``tangential`` DOFs, ``slip`` (1 slip, 0 stick), the nodal
+        forces ``N`` (normal, compression positive) and ``T`` (the wall's tangential force on
+        the soil), N, and the tractions ``sigma_n`` and ``tau`` (the forces over the DOFs'
+        consistent areas), Pa."""
+        out = []
+        for term, st in zip(self.problem.terms, c.boundary, strict=True):
+            if not isinstance(term, CoulombFriction):
+                continue
+            area = self.facet_area[term.tangential]
+            N = term.normal_force(c.f_int)
+            T = c.f_int[term.tangential]
+            out.append(
+                {
+                    "name": term.name,
+                    "mu": term.mu,
+                    "normal": term.normal,
+                    "tangential": term.tangential,
+                    "slip": np.asarray(st.slip, dtype=np.int8),
+                    "N": N,
+                    "T": T,
+                    "sigma_n": N / area,
+                    "tau": T / area,
+                }
+            )
+        return out
+
+    def depth_profile(self, c: Committed, nbins: int | None = None) -> dict:
+        """Horizontal-slab means of a committed solution against depth.
+
+        The quadrature points are binned by z into ``nbins`` slabs of equal height (default:
+        the mesh's element rows, ``config.nz``, or 10); each column is the volume mean
+        (weights 2 pi r dx) over a slab: ``z`` (the slab's centre, m), ``sigma_v`` (-sigma_zz,
+        Pa, compression positive) and every output field of the material.
+        """
+        if nbins is None:
+            nbins = self.config.nz if self.config is not None else 10
+        z = self.basis.global_coordinates()[1]
+        w = volume_weights(self.basis)
+        k = np.clip((z / self.height * nbins).astype(int), 0, nbins - 1).ravel()
+        wv = w.ravel()
+        vol = np.bincount(k, wv, minlength=nbins)
+        fields = {"sigma_v": -c.stress[..., 1], **self.fields(c)}
+        out = {"z": (np.arange(nbins) + 0.5) * self.height / nbins}
+        for name, v in fields.items():
+            out[name] = np.bincount(k, wv * np.asarray(v, dtype=float).ravel(), nbins) / vol
+        return out
 
     def fields(self, c: Committed) -> dict:
         """Material output fields at the quadrature points, each (nelems, nqp)."""
@@ -255,6 +388,11 @@ def build(config=None) -> Oedometer:
         control=cfg.control,
         intorder=cfg.intorder,
         options=NewtonOptions(**cfg.solver),
+        wall_friction=cfg.wall_friction,
+        platen=cfg.platen,
+        platen_friction=cfg.platen_friction,
+        base=cfg.base,
+        base_friction=cfg.base_friction,
     )
     oed.state0 = init(mesh, oed.points_shape)
     oed.config = cfg

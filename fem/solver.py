@@ -291,19 +291,24 @@ class Problem:
         """The terms' states before the first step."""
         return tuple(term.initial_state() for term in self.terms)
 
-    def boundary(self, u: np.ndarray, t: float, states: tuple):
-        """``(f_ext, K_b, trial_states)``: the terms' summed force (N,) and stiffness (None when
-        no term has one) at ``u`` and ``t`` from their committed ``states``."""
+    def boundary(self, u: np.ndarray, t: float, states: tuple, f_int: np.ndarray):
+        r"""``(f_ext, K_b, C_b, trial_states)``: the terms' summed force (N,), their stiffness
+        :math:`-\partial f/\partial u` and coupling :math:`-\partial f/\partial f_{int}` (each
+        None when no term has one) at ``u``, ``t`` and the internal force ``f_int``, from their
+        committed ``states`` (:mod:`fem.boundary`)."""
         f = np.zeros(self.basis.N)
-        K, trial = None, []
+        K = C = None
+        trial = []
         for term, st in zip(self.terms, states, strict=True):
-            fb, Kb, new = term.force(u, t, st)
-            if fb is not None:
-                f += fb
-            if Kb is not None:
-                K = Kb if K is None else K + Kb
-            trial.append(new)
-        return f, K, tuple(trial)
+            b = term.force(u, t, st, f_int)
+            if b.f is not None:
+                f += b.f
+            if b.K is not None:
+                K = b.K if K is None else K + b.K
+            if b.C is not None:
+                C = b.C if C is None else C + b.C
+            trial.append(b.state)
+        return f, K, C, tuple(trial)
 
 
 class NewtonSolver:
@@ -339,11 +344,16 @@ class NewtonSolver:
         self.counts["evaluate"] += 1
         return stress, tangent, trial, f_int
 
-    def correction(self, tangent, r, du_fixed, tol: float, eta: float, scale: float, K_b=None):
-        r"""Assemble :math:`K(\mathbb{D}) + K_b` and solve for the Newton correction (timed)."""
+    def correction(
+        self, tangent, r, du_fixed, tol: float, eta: float, scale: float, K_b=None, C_b=None
+    ):
+        r"""Assemble :math:`K(\mathbb{D}) + K_b + C_b K(\mathbb{D})` and solve for the Newton
+        correction (timed)."""
         p = self.problem
         t0 = time.perf_counter()
         K = self.assembler.stiffness(tangent)
+        if C_b is not None:
+            K = K + C_b @ K
         if K_b is not None:
             K = K + K_b
         t1 = time.perf_counter()
@@ -373,18 +383,18 @@ class NewtonSolver:
         log = AttemptLog(committed.t, t) if log is None else log
         if isinstance(self.linear, ReusedFactorisation):
             self.linear.new_step()  # "*-reuse": factorise the predictor's tangent afresh
-        f_ext, K_b, _ = p.boundary(committed.u, t, committed.boundary)
+        f_ext, K_b, C_b, _ = p.boundary(committed.u, t, committed.boundary, committed.f_int)
         u = committed.u.copy()
         du_fixed = p.prescribed(t) - u[p.fixed]
         scale0 = float(max(np.linalg.norm(committed.f_int), np.linalg.norm(f_ext)))
         tol0 = opt.rtol * scale0 + opt.atol
         cap = scale0 if scale0 > 0 else np.inf  # no force yet: relative to |b| only
         u += self.correction(
-            committed.tangent, f_ext - committed.f_int, du_fixed, tol0, opt.forcing, cap, K_b
+            committed.tangent, f_ext - committed.f_int, du_fixed, tol0, opt.forcing, cap, K_b, C_b
         )
         for k in range(1, opt.max_iter + 1):
             stress, tangent, trial, f_int = self.evaluate(u, committed.state)
-            f_ext, K_b, bc_trial = p.boundary(u, t, committed.boundary)
+            f_ext, K_b, C_b, bc_trial = p.boundary(u, t, committed.boundary, f_int)
             r = f_ext - f_int
             res = float(np.linalg.norm(r[p.free]))
             log.scale = float(max(np.linalg.norm(f_int), np.linalg.norm(f_ext)))
@@ -404,7 +414,7 @@ class NewtonSolver:
                 break
             tol = opt.rtol * log.scale + opt.atol
             eta = min(opt.forcing, res / cap)
-            u += self.correction(tangent, r, np.zeros(len(p.fixed)), tol, eta, cap, K_b)
+            u += self.correction(tangent, r, np.zeros(len(p.fixed)), tol, eta, cap, K_b, C_b)
         raise NewtonFailure(
             f"no convergence in {opt.max_iter} iterations: residual {res:.3e} N > "
             f"rtol*scale + atol = {opt.rtol * log.scale + opt.atol:.3e} N",

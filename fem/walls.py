@@ -1,8 +1,17 @@
-"""The oedometer's walls and platens by name: ``[boundary] wall`` and ``[loading] control``.
+"""The oedometer's walls, contacts and platens by name: ``[boundary] wall``, ``platen``,
+``base`` and ``[loading] control``.
 
-Each entry of :data:`WALLS` is a function of the cell's DOF sets (:class:`CellDofs`) that
-returns the boundary terms (:mod:`fem.boundary`) of that wall; each entry of :data:`PLATENS` is
-a :class:`Platen`, whose ``terms`` does the same for the platen. The axis (u_r = 0) and the smooth base (u_z = 0) are always there.
+Each entry of :data:`WALLS` is a function ``f(CellDofs, mu)`` of the cell's DOF sets
+(:class:`CellDofs`) and a friction coefficient that returns the boundary terms
+(:mod:`fem.boundary`) of that ring; :data:`TOP_CONTACTS` and :data:`BASE_CONTACTS` do the same
+for the platen-soil and base-soil contact (smooth, bonded or Coulomb); each entry of
+:data:`PLATENS` is a :class:`Platen`, whose ``terms`` loads the top. The axis (u_r = 0) and the
+base's u_z = 0 are always there.
+
+Corner nodes: the base corner (R, 0) is held by the base and the ring; under a rigid platen the
+top corner (R, H) moves with the platen (its u_z is the platen's, its u_r the ring's); under a
+flexible platen a Coulomb ring leaves the top corner's u_z to the pressure (no friction there,
+the term would not see the pressure load on that DOF), a bonded ring holds it.
 
 Adding a wall or a platen
     Write its terms (a class with the members of :class:`fem.boundary.BoundaryTerm`), add a
@@ -14,27 +23,54 @@ Adding a wall or a platen
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
-from .boundary import BoundaryTerm, RigidPlaten, Support, TractionPlaten
+from .boundary import (
+    BoundaryTerm,
+    CoulombFriction,
+    ForcePlaten,
+    RigidPlaten,
+    Support,
+    TractionPlaten,
+)
 
-__all__ = ["PLATENS", "WALLS", "CellDofs", "Platen", "cell_terms"]
+__all__ = [
+    "BASE_CONTACTS",
+    "PLATENS",
+    "TOP_CONTACTS",
+    "WALLS",
+    "CellDofs",
+    "Platen",
+    "cell_terms",
+]
+
+_NONE = np.zeros(0, dtype=np.int64)
+
+
+#: A frictional wall's slip scale and a force platen's tie scale, as a fraction of the height:
+#: they steer the active set and condition the equations, the solution does not depend on them.
+SCALE_LENGTH = 1e-4
 
 
 @dataclass(frozen=True)
 class CellDofs:
     """The DOF sets of an oedometer cell (axisymmetric half-section r in [0, R], z in [0, H]).
 
+    ``ElementVector`` numbers the two components of a node one after the other, so the u_z DOF
+    of a node is its u_r DOF + 1 (the normal and tangential DOFs of a wall pair up that way).
+
     Attributes
     ----------
     axis_r : u_r on the axis r = 0.
     base_z : u_z on the base z = 0.
+    base_r : u_r on the base, less the axis's and the ring's.
     ring_r : u_r on the ring r = R.
     ring_z : u_z on the ring, less the base's and, under a rigid platen, the platen's (the
         top corner node belongs to the platen).
     top_z : u_z on the top z = H.
+    top_r : u_r on the top, less the axis's and the ring's.
     unit_pressure : numpy.ndarray
         Load vector (N,) of a unit pressure on the top, N.
     height : float
@@ -48,20 +84,53 @@ class CellDofs:
     top_z: np.ndarray
     unit_pressure: np.ndarray
     height: float
+    base_r: np.ndarray = field(default_factory=lambda: _NONE)
+    top_r: np.ndarray = field(default_factory=lambda: _NONE)
 
 
-def smooth_ring(d: CellDofs) -> list[BoundaryTerm]:
+def smooth_ring(d: CellDofs, mu: float = 0.0) -> list[BoundaryTerm]:
     """A smooth rigid ring: u_r = 0, free to slide."""
     return [Support("smooth ring", d.ring_r)]
 
 
-def rough_ring(d: CellDofs) -> list[BoundaryTerm]:
+def rough_ring(d: CellDofs, mu: float = 0.0) -> list[BoundaryTerm]:
     """A bonded (rough) rigid ring: u_r = u_z = 0, no slip."""
     return [Support("rough ring", np.concatenate([d.ring_r, d.ring_z]))]
 
 
+def coulomb_ring(d: CellDofs, mu: float = 0.0) -> list[BoundaryTerm]:
+    """A rigid ring with Coulomb friction ``mu``: u_r = 0, stick or slip along z."""
+    return [
+        Support("ring", d.ring_r),
+        CoulombFriction("ring friction", d.ring_z - 1, d.ring_z, +1, mu, SCALE_LENGTH * d.height),
+    ]
+
+
+def _contact(side: str):
+    """The smooth, bonded and Coulomb contact of the top or the base (its normal DOFs are held
+    by the platen or the base support)."""
+
+    def smooth(d: CellDofs, mu: float = 0.0) -> list[BoundaryTerm]:
+        return []
+
+    def bonded(d: CellDofs, mu: float = 0.0) -> list[BoundaryTerm]:
+        return [Support(f"{side} bond", getattr(d, f"{side}_r"))]
+
+    def coulomb(d: CellDofs, mu: float = 0.0) -> list[BoundaryTerm]:
+        tan = getattr(d, f"{side}_r")
+        outward = +1 if side == "top" else -1
+        return [
+            CoulombFriction(f"{side} friction", tan + 1, tan, outward, mu, SCALE_LENGTH * d.height)
+        ]
+
+    smooth.__doc__ = f"A smooth {side}: free to slide."
+    bonded.__doc__ = f"A bonded {side}: u_r = 0 on it."
+    coulomb.__doc__ = f"Coulomb friction mu along the {side}: stick or slip along r."
+    return {"smooth": smooth, "bonded": bonded, "coulomb": coulomb}
+
+
 def rigid_platen(d: CellDofs) -> list[BoundaryTerm]:
-    """A rigid smooth platen under displacement control: u_z = -t H, t the axial strain."""
+    """A rigid platen under displacement control: u_z = -t H, t the axial strain."""
     return [RigidPlaten(d.top_z, d.height)]
 
 
@@ -70,11 +139,22 @@ def flexible_platen(d: CellDofs) -> list[BoundaryTerm]:
     return [TractionPlaten(d.unit_pressure)]
 
 
-#: ``[boundary] wall`` -> the terms of the ring.
-WALLS: dict[str, Callable[[CellDofs], list[BoundaryTerm]]] = {
+def force_platen(d: CellDofs) -> list[BoundaryTerm]:
+    """A rigid platen under force control: one settlement, the mean platen stress t (Pa)."""
+    return [ForcePlaten(d.top_z, d.unit_pressure, SCALE_LENGTH * d.height)]
+
+
+#: ``[boundary] wall`` -> the terms of the ring, ``f(CellDofs, mu)``.
+WALLS: dict[str, Callable[..., list[BoundaryTerm]]] = {
     "smooth": smooth_ring,
     "rough": rough_ring,
+    "coulomb": coulomb_ring,
 }
+
+#: ``[boundary] platen`` and ``base`` -> the terms of the platen-soil and base-soil contact,
+#: ``f(CellDofs, mu)``.
+TOP_CONTACTS = _contact("top")
+BASE_CONTACTS = _contact("base")
 
 
 @dataclass(frozen=True)
@@ -105,18 +185,38 @@ PLATENS: dict[str, Platen] = {
     "displacement": Platen(
         rigid_platen, True, lambda t: -1 < t < 1, "(axial strain) must lie in (-1, 1)"
     ),
+    "force": Platen(
+        force_platen, True, lambda t: t >= 0, "must be >= 0 (Pa, the mean platen stress) for force"
+    ),
 }
 
 
-def cell_terms(d: CellDofs, wall: str, control: str) -> list[BoundaryTerm]:
-    """All terms of the cell: the axis, the base, the ``wall`` and the platen of ``control``."""
-    if wall not in WALLS:
-        raise ValueError(f"wall must be one of {list(WALLS)}; got {wall!r}")
-    if control not in PLATENS:
-        raise ValueError(f"control must be one of {list(PLATENS)}; got {control!r}")
+def cell_terms(
+    d: CellDofs,
+    wall: str,
+    control: str,
+    *,
+    wall_friction: float = 0.0,
+    platen: str = "smooth",
+    platen_friction: float = 0.0,
+    base: str = "smooth",
+    base_friction: float = 0.0,
+) -> list[BoundaryTerm]:
+    """All terms of the cell: the axis, the base and its contact, the ``wall`` and the platen
+    of ``control`` with its contact (``*_friction`` the Coulomb coefficients)."""
+    for key, value, table in (
+        ("wall", wall, WALLS),
+        ("control", control, PLATENS),
+        ("platen", platen, TOP_CONTACTS),
+        ("base", base, BASE_CONTACTS),
+    ):
+        if value not in table:
+            raise ValueError(f"{key} must be one of {list(table)}; got {value!r}")
     return [
         Support("axis", d.axis_r),
         Support("base", d.base_z),
-        *WALLS[wall](d),
+        *BASE_CONTACTS[base](d, base_friction),
+        *WALLS[wall](d, wall_friction),
         *PLATENS[control].terms(d),
+        *TOP_CONTACTS[platen](d, platen_friction),
     ]

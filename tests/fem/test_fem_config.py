@@ -93,7 +93,7 @@ spacing = "linear"
             r"gradation\.layers\[0\]\.D is required",
         ),
         ({"gradation": {"lam_min": 0.1, "layers": []}}, r"either layers or lam_min"),
-        ({"loading": {"control": "force"}}, r"loading\.control must be one of"),
+        ({"loading": {"control": "stress"}}, r"loading\.control must be one of"),
         ({"loading": {"targets": []}}, r"loading\.targets must be a non-empty list"),
         ({"loading": {"targets": [1e6, -1.0]}}, r"loading\.targets\[1\] must be >= 0"),
         (
