@@ -16,7 +16,9 @@ on the DOFs that no term prescribes (:class:`BoundaryForce` carries :math:`f_b, 
 A term that depends on :math:`f_{int}` can replace a row of the equations: with
 :math:`f_i = f_{int,i} + c\,(a - u_i)` (:math:`C_{ii} = -1`, :math:`K_{ii} = c`) row i of the
 residual is :math:`c\,(a - u_i)`, a constraint :math:`u_i = a` that is exact at convergence and
-keeps the DOF set of the problem fixed (stick, a tie to a rigid platen). A term may carry a state (for example the stick/slip state
+keeps the DOF set of the problem fixed (stick, a tie to a rigid platen). The solver gives every
+term the diagonal :math:`k` of the material stiffness at the committed state as the scale
+:math:`c = k_i` of such rows. A term may carry a state (for example the stick/slip state
 of a frictional wall). It follows the material's state: :meth:`BoundaryTerm.force` takes the
 committed state and returns a trial state, which the solver commits with the material's after
 global convergence, and drops when it cuts the step.
@@ -57,6 +59,7 @@ __all__ = [
 ]
 
 _NO_DOFS = np.zeros(0, dtype=np.int64)
+KEEP = 1e-3
 
 
 @runtime_checkable
@@ -83,9 +86,14 @@ class BoundaryTerm(Protocol):
         """The term's state before the first step (None for a stateless term)."""
         ...
 
-    def force(self, u: np.ndarray, t: float, state: Any, f_int: np.ndarray) -> BoundaryForce:
+    def force(
+        self, u: np.ndarray, t: float, state: Any, f_int: np.ndarray, k: np.ndarray
+    ) -> BoundaryForce:
         """The term's force at ``u``, ``t`` and internal force ``f_int`` (N,), from the
-        committed ``state``, with its derivatives and the trial state (:class:`BoundaryForce`)."""
+        committed ``state``, with its derivatives and the trial state (:class:`BoundaryForce`).
+        ``k`` (N,) is the diagonal of the material stiffness at the committed state, N/m: the
+        scale of a constraint row (it conditions the equations and steers an active set; a
+        converged solution does not depend on it)."""
         ...
 
 
@@ -121,7 +129,7 @@ class _Stateless:
     def initial_state(self):
         return None
 
-    def force(self, u, t, state, f_int):
+    def force(self, u, t, state, f_int, k):
         return BoundaryForce(state=state)
 
 
@@ -162,7 +170,7 @@ class TractionPlaten(_Stateless):
         self.name = name
         self.unit_force = np.asarray(unit_force, dtype=float)
 
-    def force(self, u, t, state, f_int):
+    def force(self, u, t, state, f_int, k):
         return BoundaryForce(f=t * self.unit_force, state=state)
 
     def __repr__(self) -> str:
@@ -186,12 +194,11 @@ class ForcePlaten(_Stateless):
               r_m = F(t) - \sum_{j} f_{int,j},
 
     a tie of every top DOF to the master and the platen's equilibrium, both exact at
-    convergence. The tie's scale :math:`c = \max(|F(t)|, F_1)/\ell` (N/m, :math:`F_1` the force
-    of 1 Pa, :math:`\ell` = ``tie_length``) only conditions the equations; the solution does not
-    depend on it.
+    convergence. The tie's scale :math:`c_j = k_j` (the material stiffness's diagonal, see
+    :meth:`BoundaryTerm.force`) only conditions the equations.
     """
 
-    def __init__(self, dofs, unit_force: np.ndarray, tie_length: float, name: str = "platen"):
+    def __init__(self, dofs, unit_force: np.ndarray, name: str = "platen"):
         self.name = name
         self.top = np.unique(np.asarray(dofs, dtype=np.int64))
         if len(self.top) == 0:
@@ -199,14 +206,11 @@ class ForcePlaten(_Stateless):
         self.master, self.slaves = self.top[0], self.top[1:]
         self.unit_force = np.asarray(unit_force, dtype=float)
         self.unit_total = float(self.unit_force[self.top].sum())
-        if not tie_length > 0:
-            raise ValueError(f"tie_length must be > 0; got {tie_length!r}")
-        self.tie_length = float(tie_length)
 
-    def force(self, u, t, state, f_int):
+    def force(self, u, t, state, f_int, k):
         n, m, s = len(u), self.master, self.slaves
         total = t * self.unit_total
-        c = max(abs(total), abs(self.unit_total)) / self.tie_length
+        c = k[s]
         f = np.zeros(n)
         f[s] = f_int[s] + c * (u[m] - u[s])
         f[m] = total - f_int[s].sum()
@@ -264,13 +268,13 @@ class CoulombFriction(_Stateless):
     :math:`\lambda_i = \mu N_i^+ \operatorname{sign}\xi_i` (its derivative through
     :math:`N_i(f_{int})` is in :attr:`BoundaryForce.C`). At convergence either row holds to
     the solver's tolerance, so the law is exact there and slip opposes the motion; the scale
-    :math:`c_i = \mu N_i^+/\ell` (``slip_length`` :math:`\ell`) only steers the active set.
-    A node that slid in the committed step keeps sliding while :math:`|\xi_i|` is within
-    1e-6 of the bound (the predictor's guess under monotonic loading). With :math:`\mu = 0`, or
+    :math:`c_i = k_i` (the material stiffness's diagonal, :meth:`BoundaryTerm.force`) only
+    steers the active set: :math:`c_i g_i` is the force a slip :math:`g_i` would release.
+    With :math:`\mu = 0`, or
     :math:`N_i \le 0`, the node is free (the smooth wall).
     """
 
-    def __init__(self, name, normal, tangential, outward: float, mu: float, slip_length: float):
+    def __init__(self, name, normal, tangential, outward: float, mu: float):
         self.name = name
         self.normal = np.asarray(normal, dtype=np.int64)
         self.tangential = np.asarray(tangential, dtype=np.int64)
@@ -280,9 +284,7 @@ class CoulombFriction(_Stateless):
             raise ValueError(f"outward must be +1 or -1; got {outward!r}")
         if isinstance(mu, bool) or not isinstance(mu, (int, float)) or not mu >= 0:
             raise ValueError(f"the friction coefficient must be a number >= 0; got {mu!r}")
-        if not slip_length > 0:
-            raise ValueError(f"slip_length must be > 0; got {slip_length!r}")
-        self.outward, self.mu, self.slip_length = float(outward), float(mu), float(slip_length)
+        self.outward, self.mu = float(outward), float(mu)
 
     def initial_state(self) -> FrictionState:
         n = len(self.tangential)
@@ -292,15 +294,14 @@ class CoulombFriction(_Stateless):
         """N_i, the compressive normal nodal force of the wall, N."""
         return -self.outward * f_int[self.normal]
 
-    def force(self, u, t, state, f_int):
+    def force(self, u, t, state, f_int, k):
         n, tan, nor = len(u), self.tangential, self.normal
         ut = u[tan]
         N = self.normal_force(f_int)
         bound = self.mu * np.maximum(N, 0.0)
-        c = bound / self.slip_length
+        c = k[tan]
         xi = f_int[tan] - c * (ut - state.anchor)
-        kept = (state.slip == 1) & (np.abs(xi) >= bound * (1 - 1e-6))
-        slip = (bound <= 0) | (np.abs(xi) > bound) | kept
+        slip = (bound <= 0) | (np.abs(xi) > bound)
         s = np.sign(xi)
         f = np.zeros(n)
         f[tan] = np.where(slip, bound * s, f_int[tan] - c * (ut - state.anchor))

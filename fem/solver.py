@@ -291,16 +291,19 @@ class Problem:
         """The terms' states before the first step."""
         return tuple(term.initial_state() for term in self.terms)
 
-    def boundary(self, u: np.ndarray, t: float, states: tuple, f_int: np.ndarray):
+    def boundary(self, u: np.ndarray, t: float, states: tuple, f_int: np.ndarray, k=None):
         r"""``(f_ext, K_b, C_b, trial_states)``: the terms' summed force (N,), their stiffness
         :math:`-\partial f/\partial u` and coupling :math:`-\partial f/\partial f_{int}` (each
         None when no term has one) at ``u``, ``t`` and the internal force ``f_int``, from their
-        committed ``states`` (:mod:`fem.boundary`)."""
+        committed ``states`` (:mod:`fem.boundary`); ``k`` (N,) is the diagonal of the material
+        stiffness, the scale of constraint rows (ones when not given)."""
+        if k is None:
+            k = np.ones(self.basis.N)
         f = np.zeros(self.basis.N)
         K = C = None
         trial = []
         for term, st in zip(self.terms, states, strict=True):
-            b = term.force(u, t, st, f_int)
+            b = term.force(u, t, st, f_int, k)
             if b.f is not None:
                 f += b.f
             if b.K is not None:
@@ -345,13 +348,22 @@ class NewtonSolver:
         return stress, tangent, trial, f_int
 
     def correction(
-        self, tangent, r, du_fixed, tol: float, eta: float, scale: float, K_b=None, C_b=None
+        self,
+        tangent,
+        r,
+        du_fixed,
+        tol: float,
+        eta: float,
+        scale: float,
+        K_b=None,
+        C_b=None,
+        K_mat=None,
     ):
         r"""Assemble :math:`K(\mathbb{D}) + K_b + C_b K(\mathbb{D})` and solve for the Newton
-        correction (timed)."""
+        correction (timed); ``K_mat`` is :math:`K(\mathbb{D})` when already assembled."""
         p = self.problem
         t0 = time.perf_counter()
-        K = self.assembler.stiffness(tangent)
+        K = self.assembler.stiffness(tangent) if K_mat is None else K_mat
         if C_b is not None:
             K = K + C_b @ K
         if K_b is not None:
@@ -383,18 +395,30 @@ class NewtonSolver:
         log = AttemptLog(committed.t, t) if log is None else log
         if isinstance(self.linear, ReusedFactorisation):
             self.linear.new_step()  # "*-reuse": factorise the predictor's tangent afresh
-        f_ext, K_b, C_b, _ = p.boundary(committed.u, t, committed.boundary, committed.f_int)
+        t0 = time.perf_counter()
+        K0 = self.assembler.stiffness(committed.tangent)
+        self.timings["assembly"] += time.perf_counter() - t0
+        kdiag = K0.diagonal()  # the scale of the terms' constraint rows, fixed for the attempt
+        f_ext, K_b, C_b, _ = p.boundary(committed.u, t, committed.boundary, committed.f_int, kdiag)
         u = committed.u.copy()
         du_fixed = p.prescribed(t) - u[p.fixed]
         scale0 = float(max(np.linalg.norm(committed.f_int), np.linalg.norm(f_ext)))
         tol0 = opt.rtol * scale0 + opt.atol
         cap = scale0 if scale0 > 0 else np.inf  # no force yet: relative to |b| only
         u += self.correction(
-            committed.tangent, f_ext - committed.f_int, du_fixed, tol0, opt.forcing, cap, K_b, C_b
+            committed.tangent,
+            f_ext - committed.f_int,
+            du_fixed,
+            tol0,
+            opt.forcing,
+            cap,
+            K_b,
+            C_b,
+            K0,
         )
         for k in range(1, opt.max_iter + 1):
             stress, tangent, trial, f_int = self.evaluate(u, committed.state)
-            f_ext, K_b, C_b, bc_trial = p.boundary(u, t, committed.boundary, f_int)
+            f_ext, K_b, C_b, bc_trial = p.boundary(u, t, committed.boundary, f_int, kdiag)
             r = f_ext - f_int
             res = float(np.linalg.norm(r[p.free]))
             log.scale = float(max(np.linalg.norm(f_int), np.linalg.norm(f_ext)))

@@ -49,11 +49,6 @@ __all__ = [
 _NONE = np.zeros(0, dtype=np.int64)
 
 
-#: A frictional wall's slip scale and a force platen's tie scale, as a fraction of the height:
-#: they steer the active set and condition the equations, the solution does not depend on them.
-SCALE_LENGTH = 1e-4
-
-
 @dataclass(frozen=True)
 class CellDofs:
     """The DOF sets of an oedometer cell (axisymmetric half-section r in [0, R], z in [0, H]).
@@ -102,7 +97,7 @@ def coulomb_ring(d: CellDofs, mu: float = 0.0) -> list[BoundaryTerm]:
     """A rigid ring with Coulomb friction ``mu``: u_r = 0, stick or slip along z."""
     return [
         Support("ring", d.ring_r),
-        CoulombFriction("ring friction", d.ring_z - 1, d.ring_z, +1, mu, SCALE_LENGTH * d.height),
+        CoulombFriction("ring friction", d.ring_z - 1, d.ring_z, +1, mu),
     ]
 
 
@@ -119,9 +114,7 @@ def _contact(side: str):
     def coulomb(d: CellDofs, mu: float = 0.0) -> list[BoundaryTerm]:
         tan = getattr(d, f"{side}_r")
         outward = +1 if side == "top" else -1
-        return [
-            CoulombFriction(f"{side} friction", tan + 1, tan, outward, mu, SCALE_LENGTH * d.height)
-        ]
+        return [CoulombFriction(f"{side} friction", tan + 1, tan, outward, mu)]
 
     smooth.__doc__ = f"A smooth {side}: free to slide."
     bonded.__doc__ = f"A bonded {side}: u_r = 0 on it."
@@ -141,7 +134,7 @@ def flexible_platen(d: CellDofs) -> list[BoundaryTerm]:
 
 def force_platen(d: CellDofs) -> list[BoundaryTerm]:
     """A rigid platen under force control: one settlement, the mean platen stress t (Pa)."""
-    return [ForcePlaten(d.top_z, d.unit_pressure, SCALE_LENGTH * d.height)]
+    return [ForcePlaten(d.top_z, d.unit_pressure)]
 
 
 #: ``[boundary] wall`` -> the terms of the ring, ``f(CellDofs, mu)``.
