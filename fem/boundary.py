@@ -59,7 +59,6 @@ __all__ = [
 ]
 
 _NO_DOFS = np.zeros(0, dtype=np.int64)
-KEEP = 1e-3
 
 
 @runtime_checkable
