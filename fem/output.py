@@ -230,8 +230,9 @@ def write_checkpoint(
     The ``.npz`` holds the step index (the position in the loading programme), the programme
     ``t_values``, the merged config TOML, and the committed solution bit for bit: the control
     value ``t``, the DOF vector ``u`` (m), ``stress`` (Pa), ``tangent`` (Pa, the next step's
-    predictor), ``f_int`` (N) and every field of the material state (a dataclass of arrays) as
-    ``state.<name>``; ``digests`` (file or part name -> SHA-256) let a resumed run verify the
+    predictor), ``f_int`` (N), every field of the material state (a dataclass of arrays) as
+    ``state.<name>`` and of the state of boundary term i (a dataclass or None) as
+    ``boundary.<i>.<name>``; ``digests`` (file or part name -> SHA-256) let a resumed run verify the
     files it continues (:func:`fem.run.run`).
     """
     import dataclasses
@@ -252,6 +253,10 @@ def write_checkpoint(
     }
     for f in dataclasses.fields(state):
         arrays[f"state.{f.name}"] = np.asarray(getattr(state, f.name))
+    for i, bstate in enumerate(committed.boundary):  # the boundary terms' states (dataclasses)
+        if bstate is not None:
+            for f in dataclasses.fields(bstate):
+                arrays[f"boundary.{i}.{f.name}"] = np.asarray(getattr(bstate, f.name))
     with atomic_path(path) as tmp, open(tmp, "wb") as fh:
         np.savez(fh, **arrays)
     return Path(path)

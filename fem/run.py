@@ -411,7 +411,6 @@ def _restore(ck: dict, oed: Oedometer, t_values) -> tuple[Committed, int]:
         raise ValueError(
             f"cannot resume: checkpoint u has shape {ck['u'].shape}; expected ({oed.basis.N},)"
         )
-    # the oedometer's boundary terms carry no state; a stateful term must add its state here
     c = Committed(
         float(ck["t"]),
         ck["u"],
@@ -419,9 +418,36 @@ def _restore(ck: dict, oed: Oedometer, t_values) -> tuple[Committed, int]:
         ck["stress"],
         ck["tangent"],
         ck["f_int"],
-        oed.problem.initial_boundary_state(),
+        _restore_boundary(ck, oed),
     )
     return c, step
+
+
+def _restore_boundary(ck: dict, oed: Oedometer) -> tuple:
+    """The boundary terms' states of a checkpoint (``boundary.<i>.<field>``), checked against
+    the terms' initial states."""
+    import dataclasses
+
+    out = []
+    for i, (term, init) in enumerate(
+        zip(oed.problem.terms, oed.problem.initial_boundary_state(), strict=True)
+    ):
+        if init is None:
+            out.append(None)
+            continue
+        fields = {}
+        for f in dataclasses.fields(init):
+            key = f"boundary.{i}.{f.name}"
+            want = np.shape(getattr(init, f.name))
+            if key not in ck or ck[key].shape != want:
+                got = ck[key].shape if key in ck else "missing"
+                raise ValueError(
+                    f"cannot resume: checkpoint {key} (the state of {term.name}) has shape "
+                    f"{got}; expected {want}"
+                )
+            fields[f.name] = ck[key]
+        out.append(type(init)(**fields))
+    return tuple(out)
 
 
 def _verify_csv(path: Path, last_step: int, digest: str | None) -> None:
