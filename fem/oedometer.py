@@ -32,8 +32,8 @@ Global response per step (compression positive, full 360-degree specimen)
       2 pi R H (the mean lateral stress on the ring);
     - ``tau_ring_Pa``: ``F_ring_N`` over 2 pi R H (the mean wall friction; zero for a smooth
       wall);
-    - ``lateral_ratio``: ``sigma_h_ring_Pa`` over the specimen-mean vertical stress
-      (the volume mean of -sigma_zz);
+    - ``sigma_v_mean_Pa``: the specimen-mean vertical stress, the volume mean of -sigma_zz;
+    - ``lateral_ratio``: ``sigma_h_ring_Pa`` over ``sigma_v_mean_Pa``;
     - ``newton_iterations`` and ``cuts`` of the step, and the volume-weighted specimen means
       ``mean_<field>`` of the material's output fields.
 
@@ -68,6 +68,7 @@ RESPONSE_COLUMNS = (
     "sigma_v_base_Pa",
     "sigma_h_ring_Pa",
     "tau_ring_Pa",
+    "sigma_v_mean_Pa",
     "lateral_ratio",
     "newton_iterations",
     "cuts",
@@ -260,6 +261,7 @@ class Oedometer:
             "sigma_v_base_Pa": F_base / self.area,
             "sigma_h_ring_Pa": sigma_h,
             "tau_ring_Pa": F_ring / self.ring_area,
+            "sigma_v_mean_Pa": sigma_v_mean + 0.0,
             "lateral_ratio": sigma_h / sigma_v_mean if sigma_v_mean > 0 else 0.0,
         }
 

@@ -3,11 +3,12 @@
 Not collected by pytest (``tests/benchmarks`` is ignored). Run:
 
     python tests/benchmarks/bench_fem_scaling.py [--out DIR] [--sizes 25,50,100,158]
-        [--walls smooth,rough] [--linear superlu-reuse,superlu,...] [--rounds 2]
+        [--walls smooth,rough,coulomb0.2] [--linear superlu-reuse,superlu,...] [--rounds 2]
         [--rtol 1e-8] [--threads 2]
 
 For each n in ``--sizes`` (an n x n mesh of ``ElementQuad2`` on the default specimen,
-2 (2n+1)^2 DOFs: 25 -> 5.2k, 50 -> 20k, 100 -> 81k, 158 -> 201k) and each wall, the default
+2 (2n+1)^2 DOFs: 25 -> 5.2k, 50 -> 20k, 100 -> 81k, 158 -> 201k) and each wall (``smooth``,
+``rough`` = bonded, ``coulombMU`` = a Coulomb ring with wall_friction MU), the default
 configuration of :mod:`fem.config` (ShenLiu2019, calibrated slag, pressure control) is
 pre-loaded (not timed, Newton tolerance ``--preload-rtol`` 1e-5) in three geometric steps to
 27.2 MPa, the value of the default programme just before breakage starts, and then taken
@@ -82,10 +83,18 @@ MEASURED = 3  # steps of the default programme after PRELOAD
 GOALS = [(80e3, 300.0), (200e3, 800.0)]  # (DOFs, ms per iteration): issue 13
 
 
+def _boundary(wall: str) -> dict:
+    """``--walls`` entry -> the config's [boundary]: ``smooth``, ``rough`` or ``coulombMU`` (a
+    Coulomb ring with wall_friction MU, default 0.2)."""
+    if wall.startswith("coulomb"):
+        return {"wall": "coulomb", "wall_friction": float(wall[len("coulomb") :] or 0.2)}
+    return {"wall": wall}
+
+
 def setup(n: int, wall: str, rtol: float, max_iter: int, max_stall: int, p0=None):
     user = {
         "mesh": {"nr": n, "nz": n},
-        "boundary": {"wall": wall},
+        "boundary": _boundary(wall),
         "solver": {"rtol": rtol, "max_iter": max_iter, "max_stall": max_stall},
         "output": {"vtu": False},
     }
@@ -137,7 +146,7 @@ def plot(rows, path: Path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    walls = sorted({r["wall"] for r in rows}, key=["smooth", "rough"].index)
+    walls = sorted({r["wall"] for r in rows}, key=lambda w: (w != "smooth", w != "rough", w))
     fig, axes = plt.subplots(1, len(walls), figsize=(6.8 * len(walls), 5.4), sharey=True)
     axes = np.atleast_1d(axes)
     names = list(dict.fromkeys(r["linear"] for r in rows))
@@ -204,7 +213,7 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--out", default="/tmp/bench_fem_scaling")
     ap.add_argument("--sizes", default="25,50,100,158")
-    ap.add_argument("--walls", default="smooth,rough")
+    ap.add_argument("--walls", default="smooth,rough,coulomb0.2")
     ap.add_argument(
         "--linear", default="", help="linear solvers, comma separated (default: every installed)"
     )
