@@ -39,7 +39,8 @@ thread. The Newton tolerance is ``--rtol`` (default 1e-8, not the config's 1e-10
 go into tension, and seated at 1 kPa the 5k-DOF case needs 11.3 iterations per step and a cut
 (3.67 and none at 100 kPa). From 20k DOFs on the rough pre-load stalls (the corner points
 leave the stable range of the elastic law, ``breakmat.elasticity``, Material stability):
-after ``--preload-cuts`` = 1 cut the case is reported once, with the default solver's cost per
+after ``--preload-cuts`` = 1 cut (8 for a Coulomb ring, whose active set forms in the
+pre-load's large first steps) the case is reported once, with the default solver's cost per
 iteration of the iterations that ran (before breakage, cuts and refactorisations included)
 and no iterations per step.
 
@@ -260,12 +261,14 @@ def main(argv=None):
             )
             base = oed.solver
             base.assembler.threads = args.threads
-            c_pre = preload(oed, c, pre, args.preload_rtol, args.preload_cuts)
+            # the Coulomb ring's active set forms in the pre-load's large first steps: more cuts
+            cuts = max(args.preload_cuts, 8) if wall.startswith("coulomb") else args.preload_cuts
+            c_pre = preload(oed, c, pre, args.preload_rtol, cuts)
             if c_pre is None:
                 # report the cost per iteration of the iterations that ran (pre-breakage)
                 ns = base.counts["solve"]
                 m = {k: v / ns for k, v in base.timings.items()}
-                m.update(iters_per_step=float("nan"), cuts=args.preload_cuts + 1, dD=0.0, solves=ns)
+                m.update(iters_per_step=float("nan"), cuts=cuts + 1, dD=0.0, solves=ns)
                 print(
                     f"{wall:6s} {n:4d} {oed.basis.N:7d} pre-load failed after {ns} iterations; "
                     f"the {base.options.linear} row holds their times (before breakage)",
