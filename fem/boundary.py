@@ -41,7 +41,7 @@ The terms here (axisymmetric, DOFs of ``ElementVector``: component 1 is u_r, 2 i
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
@@ -242,10 +242,17 @@ class FrictionState:
         Tangential displacement at the last commit, m (stick holds it).
     slip : numpy.ndarray of int8
         1 where the node slid in the step that led to this state, 0 where it stuck.
+    t : numpy.ndarray (0-d)
+        The control value of the commit.
+    direction : numpy.ndarray (0-d)
+        The sign of the control's change in the step that led to this state (0 before the
+        first step).
     """
 
     anchor: np.ndarray
     slip: np.ndarray
+    t: np.ndarray = field(default_factory=lambda: np.array(0.0))
+    direction: np.ndarray = field(default_factory=lambda: np.array(0.0))
 
 
 class CoulombFriction(_Stateless):
@@ -269,7 +276,9 @@ class CoulombFriction(_Stateless):
     the solver's tolerance, so the law is exact there and slip opposes the motion; the scale
     :math:`c_i = k_i` (the material stiffness's diagonal, :meth:`BoundaryTerm.force`) only
     steers the active set: :math:`c_i g_i` is the force a slip :math:`g_i` would release.
-    With :math:`\mu = 0`, or
+    The predictor of a step that goes on in the direction of the last one (:class:`FrictionState`
+    keeps the control value and its direction) lets the nodes that slid go on sliding; on a
+    reversal the active set starts from the nodal forces alone. With :math:`\mu = 0`, or
     :math:`N_i \le 0`, the node is free (the smooth wall).
     """
 
@@ -301,6 +310,9 @@ class CoulombFriction(_Stateless):
         c = k[tan]
         xi = f_int[tan] - c * (ut - state.anchor)
         slip = (bound <= 0) | (np.abs(xi) > bound)
+        direction = float(np.sign(t - state.t)) or float(state.direction)
+        if direction == state.direction and not np.any(ut != state.anchor):
+            slip |= state.slip == 1  # the predictor of a step that goes on: so does the sliding
         s = np.sign(xi)
         f = np.zeros(n)
         f[tan] = np.where(slip, bound * s, f_int[tan] - c * (ut - state.anchor))
@@ -316,7 +328,10 @@ class CoulombFriction(_Stateless):
                 np.concatenate([tan[st], nor[on]]),
                 np.concatenate([-np.ones(int(st.sum())), a[on]]),
             )
-        return BoundaryForce(f, K, C, FrictionState(ut.copy(), slip.astype(np.int8)))
+        trial = FrictionState(
+            ut.copy(), slip.astype(np.int8), np.array(float(t)), np.array(direction)
+        )
+        return BoundaryForce(f, K, C, trial)
 
     def __repr__(self) -> str:
         return f"CoulombFriction({self.name!r}, {len(self.tangential)} nodes, mu={self.mu!r})"
