@@ -42,6 +42,7 @@ from ._validate import as_float_array
 from .contract import MaterialError
 from .elasticity import invariants, strain_invariants
 from .io.atomic import atomic_path
+from .io.stamp import comment_line, stamp
 
 #: Units of the driver's own columns; the material's columns carry the units of its
 #: ``output_units``, the energy terms J/m^3.
@@ -78,10 +79,15 @@ class Table(dict):
         self.units = dict(UNITS if units is None else units)
         self.cumulative = tuple(cumulative)
 
-    def to_csv(self, path) -> None:
-        """Write the table as CSV with a header line ``name [unit]``; atomic (no partial file)."""
+    def to_csv(self, path, comments=None) -> None:
+        """Write the table as CSV: the ``comments`` (lines of text, each written as ``# text``;
+        by default the provenance stamp :func:`breakmat.io.stamp.stamp`, ``()`` for none), a
+        header line ``name [unit]``, then the rows; atomic (no partial file)."""
         names = list(self)
+        if comments is None:
+            comments = [stamp()]
         with atomic_path(path, durable=False) as tmp, open(tmp, "w", newline="") as f:
+            f.writelines(comment_line(c) for c in comments)
             w = csv.writer(f, lineterminator="\n")
             w.writerow([f"{n} [{self.units.get(n, '-')}]" for n in names])
             for row in zip(*(self[n] for n in names), strict=True):

@@ -69,10 +69,10 @@ def plot(result, path):
     t = result.table
     fig, ax = plt.subplots(figsize=(5, 4))
     if "mean_e" in t:
-        ax.semilogx(t["sigma_v_platen_Pa"] / 1e6, t["mean_e"], "o-", ms=3)
+        ax.semilogx(t["sigma_v_platen"] / 1e6, t["mean_e"], "o-", ms=3)
         ax.set_ylabel("void ratio e")
     else:
-        ax.semilogx(t["sigma_v_platen_Pa"] / 1e6, t["axial_strain"], "o-", ms=3)
+        ax.semilogx(t["sigma_v_platen"] / 1e6, t["axial_strain"], "o-", ms=3)
         ax.set_ylabel("axial strain")
         ax.invert_yaxis()
     ax.set_xlabel("vertical stress (MPa)")

@@ -14,18 +14,29 @@ Geometry and boundary conditions (r in [0, R], z in [0, H], tension positive)
     while the base and ring reactions converge (``tests/fem/test_fem_rough.py``).
 
 Global response per step (compression positive, full 360-degree specimen)
-    - ``settlement_m``: platen displacement downwards, m (the area-weighted mean of -u_z on the
+    The columns of :data:`RESPONSE_UNITS`, in that order, with their units; the CSV names them
+    ``name [unit]``, e.g. ``sigma_v_platen [Pa]``.
+
+    - ``step``: 0 is the seated initial state;
+    - ``control``: the control value t of the step, the load of the programme: the platen
+      stress (Pa) under pressure control, the axial strain (-) under displacement control, so
+      the CSV's column is ``control [Pa]`` or ``control [-]`` (:data:`CONTROL_UNITS`);
+    - ``settlement``: platen displacement downwards, m (the area-weighted mean of -u_z on the
       top under pressure control, where the top need not stay flat);
     - ``axial_strain``: settlement / H;
-    - ``sigma_v_platen_Pa``: minus the sum of the vertical reactions on the platen DOFs over
-      pi R^2 (displacement control), or the applied pressure (pressure control);
-    - ``sigma_v_base_Pa``: the sum of the vertical base reactions over pi R^2;
-    - ``sigma_h_ring_Pa``: minus the sum of the radial ring reactions over the ring area
-      2 pi R H (the mean lateral stress on the ring);
-    - ``tau_ring_Pa``: the sum of the vertical ring reactions over 2 pi R H (wall friction;
-      zero for a smooth wall);
-    - ``newton_iterations`` and ``cuts`` of the step, and the volume-weighted specimen means
-      ``mean_<field>`` of the material's output fields.
+    - ``sigma_v_platen``: minus the sum of the vertical reactions on the platen DOFs over
+      pi R^2 (displacement control), or the applied pressure (pressure control), Pa;
+    - ``sigma_v_base``: the sum of the vertical base reactions over pi R^2, Pa;
+    - ``sigma_h_ring``: minus the sum of the radial ring reactions over the ring area
+      2 pi R H (the mean lateral stress on the ring), Pa;
+    - ``tau_ring``: the sum of the vertical ring reactions over 2 pi R H (wall friction;
+      zero for a smooth wall), Pa;
+    - ``newton_iterations`` and ``cuts`` of the step.
+
+    :func:`fem.run.run` adds the volume-weighted specimen means ``mean_<field>`` of the
+    material's output fields (units: the material's ``output_units``) and the energy integrals
+    ``energy_<term>`` (J). A new column of :meth:`Oedometer.response` is one entry in
+    :data:`RESPONSE_UNITS` (its name and unit) and one in the dict the method returns.
 
 The reactions are :math:`f_{int} - f_{ext}` on the constrained DOFs.
 """
@@ -43,18 +54,31 @@ from .mesh import cylinder_mesh, layer_index
 from .solver import Committed, NewtonOptions, NewtonSolver, Problem, StepReport
 from .walls import PLATENS, WALLS, CellDofs, cell_terms
 
-RESPONSE_COLUMNS = (
-    "step",
-    "control",
-    "settlement_m",
-    "axial_strain",
-    "sigma_v_platen_Pa",
-    "sigma_v_base_Pa",
-    "sigma_h_ring_Pa",
-    "tau_ring_Pa",
-    "newton_iterations",
-    "cuts",
-)
+#: The columns of the global response (module docstring), in CSV order, and their units. None:
+#: the unit of the control value, which depends on the control mode (:data:`CONTROL_UNITS`).
+RESPONSE_UNITS: dict[str, str | None] = {
+    "step": "-",
+    "control": None,
+    "settlement": "m",
+    "axial_strain": "-",
+    "sigma_v_platen": "Pa",
+    "sigma_v_base": "Pa",
+    "sigma_h_ring": "Pa",
+    "tau_ring": "Pa",
+    "newton_iterations": "-",
+    "cuts": "-",
+}
+RESPONSE_COLUMNS = tuple(RESPONSE_UNITS)
+#: ``[loading] control`` -> the unit of its control value t (a new platen of
+#: :data:`fem.walls.PLATENS` adds its unit here).
+CONTROL_UNITS = {"pressure": "Pa", "displacement": "-"}
+
+
+def response_units(control: str) -> dict[str, str]:
+    """:data:`RESPONSE_UNITS` with the unit of the control value of ``control``."""
+    if control not in CONTROL_UNITS:
+        raise ValueError(f"control {control!r} has no unit in fem.oedometer.CONTROL_UNITS")
+    return {k: CONTROL_UNITS[control] if u is None else u for k, u in RESPONSE_UNITS.items()}
 
 
 @LinearForm
@@ -171,12 +195,12 @@ class Oedometer:
             sigma_v = c.t
         return {
             "control": c.t,
-            "settlement_m": settlement,
+            "settlement": settlement,
             "axial_strain": settlement / self.height,
-            "sigma_v_platen_Pa": sigma_v,
-            "sigma_v_base_Pa": react[self.base_z].sum() / self.area,
-            "sigma_h_ring_Pa": -react[self.ring_r].sum() / self.ring_area,
-            "tau_ring_Pa": react[self.ring_z].sum() / self.ring_area,
+            "sigma_v_platen": sigma_v,
+            "sigma_v_base": react[self.base_z].sum() / self.area,
+            "sigma_h_ring": -react[self.ring_r].sum() / self.ring_area,
+            "tau_ring": react[self.ring_z].sum() / self.ring_area,
         }
 
     def fields(self, c: Committed) -> dict:
@@ -262,10 +286,13 @@ def build(config=None) -> Oedometer:
 
 
 __all__ = [
+    "CONTROL_UNITS",
     "RESPONSE_COLUMNS",
+    "RESPONSE_UNITS",
     "Oedometer",
     "build",
     "layer_fields",
     "make_material",
     "programme",
+    "response_units",
 ]

@@ -14,8 +14,26 @@ What ParaView sees
     ``displacement`` (point data, 3 components: u_r, u_z, 0, m) is the exact FE field and
     "Warp By Vector" shows the deformed section. Cell data are volume-weighted element averages
     of the Gauss-point values: ``sigma_rr``, ``sigma_zz``, ``sigma_tt``, ``sigma_rz`` (Pa,
-    tension positive) and every field returned by the material's ``output_fields``. Open the
-    ``.pvd`` file to get the steps as a time series (time = step number).
+    tension positive) and every field returned by the material's ``output_fields`` (its
+    ``output_units``; the invariants p and q are compression positive).
+
+    Each VTU carries field data (one value per file, :func:`read_vtu_info` reads it back):
+    ``step`` (the step index), ``load`` (the step's control value: the platen stress in Pa
+    under pressure control, the axial strain under displacement control, both compression
+    positive), the step's global response under the names of the CSV (``sigma_v_platen``,
+    ``axial_strain``, ``mean_e``, ...), and ``units_and_conventions``: the UTF-8 bytes of a
+    JSON object ``{"units": {array name: unit}, "conventions": {...}}`` with the unit of every
+    point, cell and field array and the sign conventions (:data:`CONVENTIONS`). ParaView's
+    "Annotate Global Data" filter shows ``load`` (or any response value) over the view, and
+    "Plot Global Variables Over Time" draws them against the steps.
+
+Time in the PVD collection
+    The PVD's ``timestep`` of a VTU is its step index (0, 1, 2, ...), not its load. ParaView
+    needs strictly increasing times and orders the files of a collection by time, while the
+    loading programme unloads and reloads (the load goes up, down and up again, and repeats
+    values): a PVD timed by the load would play the unloading steps back among the loading
+    ones and give two steps of equal load the same time. The load of each step is in the
+    VTU's field data instead (``load``, with its unit), next to ``step``.
 """
 
 from __future__ import annotations
@@ -33,10 +51,26 @@ import numpy as np
 from skfem import Basis, ElementQuad2
 
 from breakmat.io.atomic import atomic_path, atomic_write_text
+from breakmat.io.stamp import comment_line, leading_comments
 
 from .forms import volume_weights
 
 STRESS_NAMES = ("sigma_rr", "sigma_zz", "sigma_tt", "sigma_rz")
+#: Units of the arrays the host itself writes into every VTU (the material's fields add theirs).
+VTU_UNITS = {"displacement": "m", **dict.fromkeys(STRESS_NAMES, "Pa"), "step": "-"}
+#: The sign conventions and units written into every VTU (field data ``units_and_conventions``).
+CONVENTIONS = {
+    "units": "SI (m, Pa, J, 1/m); '-' is dimensionless",
+    "coordinates": "the r-z half-section of the axisymmetric specimen: x = r, y = z (m)",
+    "displacement": "(u_r, u_z, 0), positive along +r and +z",
+    "stress": "sigma_rr, sigma_zz, sigma_tt, sigma_rz: tension positive",
+    "invariants": "p = -tr(sigma)/3 compression positive, q = sqrt(3/2)|dev sigma| >= 0",
+    "response": "settlement, axial_strain, sigma_v_platen, sigma_v_base, sigma_h_ring and load: "
+    "compression positive (fem.oedometer)",
+    "load": "the control value of the step: the platen stress (Pa) under pressure control, "
+    "the axial strain (-) under displacement control",
+    "time": "the PVD time of a file is its step index (field data 'step')",
+}
 
 
 def quad9_geometry(basis) -> tuple[np.ndarray, np.ndarray]:
@@ -86,12 +120,16 @@ class VTKSeries:
 
     ``entries`` continues an existing series (a resumed run): ``(time, vtu path)`` pairs as
     :func:`read_pvd` returns them; the PVD is rewritten with them at the next :meth:`write`.
+    ``units`` names the unit of every array :meth:`write` is given beyond :data:`VTU_UNITS`
+    (the material's output fields, the field data); it goes into each file's field data with
+    :data:`CONVENTIONS` (module docstring).
     """
 
-    def __init__(self, out_dir, basename: str, basis, entries=()):
+    def __init__(self, out_dir, basename: str, basis, entries=(), units=None):
         self.out_dir = Path(out_dir)
         self.out_dir.mkdir(parents=True, exist_ok=True)
         self.basename = basename
+        self.units = {**VTU_UNITS, **dict(units or {})}
         self.points, self.cells = quad9_geometry(basis)
         self.pvd = self.out_dir / f"{basename}.pvd"
         self.entries: list[tuple[float, str]] = [(float(t), Path(f).name) for t, f in entries]
@@ -101,17 +139,29 @@ class VTKSeries:
         """The file name of the VTU of ``step``."""
         return f"{self.basename}_{step:04d}.vtu"
 
-    def write(self, step: int, time: float, point_data: dict, cell_data: dict) -> Path:
+    def write(
+        self, step: int, time: float, point_data: dict, cell_data: dict, field_data=None
+    ) -> Path:
+        """Write the VTU of ``step`` (PVD time ``time``) and rewrite the PVD. ``field_data``:
+        name -> one number of the step (``step`` itself is always written); ValueError when
+        an array has no unit in :attr:`units`."""
         name = self.name_of(step)
         path = self.out_dir / name
+        fields = {"step": int(step), **dict(field_data or {})}
+        names = [*point_data, *cell_data, *fields]
+        missing = [k for k in names if k not in self.units]
+        if missing:
+            raise ValueError(f"VTU arrays without a unit: {missing} (give them in units)")
         mesh = meshio.Mesh(
             self.points,
             [("quad9", self.cells)],
             point_data={k: np.asarray(v, dtype=float) for k, v in point_data.items()},
             cell_data={k: [np.asarray(v, dtype=float)] for k, v in cell_data.items()},
         )
+        info = {"units": {k: self.units[k] for k in names}, "conventions": CONVENTIONS}
         with atomic_path(path) as tmp:
             meshio.write(tmp, mesh, file_format="vtu")
+            _add_field_data(tmp, fields, info)
         self.entries.append((float(time), name))
         self.files.append(path)
         self._write_pvd()
@@ -131,18 +181,69 @@ class VTKSeries:
         atomic_write_text(self.pvd, "\n".join(lines))
 
 
+INFO_ARRAY = "units_and_conventions"
+
+
+def _field_array(name: str, value) -> str:
+    """One ``<DataArray>`` of VTK field data (ASCII): one Int64 tuple for an integer, one
+    Float64 tuple (``repr``: exact) for a number, one UInt8 tuple per byte for bytes."""
+    if isinstance(value, bytes):
+        cells, kind, n = " ".join(str(b) for b in value), "UInt8", len(value)
+    elif isinstance(value, (int, np.integer)) and not isinstance(value, bool):
+        cells, kind, n = str(int(value)), "Int64", 1
+    else:
+        cells, kind, n = repr(float(value)), "Float64", 1
+    return (
+        f'<DataArray type={quoteattr(kind)} Name={quoteattr(name)} NumberOfTuples="{n}" '
+        f'format="ascii">{cells}</DataArray>'
+    )
+
+
+def _add_field_data(path: Path, fields: dict, info: dict) -> None:
+    """Put ``fields`` and the JSON of ``info`` (:data:`INFO_ARRAY`) into the ``<FieldData>`` of
+    the VTU meshio wrote at ``path`` (meshio 5 writes no field data to VTU, but reads it)."""
+    blob = json.dumps(info, sort_keys=True).encode("utf-8")
+    arrays = [_field_array(k, v) for k, v in fields.items()] + [_field_array(INFO_ARRAY, blob)]
+    data = path.read_bytes()
+    tag = b"<UnstructuredGrid>"
+    if data.count(tag) != 1:
+        raise RuntimeError(f"{str(path)!r}: no single {tag!r} in meshio's VTU to add field data to")
+    block = ("<FieldData>" + "".join(arrays) + "</FieldData>").encode("utf-8")
+    path.write_bytes(data.replace(tag, tag + block))
+
+
+def read_vtu_info(path) -> dict:
+    """The field data of a VTU of :class:`VTKSeries`: ``{name: value}`` of the step's numbers
+    (``step`` and ``newton_iterations``/``cuts`` as int), plus ``units`` (array name -> unit)
+    and ``conventions`` (:data:`CONVENTIONS`) from :data:`INFO_ARRAY`."""
+    fd = meshio.read(path).field_data
+    out = {}
+    for k, v in fd.items():
+        if k == INFO_ARRAY:
+            out.update(json.loads(bytes(np.asarray(v, dtype=np.uint8).ravel()).decode("utf-8")))
+        else:
+            x = np.asarray(v).ravel()[0]
+            out[k] = int(x) if np.issubdtype(np.asarray(v).dtype, np.integer) else float(x)
+    return out
+
+
 class ResponseCSV:
     """CSV of the global response, one row per step, rewritten atomically after each row.
 
-    ``rows`` continues an existing file (a resumed run): rows of already formatted strings, as
-    :func:`read_csv_rows` returns them.
+    The file starts with the ``comments`` (lines of text, each written as ``# text``: the
+    provenance stamps, :mod:`breakmat.io.stamp`), then the header ``name [unit]`` of the
+    ``columns`` (``units``: column -> unit), then the rows. ``rows`` continues an existing
+    file (a resumed run): rows of already formatted strings, as :func:`read_csv_rows` returns
+    them.
     """
 
-    def __init__(self, path, columns, rows=()):
+    def __init__(self, path, columns, units, rows=(), comments=()):
         self.path = Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.columns = list(columns)
-        self._lines = [_csv_line(self.columns)] + [_csv_line(r) for r in rows]
+        self.header = csv_header(self.columns, units)
+        self._lines = [comment_line(c) for c in comments]
+        self._lines += [_csv_line(self.header)] + [_csv_line(r) for r in rows]
         atomic_write_text(self.path, "".join(self._lines))
 
     def append(self, row: dict):
@@ -154,16 +255,39 @@ class ResponseCSV:
         return "".join(self._lines)
 
 
+def csv_header(columns, units) -> list[str]:
+    """The header cells ``name [unit]`` of ``columns``; ValueError names a column without a
+    unit."""
+    missing = [c for c in columns if c not in units]
+    if missing:
+        raise ValueError(f"CSV columns without a unit: {missing}")
+    return [f"{c} [{units[c]}]" for c in columns]
+
+
+def column_name(cell: str) -> str:
+    """The name of a header cell ``name [unit]`` (the cell itself when it has no unit)."""
+    return cell.split(" [", 1)[0].strip()
+
+
 def _csv_line(values) -> str:
     buf = io.StringIO()
     csv.writer(buf, lineterminator="\n").writerow(values)
     return buf.getvalue()
 
 
+def read_csv_comments(path) -> list[str]:
+    """The text of the leading comment lines of a CSV (without ``# `` and the newline)."""
+    with open(path, encoding="utf-8", newline="") as fh:
+        lines = fh.read().splitlines()
+    return [line[1:].strip() for line in lines[: leading_comments(lines)]]
+
+
 def read_csv_rows(path) -> tuple[list[str], list[list[str]]]:
-    """Header and rows (lists of strings) of a CSV file; ``ValueError`` when empty."""
-    with open(path, newline="") as fh:
-        data = list(csv.reader(fh))
+    """Header and rows (lists of strings) of a CSV file, after its leading comment lines
+    (``#``); ``ValueError`` when empty."""
+    with open(path, encoding="utf-8", newline="") as fh:
+        lines = fh.read().splitlines(keepends=True)
+    data = list(csv.reader(lines[leading_comments(lines) :]))
     if not data:
         raise ValueError(f"{path}: empty CSV file")
     return data[0], [r for r in data[1:] if r]
@@ -173,12 +297,14 @@ INT_COLUMNS = ("step", "newton_iterations", "cuts")
 
 
 def read_response_csv(path) -> dict[str, np.ndarray]:
-    """Columns of a response CSV written by :class:`ResponseCSV` (step counters as integers)."""
+    """Columns of a response CSV written by :class:`ResponseCSV`, by name (the header's
+    ``name [unit]`` gives ``name``; the step counters as integers)."""
     header, rows = read_csv_rows(path)
+    names = [column_name(h) for h in header]
     cols = list(zip(*rows, strict=True)) if rows else [()] * len(header)
     return {
         name: np.array(col, dtype=int if name in INT_COLUMNS else float)
-        for name, col in zip(header, cols, strict=True)
+        for name, col in zip(names, cols, strict=True)
     }
 
 

@@ -2,9 +2,18 @@
 
 :func:`run` builds the problem of a configuration (:func:`fem.oedometer.build`), advances it
 through the steps of :func:`fem.oedometer.programme` and records every committed step: the
-global response table (:data:`fem.oedometer.RESPONSE_COLUMNS` and the volume means
-``mean_<field>`` of the material's output fields), and in an output folder the CSV, the VTU/PVD
-series, the Newton log and a checkpoint, from which an interrupted run resumes.
+global response table (:data:`fem.oedometer.RESPONSE_UNITS`, the volume means ``mean_<field>``
+of the material's output fields and the energy integrals ``energy_<term>``), and in an output
+folder the CSV, the VTU/PVD series, the Newton log and a checkpoint, from which an interrupted
+run resumes.
+
+The CSV starts with the provenance stamp of the run (``# breakmat <version>, git <revision>,
+<date>, command: ...``, :mod:`breakmat.io.stamp`; a resumed run keeps it and adds a line
+``# resumed: ...``), then the header ``name [unit]`` (e.g. ``sigma_v_platen [Pa]``, ``control
+[Pa]`` under pressure control, ``control [-]`` under displacement control, ``mean_e [-]``,
+``energy_work [J]``) and one row per step. The table of :class:`OedometerResult` has the same
+names without the units, as :func:`breakmat.io.csvdata.read_columns` reads the CSV back, and
+the units in :attr:`OedometerResult.units`.
 """
 
 from __future__ import annotations
@@ -19,18 +28,21 @@ import numpy as np
 
 from breakmat.io.atomic import atomic_write_text
 from breakmat.io.runfolder import RunFolder
+from breakmat.io.stamp import leading_comments, stamp
 
 from . import config as _config
 from .forms import volume_weights
-from .oedometer import RESPONSE_COLUMNS, Oedometer, build, programme
+from .oedometer import Oedometer, build, programme, response_units
 from .output import (
     INT_COLUMNS,
     ResponseCSV,
     VTKSeries,
     cell_fields,
+    csv_header,
     file_digest,
     nodal_displacement,
     read_checkpoint,
+    read_csv_comments,
     read_csv_rows,
     read_pvd,
     text_digest,
@@ -49,8 +61,8 @@ class OedometerResult:
     ----------
     config : fem.config.OedometerConfig
     table : dict of numpy.ndarray
-        Columns of the global response (the CSV), one entry per step; entry 0 is the seated
-        initial state.
+        Columns of the global response (the CSV's, named without their units), one entry per
+        step; entry 0 is the seated initial state.
     reports : list of StepReport
         Newton attempts of every step (residual histories).
     final : Committed
@@ -61,6 +73,8 @@ class OedometerResult:
         (empty when no output folder).
     resumed_from : int or None
         The checkpoint's step a resumed run continued after; None for a fresh run.
+    units : dict
+        The unit of every column of ``table`` (``"Pa"``, ``"m"``, ``"-"``, ``"J"`` ...).
     """
 
     config: object
@@ -70,14 +84,15 @@ class OedometerResult:
     oedometer: Oedometer
     files: dict = field(default_factory=dict)
     resumed_from: int | None = None
+    units: dict = field(default_factory=dict)
 
     def summary(self) -> str:
         t = self.table
-        i = int(np.argmax(t["sigma_v_platen_Pa"]))
+        i = int(np.argmax(t["sigma_v_platen"]))
         return (
             f"{len(t['step']) - 1} steps, {int(np.sum(t['newton_iterations']))} Newton "
             f"iterations, {int(np.sum(t['cuts']))} cuts; peak sigma_v "
-            f"{t['sigma_v_platen_Pa'][i] / 1e6:.4g} MPa at axial strain "
+            f"{t['sigma_v_platen'][i] / 1e6:.4g} MPa at axial strain "
             f"{t['axial_strain'][i]:.4g}, final axial strain {t['axial_strain'][-1]:.4g}"
         )
 
@@ -98,6 +113,7 @@ def run(
     resume: bool = False,
     overwrite: bool = False,
     folder: RunFolder | None = None,
+    command_line=None,
 ) -> OedometerResult:
     """Run the oedometer test of a configuration.
 
@@ -135,6 +151,8 @@ def run(
         figures); by default :func:`run` locks ``out_dir`` itself for the run
         (:class:`~breakmat.io.runfolder.RunFolder`: a second run into it is an error, and every
         file is named in the folder's manifest before it is written).
+    command_line : list of str, optional
+        The command line in the CSV's provenance stamp (default ``sys.argv``).
 
     Raises
     ------
@@ -161,7 +179,7 @@ def run(
             folder = stack.enter_context(
                 RunFolder(out_dir, "fem.run", overwrite=overwrite, resume=resume)
             )
-        rec = _Recorder(oed, c, t_values, on_step, folder)
+        rec = _Recorder(oed, c, t_values, on_step, folder, command_line)
         start = 0
         if out_dir is not None:
             c, start = rec.open(Path(out_dir), checkpoint, resume, c)
@@ -170,25 +188,44 @@ def run(
             rec.record(0, c, None)
         c, reports = _steps(oed, c, t_values, start, rec, progress)
     table = {k: np.array(v) for k, v in rec.table.items()}
-    return OedometerResult(cfg, table, reports, c, oed, rec.files, start if resume else None)
+    resumed = start if resume else None
+    return OedometerResult(cfg, table, reports, c, oed, rec.files, resumed, dict(rec.units))
 
 
 class _Recorder:
     """The output of a run: the response table, and in an output folder the CSV, the VTU/PVD
     series, the Newton log and the checkpoint, each brought up to date after every step."""
 
-    def __init__(self, oed: Oedometer, c0, t_values, on_step, folder: RunFolder | None = None):
+    def __init__(
+        self,
+        oed: Oedometer,
+        c0,
+        t_values,
+        on_step,
+        folder: RunFolder | None = None,
+        command_line=None,
+    ):
         self.oed, self.cfg, self.t_values, self.on_step = oed, oed.config, t_values, on_step
-        self.folder = folder
+        self.folder, self.command_line = folder, command_line
         self.digests: dict[str, str] = {}  # of the committed files, kept in the checkpoint
         fields0 = oed.fields(c0)  # the output fields the columns are named for
         mat = oed.material
         self.energies = ("work", "stored", *mat.energy_terms)
-        self.columns = (
-            list(RESPONSE_COLUMNS)
-            + [f"mean_{k}" for k in fields0]
-            + [f"energy_{k}_J" for k in self.energies]
-        )
+        field_units = dict(mat.output_units)
+        unnamed = [k for k in fields0 if k not in field_units]
+        if unnamed:
+            raise ValueError(
+                f"{type(mat).__name__}.output_fields gives {unnamed}, which its output_units "
+                "does not name (every output field needs a unit)"
+            )
+        # the one table of the columns and their units: the CSV's header, the VTU's field data
+        self.units = {
+            **response_units(oed.control),
+            **{f"mean_{k}": field_units[k] for k in fields0},
+            **{f"energy_{k}": "J" for k in self.energies},
+        }
+        self.columns = list(self.units)
+        self.vtu_units = {**field_units, **self.units, "load": self.units["control"]}
         self.previous: Committed | None = None  # the last recorded state (energy increments)
         self.table = {k: [] for k in self.columns}
         self.files: dict = {}
@@ -219,13 +256,15 @@ class _Recorder:
             self.previous = c
         else:
             atomic_write_text(files["config"], self.config_toml)
-            self.csv = ResponseCSV(files["csv"], self.columns)
+            self.csv = ResponseCSV(
+                files["csv"], self.columns, self.units, comments=[stamp(self.command_line)]
+            )
             files["newton_log"].write_text(
                 "# Newton attempts per step: step, t_start, t_end, converged, force scale (N), "
                 "free-DOF residual norms (N); error if failed\n"
             )
             if cfg.vtu:
-                self.series = VTKSeries(out, cfg.basename, self.oed.basis)
+                self.series = VTKSeries(out, cfg.basename, self.oed.basis, units=self.vtu_units)
         if self.series is not None:
             files["pvd"] = self.series.pvd
             files["vtu"] = self.series.files
@@ -236,16 +275,22 @@ class _Recorder:
         ck = _read_resume(files, cfg)
         c, start = _restore(ck, self.oed, self.t_values)
         self.digests = json.loads(str(ck["digests"])) if "digests" in ck else {}
+        header = csv_header(self.columns, self.units)
+        _check_csv_header(files["csv"], header)
         _verify_csv(files["csv"], start, self.digests.get("csv"))
         old, rows = _committed_rows(files["csv"], self.columns, start)
         for k in self.columns:
             self.table[k] = list(old[k])
-        self.csv = ResponseCSV(files["csv"], self.columns, rows)
+        # the interrupted run's stamp stays first; this run's follows it
+        comments = [*read_csv_comments(files["csv"]), f"resumed: {stamp(self.command_line)}"]
+        self.csv = ResponseCSV(files["csv"], self.columns, self.units, rows, comments)
         _cut_newton_log(files["newton_log"], start)
         if cfg.vtu:
             entries = [(t, f) for t, f in _read_pvd_or_fail(out, cfg) if t <= start]
             _verify_files([f for _, f in entries], self.digests, start)
-            self.series = VTKSeries(out, cfg.basename, self.oed.basis, entries)
+            self.series = VTKSeries(
+                out, cfg.basename, self.oed.basis, entries, units=self.vtu_units
+            )
         return c, start
 
     def _name(self, path: Path) -> None:
@@ -273,11 +318,15 @@ class _Recorder:
         for k in self.columns:
             self.table[k].append(row[k])
         if self.series is not None:
+            # PVD time: the step index, the one monotone clock of a programme that unloads
+            # (fem.output); the load and the step's response go into the field data
+            response = {k: v for k, v in row.items() if k not in ("step", "control")}
             vtu = self.series.write(
                 step,
                 float(step),
                 {"displacement": nodal_displacement(c.u)},
                 cell_fields(oed.basis, c.stress, fields),
+                {"load": row["control"], **response},
             )
             self.digests[vtu.name] = file_digest(vtu)
         if self.csv is not None:
@@ -297,7 +346,7 @@ class _Recorder:
         """Volume integrals (J) of the material's energy terms (cumulative since step 0), of the
         strain work (trapezoidal in the stress per recorded step) and of the stored energy."""
         mat, w, prev = self.oed.material, self.w, self.previous
-        out = {"energy_stored_J": float(np.sum(w * mat.stored_energy(c.state, c.stress)))}
+        out = {"energy_stored": float(np.sum(w * mat.stored_energy(c.state, c.stress)))}
         inc = dict.fromkeys(("work", *mat.energy_terms), 0.0)
         if prev is not None:
             de = np.asarray(c.state.strain) - np.asarray(prev.state.strain)
@@ -305,8 +354,8 @@ class _Recorder:
             for k, v in mat.energy_increments(prev.state, c.state).items():
                 inc[k] = float(np.sum(w * v))
         for k, v in inc.items():
-            col = self.table[f"energy_{k}_J"]
-            out[f"energy_{k}_J"] = (float(col[-1]) if col else 0.0) + v
+            col = self.table[f"energy_{k}"]
+            out[f"energy_{k}"] = (float(col[-1]) if col else 0.0) + v
         self.previous = c
         return out
 
@@ -335,7 +384,7 @@ def _steps(oed, c, t_values, start, rec: _Recorder, progress: bool):
             row = rec.record(i, c, report)
             if bar is not None:
                 bar.set_postfix(
-                    sigma_v=f"{row['sigma_v_platen_Pa'] / 1e6:.4g} MPa",
+                    sigma_v=f"{row['sigma_v_platen'] / 1e6:.4g} MPa",
                     its=report.iterations,
                     refresh=False,
                 )
@@ -431,7 +480,8 @@ def _verify_csv(path: Path, last_step: int, digest: str | None) -> None:
     if not path.is_file():
         raise ValueError(f"cannot resume: {str(path)!r} is missing")
     lines = path.read_text(encoding="utf-8").splitlines(keepends=True)
-    if text_digest("".join(lines[: last_step + 2])) != digest:
+    n = leading_comments(lines) + last_step + 2  # the stamps, the header, steps 0..last_step
+    if text_digest("".join(lines[:n])) != digest:
         raise ValueError(
             f"cannot resume: {str(path)!r} differs from what the run wrote up to step "
             f"{last_step} (damaged or edited); start the run anew with --overwrite"
@@ -455,11 +505,36 @@ def _verify_files(paths, digests: dict, last_step: int) -> None:
             )
 
 
+def _check_csv_header(path: Path, header: list[str]) -> None:
+    """The CSV's header is ``header``; a CSV of an older breakmat (names without units) or of
+    other columns is refused, saying to rerun."""
+    if not path.is_file():
+        raise ValueError(f"cannot resume: {str(path)!r} is missing")
+    try:
+        there = read_csv_rows(path)[0]
+    except (ValueError, UnicodeDecodeError) as exc:
+        raise ValueError(
+            f"cannot resume: {str(path)!r} cannot be read ({exc}); start the run anew with "
+            "--overwrite"
+        ) from exc
+    if there == header:
+        return
+    if not any(" [" in h for h in there):
+        raise ValueError(
+            f"cannot resume: {str(path)!r} was written by an older breakmat, whose columns have "
+            f"no units (e.g. {there[min(4, len(there) - 1)]!r}; this version writes "
+            f"{header[min(4, len(header) - 1)]!r}); rerun the test: start it anew with --overwrite"
+        )
+    raise ValueError(
+        f"cannot resume: the columns of {str(path)!r} differ from the run's ({there} there, "
+        f"{header} here); start the run anew with --overwrite"
+    )
+
+
 def _committed_rows(path, columns, last_step: int):
-    """Table columns and raw rows of the CSV up to ``last_step``."""
+    """Table columns and raw rows of the CSV up to ``last_step`` (its header checked by
+    :func:`_check_csv_header`)."""
     header, rows = read_csv_rows(path)
-    if header != list(columns):
-        raise ValueError(f"cannot resume: the columns of {str(path)!r} differ from the run's")
     for i, r in enumerate(rows, start=2):
         if len(r) != len(header):
             raise ValueError(

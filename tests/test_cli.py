@@ -32,7 +32,7 @@ else:  # pragma: no cover
 def read_csv(path: Path) -> dict:
     """A driver CSV as {name: array} (the header is 'name [unit]')."""
     with open(path, newline="") as f:
-        rows = list(csv.reader(f))
+        rows = list(csv.reader(line for line in f if not line.startswith("#")))
     names = [h.split(" [")[0] for h in rows[0]]
     data = np.array(rows[1:], dtype=float)
     return {n: data[:, i] for i, n in enumerate(names)}

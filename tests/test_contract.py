@@ -168,5 +168,5 @@ def test_same_fe_oedometer_equals_the_material_point(name, tmp_path):
         scale = np.max(np.abs(s))
         assert np.max(np.abs(c.stress - s)) <= 1e-9 * scale
         r = oed.response(c)
-        assert r["sigma_v_base_Pa"] == pytest.approx(-s[1], rel=1e-9)
-        assert r["sigma_h_ring_Pa"] == pytest.approx(-s[0], rel=1e-9)
+        assert r["sigma_v_base"] == pytest.approx(-s[1], rel=1e-9)
+        assert r["sigma_h_ring"] == pytest.approx(-s[0], rel=1e-9)

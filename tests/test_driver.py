@@ -129,7 +129,9 @@ def test_csv_has_units_and_rows(tmp_path, mat):
     path = tmp_path / "t.csv"
     T.to_csv(path)
     with open(path) as f:
+        stamp = f.readline()
         rows = list(csv.reader(f))
+    assert stamp.startswith("# breakmat ") and ", git " in stamp and ", command: " in stamp
     assert rows[0][:4] == ["step [-]", "eps_v [-]", "eps_s [-]", "p [Pa]"]
     assert len(rows) == T.n_rows + 1
     assert float(rows[-1][rows[0].index("sigma_v [Pa]")]) == pytest.approx(50e6, rel=1e-8)

@@ -26,16 +26,16 @@ def test_fe_balance_of_the_volume_integrals(wall):
             "output": {"vtu": False},
         }
         t = run(cfg, progress=False).table
-        wh, U = t["energy_work_H_J"], t["energy_stored_J"]
-        r = wh - (U - U[0]) - t["energy_released_J"] - t["energy_dissipated_shear_J"]
+        wh, U = t["energy_work_H"], t["energy_stored"]
+        r = wh - (U - U[0]) - t["energy_released"] - t["energy_dissipated_shear"]
         res[steps] = (np.abs(r).max() / np.abs(np.diff(wh)).sum(), t)
     (r8, _), (r16, t) = res[16], res[32]
     # measured: smooth 2.3e-2 -> 5.4e-3 (second order), rough 3.0e-2 -> 1.1e-2 (the cone's
     # backward-Euler return near the wall, first order where the stress rotates)
     assert r16 < 2e-2 and r16 < (0.35 if wall == "smooth" else 0.5) * r8, (r8, r16)
-    assert t["energy_released_J"][-1] > 0.02 * t["energy_work_H_J"].max()
+    assert t["energy_released"][-1] > 0.02 * t["energy_work_H"].max()
     # energy driver and rule: surface = Phi_b, approached at the rate of the step rule
     # (measured, smooth ring: 0.80 at 16 + 8 steps, 0.94 at 32 + 16)
-    gap = [abs(1 - x["energy_surface_J"][-1] / x["energy_released_J"][-1]) for _, x in res.values()]
+    gap = [abs(1 - x["energy_surface"][-1] / x["energy_released"][-1]) for _, x in res.values()]
     assert gap[1] < 0.5 * gap[0] and gap[1] < 0.1, gap
-    assert np.all(np.diff(t["energy_dissipated_shear_J"]) >= 0)
+    assert np.all(np.diff(t["energy_dissipated_shear"]) >= 0)

@@ -168,9 +168,10 @@ def test_slag_compression_breaks_the_grains(slag):
     assert table["sigma_v"][-1] == pytest.approx(690e6, rel=1e-9)
     csv = out["files"]["csv"]
     assert Path(csv).parent == outdir
-    header = Path(csv).read_text().splitlines()[0]
+    stamp, header = Path(csv).read_text().splitlines()[:2]
+    assert stamp.startswith("# breakmat ")
     assert header.startswith("step [-],") and "D [-]" in header
-    assert len(Path(csv).read_text().splitlines()) == table.n_rows + 1
+    assert len(Path(csv).read_text().splitlines()) == table.n_rows + 2
     assert_png(Path(out["files"]["png"]))
 
 

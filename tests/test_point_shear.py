@@ -20,7 +20,7 @@ def run(tmp_path, text):
     out = tmp_path / "out"
     assert main(["point", str(cfg), "--out", str(out), "--no-progress"]) == 0
     with open(out / "point.csv") as f:
-        rows = list(csv.reader(f))
+        rows = list(csv.reader(line for line in f if not line.startswith("#")))
     cols = {
         h.split(" [")[0]: np.array([float(r[i]) for r in rows[1:]]) for i, h in enumerate(rows[0])
     }

@@ -46,7 +46,8 @@ def test_serial_grid_of_point_runs(tmp_path):
     # tougher grains break later, and the breakage stress grows like G_f^(3/5)
     f = res.column("sigma_f_Pa")
     assert f[2] / f[0] == pytest.approx(4.0**0.6, rel=1e-12)
-    rows = sweep.read_summary(tmp_path / "summary.csv")
+    rows = sweep.read_summary(tmp_path / "summary.csv")  # the stamp line is skipped
+    assert (tmp_path / "summary.csv").read_text().startswith("# breakmat ")
     assert list(rows[0]) == ["run", "material.G_f", "gradation.D", *sweep.RESULT_COLUMNS]
     assert [float(r["sigma_f_Pa"]) for r in rows] == list(f)
     assert sorted(p.name for p in (tmp_path / "runs").iterdir()) == [
@@ -147,7 +148,10 @@ def test_tiny_oedometer_sweep_serial(tmp_path):
     assert res.rows[1]["D_final"] == direct["mean_D"][-1]
     assert res.rows[0]["D_final"] > res.rows[1]["D_final"]  # weaker grains crush more
     table = (tmp_path / "runs" / "run_0001.csv").read_text().splitlines()
-    assert len(table) == 1 + 7 and table[0].startswith("step,control,")
+    # the stamp, the header with the units of an FE run's CSV, the rows
+    assert table[0].startswith("# breakmat ") and "command: " in table[0]
+    assert len(table) == 2 + 7 and table[1].startswith("step [-],control [Pa],settlement [m],")
+    assert "mean_e [-]" in table[1] and "energy_work [J]" in table[1]
 
 
 def test_cli(tmp_path, capsys, monkeypatch):

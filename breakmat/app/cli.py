@@ -400,6 +400,7 @@ def _point(argv) -> int:
     t0 = time.perf_counter()
     cfg = pc.load_point(args.config)
     table = _run_point(cfg, progress=not args.no_progress)
+    from ..io.stamp import stamp
     from ..io.toml import to_toml
     from . import plots, point
     from .provenance import provenance_json
@@ -415,14 +416,14 @@ def _point(argv) -> int:
     files["provenance"] = out / f"{stem}_provenance.json"
     summary = _point_summary(cfg, table, levels, comparison, files)
     out.mkdir(parents=True, exist_ok=True)
-    table.to_csv(files["csv"])
+    command_line = ["breakmat", "point", *argv]
+    table.to_csv(files["csv"], comments=[stamp(command_line)])
     for k, fig in figs.items():
         plots.save(fig, files[k], dpi=cfg.dpi)
     summary["seconds"] = time.perf_counter() - t0
     atomic_write_text(files["summary"], json.dumps(_json_ready(summary), indent=2) + "\n")
     config_toml = to_toml(cfg.raw)
     atomic_write_text(files["config"], "# merged config of this run\n" + config_toml)
-    command_line = ["breakmat", "point", *argv]
     atomic_write_text(files["provenance"], provenance_json("breakmat point", config_toml, command_line))
     print("\n".join(_point_report(cfg, table, summary, comparison, files)))
     return 0
@@ -639,13 +640,18 @@ def _plot(argv) -> int:
     out = _outdir(args.out) if args.out else path.parent
     if args.dpi is not None and not 20 <= args.dpi <= 1200:
         raise UsageError(f"--dpi must lie in [20, 1200]; got {args.dpi}")
-    with open(path, encoding="utf-8", errors="replace") as fh:
-        first = fh.readline()
-    if "sigma_v_platen_Pa" in first.split(","):
+    header = _csv_header(path)
+    if "sigma_v_platen_Pa" in header:  # an FE response of a breakmat before units in the header
+        raise UsageError(
+            f"{str(path)!r} is an FE response written by an older breakmat (columns without "
+            "units, e.g. 'sigma_v_platen_Pa'); rerun the test (breakmat oedometer) to get a CSV "
+            "this version reads"
+        )
+    if "sigma_v_platen [Pa]" in header:
         from .oedometer_plots import response_figures
 
         pngs = response_figures(path, out, path.stem, dpi=args.dpi or 120)
-    elif "sigma_v [Pa]" in first:
+    elif "sigma_v [Pa]" in header:
         from ..io.csvdata import read_columns
         from . import plots
 
@@ -661,10 +667,19 @@ def _plot(argv) -> int:
     else:
         raise UsageError(
             f"{str(path)!r} is neither a point run's table (a 'sigma_v [Pa]' column) nor an FE "
-            "run's response (a 'sigma_v_platen_Pa' column)"
+            "run's response (a 'sigma_v_platen [Pa]' column)"
         )
     print(f"wrote {len(pngs)} figures: " + ", ".join(str(p) for p in pngs))
     return 0
+
+
+def _csv_header(path: Path) -> list[str]:
+    """The header cells of a results CSV: its first line that is neither blank nor a comment."""
+    with open(path, encoding="utf-8", errors="replace") as fh:
+        for line in fh:
+            if line.strip() and not line.lstrip().startswith("#"):
+                return [c.strip() for c in line.split(",")]
+    return []
 
 
 HANDLERS = {

@@ -188,14 +188,22 @@ def _read_measurements(cfg):
     return measured, sieves
 
 
-def _run(cfg, out: Path, args, folder):
+def _run(cfg, out: Path, args, folder, command_line=None):
     """:func:`fem.run.run` with a checkpoint after every step; SIGTERM interrupts it. The
-    progress bar shows only on a terminal."""
+    progress bar shows only on a terminal; ``command_line`` goes into the CSV's stamp."""
     from fem.run import run
 
     progress = not args.no_progress and sys.stderr.isatty()
     with _sigterm_as_interrupt():
-        return run(cfg, out, progress=progress, checkpoint=True, resume=args.resume, folder=folder)
+        return run(
+            cfg,
+            out,
+            progress=progress,
+            checkpoint=True,
+            resume=args.resume,
+            folder=folder,
+            command_line=command_line,
+        )
 
 
 def _bad_input(exc: Exception) -> int:
@@ -315,11 +323,10 @@ def main(argv=None, prog: str = "breakmat oedometer") -> int:
             )
         except ValueError as exc:  # no folder to resume, or an earlier run's files in it
             return _bad_input(exc)
-        _write_provenance(
-            folder, cfg, prog, [*prog.split(), *(sys.argv[1:] if argv is None else argv)]
-        )
+        command_line = [*prog.split(), *(sys.argv[1:] if argv is None else argv)]
+        _write_provenance(folder, cfg, prog, command_line)
         try:
-            result = _run(cfg, out, args, folder)
+            result = _run(cfg, out, args, folder, command_line)
         except (ValueError, StepCutLimitError, KeyboardInterrupt) as exc:
             return _run_failed(exc, out, args, prog)
         _report_run(result)

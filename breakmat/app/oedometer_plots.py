@@ -156,7 +156,7 @@ def compare_measured(table: dict, measured: Measured) -> Comparison:
     """Predicted void ratio at the measured stresses and the RMS error (module docstring)."""
     if "mean_e" not in table:
         raise ValueError("the material gives no void ratio (mean_e): nothing to compare with")
-    s_p = np.asarray(table["sigma_v_platen_Pa"], dtype=float)
+    s_p = np.asarray(table["sigma_v_platen"], dtype=float)
     e_p = np.asarray(table["mean_e"], dtype=float)
     keep = s_p > 0
     s_p, e_p = s_p[keep], e_p[keep]
@@ -219,7 +219,7 @@ def compare_gradations(table: dict, measured, r_max: float) -> list[GradationCom
 
     if "mean_D" not in table or "mean_lam_min" not in table:
         raise ValueError("the material gives no gradation (mean_D): nothing to compare with")
-    s_p = np.asarray(table["sigma_v_platen_Pa"], dtype=float)
+    s_p = np.asarray(table["sigma_v_platen"], dtype=float)
     keep = s_p > 0
     first = branches(s_p[keep]) == 0
     x = np.log(s_p[keep][first])
@@ -284,10 +284,10 @@ def _logx(sigma):
 
 def stress_strain_figure(table):
     """Vertical stress at the platen and at the base against axial strain."""
-    _, s_mpa = _logx(table["sigma_v_platen_Pa"])
+    _, s_mpa = _logx(table["sigma_v_platen"])
     fig, ax = _figure()
     ax.plot(table["axial_strain"], s_mpa, "o-", ms=3, label="platen")
-    ax.plot(table["axial_strain"], np.asarray(table["sigma_v_base_Pa"]) / 1e6, "--", label="base")
+    ax.plot(table["axial_strain"], np.asarray(table["sigma_v_base"]) / 1e6, "--", label="base")
     ax.set_xlabel("axial strain (-)")
     ax.set_ylabel(r"vertical stress $\sigma_v$ (MPa)")
     ax.set_title("Vertical stress against axial strain")
@@ -299,7 +299,7 @@ def stress_strain_figure(table):
 def e_log_sigma_figure(table, comparison: Comparison | None = None):
     """Void ratio ``mean_e`` against log vertical stress; the measured points of
     ``comparison`` and its RMS error in the title when given."""
-    pos, s_mpa = _logx(table["sigma_v_platen_Pa"])
+    pos, s_mpa = _logx(table["sigma_v_platen"])
     fig, ax = _figure()
     ax.semilogx(s_mpa[pos], np.asarray(table["mean_e"])[pos], "o-", ms=3, label="FE prediction")
     if comparison is not None:
@@ -317,7 +317,7 @@ def e_log_sigma_figure(table, comparison: Comparison | None = None):
 
 def gradation_figure(table):
     """``mean_D`` (top) and ``mean_lam_min`` (bottom, log) against log vertical stress."""
-    pos, s_mpa = _logx(table["sigma_v_platen_Pa"])
+    pos, s_mpa = _logx(table["sigma_v_platen"])
     fig = _blank((5.5, 5.5))
     ax1, ax2 = fig.subplots(2, 1, sharex=True)
     ax1.semilogx(s_mpa[pos], np.asarray(table["mean_D"])[pos], "o-", ms=3)
@@ -342,9 +342,9 @@ def _ratio_limits(ratio):
 
 def lateral_ratio_figure(table):
     """Ring stress over platen stress, sigma_h / sigma_v, against log vertical stress."""
-    sv = np.asarray(table["sigma_v_platen_Pa"], dtype=float)
+    sv = np.asarray(table["sigma_v_platen"], dtype=float)
     pos, s_mpa = _logx(sv)
-    ratio = np.asarray(table["sigma_h_ring_Pa"], dtype=float)[pos] / sv[pos]
+    ratio = np.asarray(table["sigma_h_ring"], dtype=float)[pos] / sv[pos]
     fig, ax = _figure()
     ax.semilogx(s_mpa[pos], ratio, "o-", ms=3)
     ax.set_xlabel(r"vertical stress $\sigma_v$ (MPa)")

@@ -3,40 +3,19 @@ the merged config, written beside the results of every run (``<stem>_provenance.
 
 from __future__ import annotations
 
-import datetime
 import json
 import platform
-import subprocess
 import sys
 from importlib import metadata
-from pathlib import Path
 
 import numpy as np
 import scipy
 
 import breakmat
 
+from ..io.stamp import git_revision, now
+
 __all__ = ["git_revision", "provenance", "provenance_json"]
-
-
-def git_revision() -> str | None:
-    """The git commit of the breakmat source (with ``-dirty`` for local changes), or None when
-    breakmat is not run from a git checkout."""
-    root = Path(breakmat.__file__).resolve().parent.parent
-    if not (root / ".git").exists():
-        return None
-    try:
-        rev = subprocess.run(
-            ["git", "-C", str(root), "describe", "--always", "--dirty", "--abbrev=12"],
-            capture_output=True,
-            text=True,
-            timeout=10,
-        )
-    except (OSError, subprocess.SubprocessError):
-        return None
-    if rev.returncode != 0:
-        return None
-    return rev.stdout.strip() or None
 
 
 def provenance(command: str, config_toml: str | None = None, argv=None) -> dict:
@@ -54,7 +33,7 @@ def provenance(command: str, config_toml: str | None = None, argv=None) -> dict:
     return {
         "command": command,
         "command_line": list(sys.argv if argv is None else argv),
-        "date": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+        "date": now(),
         "git_revision": git_revision(),
         "versions": versions,
         "python": platform.python_version(),

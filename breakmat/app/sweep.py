@@ -33,7 +33,12 @@ Output in the study folder
       error). It is rewritten atomically after every completed run, so an interrupted study
       keeps what it finished.
     - ``runs/run_NNNN.csv``: the table of each successful run (the driver's table for a
-      point, the global response of an FE run).
+      point, the global response of an FE run), with the header ``name [unit]`` of a
+      ``point.csv`` or an FE run's CSV.
+
+    Each file starts with the study's provenance stamp, one comment line ``# breakmat <version>,
+    git <revision>, <date>, command: ...`` (:mod:`breakmat.io.stamp`); :func:`read_summary`
+    and :func:`breakmat.io.csvdata.read_columns` skip it (pandas: ``comment="#"``).
 
 A run that raises (invalid parameters, a failed step ...) is recorded with its error; the others
 go on. Runs go to a Dask cluster (``pip install 'breakmat[distributed]'``): by default a
@@ -62,6 +67,7 @@ from pathlib import Path
 import numpy as np
 
 from ..io.atomic import atomic_write_text
+from ..io.stamp import comment_line
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -347,14 +353,17 @@ def _oedometer_run(base: dict, overrides: dict):
         row["sigma_f_Pa"] = _breakage_stress(
             cfg.material, [(layer.fields["lam_min"], layer.fields["D"]) for layer in cfg.layers]
         )
-    t = run(cfg, None, progress=False).table
+    from ..driver import Table
+
+    res = run(cfg, None, progress=False)
+    t = res.table
     nan = float("nan")
     row.update(
         D_final=t["mean_D"][-1] if "mean_D" in t else nan,
         e_final=t["mean_e"][-1] if "mean_e" in t else nan,
-        sigma_v_final_Pa=t["sigma_v_platen_Pa"][-1],
+        sigma_v_final_Pa=t["sigma_v_platen"][-1],
     )
-    return row, t
+    return row, Table(t, res.units, cumulative=())
 
 
 def run_one(kind: str, base: dict, overrides: dict, threads: int | None = None):
@@ -482,6 +491,7 @@ def run_sweep(
     n_workers: int | None = None,
     serial: bool = False,
     progress: bool = False,
+    command_line=None,
 ) -> SweepResult:
     """Run a study and write ``summary.csv`` and ``runs/run_NNNN.csv`` into ``out_dir``.
 
@@ -500,7 +510,11 @@ def run_sweep(
         ``scheduler`` is given).
     progress : bool
         A tqdm bar over the completed runs.
+    command_line : list of str, optional
+        The command line in the files' provenance stamp (default ``sys.argv``).
     """
+    from ..io.stamp import stamp
+
     cfg = load_config(config)
     use_dask = _use_dask(scheduler, n_workers, serial)
     samples = cfg.samples()
@@ -509,7 +523,7 @@ def run_sweep(
     (out / "runs").mkdir(parents=True, exist_ok=True)
     columns = ["run", *cfg.parameters, *RESULT_COLUMNS]
     backend, results = _backend(tasks, use_dask, scheduler, n_workers)
-    rows = _collect(results, samples, out, columns, progress)
+    rows = _collect(results, samples, out, columns, progress, stamp(command_line))
     return SweepResult(cfg, rows, columns, out / "summary.csv", backend)
 
 
@@ -536,10 +550,11 @@ def _backend(tasks, use_dask: bool, scheduler, n_workers):
     return backend, _dask(tasks, scheduler, n)
 
 
-def _collect(results, samples, out: Path, columns, progress: bool) -> list:
+def _collect(results, samples, out: Path, columns, progress: bool, stamp: str) -> list:
     """The summary rows in run order, recorded as the results come: ``runs/run_NNNN.csv`` of
     each successful run, ``summary.csv`` rewritten after each run (written empty when there
-    were none); optionally a tqdm bar with the count of failed runs."""
+    were none), each file headed by the comment ``stamp``; optionally a tqdm bar with the count
+    of failed runs."""
     rows: dict[int, dict] = {}
     summary = out / "summary.csv"
     bar = None
@@ -551,8 +566,8 @@ def _collect(results, samples, out: Path, columns, progress: bool) -> list:
         for i, (res, table) in results:
             rows[i] = {"run": i, **samples[i], **res}
             if table is not None:
-                _write_table(out / "runs" / f"run_{i:04d}.csv", table)
-            _write_summary(summary, columns, [rows[k] for k in sorted(rows)])
+                _write_table(out / "runs" / f"run_{i:04d}.csv", table, stamp)
+            _write_summary(summary, columns, [rows[k] for k in sorted(rows)], stamp)
             if bar is not None:
                 failed = sum(r["status"] != "ok" for r in rows.values())
                 bar.set_postfix(failed=failed, refresh=False)
@@ -562,7 +577,7 @@ def _collect(results, samples, out: Path, columns, progress: bool) -> list:
             bar.close()
         results.close()
     if not rows:
-        _write_summary(summary, columns, [])
+        _write_summary(summary, columns, [], stamp)
     return [rows[k] for k in sorted(rows)]
 
 
@@ -578,8 +593,9 @@ def _cell(v) -> str:
     return json.dumps(v)
 
 
-def _write_summary(path, columns, rows):
+def _write_summary(path, columns, rows, stamp: str):
     buf = io.StringIO()
+    buf.write(comment_line(stamp))
     w = csv.writer(buf)
     w.writerow(columns)
     for r in rows:
@@ -587,12 +603,13 @@ def _write_summary(path, columns, rows):
     atomic_write_text(path, buf.getvalue(), durable=False)
 
 
-def _write_table(path, table):
-    if hasattr(table, "to_csv"):
-        table.to_csv(path)
+def _write_table(path, table, stamp: str):
+    if hasattr(table, "to_csv"):  # a driver Table: the header names the units
+        table.to_csv(path, comments=[stamp])
         return
     names = list(table)
     buf = io.StringIO()
+    buf.write(comment_line(stamp))
     w = csv.writer(buf)
     w.writerow(names)
     for row in zip(*(np.asarray(table[n]).tolist() for n in names), strict=True):
@@ -601,9 +618,9 @@ def _write_table(path, table):
 
 
 def read_summary(path) -> list[dict]:
-    """Rows of a ``summary.csv`` as dicts of strings."""
+    """Rows of a ``summary.csv`` as dicts of strings (its comment lines skipped)."""
     with open(path, newline="") as fh:
-        return list(csv.DictReader(fh))
+        return list(csv.DictReader(line for line in fh if not line.startswith("#")))
 
 
 def build_parser(prog: str = "breakmat sweep") -> argparse.ArgumentParser:
@@ -666,6 +683,7 @@ def main(argv=None, prog: str = "breakmat sweep") -> int:
             n_workers=args.workers,
             serial=args.serial,
             progress=not args.no_progress,
+            command_line=[*prog.split(), *(sys.argv[1:] if argv is None else argv)],
         )
     except (ValueError, OSError) as exc:
         print(f"error: {exc}", file=sys.stderr)

@@ -54,9 +54,11 @@ def _read_rows(path: Path, what: str):
     except (OSError, UnicodeDecodeError) as exc:
         raise ValueError(f"{what} {str(path)!r} cannot be read: {exc}") from exc
     rows = []
-    for num, cells in enumerate(csv.reader(text.splitlines()), start=1):
-        cells = [c.strip() for c in cells]
-        if not any(cells) or cells[0].startswith("#"):
+    for num, line in enumerate(text.splitlines(), start=1):
+        if line.lstrip().startswith("#"):  # a comment (a provenance stamp) is not parsed
+            continue
+        cells = [c.strip() for c in next(csv.reader([line]), [])]
+        if not any(cells):
             continue
         rows.append((num, cells))
     if not rows:
@@ -83,7 +85,8 @@ def read_table_csv(path, what: str = "results file") -> tuple[list[str], list[li
 
 def read_columns(path, what: str = "results file") -> dict[str, np.ndarray]:
     """The columns of a results CSV (a driver table or an FE response) by name, as float
-    arrays; a ``name [unit]`` header gives the name ``name``."""
+    arrays; a ``name [unit]`` header gives the name ``name``. The leading comment lines (the
+    provenance stamps, :mod:`breakmat.io.stamp`) and blank lines are skipped."""
     header, rows = read_table_csv(path, what)
     cols = np.array(rows, dtype=float).T
     return {h.split(" [")[0]: c for h, c in zip(header, cols, strict=True)}

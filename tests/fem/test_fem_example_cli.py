@@ -31,10 +31,10 @@ def test_example_coarse(tmp_path, capsys):
     assert "peak sigma_v 690 MPa" in capsys.readouterr().out
     # K0 seating and oedometric straining keep sigma_h / sigma_v = k0 = 0.4 exactly (THEORY 3),
     # through breakage and unloading; the ring reaction measures it
-    np.testing.assert_allclose(t["sigma_h_ring_Pa"] / t["sigma_v_platen_Pa"], 0.4, rtol=1e-9)
+    np.testing.assert_allclose(t["sigma_h_ring"] / t["sigma_v_platen"], 0.4, rtol=1e-9)
     # crushing: D rose, the void ratio fell, and unloading recovers only a little of it
     assert t["mean_D"][-1] > 1.8 and np.all(np.diff(t["mean_D"]) >= 0)
-    i = int(np.argmax(t["sigma_v_platen_Pa"]))
+    i = int(np.argmax(t["sigma_v_platen"]))
     assert t["mean_e"][i] < t["mean_e"][-1] < t["mean_e"][0]
 
 
@@ -49,7 +49,7 @@ def test_example_with_linear_material(tmp_path):
     t = res.table
     nu = 0.3
     np.testing.assert_allclose(
-        t["sigma_h_ring_Pa"][1:] / t["sigma_v_platen_Pa"][1:], nu / (1 - nu), rtol=1e-9
+        t["sigma_h_ring"][1:] / t["sigma_v_platen"][1:], nu / (1 - nu), rtol=1e-9
     )
 
 

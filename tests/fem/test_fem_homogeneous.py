@@ -70,7 +70,7 @@ def test_every_gauss_point_equals_the_material_point(paths):
 
 def test_unloading_is_stiffer_and_does_not_break(paths):
     _, fe, mp = paths
-    sv = np.array([r["sigma_v_platen_Pa"] for _, _, r in fe])
+    sv = np.array([r["sigma_v_platen"] for _, _, r in fe])
     D = np.array([float(st.D) for _, st in mp])
     eps = STRAINS
     peak = N_LOAD - 1

@@ -9,7 +9,7 @@ import meshio
 import numpy as np
 import pytest
 
-from fem.oedometer import RESPONSE_COLUMNS
+from fem.oedometer import RESPONSE_COLUMNS, response_units
 from fem.output import read_pvd
 from fem.run import run
 
@@ -21,8 +21,13 @@ LINEAR = {
 
 
 def _rows(path):
+    """The CSV's rows as dicts by header cell (``name [unit]``; its comment lines skipped)."""
     with open(path, newline="") as fh:
-        return list(csv.DictReader(fh))
+        return list(csv.DictReader(line for line in fh if not line.startswith("#")))
+
+
+def _named(rows):
+    return [{k.split(" [")[0]: v for k, v in r.items()} for r in rows]
 
 
 def test_files_read_back(tmp_path):
@@ -35,13 +40,23 @@ def test_files_read_back(tmp_path):
     rows = _rows(f["csv"])
     assert len(rows) == nsteps + 1  # step 0 is the seated state, then one row per step
     # then the volume integrals of the energy audit: a linear material has work and stored only
-    energy = ["energy_work_J", "energy_stored_J"]
-    assert list(rows[0]) == list(RESPONSE_COLUMNS) + ["mean_p", "mean_q", "mean_K"] + energy
+    energy = ["energy_work [J]", "energy_stored [J]"]
+    units = response_units("pressure")
+    response = [f"{k} [{units[k]}]" for k in RESPONSE_COLUMNS]
+    assert list(rows[0]) == response + ["mean_p [Pa]", "mean_q [Pa]", "mean_K [Pa]"] + energy
+    assert list(rows[0])[:5] == [
+        "step [-]",
+        "control [Pa]",
+        "settlement [m]",
+        "axial_strain [-]",
+        "sigma_v_platen [Pa]",
+    ]
+    rows = _named(rows)
     assert [int(r["step"]) for r in rows] == list(range(nsteps + 1))
-    for key in ("sigma_v_platen_Pa", "axial_strain", "sigma_h_ring_Pa"):
+    for key in ("sigma_v_platen", "axial_strain", "sigma_h_ring"):
         np.testing.assert_array_equal([float(r[key]) for r in rows], res.table[key])
-    assert float(rows[3]["sigma_v_platen_Pa"]) == pytest.approx(1e6)
-    assert float(rows[-1]["sigma_v_platen_Pa"]) == pytest.approx(1.5e6)
+    assert float(rows[3]["sigma_v_platen"]) == pytest.approx(1e6)
+    assert float(rows[-1]["sigma_v_platen"]) == pytest.approx(1.5e6)
 
     entries = read_pvd(f["pvd"])
     assert [t for t, _ in entries] == list(range(nsteps + 1))
@@ -58,7 +73,7 @@ def test_files_read_back(tmp_path):
             assert m.cell_data[k][0].shape == (oed.basis.nelems,)
         # homogeneous: sigma_zz = -platen stress in every cell
         np.testing.assert_allclose(
-            m.cell_data["sigma_zz"][0], -res.table["sigma_v_platen_Pa"][int(step)], rtol=1e-9
+            m.cell_data["sigma_zz"][0], -res.table["sigma_v_platen"][int(step)], rtol=1e-9
         )
     # the last file holds the final displacement field: u_z = -eps z at every node
     m = meshio.read(entries[-1][1])

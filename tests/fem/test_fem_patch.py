@@ -44,10 +44,10 @@ def test_displacement_controlled_oedometer_is_exact(mesh):
     np.testing.assert_allclose(s[..., 2], -LAM * eps, rtol=1e-10)
     assert np.max(np.abs(s[..., 3])) < 1e-10 * ref
     r = oed.response(c)
-    assert r["sigma_v_platen_Pa"] == pytest.approx((LAM + 2 * MU) * eps, rel=1e-10)
-    assert r["sigma_v_base_Pa"] == pytest.approx((LAM + 2 * MU) * eps, rel=1e-10)
-    assert r["sigma_h_ring_Pa"] == pytest.approx(LAM * eps, rel=1e-10)
-    assert abs(r["tau_ring_Pa"]) == 0.0
+    assert r["sigma_v_platen"] == pytest.approx((LAM + 2 * MU) * eps, rel=1e-10)
+    assert r["sigma_v_base"] == pytest.approx((LAM + 2 * MU) * eps, rel=1e-10)
+    assert r["sigma_h_ring"] == pytest.approx(LAM * eps, rel=1e-10)
+    assert abs(r["tau_ring"]) == 0.0
 
 
 @pytest.mark.parametrize("mesh", sorted(MESHES))
@@ -63,5 +63,5 @@ def test_pressure_controlled_oedometer_with_seating_stress_is_exact(mesh):
     np.testing.assert_allclose(c.stress[..., 1], -p, rtol=1e-10)
     np.testing.assert_allclose(c.stress[..., 0], s0[0] - LAM * deps, rtol=1e-10)
     r = oed.response(c)
-    assert r["settlement_m"] == pytest.approx(deps * 0.020, rel=1e-10)
-    assert r["sigma_v_base_Pa"] == pytest.approx(p, rel=1e-10)
+    assert r["settlement"] == pytest.approx(deps * 0.020, rel=1e-10)
+    assert r["sigma_v_base"] == pytest.approx(p, rel=1e-10)

@@ -29,9 +29,9 @@ def _table():
     return {
         "step": np.arange(n),
         "axial_strain": np.linspace(0, 0.05, n),
-        "sigma_v_platen_Pa": s,
-        "sigma_v_base_Pa": s,
-        "sigma_h_ring_Pa": 0.4 * s,
+        "sigma_v_platen": s,
+        "sigma_v_base": s,
+        "sigma_h_ring": 0.4 * s,
         "mean_e": e,
         "mean_D": np.linspace(1, 2.5, n),
         "mean_lam_min": np.geomspace(0.25, 0.05, n),
@@ -204,7 +204,7 @@ def test_cli_measured_gradation_equals_the_material_point_path(tmp_path, capsys)
     out = tmp_path / "o"
     assert cli_main([str(conf), "--out", str(out), "--no-progress"]) == 0
     fe = read_response_csv(out / "oedometer.csv")
-    loading = fe["sigma_v_platen_Pa"][1:11]
+    loading = fe["sigma_v_platen"][1:11]
     assert loading[-1] == pytest.approx(138e6, rel=1e-9)
 
     mat = bm.ShenLiu2019(bm.Parameters(**cfg.material))

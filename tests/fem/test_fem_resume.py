@@ -29,8 +29,10 @@ LINEAR = {
 
 
 def _rows(path):
+    """The CSV's rows as dicts by column name (its comment lines skipped)."""
     with open(path, newline="") as fh:
-        return list(csv.DictReader(fh))
+        rows = list(csv.DictReader(line for line in fh if not line.startswith("#")))
+    return [{k.split(" [")[0]: v for k, v in r.items()} for r in rows]
 
 
 def _interrupt_after(k):

@@ -62,7 +62,7 @@ def test_a_torn_csv_row_is_a_clear_error(tmp_path):
     _interrupted(tmp_path)
     csv = tmp_path / "oedometer.csv"
     lines = csv.read_text().splitlines(keepends=True)
-    lines[2] = lines[2][: len(lines[2]) // 2] + "\n"
+    lines[3] = lines[3][: len(lines[3]) // 2] + "\n"  # the stamp, the header, step 0, step 1
     csv.write_text("".join(lines))
     with pytest.raises(ValueError, match="oedometer.csv"):
         run(LINEAR, tmp_path, progress=False, resume=True)

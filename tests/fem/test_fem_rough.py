@@ -28,7 +28,7 @@ def _response(n, control, t):
 
 
 def test_rough_wall_pressure_control_settlement_converges():
-    s = np.array([_response(n, "pressure", 1e6)["settlement_m"] for n in NS])
+    s = np.array([_response(n, "pressure", 1e6)["settlement"] for n in NS])
     d = np.abs(np.diff(s))
     print("\nrough ring, p = 1 MPa: settlement (m) for n =", NS, ":", s, "\ndifferences", d)
     assert np.all(d[1:] < 0.6 * d[:-1])  # Cauchy sequence, rate >= ~0.7 (corner-limited)
@@ -40,9 +40,9 @@ def test_rough_wall_pressure_control_settlement_converges():
 
 def test_rough_wall_displacement_control():
     r = [_response(n, "displacement", 1e-2) for n in NS]
-    base = np.array([x["sigma_v_base_Pa"] for x in r])
-    ring = np.array([x["sigma_h_ring_Pa"] for x in r])
-    platen = np.array([x["sigma_v_platen_Pa"] for x in r])
+    base = np.array([x["sigma_v_base"] for x in r])
+    ring = np.array([x["sigma_h_ring"] for x in r])
+    platen = np.array([x["sigma_v_platen"] for x in r])
     print("\nrough ring, axial strain 1e-2, n =", NS)
     print("  sigma_v base  ", base)
     print("  sigma_h ring  ", ring)
@@ -60,8 +60,8 @@ def test_rough_wall_displacement_control():
     assert np.ptp(dp) < 0.05 * dp.mean()
     # force balance: platen = base + wall friction (2 pi R H tau / pi R^2)
     for x in r:
-        assert x["sigma_v_platen_Pa"] == pytest.approx(
-            x["sigma_v_base_Pa"] + x["tau_ring_Pa"] * 2 * 0.02 / 0.025, rel=1e-9
+        assert x["sigma_v_platen"] == pytest.approx(
+            x["sigma_v_base"] + x["tau_ring"] * 2 * 0.02 / 0.025, rel=1e-9
         )
 
 

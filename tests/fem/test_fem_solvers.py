@@ -77,12 +77,12 @@ def reference():
 
 def assert_same(rows, c, ref_rows, ref_c):
     for a, b in zip(rows, ref_rows, strict=True):
-        for key in ("settlement_m", "sigma_v_base_Pa", "sigma_h_ring_Pa", "tau_ring_Pa"):
+        for key in ("settlement", "sigma_v_base", "sigma_h_ring", "tau_ring"):
             np.testing.assert_allclose(
                 a[key],
                 b[key],
                 rtol=RTOL,
-                atol=RTOL * abs(b["sigma_v_base_Pa"]) if key.endswith("Pa") else 0.0,
+                atol=RTOL * abs(b["sigma_v_base"]) if key != "settlement" else 0.0,
                 err_msg=key,
             )
     scale = np.max(np.abs(ref_c.stress))
@@ -128,7 +128,7 @@ def test_symmetric_tangent_nonlinear_elastic(linear):
         out.append((oed.response(c), c.u))
     (r0, u0), (r1, u1) = out
     np.testing.assert_allclose(u1, u0, rtol=0, atol=RTOL * np.max(np.abs(u0)))
-    np.testing.assert_allclose(r1["sigma_v_platen_Pa"], r0["sigma_v_platen_Pa"], rtol=RTOL)
+    np.testing.assert_allclose(r1["sigma_v_platen"], r0["sigma_v_platen"], rtol=RTOL)
 
 
 def test_config_selects_the_solver():
