@@ -9,9 +9,10 @@ lines, one per run that wrote the file::
     step [-],control [Pa],settlement [m],...
 
 The header line (``name [unit]``) and the data rows follow. Every reader of breakmat skips the
-leading lines that start with ``#``; pandas does with ``pd.read_csv(path, comment="#")``, numpy
-with ``np.genfromtxt(path, delimiter=",", names=True)`` (``#`` is its default comment).
-The full record of a run (versions, platform, the merged config) is the JSON sidecar
+leading lines that start with ``#`` (:func:`breakmat.io.csvdata.read_columns`,
+:func:`fem.output.read_response_csv`, ``breakmat plot``, ``--resume``); pandas does with
+``pd.read_csv(path, comment="#")``, which ignores a line that starts with ``#`` (no data cell
+or header cell of breakmat holds a ``#``). The full record of a run (versions, platform, the merged config) is the JSON sidecar
 (:mod:`breakmat.app.provenance`).
 """
 

@@ -15,6 +15,7 @@ import pytest
 from fem_helpers import requires_shenliu
 
 from breakmat.app.oedometer_cli import main as cli_main
+from breakmat.io.stamp import leading_comments
 from fem.output import read_checkpoint, read_pvd, read_response_csv
 from fem.run import run
 
@@ -33,6 +34,12 @@ def _rows(path):
     with open(path, newline="") as fh:
         rows = list(csv.DictReader(line for line in fh if not line.startswith("#")))
     return [{k.split(" [")[0]: v for k, v in r.items()} for r in rows]
+
+
+def _data_lines(path):
+    """The lines of a CSV after its leading comment lines (the header and the rows)."""
+    lines = path.read_text(encoding="utf-8").splitlines()
+    return lines[leading_comments(lines) :]
 
 
 def _interrupt_after(k):
@@ -73,6 +80,9 @@ def test_interrupt_then_resume_equals_uninterrupted(tmp_path, k):
         np.testing.assert_allclose(
             read_response_csv(out / "oedometer.csv")[key], col, rtol=1e-12, err_msg=key
         )
+    # byte for byte but for the provenance stamps (the resumed file keeps the interrupted run's
+    # stamp and adds a "# resumed: ..." line)
+    assert _data_lines(out / "oedometer.csv") == _data_lines(ref.files["csv"])
     np.testing.assert_allclose(res.final.u, ref.final.u, rtol=1e-12, atol=1e-25)
     np.testing.assert_allclose(res.final.state.D, ref.final.state.D, rtol=1e-12)
     assert res.table["mean_D"][-1] > 1.5  # crushed: the resumed part carried breakage on
@@ -107,6 +117,8 @@ def test_resume_drops_a_step_that_was_not_checkpointed(tmp_path):
     _assert_readable(out, "oedometer", len(ref.table["step"]))
     for key, col in ref.table.items():
         np.testing.assert_allclose(res.table[key], col, rtol=1e-12, err_msg=key)
+    ref_csv = run(LINEAR, tmp_path / "ref", progress=False).files["csv"]
+    assert _data_lines(out / "oedometer.csv") == _data_lines(ref_csv)  # the cut row is gone
 
 
 def test_resume_checks_the_config(tmp_path):
