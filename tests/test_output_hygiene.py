@@ -23,13 +23,13 @@ def test_driver_csv_has_lf_line_endings(tmp_path):
     table, _ = driver.oedometer(mat, mat.initial_state(()), sigma_v=[1e5], n_steps=3)
     table.to_csv(tmp_path / "t.csv")
     data = (tmp_path / "t.csv").read_bytes()
-    assert b"\r" not in data and data.count(b"\n") == table.n_rows + 1
+    assert b"\r" not in data and data.count(b"\n") == 1 + table.n_rows + 1  # stamp, header
 
 
 def test_fe_response_csv_has_lf_line_endings(tmp_path):
-    csv = ResponseCSV(tmp_path / "r.csv", ["step", "x"])
+    csv = ResponseCSV(tmp_path / "r.csv", ["step", "x"], {"step": "-", "x": "m"}, comments=["c"])
     csv.append({"step": 1, "x": 0.5})
-    assert (tmp_path / "r.csv").read_bytes() == b"step,x\n1,0.5\n"
+    assert (tmp_path / "r.csv").read_bytes() == b"# c\nstep [-],x [m]\n1,0.5\n"
 
 
 @pytest.mark.parametrize(
