@@ -234,7 +234,8 @@ class ResponseCSV:
     provenance stamps, :mod:`breakmat.io.stamp`), then the header ``name [unit]`` of the
     ``columns`` (``units``: column -> unit), then the rows. ``rows`` continues an existing
     file (a resumed run): rows of already formatted strings, as :func:`read_csv_rows` returns
-    them.
+    them. :meth:`data_text` (the header and the rows, not the comments) is what a checkpoint's
+    digest covers, so a resumed run may add its stamp.
     """
 
     def __init__(self, path, columns, units, rows=(), comments=()):
@@ -243,6 +244,7 @@ class ResponseCSV:
         self.columns = list(columns)
         self.header = csv_header(self.columns, units)
         self._lines = [comment_line(c) for c in comments]
+        self._n_comments = len(self._lines)
         self._lines += [_csv_line(self.header)] + [_csv_line(r) for r in rows]
         atomic_write_text(self.path, "".join(self._lines))
 
@@ -253,6 +255,10 @@ class ResponseCSV:
     def text(self) -> str:
         """The file's text as written."""
         return "".join(self._lines)
+
+    def data_text(self) -> str:
+        """The file's text after its comment lines: the header and the rows."""
+        return "".join(self._lines[self._n_comments :])
 
 
 def csv_header(columns, units) -> list[str]:

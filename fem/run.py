@@ -331,7 +331,7 @@ class _Recorder:
             self.digests[vtu.name] = file_digest(vtu)
         if self.csv is not None:
             self.csv.append(row)
-            self.digests["csv"] = text_digest(self.csv.text())
+            self.digests["csv"] = text_digest(self.csv.data_text())  # not the stamps
         if self.checkpoint:
             write_checkpoint(
                 self.files["checkpoint"], step, self.t_values, c, self.config_toml, self.digests
@@ -474,14 +474,15 @@ def _restore(ck: dict, oed: Oedometer, t_values) -> tuple[Committed, int]:
 
 
 def _verify_csv(path: Path, last_step: int, digest: str | None) -> None:
-    """The CSV's lines up to ``last_step`` are those the checkpointed run wrote."""
+    """The CSV's header and rows up to ``last_step`` are those the checkpointed run wrote (the
+    digest leaves out the leading comment lines, the stamps, which a resumed run adds to)."""
     if digest is None:
         return
     if not path.is_file():
         raise ValueError(f"cannot resume: {str(path)!r} is missing")
     lines = path.read_text(encoding="utf-8").splitlines(keepends=True)
-    n = leading_comments(lines) + last_step + 2  # the stamps, the header, steps 0..last_step
-    if text_digest("".join(lines[:n])) != digest:
+    lines = lines[leading_comments(lines) :]
+    if text_digest("".join(lines[: last_step + 2])) != digest:  # the header, steps 0..last_step
         raise ValueError(
             f"cannot resume: {str(path)!r} differs from what the run wrote up to step "
             f"{last_step} (damaged or edited); start the run anew with --overwrite"

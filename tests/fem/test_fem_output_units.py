@@ -233,3 +233,31 @@ def test_plot_of_an_old_format_csv_says_rerun(tmp_path, capsys):
     assert cli.main(["plot", str(res.files["csv"])]) == 2
     err = capsys.readouterr().err
     assert "older breakmat" in err and "rerun" in err
+
+
+def test_a_resumed_run_interrupted_before_its_checkpoint_resumes_again(tmp_path):
+    """The resumed run's stamp changes the CSV's comments, not what the checkpoint's digest
+    covers: killed between its first CSV row and its checkpoint, it resumes again."""
+    ref = run(LINEAR, None, progress=False)
+    out = tmp_path / "run"
+
+    def stop(step, committed, oed):
+        if step == 2:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run(LINEAR, out, progress=False, checkpoint=True, on_step=stop)
+    saved = (out / "oedometer_checkpoint.npz").read_bytes()
+
+    def kill(step, committed, oed):  # the step-2 checkpoint back: the CSV one row ahead
+        (out / "oedometer_checkpoint.npz").write_bytes(saved)
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run(LINEAR, out, progress=False, resume=True, on_step=kill)
+    res = run(LINEAR, out, progress=False, resume=True)
+    assert res.resumed_from == 2
+    lines = _lines(out / "oedometer.csv")
+    assert [line.startswith("# resumed: ") for line in lines[:3]] == [False, True, True]
+    for k, col in ref.table.items():
+        np.testing.assert_array_equal(read_response_csv(out / "oedometer.csv")[k], col, err_msg=k)
