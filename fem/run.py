@@ -281,16 +281,17 @@ class _Recorder:
         old, rows = _committed_rows(files["csv"], self.columns, start)
         for k in self.columns:
             self.table[k] = list(old[k])
-        # the interrupted run's stamp stays first; this run's follows it
-        comments = [*read_csv_comments(files["csv"]), f"resumed: {stamp(self.command_line)}"]
-        self.csv = ResponseCSV(files["csv"], self.columns, self.units, rows, comments)
-        _cut_newton_log(files["newton_log"], start)
         if cfg.vtu:
             entries = [(t, f) for t, f in _read_pvd_or_fail(out, cfg) if t <= start]
             _verify_files([f for _, f in entries], self.digests, start)
             self.series = VTKSeries(
                 out, cfg.basename, self.oed.basis, entries, units=self.vtu_units
             )
+        # every file checked: the files are cut back to the checkpoint's step; the interrupted
+        # run's stamp stays first in the CSV, this run's follows it
+        comments = [*read_csv_comments(files["csv"]), f"resumed: {stamp(self.command_line)}"]
+        self.csv = ResponseCSV(files["csv"], self.columns, self.units, rows, comments)
+        _cut_newton_log(files["newton_log"], start)
         return c, start
 
     def _name(self, path: Path) -> None:

@@ -261,3 +261,18 @@ def test_a_resumed_run_interrupted_before_its_checkpoint_resumes_again(tmp_path)
     assert [line.startswith("# resumed: ") for line in lines[:3]] == [False, True, True]
     for k, col in ref.table.items():
         np.testing.assert_array_equal(read_response_csv(out / "oedometer.csv")[k], col, err_msg=k)
+
+
+def test_a_refused_resume_leaves_the_csv_as_it_was(tmp_path):
+    def stop(step, committed, oed):
+        if step == 3:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run(LINEAR, tmp_path, progress=False, checkpoint=True, on_step=stop)
+    before = (tmp_path / "oedometer.csv").read_bytes()
+    vtu = tmp_path / "oedometer_0001.vtu"
+    vtu.write_bytes(vtu.read_bytes()[:100])
+    with pytest.raises(ValueError, match=r"oedometer_0001\.vtu.*differs"):
+        run(LINEAR, tmp_path, progress=False, resume=True)
+    assert (tmp_path / "oedometer.csv").read_bytes() == before  # no "# resumed" line
