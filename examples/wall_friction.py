@@ -114,17 +114,17 @@ def main(outdir, coarse: bool = False, dpi: int = 100) -> dict:
         fp.draw_depth(ax[1], r["profile"], "D", H, label, color=color, marker="o", ms=3)
         if label in ("smooth", "mu = 0.2", "bonded"):
             fp.draw_apparent(ax[2], t, e0, label, color=color)
-        s = t["sigma_v_platen_Pa"] / 1e6
+        s = t["sigma_v_platen"] / 1e6
         load = np.arange(len(s)) <= int(np.argmax(s))
         ax[3].semilogx(s[load][1:], t["lateral_ratio"][load][1:], color=color, label=label)
-        i = int(np.argmax(t["F_platen_N"]))
+        i = int(np.argmax(t["F_platen"]))
         mu = RINGS[label].get("wall_friction", 0.0)
         summary[label] = {
-            "share_ring": float(t["F_ring_N"][i] / t["F_platen_N"][i]),
-            "ratio_base": float(t["F_base_N"][i] / t["F_platen_N"][i]),
+            "share_ring": float(t["F_ring"][i] / t["F_platen"][i]),
+            "ratio_base": float(t["F_base"][i] / t["F_platen"][i]),
             "janssen": float(np.exp(-2 * mu * t["lateral_ratio"][i] * H / R)),
             "lateral_ratio": float(t["lateral_ratio"][i]),
-            "sigma_mean_peak": float(t["sigma_v_mean_Pa"][i]),
+            "sigma_mean_peak": float(t["sigma_v_mean"][i]),
             "D_top": float(r["profile"]["D"][-1]),
             "D_bottom": float(r["profile"]["D"][0]),
             "D_mean": float(t["mean_D"][i]) if "mean_D" in t else float("nan"),
@@ -134,8 +134,8 @@ def main(outdir, coarse: bool = False, dpi: int = 100) -> dict:
             "unloading_failed_at": None if r["failed"] is None else float(r["failed"][0]),
             "statics": float(
                 np.max(
-                    np.abs(t["F_platen_N"] - t["F_base_N"] - t["F_ring_N"])[1:]
-                    / t["F_platen_N"][1:]
+                    np.abs(t["F_platen"] - t["F_base"] - t["F_ring"])[1:]
+                    / t["F_platen"][1:]
                 )
             ),
         }

@@ -19,23 +19,34 @@ Geometry and boundary conditions (r in [0, R], z in [0, H], tension positive)
     while the base and ring reactions converge (``tests/fem/test_fem_rough.py``).
 
 Global response per step (compression positive, full 360-degree specimen)
-    - ``settlement_m``: platen displacement downwards, m (the area-weighted mean of -u_z on the
+    The columns of :data:`RESPONSE_UNITS`, in that order, with their units; the CSV names them
+    ``name [unit]``, e.g. ``sigma_v_platen [Pa]``.
+
+    - ``step``: 0 is the seated initial state;
+    - ``control``: the control value t of the step, the load of the programme: the platen
+      stress (Pa) under pressure control, the axial strain (-) under displacement control, so
+      the CSV's column is ``control [Pa]`` or ``control [-]`` (:data:`CONTROL_UNITS`);
+    - ``settlement``: platen displacement downwards, m (the area-weighted mean of -u_z on the
       top under pressure control, where the top need not stay flat);
     - ``axial_strain``: settlement / H;
-    - ``F_platen_N``, ``F_base_N``, ``F_ring_N``: the vertical forces of the platen (downwards),
-      the base and the ring (upwards: the wall friction) on the soil, N; the statics of the
-      specimen give ``F_platen_N = F_base_N + F_ring_N`` to the solver's tolerance;
-    - ``sigma_v_platen_Pa``: ``F_platen_N`` over pi R^2, or the target under force and
-      pressure control;
-    - ``sigma_v_base_Pa``: ``F_base_N`` over pi R^2;
-    - ``sigma_h_ring_Pa``: minus the sum of the radial ring reactions over the ring area
-      2 pi R H (the mean lateral stress on the ring);
-    - ``tau_ring_Pa``: ``F_ring_N`` over 2 pi R H (the mean wall friction; zero for a smooth
-      wall);
-    - ``sigma_v_mean_Pa``: the specimen-mean vertical stress, the volume mean of -sigma_zz;
-    - ``lateral_ratio``: ``sigma_h_ring_Pa`` over ``sigma_v_mean_Pa``;
-    - ``newton_iterations`` and ``cuts`` of the step, and the volume-weighted specimen means
-      ``mean_<field>`` of the material's output fields.
+    - ``F_platen``, ``F_base``, ``F_ring``: the vertical forces of the platen (downwards), the
+      base and the ring (upwards: the wall friction) on the soil, N; the statics of the specimen
+      give ``F_platen = F_base + F_ring`` to the solver's tolerance;
+    - ``sigma_v_platen``: ``F_platen`` over pi R^2, or the target under force and pressure
+      control, Pa;
+    - ``sigma_v_base``: ``F_base`` over pi R^2, Pa;
+    - ``sigma_h_ring``: minus the sum of the radial ring reactions over the ring area
+      2 pi R H (the mean lateral stress on the ring), Pa;
+    - ``tau_ring``: ``F_ring`` over 2 pi R H (the mean wall friction; zero for a smooth wall),
+      Pa;
+    - ``sigma_v_mean``: the specimen-mean vertical stress, the volume mean of -sigma_zz, Pa;
+    - ``lateral_ratio``: ``sigma_h_ring`` over ``sigma_v_mean``;
+    - ``newton_iterations`` and ``cuts`` of the step.
+
+    :func:`fem.run.run` adds the volume-weighted specimen means ``mean_<field>`` of the
+    material's output fields (units: the material's ``output_units``) and the energy integrals
+    ``energy_<term>`` (J). A new column of :meth:`Oedometer.response` is one entry in
+    :data:`RESPONSE_UNITS` (its name and unit) and one in the dict the method returns.
 
 The boundary's forces on the soil are the internal forces :math:`f_{int}` on the boundary DOFs
 (at convergence the residual there is zero or the DOF is held; either way :math:`f_{int}` is
@@ -56,23 +67,36 @@ from .mesh import cylinder_mesh, layer_index
 from .solver import Committed, NewtonOptions, NewtonSolver, Problem, StepReport
 from .walls import BASE_CONTACTS, PLATENS, TOP_CONTACTS, WALLS, CellDofs, cell_terms
 
-RESPONSE_COLUMNS = (
-    "step",
-    "control",
-    "settlement_m",
-    "axial_strain",
-    "F_platen_N",
-    "F_base_N",
-    "F_ring_N",
-    "sigma_v_platen_Pa",
-    "sigma_v_base_Pa",
-    "sigma_h_ring_Pa",
-    "tau_ring_Pa",
-    "sigma_v_mean_Pa",
-    "lateral_ratio",
-    "newton_iterations",
-    "cuts",
-)
+#: The columns of the global response (module docstring), in CSV order, and their units. None:
+#: the unit of the control value, which depends on the control mode (:data:`CONTROL_UNITS`).
+RESPONSE_UNITS: dict[str, str | None] = {
+    "step": "-",
+    "control": None,
+    "settlement": "m",
+    "axial_strain": "-",
+    "F_platen": "N",
+    "F_base": "N",
+    "F_ring": "N",
+    "sigma_v_platen": "Pa",
+    "sigma_v_base": "Pa",
+    "sigma_h_ring": "Pa",
+    "tau_ring": "Pa",
+    "sigma_v_mean": "Pa",
+    "lateral_ratio": "-",
+    "newton_iterations": "-",
+    "cuts": "-",
+}
+RESPONSE_COLUMNS = tuple(RESPONSE_UNITS)
+#: ``[loading] control`` -> the unit of its control value t (a new platen of
+#: :data:`fem.walls.PLATENS` adds its unit here).
+CONTROL_UNITS = {"pressure": "Pa", "force": "Pa", "displacement": "-"}
+
+
+def response_units(control: str) -> dict[str, str]:
+    """:data:`RESPONSE_UNITS` with the unit of the control value of ``control``."""
+    if control not in CONTROL_UNITS:
+        raise ValueError(f"control {control!r} has no unit in fem.oedometer.CONTROL_UNITS")
+    return {k: CONTROL_UNITS[control] if u is None else u for k, u in RESPONSE_UNITS.items()}
 
 
 @LinearForm
@@ -252,16 +276,16 @@ class Oedometer:
         sigma_h = -float(f[self.ring_r].sum()) / self.ring_area + 0.0
         return {
             "control": c.t,
-            "settlement_m": settlement,
+            "settlement": settlement,
             "axial_strain": settlement / self.height,
-            "F_platen_N": F_platen,
-            "F_base_N": F_base,
-            "F_ring_N": F_ring,
-            "sigma_v_platen_Pa": sigma_v,
-            "sigma_v_base_Pa": F_base / self.area,
-            "sigma_h_ring_Pa": sigma_h,
-            "tau_ring_Pa": F_ring / self.ring_area,
-            "sigma_v_mean_Pa": sigma_v_mean + 0.0,
+            "F_platen": F_platen,
+            "F_base": F_base,
+            "F_ring": F_ring,
+            "sigma_v_platen": sigma_v,
+            "sigma_v_base": F_base / self.area,
+            "sigma_h_ring": sigma_h,
+            "tau_ring": F_ring / self.ring_area,
+            "sigma_v_mean": sigma_v_mean + 0.0,
             "lateral_ratio": sigma_h / sigma_v_mean if sigma_v_mean > 0 else 0.0,
         }
 
@@ -402,10 +426,13 @@ def build(config=None) -> Oedometer:
 
 
 __all__ = [
+    "CONTROL_UNITS",
     "RESPONSE_COLUMNS",
+    "RESPONSE_UNITS",
     "Oedometer",
     "build",
     "layer_fields",
     "make_material",
     "programme",
+    "response_units",
 ]

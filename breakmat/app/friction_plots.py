@@ -26,22 +26,21 @@ def _figure(ncols=1, figsize=(5.5, 4.0)):
     return fig, axes
 
 
-def _col(table, *names):
-    """The first of ``names`` that the table has (the CSV and the Python table may name a
-    column with or without its unit)."""
-    for name in names:
-        if name in table:
-            return np.asarray(table[name], dtype=float)
-    raise KeyError(f"none of the columns {names} in the table")
+def _col(table, name):
+    """A column of a response table as floats (the CSV's ``name [unit]`` headers read back by
+    :func:`breakmat.io.csvdata.read_columns` without their units)."""
+    if name not in table:
+        raise KeyError(f"the table has no column {name!r}")
+    return np.asarray(table[name], dtype=float)
 
 
 def draw_forces(ax_ratio, ax_share, table, label=None, **style):
     """Draw F_base/F_platen (on ``ax_ratio``) and F_ring/F_platen (on ``ax_share``, unless
     None) against the platen stress (MPa)."""
-    fp = _col(table, "F_platen_N", "F_platen [N]")
-    fb = _col(table, "F_base_N", "F_base [N]")
-    fr = _col(table, "F_ring_N", "F_ring [N]")
-    s = _col(table, "sigma_v_platen_Pa", "sigma_v_platen [Pa]") / 1e6
+    fp = _col(table, "F_platen", "F_platen [N]")
+    fb = _col(table, "F_base", "F_base [N]")
+    fr = _col(table, "F_ring", "F_ring [N]")
+    s = _col(table, "sigma_v_platen") / 1e6
     ok = (fp > 0) & (s > 0)
     ax_ratio.semilogx(s[ok], fb[ok] / fp[ok], label=label, **style)
     if ax_share is not None:
@@ -85,10 +84,10 @@ def depth_figure(profiles: dict, field: str, height: float, xlabel: str | None =
 def draw_apparent(ax, table, e0: float, label=None, color=None):
     """Draw e against the platen stress (solid) and against the specimen-mean vertical stress
     (dashed). e = e0 - (1 + e0) axial strain (the solids' volume is conserved)."""
-    eps = _col(table, "axial_strain", "axial_strain [-]")
+    eps = _col(table, "axial_strain")
     e = e0 - (1 + e0) * eps
-    sp = _col(table, "sigma_v_platen_Pa", "sigma_v_platen [Pa]") / 1e6
-    sm = _col(table, "sigma_v_mean_Pa", "sigma_v_mean [Pa]") / 1e6
+    sp = _col(table, "sigma_v_platen") / 1e6
+    sm = _col(table, "sigma_v_mean") / 1e6
     ok = (sp > 0) & (sm > 0)
     (line,) = ax.semilogx(sp[ok], e[ok], "-", color=color, label=f"{label}: platen stress")
     ax.semilogx(sm[ok], e[ok], "--", color=line.get_color(), label=f"{label}: specimen mean")

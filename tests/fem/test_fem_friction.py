@@ -36,7 +36,7 @@ def _run(boundary, control="force", targets=(690e6, 1e6), steps=(8, 4), mesh=Non
 
 
 def _ratio(rows):
-    return np.array([r["F_base_N"] / r["F_platen_N"] for r in rows])
+    return np.array([r["F_base"] / r["F_platen"] for r in rows])
 
 
 @requires_shenliu
@@ -47,7 +47,7 @@ def test_mu_zero_is_the_smooth_ring(control):
     _, c_states, c_rows, _ = _run({"wall": "coulomb", "wall_friction": 0.0}, control, targets)
     for a, b in zip(s_rows, c_rows, strict=True):
         for key, v in a.items():
-            assert b[key] == pytest.approx(v, rel=1e-10, abs=1e-10 * abs(a["F_platen_N"]) + 1e-30)
+            assert b[key] == pytest.approx(v, rel=1e-10, abs=1e-10 * abs(a["F_platen"]) + 1e-30)
     for a, b in zip(s_states, c_states, strict=True):
         np.testing.assert_allclose(b.u, a.u, rtol=0, atol=1e-10 * np.abs(a.u).max() + 1e-30)
         np.testing.assert_allclose(b.stress, a.stress, rtol=1e-10, atol=1e-10 * 690e6)
@@ -59,11 +59,11 @@ def test_platen_force_is_base_force_plus_ring_friction(control):
     targets = (0.05, 0.04) if control == "displacement" else (690e6, 1e6)
     _, _, rows, _ = _run({"wall": "coulomb", "wall_friction": 0.3}, control, targets)
     for r in rows[1:]:
-        gap = r["F_platen_N"] - r["F_base_N"] - r["F_ring_N"]
-        assert abs(gap) <= 1e-8 * r["F_platen_N"]
-        assert r["F_ring_N"] != 0
-    peak = max(rows, key=lambda r: r["F_platen_N"])
-    assert 0.05 < peak["F_ring_N"] / peak["F_platen_N"] < 0.5  # the ring carries a part
+        gap = r["F_platen"] - r["F_base"] - r["F_ring"]
+        assert abs(gap) <= 1e-8 * r["F_platen"]
+        assert r["F_ring"] != 0
+    peak = max(rows, key=lambda r: r["F_platen"])
+    assert 0.05 < peak["F_ring"] / peak["F_platen"] < 0.5  # the ring carries a part
 
 
 @requires_shenliu
@@ -121,7 +121,7 @@ def test_janssen_at_mu_02():
     _, _, rows, _ = _run({"wall": "coulomb", "wall_friction": mu}, "force", (690e6,), (8,))
     r = rows[-1]
     janssen = np.exp(-2 * mu * r["lateral_ratio"] * H / R)
-    ratio = r["F_base_N"] / r["F_platen_N"]
+    ratio = r["F_base"] / r["F_platen"]
     assert ratio == pytest.approx(janssen, rel=0.015)
     assert ratio < 1 - 0.5 * 2 * mu * K0 * H / R  # friction does take a part of the load
 
@@ -154,8 +154,8 @@ def test_large_mu_is_the_bonded_ring():
     for c in c_states[1:]:
         assert not oed.wall_nodes(c)[0]["slip"].any()  # every node sticks
     for a, b in zip(b_rows[1:], c_rows[1:], strict=True):
-        assert b["F_base_N"] == pytest.approx(a["F_base_N"], rel=1e-8)
-        assert b["F_ring_N"] == pytest.approx(a["F_ring_N"], rel=1e-7)
+        assert b["F_base"] == pytest.approx(a["F_base"], rel=1e-8)
+        assert b["F_ring"] == pytest.approx(a["F_ring"], rel=1e-7)
     np.testing.assert_allclose(
         c_states[-1].u, b_states[-1].u, atol=1e-9 * np.abs(b_states[-1].u).max()
     )
@@ -173,8 +173,8 @@ def test_force_platen_settles_uniformly_and_carries_the_target():
     c = states[-1]
     uz = c.u[oed.top_z]
     np.testing.assert_allclose(uz, uz[0], rtol=1e-12)
-    assert rows[-1]["F_platen_N"] == pytest.approx(100e6 * np.pi * R**2, rel=1e-9)
-    assert rows[-1]["sigma_v_platen_Pa"] == 100e6
+    assert rows[-1]["F_platen"] == pytest.approx(100e6 * np.pi * R**2, rel=1e-9)
+    assert rows[-1]["sigma_v_platen"] == 100e6
 
 
 @requires_shenliu
@@ -196,11 +196,11 @@ def test_frictional_platen_and_base_contacts(side):
     assert set(names) == {"ring friction", contact["name"]}
     assert np.all(np.abs(contact["T"]) <= 0.3 * contact["N"] * (1 + 1e-9) + 1e-9)
     for r in (smooth, bonded, rows[-1]):
-        assert r["F_platen_N"] - r["F_base_N"] - r["F_ring_N"] == pytest.approx(
-            0, abs=1e-8 * r["F_platen_N"]
+        assert r["F_platen"] - r["F_base"] - r["F_ring"] == pytest.approx(
+            0, abs=1e-8 * r["F_platen"]
         )
     # a rough end restrains the lateral strain there: it changes the ring's share
-    assert bonded["F_ring_N"] != pytest.approx(smooth["F_ring_N"], rel=1e-4)
+    assert bonded["F_ring"] != pytest.approx(smooth["F_ring"], rel=1e-4)
 
 
 @pytest.mark.parametrize(
