@@ -37,9 +37,9 @@ def _col(table, name):
 def draw_forces(ax_ratio, ax_share, table, label=None, **style):
     """Draw F_base/F_platen (on ``ax_ratio``) and F_ring/F_platen (on ``ax_share``, unless
     None) against the platen stress (MPa)."""
-    fp = _col(table, "F_platen", "F_platen [N]")
-    fb = _col(table, "F_base", "F_base [N]")
-    fr = _col(table, "F_ring", "F_ring [N]")
+    fp = _col(table, "F_platen")
+    fb = _col(table, "F_base")
+    fr = _col(table, "F_ring")
     s = _col(table, "sigma_v_platen") / 1e6
     ok = (fp > 0) & (s > 0)
     ax_ratio.semilogx(s[ok], fb[ok] / fp[ok], label=label, **style)
