@@ -25,7 +25,7 @@ MEMORY_SHARE = 0.8
 _BASE_MEMORY = 90e6  # bytes
 _MEMORY_PER_DOF = 8e3
 _VTU_PER_ELEMENT = 120.0
-_VTU_BASE = 4e3
+_VTU_BASE = 12e3  # the field data (the response row, units and conventions) included
 _CSV_PER_STEP = 600.0
 
 

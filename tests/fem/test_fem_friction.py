@@ -239,4 +239,7 @@ def test_resume_of_a_coulomb_ring_equals_the_uninterrupted_run(tmp_path):
         if a is not None:
             np.testing.assert_array_equal(a.anchor, b.anchor)
             np.testing.assert_array_equal(a.slip, b.slip)
-    assert (out / "oedometer.csv").read_text() == (tmp_path / "ref" / "oedometer.csv").read_text()
+    def data(path):  # the CSV without its provenance stamp
+        return [line for line in path.read_text().splitlines() if not line.startswith("#")]
+
+    assert data(out / "oedometer.csv") == data(tmp_path / "ref" / "oedometer.csv")

@@ -49,7 +49,7 @@ def test_files_read_back(tmp_path):
         "control [Pa]",
         "settlement [m]",
         "axial_strain [-]",
-        "sigma_v_platen [Pa]",
+        "F_platen [N]",
     ]
     rows = _named(rows)
     assert [int(r["step"]) for r in rows] == list(range(nsteps + 1))

@@ -49,15 +49,20 @@ def test_every_column_of_the_fe_csv_is_named_with_its_unit(tmp_path):
     res = run(LINEAR, tmp_path, progress=False)
     header = _header(res.files["csv"])
     assert all(h.endswith("]") and " [" in h for h in header), header
-    assert header[:8] == [
+    assert header[:13] == [
         "step [-]",
         "control [Pa]",
         "settlement [m]",
         "axial_strain [-]",
+        "F_platen [N]",
+        "F_base [N]",
+        "F_ring [N]",
         "sigma_v_platen [Pa]",
         "sigma_v_base [Pa]",
         "sigma_h_ring [Pa]",
         "tau_ring [Pa]",
+        "sigma_v_mean [Pa]",
+        "lateral_ratio [-]",
     ]
     # the material's fields with the units of its output_units, the energies in J
     assert header[-5:] == [
