@@ -317,6 +317,30 @@ class Oedometer:
             )
         return out
 
+    #: Units of :meth:`wall_point_data`'s arrays.
+    WALL_UNITS = {"wall_slip": "-", "wall_shear": "Pa", "wall_normal": "Pa"}
+
+    def wall_point_data(self, c: Committed) -> dict:
+        """Per mesh point (the VTU's points, DOFs 2i and 2i + 1) of a committed solution:
+        ``wall_slip`` (1 slip, 0 stick, -1 not on a Coulomb contact), ``wall_shear`` (the
+        wall's tangential traction on the soil, Pa) and ``wall_normal`` (the normal traction,
+        compression positive, Pa; both 0 off the contacts). Empty without a Coulomb contact."""
+        walls = self.wall_nodes(c)
+        if not walls:
+            return {}
+        n = self.basis.N // 2
+        out = {"wall_slip": np.full(n, -1.0), "wall_shear": np.zeros(n), "wall_normal": np.zeros(n)}
+        for w in walls:
+            at = w["tangential"] // 2
+            out["wall_slip"][at] = w["slip"]
+            out["wall_shear"][at] = w["tau"]
+            out["wall_normal"][at] = w["sigma_n"]
+        return out
+
+    def depth_units(self) -> dict:
+        """Units of :meth:`depth_profile`'s columns."""
+        return {"z": "m", "sigma_v": "Pa", **dict(self.material.output_units)}
+
     def depth_profile(self, c: Committed, nbins: int | None = None) -> dict:
         """Horizontal-slab means of a committed solution against depth.
 

@@ -261,6 +261,14 @@ class ResponseCSV:
         return "".join(self._lines[self._n_comments :])
 
 
+def write_table_csv(path, table: dict, units: dict, comments=()) -> Path:
+    """A table (column -> values of equal length) as a CSV with ``name [unit]`` headers and
+    the ``comments`` first (atomic, like :class:`ResponseCSV`)."""
+    columns = list(table)
+    rows = [[_fmt(v) for v in values] for values in zip(*table.values(), strict=True)]
+    return ResponseCSV(path, columns, units, rows, comments).path
+
+
 def csv_header(columns, units) -> list[str]:
     """The header cells ``name [unit]`` of ``columns``; ValueError names a column without a
     unit."""

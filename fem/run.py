@@ -47,6 +47,7 @@ from .output import (
     read_pvd,
     text_digest,
     write_checkpoint,
+    write_table_csv,
 )
 from .solver import Committed, StepReport
 
@@ -225,7 +226,13 @@ class _Recorder:
             **{f"energy_{k}": "J" for k in self.energies},
         }
         self.columns = list(self.units)
-        self.vtu_units = {**field_units, **self.units, "load": self.units["control"]}
+        self.vtu_units = {
+            **field_units,
+            **self.units,
+            **oed.WALL_UNITS,
+            "load": self.units["control"],
+        }
+        self.depth_units = oed.depth_units()
         self.previous: Committed | None = None  # the last recorded state (energy increments)
         self.table = {k: [] for k in self.columns}
         self.files: dict = {}
@@ -281,6 +288,9 @@ class _Recorder:
         old, rows = _committed_rows(files["csv"], self.columns, start)
         for k in self.columns:
             self.table[k] = list(old[k])
+        depth = [self.depth_path(k) for k in range(start + 1)]
+        _verify_files(depth, self.digests, start)
+        files["depth"] = depth
         if cfg.vtu:
             entries = [(t, f) for t, f in _read_pvd_or_fail(out, cfg) if t <= start]
             _verify_files([f for _, f in entries], self.digests, start)
@@ -298,10 +308,16 @@ class _Recorder:
         if self.folder is not None:
             self.folder.add(path)
 
+    def depth_path(self, step: int) -> Path:
+        """The depth-profile CSV of ``step``."""
+        return self.files["csv"].parent / f"{self.cfg.basename}_depth_{step:04d}.csv"
+
     def claim(self, step: int) -> None:
         """Name the files of ``step`` in the folder's manifest before they are written."""
         if self.series is not None:
             self._name(self.series.out_dir / self.series.name_of(step))
+        if "csv" in self.files:
+            self._name(self.depth_path(step))
 
     def record(self, step: int, c: Committed, report: StepReport | None) -> dict:
         """Add the row of a committed step to the table and the files; returns the row."""
@@ -325,12 +341,20 @@ class _Recorder:
             vtu = self.series.write(
                 step,
                 float(step),
-                {"displacement": nodal_displacement(c.u)},
+                {"displacement": nodal_displacement(c.u), **oed.wall_point_data(c)},
                 cell_fields(oed.basis, c.stress, fields),
                 {"load": row["control"], **response},
             )
             self.digests[vtu.name] = file_digest(vtu)
         if self.csv is not None:
+            depth = write_table_csv(
+                self.depth_path(step),
+                oed.depth_profile(c),
+                self.depth_units,
+                [stamp(self.command_line), f"step {step}, control {row['control']!r}"],
+            )
+            self.files.setdefault("depth", []).append(depth)
+            self.digests[depth.name] = file_digest(depth)
             self.csv.append(row)
             self.digests["csv"] = text_digest(self.csv.data_text())  # not the stamps
         if self.checkpoint:

@@ -8,6 +8,8 @@ and returns a matplotlib Figure (object API only, no pyplot):
   F_ring / F_platen, against the platen stress (loading and unloading);
 - :func:`depth_figure`: a field (e.g. D) of the depth profiles against the height above the
   base, one curve per profile;
+- :func:`depth_levels`: the steps of a few load levels on the loading branch, to draw depth
+  profiles at;
 - :func:`apparent_curve_figure`: the apparent compression curve (the void ratio against the
   platen stress, what an oedometer test reports) beside the specimen-mean one (against the
   volume-mean vertical stress).
@@ -81,11 +83,14 @@ def depth_figure(profiles: dict, field: str, height: float, xlabel: str | None =
     return fig
 
 
-def draw_apparent(ax, table, e0: float, label=None, color=None):
+def draw_apparent(ax, table, e0: float | None = None, label=None, color=None):
     """Draw e against the platen stress (solid) and against the specimen-mean vertical stress
-    (dashed). e = e0 - (1 + e0) axial strain (the solids' volume is conserved)."""
-    eps = _col(table, "axial_strain")
-    e = e0 - (1 + e0) * eps
+    (dashed). e is the table's ``mean_e``, or without it e0 - (1 + e0) axial strain (the
+    solids' volume is conserved)."""
+    if "mean_e" in table:
+        e = _col(table, "mean_e")
+    else:
+        e = e0 - (1 + e0) * _col(table, "axial_strain")
     sp = _col(table, "sigma_v_platen") / 1e6
     sm = _col(table, "sigma_v_mean") / 1e6
     ok = (sp > 0) & (sm > 0)
@@ -93,7 +98,7 @@ def draw_apparent(ax, table, e0: float, label=None, color=None):
     ax.semilogx(sm[ok], e[ok], "--", color=line.get_color(), label=f"{label}: specimen mean")
 
 
-def apparent_curve_figure(tables: dict, e0: float):
+def apparent_curve_figure(tables: dict, e0: float | None = None):
     """``tables``: label -> response table. Apparent and specimen-mean compression curves."""
     fig, (ax,) = _figure(figsize=(6, 4.5))
     for label, table in tables.items():
@@ -104,3 +109,15 @@ def apparent_curve_figure(tables: dict, e0: float):
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
     return fig
+
+
+def depth_levels(table, n: int = 4) -> list[int]:
+    """Up to ``n`` steps of the first loading branch, evenly spaced in log platen stress and
+    ending at its peak (for :func:`depth_figure`)."""
+    s = _col(table, "sigma_v_platen")
+    peak = int(np.argmax(s))
+    if peak == 0 or s[1] <= 0:
+        return [peak]
+    levels = np.geomspace(s[1], s[peak], n)
+    steps = [int(np.argmin(np.abs(np.log(s[1 : peak + 1] / v)))) + 1 for v in levels]
+    return sorted(set(steps))

@@ -272,7 +272,10 @@ def _compare(table, cfg, out: Path, measured, sieves, folder):
 def _write_figures(table, out: Path, basename: str, comparison, gradations, folder):
     from . import oedometer_plots as plots
 
-    pngs = plots.response_figures(table, out, basename, comparison, gradations=gradations)
+    depth = plots.depth_reader(out / f"{basename}.csv", basename)
+    pngs = plots.response_figures(
+        table, out, basename, comparison, gradations=gradations, depth=depth
+    )
     for p in pngs:
         folder.add(p)
     print(f"wrote {len(pngs)} figures: " + ", ".join(p.name for p in pngs))

@@ -12,7 +12,13 @@ folder, each drawn by its own function (which returns the matplotlib Figure):
 - ``<basename>_lateral_ratio.png`` (:func:`lateral_ratio_figure`): ring stress over platen
   stress, sigma_h / sigma_v;
 - ``<basename>_sieve_curves.png`` (:func:`sieve_curves_figure`): only with measured sieve
-  curves (below).
+  curves (below);
+- with wall friction (a nonzero ``F_ring``), from :mod:`breakmat.app.friction_plots`:
+  ``<basename>_forces.png`` (F_base/F_platen and F_ring/F_platen against the platen stress),
+  ``<basename>_apparent.png`` (e against the platen stress beside e against the specimen-mean
+  vertical stress) and, when the run's depth-profile CSVs are given (``depth``),
+  ``<basename>_depth_D.png`` (D against the height at a few load levels of the loading branch,
+  :func:`~breakmat.app.friction_plots.depth_levels`).
 
 A figure whose columns the material does not output (e.g. ``linear_elastic`` has no e or D)
 is left out. Each PNG is written to a temporary file and moved into place, so an interrupted
@@ -393,9 +399,11 @@ def sieve_curves_figure(gradations):
     return fig
 
 
-def _figures(table, comparison, gradations):
+def _figures(table, comparison, gradations, depth=None):
     """``(name, figure)`` of every figure the table's columns allow, in file order, each made
     when asked for."""
+    from . import friction_plots as fp
+
     yield "stress_strain", stress_strain_figure(table)
     if "mean_e" in table:
         yield "e_log_sigma", e_log_sigma_figure(table, comparison)
@@ -404,6 +412,38 @@ def _figures(table, comparison, gradations):
     yield "lateral_ratio", lateral_ratio_figure(table)
     if gradations:
         yield "sieve_curves", sieve_curves_figure(gradations)
+    if "F_ring" in table and np.any(np.asarray(table["F_ring"], dtype=float) != 0):
+        yield "forces", fp.forces_figure({"FE": table})
+        if "mean_e" in table:
+            yield "apparent", fp.apparent_curve_figure({"FE": table})
+        if depth is not None:
+            profiles = {}
+            for step in fp.depth_levels(table):
+                prof = depth(step)
+                if prof is not None and "D" in prof:
+                    s = float(table["sigma_v_platen"][step]) / 1e6
+                    profiles[f"{s:.3g} MPa (step {step})"] = prof
+            if profiles:
+                height = _slab_height(next(iter(profiles.values())))
+                yield "depth_D", fp.depth_figure(profiles, "D", height, "fractal dimension D (-)")
+
+
+def _slab_height(profile) -> float:
+    """H of a depth profile whose slabs of equal height are centred at ``z``."""
+    z = np.asarray(profile["z"], dtype=float)
+    return float(z[-1] + z[0])
+
+
+def depth_reader(csv_path, basename: str):
+    """``depth(step)``: the depth profile of ``step`` read from the run's
+    ``<basename>_depth_<step>.csv`` beside ``csv_path``, or None when it is not there."""
+    folder = Path(csv_path).parent
+
+    def depth(step: int):
+        path = folder / f"{basename}_depth_{step:04d}.csv"
+        return read_columns(path) if path.is_file() else None
+
+    return depth
 
 
 def response_figures(
@@ -413,18 +453,23 @@ def response_figures(
     comparison: Comparison | None = None,
     dpi=120,
     gradations=(),
+    depth=None,
 ) -> list[Path]:
     """Write the PNGs of the module docstring, ``<basename>_<name>.png``; returns their paths.
 
     ``table`` is the response table (dict of columns, e.g. ``OedometerResult.table``) or the
     path of the run's CSV. ``gradations`` (from :func:`compare_gradations`) adds
-    ``<basename>_sieve_curves.png``. Each figure is written before the next one is made.
+    ``<basename>_sieve_curves.png``; ``depth`` (``depth(step) -> profile or None``, e.g.
+    :func:`depth_reader`; found beside the CSV when ``table`` is its path) the depth figure.
+    Each figure is written before the next one is made.
     """
     if not isinstance(table, dict):
+        if depth is None:
+            depth = depth_reader(table, basename)
         table = read_columns(table)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     return [
         _save(fig, out / f"{basename}_{name}.png", dpi)
-        for name, fig in _figures(table, comparison, gradations)
+        for name, fig in _figures(table, comparison, gradations, depth)
     ]

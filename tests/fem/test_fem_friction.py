@@ -239,7 +239,48 @@ def test_resume_of_a_coulomb_ring_equals_the_uninterrupted_run(tmp_path):
         if a is not None:
             np.testing.assert_array_equal(a.anchor, b.anchor)
             np.testing.assert_array_equal(a.slip, b.slip)
+
     def data(path):  # the CSV without its provenance stamp
         return [line for line in path.read_text().splitlines() if not line.startswith("#")]
 
     assert data(out / "oedometer.csv") == data(tmp_path / "ref" / "oedometer.csv")
+
+
+@requires_shenliu
+def test_outputs_of_a_coulomb_run(tmp_path):
+    """VTU: stick/slip and the wall tractions per wall point; one depth-profile CSV per step
+    whose slab means add up to the specimen means; the friction PNGs from the run's CSV."""
+    import meshio
+
+    from breakmat.app import oedometer_plots
+    from breakmat.io.csvdata import read_columns
+    from fem.output import read_vtu_info
+
+    cfg = {
+        "boundary": {"wall": "coulomb", "wall_friction": 0.2},
+        "loading": {"control": "force", "targets": [100e6, 10e6], "steps": [3, 2]},
+    }
+    res = run(cfg, tmp_path, progress=False)
+    oed = res.oedometer
+    for step in range(len(res.table["step"])):
+        vtu = tmp_path / f"oedometer_{step:04d}.vtu"
+        m = meshio.read(vtu)
+        slip = m.point_data["wall_slip"]
+        on = slip >= 0
+        assert on.sum() == len(oed.ring_z)  # every friction node of the ring, nothing else
+        assert set(np.unique(slip[on])) <= {0.0, 1.0}
+        tau, sn = m.point_data["wall_shear"][on], m.point_data["wall_normal"][on]
+        assert np.all(np.abs(tau) <= 0.2 * sn * (1 + 1e-8) + 1e-3)
+        units = read_vtu_info(vtu)["units"]
+        assert units["wall_shear"] == "Pa" and units["wall_slip"] == "-"
+        prof = read_columns(tmp_path / f"oedometer_depth_{step:04d}.csv")
+        assert len(prof["z"]) == oed.config.nz
+        # equal slabs: their plain mean is the volume mean of the specimen
+        assert np.mean(prof["D"]) == pytest.approx(res.table["mean_D"][step], rel=1e-12)
+        assert np.mean(prof["sigma_v"]) == pytest.approx(res.table["sigma_v_mean"][step], rel=1e-9)
+    # at the peak the vertical stress falls with depth (the ring carries a part)
+    peak = read_columns(tmp_path / "oedometer_depth_0003.csv")
+    assert np.all(np.diff(peak["sigma_v"]) > 0)
+    pngs = oedometer_plots.response_figures(tmp_path / "oedometer.csv", tmp_path / "png")
+    names = {p.name for p in pngs}
+    assert {"oedometer_forces.png", "oedometer_apparent.png", "oedometer_depth_D.png"} <= names
