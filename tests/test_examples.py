@@ -218,3 +218,33 @@ def test_triaxial_energy_driver_breaks_earlier_and_more(triaxial):
     # sheared specimen reaches p at another e than the isotropic one): 2 %
     assert before["p"] <= 1.02 * p_on and after["p"] >= 0.98 * p_on
     assert after["energy"] < 0.9 * p_on
+
+
+# ------------------------------------------------------------------------- wall_friction
+
+
+@pytest.fixture(scope="module")
+def wall_friction(tmp_path_factory):
+    module = load_example("wall_friction")
+    outdir = tmp_path_factory.mktemp("wall_friction")
+    return module, module.main(outdir, coarse=True), outdir
+
+
+def test_wall_friction_takes_load_in_order_of_mu(wall_friction):
+    """The ring's share of the platen load grows with mu, from 0 (smooth) to the bonded ring;
+    the statics close at every step; Janssen's estimate is within 2 % of the FE's base ratio
+    for the Coulomb rings; the stress the specimen feels on average is below the platen's."""
+    module, out, outdir = wall_friction
+    s = out["summary"]
+    shares = [s[k]["share_ring"] for k in module.RINGS]
+    assert shares[0] == 0.0
+    assert all(a < b for a, b in zip(shares, shares[1:], strict=False))
+    for k in ("mu = 0.1", "mu = 0.2", "mu = 0.4"):
+        assert s[k]["statics"] < 1e-9
+        assert s[k]["ratio_base"] == pytest.approx(s[k]["janssen"], rel=0.02)
+        assert s[k]["sigma_mean_peak"] < module.PEAK
+        # breakage concentrates under the loaded platen
+        assert s[k]["D_top"] > s[k]["D_bottom"]
+    assert s["smooth"]["D_top"] == pytest.approx(s["smooth"]["D_bottom"], rel=1e-10)
+    assert_png(Path(out["files"]["figure"]))
+    assert Path(out["files"]["figure"]).parent == outdir

@@ -173,7 +173,10 @@ def test_cli(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(sweep, "have_dask", lambda: False)  # no Dask: serial by itself
     assert sweep.main([str(study), "--out", str(tmp_path / "o"), "--no-progress"]) == 0
     text = capsys.readouterr().out
-    assert "2 runs on serial: 1 ok, 1 failed" in text and "run 0: ValueError: material.G_f must lie in" in text
+    assert (
+        "2 runs on serial: 1 ok, 1 failed" in text
+        and "run 0: ValueError: material.G_f must lie in" in text
+    )
     study.write_text(study.read_text().replace("[-1.0, 80.0]", "[-1.0]"))
     assert sweep.main([str(study), "--out", str(tmp_path / "o2"), "--no-progress"]) == 1
     assert sweep.main([str(tmp_path / "nope.toml"), "--out", str(tmp_path)]) == 2

@@ -284,3 +284,25 @@ def test_outputs_of_a_coulomb_run(tmp_path):
     pngs = oedometer_plots.response_figures(tmp_path / "oedometer.csv", tmp_path / "png")
     names = {p.name for p in pngs}
     assert {"oedometer_forces.png", "oedometer_apparent.png", "oedometer_depth_D.png"} <= names
+
+
+@requires_shenliu
+def test_reused_factorisation_gives_the_fresh_factorisations_answer():
+    """Issue 13's check on the Coulomb ring: GMRES preconditioned by a kept factorisation
+    converges to the solution of fresh SuperLU factorisations (to 1e-9), through the reversal."""
+    out = {}
+    for linear in ("superlu", "superlu-reuse", "superlu-reuse-run"):
+        cfg = {
+            "boundary": {"wall": "coulomb", "wall_friction": 0.2},
+            "loading": {"control": "force", "targets": [690e6, 1e6], "steps": [8, 4]},
+            "solver": {"linear": linear},
+        }
+        oed = build(cfg)
+        c = oed.initial()
+        for t in programme(c.t, oed.config.targets, oed.config.steps, oed.config.spacing):
+            c, _ = oed.advance(c, t)
+        out[linear] = c.u
+    for linear in ("superlu-reuse", "superlu-reuse-run"):
+        np.testing.assert_allclose(
+            out[linear], out["superlu"], rtol=0, atol=1e-9 * np.abs(out["superlu"]).max()
+        )
