@@ -42,6 +42,24 @@ Linear solves (``NewtonOptions.linear``, :mod:`fem.linalg`)
     factorisation: the retry starts with a fresh one; a ``"*-reuse"`` back end also starts
     every attempt with a fresh one (``new_step()``).
 
+Line search (``NewtonOptions.line_search``)
+    A correction :math:`\delta u` after the predictor is accepted when it decreases the residual
+    enough, :math:`\|r(u_k + \alpha\,\delta u)\| \le (1 - c\,\alpha)\,\|r(u_k)\|` with
+    :math:`\alpha = 1` and :math:`c = 10^{-4}` (Armijo on the residual norm, whose derivative
+    along an exact Newton step is :math:`-\|r_k\|`); otherwise :math:`\alpha` is halved, at
+    most ``line_search`` times. A trial where the material fails or the residual is not finite
+    counts as no decrease. If no :math:`\alpha` passes, the full step is taken (or its error
+    raised), as without a line search. A Newton step that converges (quadratically or not)
+    passes at :math:`\alpha = 1`, so the line search changes nothing there. It is there for
+    materials with a kink: the shear cone of the Shen-Liu material (a radial return, THEORY 6)
+    gives a piecewise smooth response with a non-symmetric tangent, and a point on the cone at
+    the start of a step may unload elastically or keep sliding. On a rough ring in unloading
+    full Newton steps then cycled with period 2 between the two branches at some Gauss points,
+    with residuals like 1.1e3, 22, 1.2e3, 27, ... N; the cycle does not shrink with the
+    increment (the kink is at the committed state), so step cutting could not end it
+    (``tests/fem/test_fem_rough.py``). Each trial costs a material update and an internal
+    force, no linear solve; :attr:`AttemptLog.backtracks` counts the halvings.
+
 Commit, revert and step cutting
     After convergence :math:`S_{n+1} = S_k` is
     committed. A material :class:`~breakmat.contract.MaterialError`, a non-finite residual, a
@@ -127,6 +145,9 @@ class NewtonOptions:
     assembly : {"fast", "skfem"}
         Assembly path (:mod:`fem.forms`): precomputed strain-displacement operator, or
         scikit-fem's form assembly; both give the same matrices to round-off.
+    line_search : int
+        Halvings of a correction allowed when the full step does not decrease the residual
+        norm (module docstring, Line search); 0 takes every full Newton step.
     forcing : float
         Largest relative residual :math:`\eta_{max}` an iterative linear solve may leave, before
         the back end's factor (1 for ``"amg"``, 0.01 for ``"*-reuse"``; see the module
@@ -143,6 +164,7 @@ class NewtonOptions:
     linear: str = DEFAULT_LINEAR_SOLVER
     assembly: str = "fast"
     forcing: float = 1e-3
+    line_search: int = 8
 
     def __post_init__(self):
         for name in ("rtol", "atol"):
@@ -153,7 +175,7 @@ class NewtonOptions:
                 raise ValueError(f"{name} must be >= 0; got {v!r}")
         if self.rtol == 0 and self.atol == 0:
             raise ValueError("rtol and atol cannot both be 0")
-        for name, lo in (("max_iter", 1), ("max_cuts", 0), ("max_stall", 1)):
+        for name, lo in (("max_iter", 1), ("max_cuts", 0), ("max_stall", 1), ("line_search", 0)):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo:
                 raise ValueError(f"{name} must be an integer >= {lo}; got {v!r}")
@@ -167,6 +189,26 @@ class NewtonOptions:
             raise ValueError(f"linear must be one of {list(LINEAR_SOLVERS)}; got {self.linear!r}")
         if self.assembly not in ASSEMBLY:
             raise ValueError(f"assembly must be one of {list(ASSEMBLY)}; got {self.assembly!r}")
+
+
+#: c of the sufficient decrease of the line search (module docstring, Line search)
+_ARMIJO = 1e-4
+
+
+@dataclass(frozen=True)
+class _Iterate:
+    """A Newton iterate: the material's stress, tangent and trial state, the internal force,
+    the boundary terms' force, stiffness and trial states, the residual and its free-DOF norm."""
+
+    stress: np.ndarray
+    tangent: np.ndarray
+    trial: Any
+    f_int: np.ndarray
+    f_ext: np.ndarray
+    K_b: Any
+    bc_trial: tuple
+    r: np.ndarray
+    res: float
 
 
 @dataclass(frozen=True)
@@ -207,7 +249,7 @@ class AttemptLog:
 
     ``residuals`` are the free-DOF residual norms (N) after the predictor and after each
     correction; ``scale`` is the force scale of the convergence test (N); ``error`` is empty
-    when the attempt converged.
+    when the attempt converged; ``backtracks`` counts the halvings of the line search.
     """
 
     t_start: float
@@ -215,6 +257,7 @@ class AttemptLog:
     residuals: list = field(default_factory=list)
     scale: float = 0.0
     error: str = ""
+    backtracks: int = 0
 
     @property
     def converged(self) -> bool:
@@ -239,6 +282,10 @@ class StepReport:
     @property
     def iterations(self) -> int:
         return sum(a.iterations for a in self.attempts)
+
+    @property
+    def backtracks(self) -> int:
+        return sum(a.backtracks for a in self.attempts)
 
 
 @dataclass
@@ -382,17 +429,17 @@ class NewtonSolver:
         u += self.correction(
             committed.tangent, f_ext - committed.f_int, du_fixed, tol0, opt.forcing, cap, K_b
         )
+        it = self._iterate(u, t, committed)
         for k in range(1, opt.max_iter + 1):
-            stress, tangent, trial, f_int = self.evaluate(u, committed.state)
-            f_ext, K_b, bc_trial = p.boundary(u, t, committed.boundary)
-            r = f_ext - f_int
-            res = float(np.linalg.norm(r[p.free]))
-            log.scale = float(max(np.linalg.norm(f_int), np.linalg.norm(f_ext)))
+            res = it.res
+            log.scale = float(max(np.linalg.norm(it.f_int), np.linalg.norm(it.f_ext)))
             log.residuals.append(res)
             if not math.isfinite(res):
                 raise NewtonFailure(f"non-finite residual at iteration {k}", log.residuals)
             if res <= opt.rtol * log.scale + opt.atol:
-                return Committed(float(t), u, trial, stress, tangent, f_int, bc_trial)
+                return Committed(
+                    float(t), u, it.trial, it.stress, it.tangent, it.f_int, it.bc_trial
+                )
             best = int(np.argmin(log.residuals))
             if len(log.residuals) - 1 - best >= opt.max_stall:
                 raise NewtonFailure(
@@ -404,12 +451,46 @@ class NewtonSolver:
                 break
             tol = opt.rtol * log.scale + opt.atol
             eta = min(opt.forcing, res / cap)
-            u += self.correction(tangent, r, np.zeros(len(p.fixed)), tol, eta, cap, K_b)
+            du = self.correction(it.tangent, it.r, np.zeros(len(p.fixed)), tol, eta, cap, it.K_b)
+            u, it = self._line_search(u, du, res, t, committed, log)
         raise NewtonFailure(
             f"no convergence in {opt.max_iter} iterations: residual {res:.3e} N > "
             f"rtol*scale + atol = {opt.rtol * log.scale + opt.atol:.3e} N",
             log.residuals,
         )
+
+    def _iterate(self, u: np.ndarray, t: float, committed: Committed) -> _Iterate:
+        """Material response, boundary terms and residual at ``u`` from ``committed``."""
+        stress, tangent, trial, f_int = self.evaluate(u, committed.state)
+        f_ext, K_b, bc_trial = self.problem.boundary(u, t, committed.boundary)
+        r = f_ext - f_int
+        res = float(np.linalg.norm(r[self.problem.free]))
+        return _Iterate(stress, tangent, trial, f_int, f_ext, K_b, bc_trial, r, res)
+
+    def _line_search(self, u, du, res: float, t: float, committed: Committed, log: AttemptLog):
+        """``u + alpha du`` and its iterate for the first alpha of 1, 1/2, 1/4, ... (at most
+        ``line_search`` halvings) with a residual norm at most (1 - c alpha) ``res``; the full
+        step if none has (module docstring, Line search)."""
+        alpha, first = 1.0, None
+        for j in range(self.options.line_search + 1):
+            v = u + du if j == 0 else u + alpha * du
+            try:
+                it = self._iterate(v, t, committed)
+            except MaterialError as exc:
+                it = exc
+            if j == 0:
+                first = (v, it)
+            elif isinstance(it, _Iterate):
+                logger.debug("line search: alpha %.4g, residual %.3e N", alpha, it.res)
+            if isinstance(it, _Iterate) and it.res <= (1.0 - _ARMIJO * alpha) * res:
+                log.backtracks += j
+                return v, it
+            alpha *= 0.5
+        log.backtracks += self.options.line_search
+        v, it = first
+        if isinstance(it, MaterialError):
+            raise it
+        return v, it
 
     def advance(self, committed: Committed, t: float) -> tuple[Committed, StepReport]:
         """Take ``committed`` to control value ``t``, halving the increment on failure.
@@ -451,10 +532,12 @@ class NewtonSolver:
                 self.linear.reset()  # a kept factorisation may be of a far-off iterate
                 continue
             logger.info(
-                "t %.6g -> %.6g converged in %d iterations; residuals %s (scale %.3e N)",
+                "t %.6g -> %.6g converged in %d iterations (%d line-search halvings); "
+                "residuals %s (scale %.3e N)",
                 committed.t,
                 target,
                 log.iterations,
+                log.backtracks,
                 _fmt(log.residuals),
                 log.scale,
             )

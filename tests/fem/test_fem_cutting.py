@@ -102,12 +102,27 @@ class WrongTangent:
 
 
 def test_newton_divergence_is_a_failure():
-    oed = _oedometer(WrongTangent(), control="pressure", max_cuts=1, max_iter=50)
+    oed = _oedometer(WrongTangent(), control="pressure", max_cuts=1, max_iter=50, line_search=0)
     with pytest.raises(StepCutLimitError, match="stalled") as info:
         oed.advance(oed.initial(), 1e5)
     a = info.value.attempts
     assert len(a) == 2 and all(len(x.residuals) == 5 for x in a)  # max_stall = 4: early exit
     assert a[0].residuals[-1] > 50 * a[0].residuals[0]
+
+
+def test_line_search_damps_an_overshooting_newton_step():
+    """The same 100x too soft tangent with the line search (the default): the full step
+    overshoots 100x, and the first halving that decreases the residual is the sixth (alpha =
+    1/64: 1.5625 times the exact step, the residual times 0.5625); every iteration does the
+    same, so Newton converges linearly at that rate instead of diverging."""
+    oed = _oedometer(WrongTangent(), control="pressure", max_cuts=0, max_iter=50)
+    c, rep = oed.advance(oed.initial(), 1e5)
+    (a,) = rep.attempts
+    r = np.array(a.residuals)
+    assert a.converged and np.all(np.diff(r) < 0)
+    assert a.backtracks == 6 * (len(r) - 1)
+    np.testing.assert_allclose(r[1:] / r[:-1], 0.5625, rtol=1e-3)
+    np.testing.assert_allclose(c.stress[..., 1], -1e5, rtol=1e-8)
 
 
 def test_bad_options():
