@@ -93,3 +93,36 @@ def test_tension_tangent_is_validated():
     for bad in (-1.0, float("nan"), float("inf")):
         with pytest.raises(ValueError, match="tension_tangent"):
             ShenLiu2019(p, tension_tangent=bad)
+
+
+def _rough_default_run(**solver):
+    """The default programme (8 x 6 mesh, 40 steps to 690 MPa, 20 back to 1 MPa) with a rough
+    ring: the (iterations, cuts, halvings) of every step and the last solution."""
+    from fem import config
+    from fem.oedometer import build, programme
+
+    cfg = config.load({"boundary": {"wall": "rough"}, "solver": solver})
+    oed = build(cfg)
+    c = oed.initial()
+    steps = []
+    for t in programme(c.t, cfg.targets, cfg.steps, cfg.spacing):
+        c, rep = oed.advance(c, t)
+        steps.append((rep.iterations, rep.cuts, getattr(rep, "backtracks", 0)))
+    return np.array(steps), c, oed
+
+
+def test_rough_ring_default_programme_line_search():
+    """Issue 11: on the default mesh the rough ring's unloading from 97 to 70 MPa (step 47) took
+    67 Newton iterations and 3 cuts: full Newton steps cycled with period 2 (residuals 1.60e4,
+    3.85e3, 1.65e4, 3.72e3, ... N) as Gauss points on the shear cone switched between sliding
+    and elastic unloading at every iteration. The line search of fem.solver (halving a
+    correction that does not decrease the residual) ends the cycle: every step converges
+    without a cut in at most 8 iterations (6 at step 47, 271 in all against 344)."""
+    steps, c, oed = _rough_default_run()
+    its, cuts, halvings = steps.T
+    print("\nrough ring, default mesh: iterations per step", its.tolist())
+    print("line-search halvings per step", halvings.tolist())
+    assert len(steps) == 60 and not cuts.any()
+    assert its.max() <= 8 and its.sum() <= 290
+    assert halvings.sum() > 0  # the line search did act (steps 47, 55, 56, 59)
+    assert c.t == 1e6
