@@ -126,7 +126,7 @@ def test_no_vtu_and_no_folder(tmp_path):
     res = run({**LINEAR, "output": {"vtu": False, "basename": "run1"}}, tmp_path, progress=False)
     names = sorted(p.name for p in tmp_path.iterdir() if not p.name.startswith("."))
     depth = [f"run1_depth_{k:04d}.csv" for k in range(8)]  # one depth profile per step
-    assert names == ["run1.csv", *depth, "run1.toml", "run1_newton.txt"]
+    assert names == sorted(["run1.csv", *depth, "run1.toml", "run1_newton.txt"])
     # the run's own bookkeeping: the lock and the manifest, which names exactly those files
     manifest = json.loads((tmp_path / ".breakmat-manifest.json").read_text())
     assert sorted(manifest["files"]) == names
