@@ -7,7 +7,7 @@ Objective
     curve an oedometer test reports (against the platen stress) is from the specimen's own
     (against its mean vertical stress). The specimen is the FE default (the calibrated slag of
     ``examples/hagerty_slag.py``, R = 25 mm, H = 20 mm, lam_min = 0.25, D = 1.0), loaded by a
-    rigid platen under force control (a loading frame) to 690 MPa and unloaded to 10 MPa, in
+    rigid platen under force control (a loading frame) to 690 MPa and unloaded to 1 MPa, in
     five rings: smooth, Coulomb with mu = tan(delta) = 0.1, 0.2 and 0.4, and bonded (rough).
 
 Equations (THEORY section 9)
@@ -18,11 +18,12 @@ Equations (THEORY section 9)
 
 What to look at
     ``wall_friction.png``: (a) F_base/F_platen against the platen stress, (b) D against the
-    height above the base at 690 MPa, (c) the apparent compression curves (solid: e against the
+    height above the base at about 50 MPa (breakage under way) and at 690 MPa (near the
+    ultimate gradation), (c) the apparent compression curves (solid: e against the
     platen stress; dashed: against the specimen-mean vertical stress), (d) the lateral ratio on
     the ring. The returned dict has, per ring, the peak shares (``share_ring``,
     ``ratio_base``), Janssen's prediction (``janssen``), D at the top and the bottom slab
-    (``D_top``, ``D_bottom``), the specimen-mean stress at the peak (``sigma_mean_peak``), the
+    (``D_top``, ``D_bottom``; ``*_mid`` at ``mid_load``), the specimen-mean stress at the peak (``sigma_mean_peak``), the
     Newton iterations per step and the cuts. A ring whose unloading fails (step cut limit)
     keeps its computed part and says where it stopped (``unloading_failed_at``, Pa); the
     loading branch must finish.
@@ -54,7 +55,8 @@ RINGS = {
     "bonded": {"wall": "rough"},
 }
 PEAK = 690e6  # Pa
-UNLOAD = 10e6  # Pa: the bonded ring on the 12 x 16 mesh fails further down (README)
+MID = 50e6  # Pa: the depth profiles are also drawn at the first step at or above it
+UNLOAD = 1e6  # Pa
 
 
 def run_ring(boundary: dict, mesh: dict, steps) -> dict:
@@ -68,6 +70,7 @@ def run_ring(boundary: dict, mesh: dict, steps) -> dict:
     )
     c = oed.initial()
     rows, iterations, cuts, profile, failed = [oed.response(c)], [], 0, None, None
+    mid = None
     for t in programme(c.t, oed.config.targets, oed.config.steps, oed.config.spacing):
         try:
             c, report = oed.advance(c, t)
@@ -81,10 +84,13 @@ def run_ring(boundary: dict, mesh: dict, steps) -> dict:
         cuts += report.cuts
         if t == PEAK:
             profile = oed.depth_profile(c)
+        if mid is None and t >= MID:
+            mid = (t, oed.depth_profile(c))
     table = {k: np.array([r[k] for r in rows]) for k in rows[0]}
     return {
         "table": table,
         "profile": profile,
+        "mid": mid,
         "iterations": iterations,
         "cuts": cuts,
         "oed": oed,
@@ -112,6 +118,7 @@ def main(outdir, coarse: bool = False, dpi: int = 100) -> dict:
         color = f"C{k}"
         fp.draw_forces(ax[0], None, t, label, color=color)
         fp.draw_depth(ax[1], r["profile"], "D", H, label, color=color, marker="o", ms=3)
+        fp.draw_depth(ax[1], r["mid"][1], "D", H, None, color=color, marker="s", ms=3, ls="--")
         if label in ("smooth", "mu = 0.2", "bonded"):
             fp.draw_apparent(ax[2], t, e0, label, color=color)
         s = t["sigma_v_platen"] / 1e6
@@ -127,23 +134,24 @@ def main(outdir, coarse: bool = False, dpi: int = 100) -> dict:
             "sigma_mean_peak": float(t["sigma_v_mean"][i]),
             "D_top": float(r["profile"]["D"][-1]),
             "D_bottom": float(r["profile"]["D"][0]),
+            "mid_load": float(r["mid"][0]),
+            "D_top_mid": float(r["mid"][1]["D"][-1]),
+            "D_bottom_mid": float(r["mid"][1]["D"][0]),
             "D_mean": float(t["mean_D"][i]) if "mean_D" in t else float("nan"),
             "iterations_per_step": float(np.mean(r["iterations"])),
             "max_iterations": int(np.max(r["iterations"])),
             "cuts": int(r["cuts"]),
             "unloading_failed_at": None if r["failed"] is None else float(r["failed"][0]),
             "statics": float(
-                np.max(
-                    np.abs(t["F_platen"] - t["F_base"] - t["F_ring"])[1:]
-                    / t["F_platen"][1:]
-                )
+                np.max(np.abs(t["F_platen"] - t["F_base"] - t["F_ring"])[1:] / t["F_platen"][1:])
             ),
         }
     ax[0].set_ylabel(r"$F_{base}/F_{platen}$ (-)")
     ax[0].set_title("(a) Load reaching the base (rigid platen, force control)")
     ax[1].set_xlabel("fractal dimension D (-)")
     ax[1].set_ylabel("height above the base z/H (-)")
-    ax[1].set_title(f"(b) Gradation against depth at {PEAK / 1e6:.0f} MPa")
+    mid_mpa = runs["smooth"]["mid"][0] / 1e6
+    ax[1].set_title(f"(b) D against depth at {mid_mpa:.0f} (dashed) and {PEAK / 1e6:.0f} MPa")
     ax[2].set_ylabel("void ratio e (-)")
     ax[2].set_title("(c) Apparent (platen, solid) and specimen-mean (dashed) curves")
     ax[2].legend(fontsize=7)
@@ -164,7 +172,8 @@ if __name__ == "__main__":
         print(
             f"{label:9s} ring carries {100 * s['share_ring']:5.1f} % at {PEAK / 1e6:.0f} MPa; "
             f"F_base/F_platen {s['ratio_base']:.4f} (Janssen {s['janssen']:.4f}, K "
-            f"{s['lateral_ratio']:.3f}); D top {s['D_top']:.3f} bottom {s['D_bottom']:.3f}; "
+            f"{s['lateral_ratio']:.3f}); D top {s['D_top']:.3f} bottom {s['D_bottom']:.3f} "
+            f"(at {s['mid_load'] / 1e6:.0f} MPa: {s['D_top_mid']:.3f}, {s['D_bottom_mid']:.3f}); "
             f"specimen-mean sigma_v {s['sigma_mean_peak'] / 1e6:.0f} MPa; "
             f"{s['iterations_per_step']:.2f} it/step (max {s['max_iterations']}), "
             f"{s['cuts']} cuts; statics {s['statics']:.1e}"
