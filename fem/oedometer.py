@@ -65,7 +65,7 @@ from .boundary import CoulombFriction
 from .forms import TWO_PI, normal_pressure_load, volume_weights
 from .mesh import cylinder_mesh, layer_index
 from .solver import Committed, NewtonOptions, NewtonSolver, Problem, StepReport
-from .walls import BASE_CONTACTS, PLATENS, TOP_CONTACTS, WALLS, CellDofs, cell_terms
+from .walls import PLATENS, CellDofs, cell_terms, check_names
 
 #: The columns of the global response (module docstring), in CSV order, and their units. None:
 #: the unit of the control value, which depends on the control mode (:data:`CONTROL_UNITS`).
@@ -154,14 +154,7 @@ class Oedometer:
         base="smooth",
         base_friction=0.0,
     ):
-        for key, value, table in (
-            ("wall", wall, WALLS),
-            ("control", control, PLATENS),
-            ("platen", platen, TOP_CONTACTS),
-            ("base", base, BASE_CONTACTS),
-        ):
-            if value not in table:
-                raise ValueError(f"{key} must be one of {list(table)}; got {value!r}")
+        check_names(wall, control, platen, base)
         self.mesh, self.material, self.wall, self.control = mesh, material, wall, control
         self.radius = float(mesh.p[0].max())
         self.height = float(mesh.p[1].max())

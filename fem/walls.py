@@ -44,6 +44,7 @@ __all__ = [
     "CellDofs",
     "Platen",
     "cell_terms",
+    "check_names",
 ]
 
 _NONE = np.zeros(0, dtype=np.int64)
@@ -184,6 +185,18 @@ PLATENS: dict[str, Platen] = {
 }
 
 
+def check_names(wall: str, control: str, platen: str = "smooth", base: str = "smooth") -> None:
+    """ValueError naming the key when a wall, control, platen or base name is not known."""
+    for key, value, table in (
+        ("wall", wall, WALLS),
+        ("control", control, PLATENS),
+        ("platen", platen, TOP_CONTACTS),
+        ("base", base, BASE_CONTACTS),
+    ):
+        if value not in table:
+            raise ValueError(f"{key} must be one of {list(table)}; got {value!r}")
+
+
 def cell_terms(
     d: CellDofs,
     wall: str,
@@ -197,14 +210,7 @@ def cell_terms(
 ) -> list[BoundaryTerm]:
     """All terms of the cell: the axis, the base and its contact, the ``wall`` and the platen
     of ``control`` with its contact (``*_friction`` the Coulomb coefficients)."""
-    for key, value, table in (
-        ("wall", wall, WALLS),
-        ("control", control, PLATENS),
-        ("platen", platen, TOP_CONTACTS),
-        ("base", base, BASE_CONTACTS),
-    ):
-        if value not in table:
-            raise ValueError(f"{key} must be one of {list(table)}; got {value!r}")
+    check_names(wall, control, platen, base)
     return [
         Support("axis", d.axis_r),
         Support("base", d.base_z),
