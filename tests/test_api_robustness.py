@@ -152,7 +152,7 @@ FE_BAD = {
     ("material", "yield_rule"): ["energetic", 2],
     ("gradation", "lam_min"): [0.0, 1.0, 1.5, math.nan],
     ("gradation", "D"): [-0.5, 3.5, math.inf],
-    ("loading", "control"): ["force"],
+    ("loading", "control"): ["stress"],
     ("loading", "targets"): [[-1e6], [math.nan], [], "690e6"],
     ("loading", "steps"): [[0, 20], [40], [-1, 2]],
     ("loading", "spacing"): ["logarithmic"],
