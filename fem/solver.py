@@ -54,9 +54,10 @@ Line search (``NewtonOptions.line_search``)
     materials with a kink: the shear cone of the Shen-Liu material (a radial return, THEORY 6)
     gives a piecewise smooth response with a non-symmetric tangent, and a point on the cone at
     the start of a step may unload elastically or keep sliding. On a rough ring in unloading
-    full Newton steps then cycled with period 2 between the two branches at some Gauss points,
-    with residuals like 1.1e3, 22, 1.2e3, 27, ... N; the cycle does not shrink with the
-    increment (the kink is at the committed state), so step cutting could not end it
+    full Newton steps then cycled with period 2 between the two branches at some Gauss points
+    (default mesh, 97 -> 70 MPa: residuals 1.60e4, 3.85e3, 1.65e4, 3.72e3, ... N; 25 x 25 mesh
+    at 110 MPa: 1.1e3, 22, 1.2e3, 27, ... N); the cycle does not shrink with the increment (the
+    kink is at the committed state), so step cutting could not end it
     (``tests/fem/test_fem_rough.py``). Each trial costs a material update and an internal
     force, no linear solve; :attr:`AttemptLog.backtracks` counts the halvings.
 

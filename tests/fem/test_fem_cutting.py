@@ -128,6 +128,10 @@ def test_line_search_damps_an_overshooting_newton_step():
 def test_bad_options():
     with pytest.raises(ValueError, match="max_cuts"):
         NewtonOptions(max_cuts=-1)
+    with pytest.raises(ValueError, match="line_search"):
+        NewtonOptions(line_search=-1)
+    with pytest.raises(ValueError, match="line_search"):
+        NewtonOptions(line_search=2.5)
     with pytest.raises(ValueError, match="rtol"):
         NewtonOptions(rtol=float("nan"))
     with pytest.raises(ValueError, match="both be 0"):
