@@ -39,7 +39,8 @@ Schema (SI units)::
                 steps = int or [int, ...] (one per target, >= 1);
                 spacing = "linear" | "geometric" (geometric needs every segment's ends > 0)
     [solver]    rtol (>= 0), atol (N, >= 0), max_iter (>= 1), max_cuts (>= 0),
-                max_stall (>= 1); linear = the linear solver, a name of
+                max_stall (>= 1), line_search (halvings of a correction, >= 0; 0: none);
+                linear = the linear solver, a name of
                 fem.linalg.LINEAR_SOLVERS: "superlu-reuse" (default; the SuperLU
                 factorisation of each step's predictor tangent preconditions GMRES on the exact
                 tangent of the step's iterations; refactorised when GMRES slows down) |
@@ -122,6 +123,7 @@ atol = 0.0              # N
 max_iter = 25
 max_cuts = 8            # halvings of a step's increment before giving up
 max_stall = 4           # iterations without a new smallest residual before an attempt fails
+line_search = 8         # halvings of a Newton correction until the residual falls (0: none)
 linear = "superlu-reuse"  # a name of fem.linalg.LINEAR_SOLVERS (breakmat oedometer --help)
 assembly = "fast"       # "fast" (precomputed B operator) | "skfem" (scikit-fem forms)
 
@@ -327,6 +329,7 @@ def _solver(s: Section) -> dict:
         "max_iter": s.integer("max_iter", 1),
         "max_cuts": s.integer("max_cuts", 0),
         "max_stall": s.integer("max_stall", 1),
+        "line_search": s.integer("line_search", 0),
         "linear": s.choice("linear", tuple(LINEAR_SOLVERS)),
         "assembly": s.choice("assembly", ASSEMBLY),
     }

@@ -210,11 +210,13 @@ def test_frictional_platen_and_base_contacts(side):
         ({"wall": "coulomb", "wall_friction": -0.1}, r"boundary\.wall_friction must be"),
         ({"platen": "glued"}, r"boundary\.platen must be one of"),
         ({"base": "bonded", "base_friction": 0.1}, r"boundary\.base_friction = 0\.1 needs"),
+        ({"solver": {"line_search": -1}}, r"solver\.line_search must be an integer >= 0"),
     ],
 )
 def test_bad_friction_input_names_the_key(boundary, match):
+    user = boundary if "solver" in boundary else {"boundary": boundary}
     with pytest.raises(ValueError, match=match):
-        build({"boundary": boundary})
+        build(user)
 
 
 @requires_shenliu
