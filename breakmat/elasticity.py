@@ -204,19 +204,21 @@ def dev_tensor(Z, Zv):
     return d
 
 
-def potential_cm(Z, A, b, shear, tangent=True):
+def potential_cm(Z, A, b, shear, tangent=True, zv_r2=None):
     """sigma = dPsi/dZ and dsigma/dZ (module docstring) for component-major ``Z`` (ncomp, m).
 
     Returns sigma (ncomp, m), dsigma/dZ (ncomp, ncomp, m) or None, Z_v, rho^2 and the mask
-    Z_v > 0 (zero stress and tangent elsewhere).
+    Z_v > 0 (zero stress and tangent elsewhere). ``zv_r2``: :func:`zv_rho2` of ``Z`` if the
+    caller has it already.
     """
-    Zv, r2, pos = zv_rho2(Z)
+    Zv, r2, pos = zv_rho2(Z) if zv_r2 is None else zv_r2
     every = bool(pos.all())
     Zvp = Zv if every else np.where(pos, Zv, 1.0)
     sq = np.sqrt(Zvp)
     s32 = A * Zvp * sq
     g = 2.5 + b * r2 - 1.5 * b * r2 * r2
-    dh = dev_tensor(Z, Zvp) / Zvp  # d-hat
+    dh = dev_tensor(Z, Zvp)
+    dh /= Zvp  # d-hat
     k = 4.0 * b * (1.0 + r2) * s32
     sig = k * dh
     sig[:3] -= s32 * g
@@ -224,7 +226,6 @@ def potential_cm(Z, A, b, shear, tangent=True):
         sig[:, ~pos] = 0.0
     if not tangent:
         return sig, None, Zv, r2, pos
-    nc = Z.shape[0]
     c = A * sq
     if not every:
         c = np.where(pos, c, 0.0)
@@ -239,29 +240,47 @@ def potential_cm(Z, A, b, shear, tangent=True):
     C[:3, :3] += a_mm + a_J * (np.eye(3) - 1.0 / 3.0)[:, :, None]
     for i in shear:
         C[i, i] += 0.5 * a_J
-    del nc
     return sig, C, Zv, r2, pos
 
 
-def yield_shear_term(r2, b, driver: str = "p", r2_max=np.inf):
+def yield_shear_term(
+    r2, b, driver: str = "p", r2_max=np.inf, derivative: bool = True, value: bool = True
+):
     """G(rho^2) and dG/d(rho^2) of the yield (module docstring, Yield in terms of Z), with
-    rho^2 capped at ``r2_max`` (the shear cone, THEORY 6: dG = 0 beyond it).
+    rho^2 capped at ``r2_max`` (the shear cone, THEORY 6: dG = 0 beyond it). G is None if not
+    ``value``, dG None if not ``derivative``.
 
     ``driver`` "p": G = (5/3) ln(g / (5/2)), -inf where p <= 0 (rho >= rho_0); "energy":
     G = ln f.
     """
     over = r2 > r2_max
-    r = np.where(over, r2_max, r2) if np.any(over) else r2
+    capped = bool(over.any())
+    r = np.where(over, r2_max, r2) if capped else r2
+    G = dG = None
     if driver == "p":
-        gh = 1.0 + 0.4 * b * r - 0.6 * b * r * r
-        with np.errstate(divide="ignore", invalid="ignore"):
-            G = np.where(gh > 0, (5.0 / 3.0) * np.log(np.where(gh > 0, gh, 1.0)), -np.inf)
-            dG = (5.0 / 3.0) * (0.4 * b - 1.2 * b * r) / gh
+        gh = (0.4 * b) * r
+        gh += 1.0
+        t = (0.6 * b) * r
+        t *= r
+        gh -= t  # 1 + 0.4 b r - 0.6 b r^2
+        if value:
+            pos = gh > 0
+            if pos.all():
+                G = np.log(gh)
+                G *= 5.0 / 3.0
+            else:
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    G = np.where(pos, (5.0 / 3.0) * np.log(np.where(pos, gh, 1.0)), -np.inf)
+        if derivative:
+            with np.errstate(divide="ignore", invalid="ignore"):
+                dG = (5.0 / 3.0) * (0.4 * b - 1.2 * b * r) / gh
     else:
         f = 1.0 + 2.0 * b * r + b * r * r
-        G = np.log(f)
-        dG = (2.0 * b + 2.0 * b * r) / f
-    if np.any(over):
+        if value:
+            G = np.log(f)
+        if derivative:
+            dG = (2.0 * b + 2.0 * b * r) / f
+    if capped and derivative:
         dG = np.where(over, 0.0, dG)
     return G, dG
 

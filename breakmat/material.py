@@ -108,7 +108,6 @@ from .contract import get_layout
 from .elasticity import (
     HertzPotential,
     dev_tensor,
-    hertz_h,
     hertz_terms,
     invariants,
     potential_cm,
@@ -121,7 +120,14 @@ from .gradation import Gradation, einav_breakage, hardin_breakage
 from .micro import theta_1
 from .params import Parameters
 from .state import BreakageState, flatten
-from .yield_roots import PathRoots, clip_to_path, cubic, cubic_value, onset_fraction
+from .yield_roots import (
+    PathRoots,
+    clip_to_path,
+    cubic,
+    cubic_value,
+    onset_fraction,
+    onset_phi0,
+)
 
 
 def _subset(idx, n):
@@ -168,12 +174,13 @@ class _Trial:
 
     ``E``, ``En``, ``Zn``: strain at the end and at the start and Z at the start, (ncomp, m).
     ``ev``, ``ev_n``: volumetric strain; ``h``, ``hp``, ``beta``, ``dbeta`` the Hertz terms at
-    ``ev`` (:func:`~breakmat.elasticity.hertz_terms`), ``h_n``, ``beta_n``, ``dbeta_n`` at
-    ``ev_n``; ``dh`` = h - h_n. ``Zv_n``: Z_v at the start. ``C`` (a float) and ``c0`` =
-    C - (5/3) ln(1+e) at the end: phi = ln Q + (5/2) ln Z_v + G(rho^2) - c0. ``i_n``,
-    ``eta_n``, ``Q_n``, ``Qt_n``, ``lnQ_n``: the path interval and the path quantities at the
-    start. ``Ztr`` (ncomp, m), ``Zv_tr``, ``r2_tr``, ``phi_tr``: Z, Z_v, rho^2 and phi of the
-    elastic trial. All (m,) unless stated.
+    ``ev`` (:func:`~breakmat.elasticity.hertz_terms`), ``h_n``, ``hp_n``, ``beta_n``,
+    ``dbeta_n`` at ``ev_n``; ``dh`` = h - h_n; ``H`` = beta E and ``Hn`` = beta_n En, the Hertz
+    strains (ncomp, m). ``Zv_n``: Z_v at the start. ``C`` (a float) and ``c0`` =
+    C - (5/3) ln(1+e) at the end: phi = ln Q + (5/2) ln Z_v + G(rho^2) - c0. ``i_n``, ``u_n``,
+    ``eta_n``, ``Q_n``, ``Qt_n``, ``lnQ_n``: the path interval, the offset in it and the path
+    quantities at the start. ``Ztr`` (ncomp, m), ``Zv_tr``, ``r2_tr``, ``phi_tr``: Z, Z_v,
+    rho^2 and phi of the elastic trial. All (m,) unless stated.
     """
 
     E: np.ndarray
@@ -186,13 +193,17 @@ class _Trial:
     beta: np.ndarray
     dbeta: np.ndarray
     h_n: np.ndarray
+    hp_n: np.ndarray
     beta_n: np.ndarray
     dbeta_n: np.ndarray
     dh: np.ndarray
+    H: np.ndarray
+    Hn: np.ndarray
     Zv_n: np.ndarray
     C: float
     c0: np.ndarray
     i_n: np.ndarray
+    u_n: np.ndarray
     eta_n: np.ndarray
     Q_n: np.ndarray
     Qt_n: np.ndarray
@@ -206,14 +217,16 @@ class _Trial:
 @dataclass
 class _Breaking:
     """What steps 1-3 give for a block of m points (values of the elastic trial where a point
-    does not break): the onset fraction ``alpha``, the path coordinate ``t_j`` and eta ``eta_j``
-    at the landing point of the crushing jump, eta at the
-    end ``eta_new``, the path interval ``i_new`` at the end, eps*, beta and beta' at eps* and
-    Z* (``Es``, ``Zs``: (ncomp, m), ``beta_s``, ``dbeta_s``), and for the points still breaking
-    at the end of the step (``moving``) dw/dt (``wt``) and Q_t/Q (``Qt_Q``) there."""
+    does not break): the onset fraction ``alpha``, the path coordinate ``t_j``, its interval
+    ``i_j`` and eta ``eta_j`` at the landing point of the crushing jump, eta at the
+    end ``eta_new``, the path interval ``i_new`` at the end, eps*, beta, beta' and h' at eps*,
+    Z* and H* = beta* eps* (``Es``, ``Zs``, ``Hs``: (ncomp, m), ``beta_s``, ``dbeta_s``,
+    ``hp_s``), ``dH`` = H - H* (ncomp, m), and for the points still breaking at the end of the
+    step (``moving``) dw/dt (``wt``) and Q_t/Q (``Qt_Q``) there."""
 
     alpha: np.ndarray
     t_j: np.ndarray
+    i_j: np.ndarray
     eta_j: np.ndarray
     eta_new: np.ndarray
     i_new: np.ndarray
@@ -222,18 +235,23 @@ class _Breaking:
     Qt_Q: np.ndarray
     Es: np.ndarray | None = None
     Zs: np.ndarray | None = None
+    Hs: np.ndarray | None = None
+    dH: np.ndarray | None = None
     beta_s: np.ndarray | None = None
     dbeta_s: np.ndarray | None = None
+    hp_s: np.ndarray | None = None
 
 
 @dataclass
 class _Onset:
     """Step 1 on the breaking points: the Hertz h at eps* (``h_s``), Z (``Zs``, (ncomp, k)),
-    Z_v (``Zv_s``), rho^2 (``r2_s``) and c0 (``c0_s``) there, and ``psi0``, phi at eps* with
-    the start's Q."""
+    dev Z in tensor components (``dZs``, (ncomp, k)), |dev Z|^2 (``N2s``), Z_v (``Zv_s``),
+    rho^2 (``r2_s``) and c0 (``c0_s``) there, and ``psi0``, phi at eps* with the start's Q."""
 
     h_s: np.ndarray
     Zs: np.ndarray
+    dZs: np.ndarray
+    N2s: np.ndarray
     Zv_s: np.ndarray
     r2_s: np.ndarray
     c0_s: np.ndarray
@@ -254,24 +272,62 @@ class _Landing:
     lnQ_ja: np.ndarray
 
 
-def _path_s(path: BreakagePath, t):
-    """The dimensionless specific surface s at path coordinates ``t`` (Hermite pieces)."""
+def _locate_near(path: BreakagePath, tc, guess):
+    """``path.locate(tc)`` for path coordinates ``tc`` inside the path, given a ``guess`` of
+    the intervals that is mostly right (checked per point; located afresh where it is not)."""
+    tn = path.t
+    ok = tn.take(guess) <= tc
+    ok &= (tn.take(guess + 1) > tc) | (guess == tn.size - 2)
+    if ok.all():
+        return guess
+    bad = np.flatnonzero(~ok)
+    i = guess.copy()
+    i[bad] = path.locate(tc[bad])
+    return i
+
+
+def _path_s(path: BreakagePath, t, guess=None):
+    """The dimensionless specific surface s at path coordinates ``t`` (Hermite pieces);
+    ``guess``: the intervals of ``t``, mostly right (:func:`_locate_near`)."""
     tc = clip_to_path(path, t)
-    i = path.locate(tc)
+    i = path.locate(tc) if guess is None else _locate_near(path, tc, guess)
     return cubic_value(path.cubics["s"], i, tc - path.t.take(i))
 
 
-def _gradation_into(path: BreakagePath, lam_o, D_o, t_o, t_n, lam_n, D_n, i_new):
+@dataclass
+class _Moved:
+    """The points of a block whose path coordinate moved in the step: indices (or a slice
+    where all did) ``idx`` and their number ``size``, and for them the new path coordinate
+    clipped to the path ``tc``, its interval ``i`` from the return mapping and the offset ``u``
+    in it."""
+
+    idx: np.ndarray | slice
+    size: int
+    tc: np.ndarray | None = None
+    i: np.ndarray | None = None
+    u: np.ndarray | None = None
+
+
+def _gradation_into(path: BreakagePath, lam_o, D_o, t_o, t_n, lam_n, D_n, i_new) -> _Moved:
     """lam_min and D at the new path coordinates ``t_o`` (intervals ``i_new``; None: no point
-    moved), the start's values where t did not move."""
-    moved = np.flatnonzero(t_o != t_n) if i_new is not None else np.zeros(0, dtype=int)
-    lam_o[...] = lam_n
-    D_o[...] = D_n
+    moved), the start's values where t did not move; returns the points that moved."""
+    if i_new is None:
+        moved = _Moved(np.zeros(0, dtype=int), 0)
+    else:
+        mv = np.flatnonzero(t_o != t_n)
+        moved = _Moved(_subset(mv, t_n.size), mv.size)
+    if moved.size < t_n.size:
+        lam_o[...] = lam_n
+        D_o[...] = D_n
     if moved.size:
-        im = i_new[moved]
-        um = clip_to_path(path, t_o[moved]) - path.t.take(im)
-        lam_o[moved] = np.exp(cubic_value(path.cubics["L"], im, um))
-        D_o[moved] = cubic_value(path.cubics["D"], im, um)
+        idx = moved.idx
+        im = i_new[idx]
+        tc = clip_to_path(path, t_o[idx])
+        um = tc - path.t.take(im)
+        lam_o[idx] = np.exp(cubic_value(path.cubics["L"], im, um))
+        D_o[idx] = cubic_value(path.cubics["D"], im, um)
+        moved.tc, moved.i, moved.u = tc, im, um
+    return moved
 
 
 class ShenLiu2019:
@@ -541,9 +597,9 @@ class ShenLiu2019:
         brk = None
         if a.size:  # steps 1-3 on the points that break
             brk = self._breaking(path, tr, a, t_n, t_o, sat_o, (base, shape, failed))
-        Ztr, A, u, terms = self._dZ(tr, brk)
-        Z, ret, Rp = self._cone_return(Ztr)
-        sig, C, _, _, pos = potential_cm(Z, self.law.A, self.law.b, self.layout.shear)
+        Ztr, A, u, terms, zr = self._dZ(tr, brk)
+        Z, ret, Rp, zr = self._cone_return(Ztr, zr)
+        sig, C, _, _, pos = potential_cm(Z, self.law.A, self.law.b, self.layout.shear, zv_r2=zr)
         if ret.size:
             C[:, :, ret] = _matmul(C[:, :, ret], Rp)
         T = A * C
@@ -556,50 +612,62 @@ class ShenLiu2019:
             tan_o[tension] = self._floor_tangent()[None] / tr.eta_n[tension, None, None]
         sig_o[...] = sig.T
         Z_o[...] = Z.T
-        _gradation_into(path, lam_o, D_o, t_o, t_n, lam_n, D_n, None if brk is None else brk.i_new)
-        self._step_energies(path, tr, brk, Ztr, Z, sig, ret, t_n, t_o, out[7:])
+        i_new = None if brk is None else brk.i_new
+        moved = _gradation_into(path, lam_o, D_o, t_o, t_n, lam_n, D_n, i_new)
+        self._step_energies(path, tr, brk, Ztr, Z, sig, ret, t_n, moved, zr, out[7:])
 
-    def _psi(self, Z):
-        """Psi(Z) of component-major ``Z`` (ncomp, k); 0 where Z_v <= 0."""
-        Zv, r2, pos = zv_rho2(Z)
+    def _psi(self, Z, zv_r2=None):
+        """Psi(Z) of component-major ``Z`` (ncomp, k); 0 where Z_v <= 0. ``zv_r2``:
+        :func:`~breakmat.elasticity.zv_rho2` of ``Z`` if the caller has it."""
+        Zv, r2, pos = zv_rho2(Z) if zv_r2 is None else zv_r2
         b = self.law.b
         return self.law.A * np.where(pos, Zv, 0.0) ** 2.5 * (1.0 + 2.0 * b * r2 + b * r2 * r2)
 
-    def _step_energies(self, path, tr: _Trial, brk, Ztr, Z, sig, ret, t_n, t_o, out):
+    def _step_energies(self, path, tr: _Trial, brk, Ztr, Z, sig, ret, t_n, moved, zr, out):
         """The step's released energy, shear dissipation and surface energy per point (module
-        docstring, Energy audit) into the three arrays ``out``."""
+        docstring, Energy audit) into the three arrays ``out``; ``moved`` are the points whose
+        path coordinate moved (:func:`_gradation_into`), ``zr`` is
+        :func:`~breakmat.elasticity.zv_rho2` of ``Z``."""
         rel_o, shear_o, surf_o = out
-        rel_o[...] = 0.0
+        m = t_n.size
+        if moved.size < m:
+            rel_o[...] = 0.0
+            surf_o[...] = 0.0
         shear_o[...] = 0.0
-        surf_o[...] = 0.0
         eta_1 = tr.eta_n if brk is None else brk.eta_new
         if ret.size:  # backward Euler: eta_{n+1} sigma_{n+1} : (Z_trial - Z_{n+1})
             shear_o[ret] = eta_1[ret] * _plain(sig[:, ret], Ztr[:, ret] - Z[:, ret])
-        if brk is None:
+        if not moved.size:
             return
-        mv = np.flatnonzero(t_o != t_n)
-        if not mv.size:
-            return
-        psi_s, psi_1 = self._psi(brk.Zs[:, mv]), self._psi(Z[:, mv])
+        mv = moved.idx
+        psi_s = self._psi(brk.Zs[:, mv])
+        psi_1 = self._psi(Z[:, mv], tuple(x[mv] for x in zr))
         eta_n, eta_j, eta1 = tr.eta_n[mv], brk.eta_j[mv], eta_1[mv]
         rel_o[mv] = -psi_s * (eta_j - eta_n) - 0.5 * (psi_s + psi_1) * (eta1 - eta_j)
-        s_n, s_j, s_1 = (_path_s(path, x[mv]) for x in (t_n, brk.t_j, t_o))
-        Es = brk.Es[:, mv]
-        hp_s = hertz_h(-(Es[0] + Es[1] + Es[2]))[1]
+        cub_s = path.cubics["s"]
+        s_n = cubic_value(cub_s, tr.i_n[mv], tr.u_n[mv])
+        s_j = _path_s(path, brk.t_j[mv], brk.i_j[mv])
+        i_1 = _locate_near(path, moved.tc, moved.i)
+        u_1 = moved.u if i_1 is moved.i else moved.tc - path.t.take(i_1)
+        s_1 = cubic_value(cub_s, i_1, u_1)
+        hp_s = brk.hp_s[mv]
         P = self.params
         k = P.G_f / (P.r_max * (1.0 + P.e0))
         surf_o[mv] = k * ((s_j - s_n) * hp_s + 0.5 * (s_1 - s_j) * (hp_s + tr.hp[mv]))
 
-    def _G(self, r2):
+    def _G(self, r2, derivative=True, value=True):
         """G(rho^2) and dG/d(rho^2) of the yield of this material: its breakage driver and
-        cone (:func:`breakmat.elasticity.yield_shear_term`)."""
-        return yield_shear_term(r2, self.law.b, self.breakage_driver, self.r2_max)
+        cone (:func:`breakmat.elasticity.yield_shear_term`; None for the one not asked for)."""
+        return yield_shear_term(
+            r2, self.law.b, self.breakage_driver, self.r2_max, derivative, value
+        )
 
-    def _yield_gradient(self, Z):
+    def _yield_gradient(self, Z, zv_r2=None):
         """d/dZ of (5/2) ln Z_v + G(rho^2) (the Z part of phi), (ncomp, m): -(5/2) m/Z_v +
-        G'(rho^2)(2/Z_v^2)(dev Z + rho^2 Z_v m); G' = 0 beyond the cone."""
-        Zv, r2, _ = zv_rho2(Z)
-        _, dG = self._G(r2)
+        G'(rho^2)(2/Z_v^2)(dev Z + rho^2 Z_v m); G' = 0 beyond the cone. ``zv_r2``: Z_v and
+        rho^2 of ``Z`` (:func:`~breakmat.elasticity.zv_rho2`) if the caller has them."""
+        Zv, r2 = zv_rho2(Z)[:2] if zv_r2 is None else zv_r2
+        _, dG = self._G(r2, value=False)
         iz = 1.0 / Zv
         g = (2.0 * dG * iz * iz) * dev_tensor(Z, Zv)
         g[:3] += -2.5 * iz + 2.0 * dG * r2 * iz
@@ -612,12 +680,11 @@ class ShenLiu2019:
         E, En, eta_n, beta, dbeta = tr.E, tr.En, tr.eta_n, tr.beta, tr.dbeta
         if b is None:
             w = 1.0 / eta_n
-            return tr.Ztr, w * beta, -(w * dbeta) * E, []
+            return tr.Ztr, w * beta, -(w * dbeta) * E, [], None
         # Z = Z_n + (H* - H_n)/eta_n + (H - H*) w,  w = (1/eta_j + 1/eta_{n+1})/2
         w = 0.5 * (1.0 / b.eta_j + 1.0 / b.eta_new)
-        H = beta * E
-        Hs = b.beta_s * b.Es
-        Z = tr.Zn + (Hs - tr.beta_n * En) / eta_n + (H - Hs) * w
+        Z = tr.Zn + (b.Hs - tr.Hn) / eta_n + b.dH * w
+        zr = zv_rho2(Z)
         alpha = b.alpha
         c1 = 1.0 / eta_n - w
         A = c1 * b.beta_s * alpha + w * beta
@@ -641,27 +708,34 @@ class ShenLiu2019:
         mv = np.flatnonzero(b.moving)
         if mv.size:
             # dt/d eps = -(d phi/d eps at fixed t) / (d phi/dt) at the end of the step
-            gZ = self._yield_gradient(Z[:, mv])
-            kg = A[mv] * gZ
-            kg[:3] += _plain(u[:, mv], gZ) + (5.0 / 3.0) / (1.0 - tr.ev[mv])
+            m = E.shape[1]
+            im = _subset(mv, m)
+            gZ = self._yield_gradient(Z[:, im], (zr[0][im], zr[1][im]))
+            kg = A[im] * gZ
+            kg[:3] += _plain(u[:, im], gZ) + (5.0 / 3.0) / (1.0 - tr.ev[im])
             for vec, cov in terms:
-                kg += _plain(vec[:, mv], gZ) * cov[:, mv]
-            y = (H - Hs) * b.wt
-            phi_t = b.Qt_Q[mv] + _plain(gZ, y[:, mv])
-            gt = np.zeros_like(E)
-            gt[:, mv] = -kg / phi_t
+                kg += _plain(vec[:, im], gZ) * cov[:, im]
+            y = b.dH * b.wt
+            phi_t = b.Qt_Q[im] + _plain(gZ, y[:, im])
+            if mv.size == m:
+                gt = -kg / phi_t
+            else:
+                gt = np.zeros_like(E)
+                gt[:, mv] = -kg / phi_t
             terms.append((y, gt))
-        return Z, A, u, terms
+        return Z, A, u, terms, zr
 
-    def _cone_return(self, Z):
+    def _cone_return(self, Z, zv_r2=None):
         """The radial return of THEORY 6 at fixed Z_v: dev Z -> (rho_M/rho) dev Z where
-        rho > rho_M (and Z_v > 0). Returns Z, the returned points and dZ/dZ_trial there,
+        rho > rho_M (and Z_v > 0). Returns Z, the returned points, dZ/dZ_trial there,
         (ncomp, ncomp, k): m (x) m/3 + s P_dev - (s/Z_v) delta (x) (m + d/(rho^2 Z_v)),
-        s = rho_M/rho, delta = dev Z (engineering shear), d its tensor components."""
-        Zv, r2, pos = zv_rho2(Z)
+        s = rho_M/rho, delta = dev Z (engineering shear), d its tensor components, and
+        :func:`~breakmat.elasticity.zv_rho2` of the returned Z. ``zv_r2``: that of ``Z`` if
+        the caller has it."""
+        Zv, r2, pos = zr = zv_rho2(Z) if zv_r2 is None else zv_r2
         ret = np.flatnonzero(pos & (r2 > self.r2_max))
         if not ret.size:
-            return Z, ret, None
+            return Z, ret, None, zr
         nc = Z.shape[0]
         Zr, zv, q2 = Z[:, ret], Zv[ret], r2[ret]
         s = np.sqrt(self.r2_max / q2)
@@ -678,7 +752,9 @@ class ShenLiu2019:
         Rp[:3, :3] += 1.0 / 3.0 + s * (np.eye(3) - 1.0 / 3.0)[:, :, None]
         for k in range(3, nc):
             Rp[k, k] += s
-        return Z, ret, Rp
+        Zv, r2, pos = Zv.copy(), r2.copy(), pos.copy()
+        Zv[ret], r2[ret], pos[ret] = zv_rho2(Z[:, ret])
+        return Z, ret, Rp, (Zv, r2, pos)
 
     def _trial(self, path: BreakagePath, eps, strain_n, Z_n, t_n) -> _Trial:
         """The start of the step and its elastic trial Z_n + (H(eps) - H_n)/eta_n (step 1)."""
@@ -689,7 +765,7 @@ class ShenLiu2019:
         ev = -(E[0] + E[1] + E[2])
         ev_n = -(En[0] + En[1] + En[2])
         h, hp, beta, dbeta = hertz_terms(ev)
-        h_n, _, beta_n, dbeta_n = hertz_terms(ev_n)
+        h_n, hp_n, beta_n, dbeta_n = hertz_terms(ev_n)
         dh = h - h_n
         Zv_n = -(Zn[0] + Zn[1] + Zn[2])
         C = self.log_kappa + 2.5 * np.log(2.5 * self.theta_0)
@@ -700,12 +776,14 @@ class ShenLiu2019:
         u_n = tc - path.t.take(i_n)
         eta_n = cubic_value(path.cubics["eta"], i_n, u_n)
         Q_n, Qt_n = cubic(path.cubics["Q"], i_n, u_n)
-        Ztr = Zn + (beta * E - beta_n * En) / eta_n
+        H = beta * E
+        Hn = beta_n * En
+        Ztr = Zn + (H - Hn) / eta_n
         Zv_tr = Zv_n + dh / eta_n
         with np.errstate(divide="ignore", invalid="ignore"):
             r2_tr = _dot(*(2 * (_dev(Ztr),))) / (Zv_tr * Zv_tr)
             lnQ_n = np.log(Q_n)
-            phi_tr = lnQ_n + 2.5 * np.log(Zv_tr) + self._G(r2_tr)[0] - c0
+            phi_tr = lnQ_n + 2.5 * np.log(Zv_tr) + self._G(r2_tr, derivative=False)[0] - c0
         return _Trial(
             E=E,
             En=En,
@@ -717,13 +795,17 @@ class ShenLiu2019:
             beta=beta,
             dbeta=dbeta,
             h_n=h_n,
+            hp_n=hp_n,
             beta_n=beta_n,
             dbeta_n=dbeta_n,
             dh=dh,
+            H=H,
+            Hn=Hn,
             Zv_n=Zv_n,
             C=C,
             c0=c0,
             i_n=i_n,
+            u_n=u_n,
             eta_n=eta_n,
             Q_n=Q_n,
             Qt_n=Qt_n,
@@ -742,6 +824,7 @@ class ShenLiu2019:
         b = _Breaking(
             alpha=np.ones(m),
             t_j=t_n.copy(),
+            i_j=tr.i_n.copy(),
             eta_j=tr.eta_n.copy(),
             eta_new=tr.eta_n.copy(),
             i_new=tr.i_n.copy(),
@@ -756,51 +839,68 @@ class ShenLiu2019:
 
     def _onset_point(self, tr: _Trial, a, ia, b: _Breaking) -> _Onset:
         """Step 1: elastic up to the yield onset, eps* = eps_n + alpha (eps - eps_n); fills
-        ``b.alpha``, ``b.Es``, ``b.Zs``, ``b.beta_s``, ``b.dbeta_s``."""
+        ``b.alpha``, ``b.Es``, ``b.Zs``, ``b.Hs``, ``b.dH``, ``b.beta_s``, ``b.dbeta_s``,
+        ``b.hp_s``."""
         E, En, m = tr.E, tr.En, tr.ev.size
         eta_a, h_na, beta_na = tr.eta_n[ia], tr.h_n[ia], tr.beta_n[ia]
         En_a, E_a, Zn_a = En[:, ia], E[:, ia], tr.Zn[:, ia]
         # dev Z(alpha) = P + beta(eps_v(alpha)) (Q0 + alpha Q1), tensor components
         dEn = _dev(En_a) / eta_a
-        Q1 = _dev(E_a - En_a) / eta_a
-        P = _dev(Zn_a) - beta_na * dEn
-        six = (_dot(P, P), _dot(P, dEn), _dot(P, Q1), _dot(dEn, dEn), _dot(dEn, Q1), _dot(Q1, Q1))
-        al = onset_fraction(
-            tr.ev_n[ia],
-            tr.ev[ia],
-            tr.Zv_n[ia],
-            h_na,
-            eta_a,
-            tr.lnQ_n[ia] - tr.C,
-            tr.phi_tr[ia],
-            self.params.e0,
-            six,
-            self._G,
-            yield_tol=self.yield_tol,
-            max_iter=self.max_iter,
-        )
+        dZn = _dev(Zn_a)
+        P = dZn - beta_na * dEn
+        pp, pq0, q00 = _dot(P, P), _dot(P, dEn), _dot(dEn, dEn)
+        lq = tr.lnQ_n[ia] - tr.C
+        e0 = self.params.e0
+        f0 = onset_phi0(tr.ev_n[ia], tr.Zv_n[ia], lq, e0, (pp, pq0, q00), self._G, beta_na)
+        if np.any(f0 < -self.yield_tol):  # some points start below yield: iterate on them
+            Q1 = _dev(E_a - En_a) / eta_a
+            six = (pp, pq0, _dot(P, Q1), q00, _dot(dEn, Q1), _dot(Q1, Q1))
+            al = onset_fraction(
+                tr.ev_n[ia],
+                tr.ev[ia],
+                tr.Zv_n[ia],
+                h_na,
+                eta_a,
+                lq,
+                tr.phi_tr[ia],
+                e0,
+                six,
+                self._G,
+                yield_tol=self.yield_tol,
+                max_iter=self.max_iter,
+                f0=f0,
+            )
+        else:  # every start is on yield: alpha = 0 (onset_fraction's shortcut)
+            al = np.zeros(f0.size)
         b.alpha[ia] = al
         if np.any(al != 0):
             Ea = En_a + al * (E_a - En_a)
             ev_sa = -(Ea[0] + Ea[1] + Ea[2])
-            h_sa, _, beta_sa, dbeta_sa = hertz_terms(ev_sa)
-            Zs = Zn_a + (beta_sa * Ea - beta_na * En_a) / eta_a
+            h_sa, hp_sa, beta_sa, dbeta_sa = hertz_terms(ev_sa)
+            Hs = beta_sa * Ea
+            Zs = Zn_a + (Hs - tr.Hn[:, ia]) / eta_a
+            dZs = _dev(Zs)
         else:  # the start is on yield: eps* = eps_n
             Ea, ev_sa, h_sa = En_a, tr.ev_n[ia], h_na
-            beta_sa, dbeta_sa = beta_na, tr.dbeta_n[ia]
+            hp_sa, beta_sa, dbeta_sa = tr.hp_n[ia], beta_na, tr.dbeta_n[ia]
+            Hs = tr.Hn[:, ia]
             Zs = Zn_a
+            dZs = dZn
         if a.size == m:
-            b.Es, b.Zs, b.beta_s, b.dbeta_s = Ea, Zs, beta_sa, dbeta_sa
+            b.Es, b.Zs, b.Hs, b.beta_s, b.dbeta_s, b.hp_s = Ea, Zs, Hs, beta_sa, dbeta_sa, hp_sa
         else:
-            b.Es, b.beta_s, b.dbeta_s = E.copy(), tr.beta.copy(), tr.dbeta.copy()
-            b.Zs = tr.Ztr.copy()
-            b.Es[:, a], b.Zs[:, a], b.beta_s[a], b.dbeta_s[a] = Ea, Zs, beta_sa, dbeta_sa
+            b.Es, b.Zs, b.Hs = E.copy(), tr.Ztr.copy(), tr.H.copy()
+            b.beta_s, b.dbeta_s, b.hp_s = tr.beta.copy(), tr.dbeta.copy(), tr.hp.copy()
+            b.Es[:, a], b.Zs[:, a], b.Hs[:, a] = Ea, Zs, Hs
+            b.beta_s[a], b.dbeta_s[a], b.hp_s[a] = beta_sa, dbeta_sa, hp_sa
+        b.dH = tr.H - b.Hs
         Zv_s = tr.Zv_n[ia] + (h_sa - h_na) / eta_a
-        c0_s = tr.C - (5.0 / 3.0) * np.log((1.0 + self.params.e0) * (1.0 - ev_sa))
+        c0_s = tr.C - (5.0 / 3.0) * np.log((1.0 + e0) * (1.0 - ev_sa))
+        N2s = _dot(dZs, dZs)
         with np.errstate(divide="ignore", invalid="ignore"):
-            r2_s = _dot(*(2 * (_dev(Zs),))) / (Zv_s * Zv_s)
-            psi0 = tr.lnQ_n[ia] + 2.5 * np.log(Zv_s) + self._G(r2_s)[0] - c0_s
-        return _Onset(h_sa, Zs, Zv_s, r2_s, c0_s, psi0)
+            r2_s = N2s / (Zv_s * Zv_s)
+            psi0 = tr.lnQ_n[ia] + 2.5 * np.log(Zv_s) + self._G(r2_s, derivative=False)[0] - c0_s
+        return _Onset(h_sa, Zs, dZs, N2s, Zv_s, r2_s, c0_s, psi0)
 
     def _crushing_jump(self, path, tr: _Trial, a, ia, ons: _Onset, t_n, t_o, sat_o, b, where):
         """Step 2: at the onset stress the gradation moves to where Q is back at its start
@@ -837,6 +937,7 @@ class ShenLiu2019:
         t_j[up], sat_j[up] = fixed["t"], fixed["saturated"]
         b.i_new[k] = fixed["interval"]
         start_j[up] = path.locate(t_j[up])
+        b.i_j[k] = start_j[up]
         eta_ja[up], Q_ja[up] = fixed["eta"], fixed["Q"]
         with np.errstate(divide="ignore", invalid="ignore"):
             lnQ_ja[up] = np.log(Q_ja[up])
@@ -855,12 +956,13 @@ class ShenLiu2019:
         w_r = 1.0 / land.eta_ja
         Zv_r = ons.Zv_s + dh_r * w_r
         # |dev Z(w)|^2 = a0 + 2 a1 w + a2 w^2 along Z* + (H - H*) w
-        dZs = _dev(ons.Zs)
-        dDH = _dev(tr.beta[ia] * tr.E[:, ia] - b.beta_s[ia] * b.Es[:, ia])
-        a0, a1, a2 = _dot(dZs, dZs), _dot(dZs, dDH), _dot(dDH, dDH)
+        dZs = ons.dZs
+        dDH = _dev(b.dH[:, ia])
+        a0, a1, a2 = ons.N2s, _dot(dZs, dDH), _dot(dDH, dDH)
         with np.errstate(divide="ignore", invalid="ignore"):
             r2_r = (a0 + w_r * (2.0 * a1 + a2 * w_r)) / (Zv_r * Zv_r)
-            phi_r = land.lnQ_ja + 2.5 * np.log(Zv_r) + self._G(r2_r)[0] - tr.c0[ia]
+            G_r = self._G(r2_r, derivative=False)[0]
+            phi_r = land.lnQ_ja + 2.5 * np.log(Zv_r) + G_r - tr.c0[ia]
         go = np.flatnonzero((phi_r > 0) & (Zv_r > 0) & (land.Q_ja > 0) & ~land.sat_j)
         if not go.size:
             return

@@ -87,10 +87,12 @@ def cubic_gathered(c, u):
     return ((c3 * u + c2) * u + c1) * u + c0, (c3x3 * u + c2x2) * u + c1
 
 
-def no_shear(r2):
-    """The shear term G of the yield for a law without one: G = 0, dG/d(rho^2) = 0."""
+def no_shear(r2, derivative=True, value=True):
+    """The shear term G of the yield for a law without one: G = 0, dG/d(rho^2) = 0 (the
+    ``gterm`` protocol: ``gterm(r2, derivative=True, value=True) -> (G, dG)``, None for the
+    one not asked for)."""
     z = np.zeros_like(r2)
-    return z, z
+    return (z if value else None), (z if derivative else None)
 
 
 def phi_piece(u, ce, cq, args, gterm):
@@ -134,6 +136,24 @@ def _onset_shear(six, al, beta, dbeta, dev):
     return N2, dN2
 
 
+def onset_phi0(ev_n, Zv_n, lnQ_minus_C, e0, shear0=None, gterm=no_shear, beta_n=None):
+    """phi_e(0), the yield of the step's start (:func:`onset_fraction`), per point: -inf where
+    Z_v <= 0 or G = -inf. ``shear0`` = (P.P, P.Q0, Q0.Q0) of :func:`onset_fraction`'s
+    ``six`` (None: no shear); ``beta_n`` = beta(``ev_n``) if the caller has it."""
+    if shear0 is None:
+        z = np.zeros_like(ev_n)
+        shear0 = (z, z, z)
+    pp, pq0, q00 = shear0
+    bn = hertz_terms(ev_n)[2] if beta_n is None else beta_n
+    # eps_v(0) = eps_v,n and Zv(0) = Zv_n, |dev Z(0)|^2 = |dev Z_n|^2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        N2n = pp + 2.0 * bn * pq0 + bn**2 * q00
+        G0 = gterm(N2n / (Zv_n * Zv_n), derivative=False)[0]
+        f0 = lnQ_minus_C + (5.0 / 3.0) * np.log((1.0 + e0) * (1.0 - ev_n)) + 2.5 * np.log(Zv_n) + G0
+    f0[~(Zv_n > 0) | ~(G0 > -np.inf)] = -np.inf
+    return f0
+
+
 def onset_fraction(
     ev_n,
     ev,
@@ -148,6 +168,7 @@ def onset_fraction(
     *,
     yield_tol,
     max_iter,
+    f0=None,
 ):
     """Fraction alpha in [0, 1) of the step's strain at which the elastic trial reaches yield.
 
@@ -161,18 +182,15 @@ def onset_fraction(
     Elsewhere a safeguarded Newton iteration on [0, 1], started from the secant guess
     phi_e(0) / (phi_e(0) - phi_e(1)) (1/2 where that is not in (0, 1)), runs on the shrinking
     set of points not yet converged until |phi_e| <= ``yield_tol`` or the iterate or the
-    bracket stops moving (1e-15), at most ``max_iter`` times.
+    bracket stops moving (1e-15), at most ``max_iter`` times. ``f0``: phi_e(0)
+    (:func:`onset_phi0`) if the caller has it.
     """
     out = np.zeros_like(ev)
     if six is None:
         z = np.zeros_like(ev)
         six = (z,) * 6
-    # phi_e(0): eps_v(0) = eps_v,n and Zv(0) = Zv_n, |dev Z(0)|^2 = |dev Z_n|^2
-    with np.errstate(divide="ignore", invalid="ignore"):
-        N2n = six[0] + 2.0 * hertz_terms(ev_n)[2] * six[1] + hertz_terms(ev_n)[2] ** 2 * six[3]
-        G0 = gterm(N2n / (Zv_n * Zv_n))[0]
-        f0 = lnQ_minus_C + (5.0 / 3.0) * np.log((1.0 + e0) * (1.0 - ev_n)) + 2.5 * np.log(Zv_n) + G0
-    f0[~(Zv_n > 0) | ~(G0 > -np.inf)] = -np.inf
+    if f0 is None:
+        f0 = onset_phi0(ev_n, Zv_n, lnQ_minus_C, e0, (six[0], six[1], six[3]), gterm)
     idx = np.flatnonzero(f0 < -yield_tol)
     if not idx.size:
         return out
@@ -498,7 +516,8 @@ class PathRoots:
                 w1 = 0.5 * (ws + inv_eta.max())
                 r_ub = (np.sqrt(a0[sub]) + w1 * np.sqrt(a2[sub])) / zlb
                 r2_ub = np.where(zlb > 0, r_ub * r_ub, np.inf)
-                g_lb = np.minimum(gterm(np.zeros_like(zs))[0], gterm(r2_ub)[0])
+                g0 = gterm(np.zeros(1), derivative=False)[0]
+                g_lb = np.minimum(g0, gterm(r2_ub, derivative=False)[0])
                 cg = cs - g_lb
                 q_star = np.exp(cg - 2.5 * np.log(zlb))
             k_f = self.first_below(start0[sub] + 1, np.nan_to_num(q_star, nan=np.inf))
@@ -560,7 +579,7 @@ class PathRoots:
         w = 0.5 * (w0 + self.inv_eta[kc])
         with np.errstate(divide="ignore", invalid="ignore"):
             Zv = Zv_n + dh * w
-            G = gterm((a0 + w * (2.0 * a1 + a2 * w)) / (Zv * Zv))[0]
+            G = gterm((a0 + w * (2.0 * a1 + a2 * w)) / (Zv * Zv), derivative=False)[0]
             ph = self.lnQ[kc] + 2.5 * np.log(Zv) + G - c0
         bad = ~(Zv > 0) | ~(G > -np.inf)
         if bad.any():
@@ -577,4 +596,5 @@ __all__ = [
     "cubic",
     "cubic_value",
     "onset_fraction",
+    "onset_phi0",
 ]
