@@ -237,7 +237,11 @@ def potential_cm(Z, A, b, shear, tangent=True, zv_r2=None):
     amd = a_md * dh
     C[:3] += amd[None]
     C[:, :3] += amd[:, None]
-    C[:3, :3] += a_mm + a_J * (np.eye(3) - 1.0 / 3.0)[:, :, None]
+    P3 = np.eye(3) - 1.0 / 3.0  # a_mm + a_J (delta_ij - 1/3) on the normal block
+    on, off = a_mm + a_J * P3[0, 0], a_mm + a_J * P3[0, 1]
+    for i in range(3):
+        for j in range(3):
+            C[i, j] += on if i == j else off
     for i in shear:
         C[i, i] += 0.5 * a_J
     return sig, C, Zv, r2, pos

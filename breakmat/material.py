@@ -602,11 +602,15 @@ class ShenLiu2019:
         sig, C, _, _, pos = potential_cm(Z, self.law.A, self.law.b, self.layout.shear, zv_r2=zr)
         if ret.size:
             C[:, :, ret] = _matmul(C[:, :, ret], Rp)
-        T = A * C
-        T[:, :3] += _matvec(C, u)[:, None]
-        for vec, cov in terms:
-            T += _matvec(C, vec)[:, None] * cov[None]
-        tan_o[...] = T.transpose(2, 0, 1)
+        # dsigma/deps = A C + (C u) (x) m + sum (C vec) (x) cov, formed in C's memory
+        Cu = _matvec(C, u)
+        Cterms = [(_matvec(C, vec), cov) for vec, cov in terms]
+        C *= A
+        C[:, :3] += Cu[:, None]
+        for Cv, cov in Cterms:
+            for j in range(cov.shape[0]):
+                C[:, j] += Cv * cov[j]
+        tan_o[...] = C.transpose(2, 0, 1)
         if not pos.all():
             tension = np.flatnonzero(~pos)
             tan_o[tension] = self._floor_tangent()[None] / tr.eta_n[tension, None, None]

@@ -396,16 +396,38 @@ class PathRoots:
     def first_below(self, first, q_star):
         """Per point, the first node index k >= first with Q_k <= q_star (N if none).
 
-        Binary lifting over the sparse table of range minima, so a point that crosses thousands
-        of nodes in one step costs O(log N).
+        Exponential search over the sparse table of range minima: blocks of 1, 2, 4, ... nodes
+        are skipped while their minimum is above q_star, and the first block that is not is
+        halved down to the node. A point that crosses d nodes costs O(log d) (at most
+        O(log N)); the answer is that of a plain binary lifting from the top level.
         """
         levels = self.levels
+        top = len(levels) - 1
         N = self.path.Q.size
-        pos = np.minimum(first, N).astype(int)
-        for j in range(len(levels) - 1, -1, -1):
-            pos += (levels[j].take(pos) > q_star) * (2**j)
-        hit = levels[0].take(pos) <= q_star  # levels[0][N] = -inf
-        return pos if hit.all() else np.where(hit, pos, N)
+        p = np.minimum(first, N).astype(int)
+        q = np.asarray(q_star, dtype=float)
+        out = p.copy()
+        rows = None  # the points still skipping, indices into out (None: all of them)
+        j = 0
+        while True:
+            lev = min(j, top)
+            skip = levels[lev].take(p) > q
+            hit = np.flatnonzero(~skip)
+            if hit.size:  # the node is in [p, p + 2^lev): halve the block down
+                every = hit.size == p.size
+                ph, qh = (p, q) if every else (p[hit], q[hit])
+                for i in range(lev - 1, -1, -1):
+                    ph = ph + (levels[i].take(ph) > qh) * (2**i)
+                out[hit if rows is None else rows[hit]] = ph
+                if every:
+                    break
+                keep = np.flatnonzero(skip)
+                rows = keep if rows is None else rows[keep]
+                p, q = p[keep], q[keep]
+            p = p + 2**lev
+            j += 1
+        hit = levels[0].take(out) <= q_star  # levels[0][N] = -inf
+        return out if hit.all() else np.where(hit, out, N)
 
     def walk(
         self,
