@@ -855,7 +855,9 @@ class ShenLiu2019:
         pp, pq0, q00 = _dot(P, P), _dot(P, dEn), _dot(dEn, dEn)
         lq = tr.lnQ_n[ia] - tr.C
         e0 = self.params.e0
-        f0 = onset_phi0(tr.ev_n[ia], tr.Zv_n[ia], lq, e0, (pp, pq0, q00), self._G, beta_na)
+        f0, le_n, lz_n = onset_phi0(
+            tr.ev_n[ia], tr.Zv_n[ia], lq, e0, (pp, pq0, q00), self._G, beta_na, terms=True
+        )
         if np.any(f0 < -self.yield_tol):  # some points start below yield: iterate on them
             Q1 = _dev(E_a - En_a) / eta_a
             six = (pp, pq0, _dot(P, Q1), q00, _dot(dEn, Q1), _dot(Q1, Q1))
@@ -884,12 +886,17 @@ class ShenLiu2019:
             Hs = beta_sa * Ea
             Zs = Zn_a + (Hs - tr.Hn[:, ia]) / eta_a
             dZs = _dev(Zs)
-        else:  # the start is on yield: eps* = eps_n
-            Ea, ev_sa, h_sa = En_a, tr.ev_n[ia], h_na
+            Zv_s = tr.Zv_n[ia] + (h_sa - h_na) / eta_a
+            with np.errstate(divide="ignore", invalid="ignore"):
+                le_s = (5.0 / 3.0) * np.log((1.0 + e0) * (1.0 - ev_sa))
+                lz_s = 2.5 * np.log(Zv_s)
+        else:  # the start is on yield: eps* = eps_n, Z* = Z_n (and the logs of f0)
+            Ea, h_sa = En_a, h_na
             hp_sa, beta_sa, dbeta_sa = tr.hp_n[ia], beta_na, tr.dbeta_n[ia]
             Hs = tr.Hn[:, ia]
             Zs = Zn_a
             dZs = dZn
+            Zv_s, le_s, lz_s = tr.Zv_n[ia], le_n, lz_n
         if a.size == m:
             b.Es, b.Zs, b.Hs, b.beta_s, b.dbeta_s, b.hp_s = Ea, Zs, Hs, beta_sa, dbeta_sa, hp_sa
         else:
@@ -898,12 +905,11 @@ class ShenLiu2019:
             b.Es[:, a], b.Zs[:, a], b.Hs[:, a] = Ea, Zs, Hs
             b.beta_s[a], b.dbeta_s[a], b.hp_s[a] = beta_sa, dbeta_sa, hp_sa
         b.dH = tr.H - b.Hs
-        Zv_s = tr.Zv_n[ia] + (h_sa - h_na) / eta_a
-        c0_s = tr.C - (5.0 / 3.0) * np.log((1.0 + e0) * (1.0 - ev_sa))
+        c0_s = tr.C - le_s
         N2s = _dot(dZs, dZs)
         with np.errstate(divide="ignore", invalid="ignore"):
             r2_s = N2s / (Zv_s * Zv_s)
-            psi0 = tr.lnQ_n[ia] + 2.5 * np.log(Zv_s) + self._G(r2_s, derivative=False)[0] - c0_s
+            psi0 = tr.lnQ_n[ia] + lz_s + self._G(r2_s, derivative=False)[0] - c0_s
         return _Onset(h_sa, Zs, dZs, N2s, Zv_s, r2_s, c0_s, psi0)
 
     def _crushing_jump(self, path, tr: _Trial, a, ia, ons: _Onset, t_n, t_o, sat_o, b, where):

@@ -136,10 +136,13 @@ def _onset_shear(six, al, beta, dbeta, dev):
     return N2, dN2
 
 
-def onset_phi0(ev_n, Zv_n, lnQ_minus_C, e0, shear0=None, gterm=no_shear, beta_n=None):
+def onset_phi0(
+    ev_n, Zv_n, lnQ_minus_C, e0, shear0=None, gterm=no_shear, beta_n=None, terms=False
+):
     """phi_e(0), the yield of the step's start (:func:`onset_fraction`), per point: -inf where
     Z_v <= 0 or G = -inf. ``shear0`` = (P.P, P.Q0, Q0.Q0) of :func:`onset_fraction`'s
-    ``six`` (None: no shear); ``beta_n`` = beta(``ev_n``) if the caller has it."""
+    ``six`` (None: no shear); ``beta_n`` = beta(``ev_n``) if the caller has it. With
+    ``terms``, also (5/3) ln(1+e) and (5/2) ln Z_v at the start (before the -inf)."""
     if shear0 is None:
         z = np.zeros_like(ev_n)
         shear0 = (z, z, z)
@@ -149,9 +152,11 @@ def onset_phi0(ev_n, Zv_n, lnQ_minus_C, e0, shear0=None, gterm=no_shear, beta_n=
     with np.errstate(divide="ignore", invalid="ignore"):
         N2n = pp + 2.0 * bn * pq0 + bn**2 * q00
         G0 = gterm(N2n / (Zv_n * Zv_n), derivative=False)[0]
-        f0 = lnQ_minus_C + (5.0 / 3.0) * np.log((1.0 + e0) * (1.0 - ev_n)) + 2.5 * np.log(Zv_n) + G0
+        le = (5.0 / 3.0) * np.log((1.0 + e0) * (1.0 - ev_n))
+        lz = 2.5 * np.log(Zv_n)
+        f0 = lnQ_minus_C + le + lz + G0
     f0[~(Zv_n > 0) | ~(G0 > -np.inf)] = -np.inf
-    return f0
+    return (f0, le, lz) if terms else f0
 
 
 def onset_fraction(
@@ -542,12 +547,13 @@ class PathRoots:
                 g_lb = np.minimum(g0, gterm(r2_ub, derivative=False)[0])
                 cg = cs - g_lb
                 q_star = np.exp(cg - 2.5 * np.log(zlb))
-            k_f = self.first_below(start0[sub] + 1, np.nan_to_num(q_star, nan=np.inf))
+            # nan (no bound, e.g. Z_v <= 0) -> inf: no node is skipped
+            k_f = self.first_below(start0[sub] + 1, np.fmin(q_star, np.inf))
             for _ in range(2):
                 kk = np.minimum(k_f, N - 1)
                 with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
                     q2 = np.exp(cg - 2.5 * np.log(zs + hs * (ws + inv_eta.take(kk))))
-                k_f = np.maximum(k_f, self.first_below(k_f, np.nan_to_num(q2, nan=np.inf)))
+                k_f = np.maximum(k_f, self.first_below(k_f, np.fmin(q2, np.inf)))
             start[sub] = np.maximum(start0[sub], k_f - 1)
         return start
 
