@@ -2,7 +2,7 @@
 
 Not collected by pytest (``tests/benchmarks`` is ignored). Run:
 
-    .venv/bin/python tests/benchmarks/bench_update.py [n] [--repeat=R] [--profile]   # n = 1000000
+    .venv/bin/python tests/benchmarks/bench_update.py [n] [--repeat=R] [--profile] [--against=REV,...]
 
 The material is the calibrated slag of the FE default (fem.config.DEFAULT_TOML; lam_min = 0.25,
 D = 1.0). A single material point is loaded oedometrically into breakage (a hardening branch, on
@@ -13,42 +13,55 @@ the yield surface) and copied to all n points. Two steps are then timed, alterna
   points land at different places on the breakage path); every point breaks;
 - elastic: an oedometric unloading increment of the same size; no point breaks.
 
-Prints points per second of each, their ratio (targets: >= 1e6 points/s breaking,
-breaking/elastic <= 3) and the tracemalloc peak per point of one breaking call (target
-<= 1 kB/point; it counts numpy's buffers, including the inputs' copies and the outputs).
-``--profile`` adds a cProfile of one breaking call (top functions by own time).
+Prints points per second of each, by wall time and by the process's CPU time (less sensitive to
+other jobs on the machine), their ratio (targets: >= 1e6 points/s breaking, breaking/elastic
+<= 3) and the tracemalloc peak per point of one breaking call (target <= 1 kB/point; it counts
+numpy's buffers, including the inputs' copies and the outputs).
+
+``--against=REV,...`` times the ``breakmat`` of other git revisions in the same run: each is
+extracted with ``git archive`` into a temporary directory as a package of its own
+(``breakmat_<rev>``), set up the same way, and timed in turn with this tree's code, every call
+alternating with the others. ``--against=4eb1cc9`` is the last commit before the potential law
+(the secant stress-from-Z law, no cone). ``--profile`` adds a cProfile of one breaking call of
+this tree's code (top functions by own time).
 """
 
 from __future__ import annotations
 
 import cProfile
 import dataclasses
+import importlib
 import pstats
+import re
+import subprocess
 import sys
+import tarfile
+import tempfile
 import time
 import tracemalloc
+from pathlib import Path
 
 import numpy as np
 
-from breakmat.material import ShenLiu2019
-from breakmat.params import Parameters
+import breakmat
 
 SLAG = dict(E=94.79e9, nu=0.09, G_f=77.91, c_s=3.0, r_max=0.85e-3, e0=0.8, k0=0.4, p0=1e3)
+ROOT = Path(__file__).resolve().parents[2]
 
 
-def best_pair(fa, fb, repeat=5):
-    """Best times of fa and fb over ``repeat`` alternating calls, and their last results."""
-    ta = tb = float("inf")
-    out_a = out_b = None
+def best_of(calls, repeat=5):
+    """Best wall and CPU times of each of ``calls`` over ``repeat`` rounds in which every call
+    runs once in turn (so that a change of the machine's load hits all of them alike)."""
+    wall = [float("inf")] * len(calls)
+    cpu = [float("inf")] * len(calls)
     for _ in range(repeat):
-        out_a = out_b = None  # release the previous outputs before the next call
-        t = time.perf_counter()
-        out_a = fa()
-        ta = min(ta, time.perf_counter() - t)
-        t = time.perf_counter()
-        out_b = fb()
-        tb = min(tb, time.perf_counter() - t)
-    return ta, out_a, tb, out_b
+        for k, fn in enumerate(calls):
+            w, c = time.perf_counter(), time.process_time()
+            out = fn()
+            c, w = time.process_time() - c, time.perf_counter() - w
+            del out  # release the outputs before the next call
+            wall[k], cpu[k] = min(wall[k], w), min(cpu[k], c)
+    return wall, cpu
 
 
 def broadcast_state(state, n):
@@ -64,8 +77,11 @@ def broadcast_state(state, n):
     )
 
 
-def setup(n, seed=0):
-    mat = ShenLiu2019(Parameters(**SLAG), layout="axisymmetric")
+def setup(n, seed=0, package=breakmat):
+    """The material, the state on the breakage path copied to n points, the breaking (load)
+    and elastic (unload) strains, and the axial strain of the state; ``package`` is this
+    tree's ``breakmat`` or that of another revision (:func:`import_revision`)."""
+    mat = package.ShenLiu2019(package.Parameters(**SLAG), layout="axisymmetric")
     point = mat.initial_state((), 0.25, 1.0, seating="k0")
     ez = 0.0
     while point.t == 0.0 or ez < 0.02:  # load into breakage, then a little further
@@ -81,45 +97,92 @@ def setup(n, seed=0):
     return mat, state, load, unload, ez
 
 
-def main(n=1_000_000, profile=False, repeat=5):
-    mat, state, load, unload, ez = setup(n)
-    print(
-        f"{n} points at axial strain {ez:.3f}, t = {state.t[0]:.4g} on the breakage path "
-        f"(block_size {mat.block_size}, best of {repeat})"
-    )
-    t_b, (_, _, new_b), t_e, (_, _, new_e) = best_pair(
-        lambda: mat.update(load, state), lambda: mat.update(unload, state), repeat
-    )
-    broke = float(np.mean(new_b.t > state.t))
-    moved_e = float(np.mean(new_e.t > state.t))
-    print(f"  breaking step : {t_b:7.3f} s  {n / t_b:10.3g} points/s  ({broke:.0%} breaking)")
-    print(f"  elastic step  : {t_e:7.3f} s  {n / t_e:10.3g} points/s  ({moved_e:.0%} breaking)")
-    print(f"  breaking / elastic time = {t_b / t_e:.2f}")
+def import_revision(rev, into):
+    """``breakmat`` of git revision ``rev`` imported as the package ``breakmat_<rev>`` from the
+    directory ``into`` (the revision's files, extracted with ``git archive``)."""
+    name = "breakmat_" + re.sub(r"\W", "_", rev)
+    archive = subprocess.run(
+        ["git", "-C", str(ROOT), "archive", "--format=tar", rev, "breakmat"],
+        check=True,
+        capture_output=True,
+    ).stdout
+    target = Path(into) / name
+    with tempfile.TemporaryFile() as f:
+        f.write(archive)
+        f.seek(0)
+        with tarfile.open(fileobj=f) as tar:
+            for member in tar.getmembers():
+                member.name = name + member.name[len("breakmat") :]
+                tar.extract(member, into, filter="data")
+    assert target.is_dir()
+    if str(into) not in sys.path:
+        sys.path.insert(0, str(into))
+    return importlib.import_module(name)
 
+
+def peak_memory(fn, n):
+    """tracemalloc peak and kept memory per point of one call of ``fn``."""
     tracemalloc.start()
     base = tracemalloc.get_traced_memory()[0]
-    out = mat.update(load, state)
+    out = fn()
     peak = tracemalloc.get_traced_memory()[1] - base
     kept = tracemalloc.get_traced_memory()[0] - base
     tracemalloc.stop()
     del out
-    print(
-        f"  memory, breaking call: peak {peak / n:.0f} B/point (tracemalloc), "
-        f"of which {kept / n:.0f} B/point are the returned stress, tangent and state"
-    )
-    if profile:
-        pr = cProfile.Profile()
-        pr.enable()
-        mat.update(load, state)
-        pr.disable()
-        pstats.Stats(pr).sort_stats("tottime").print_stats(12)
+    return peak / n, kept / n
+
+
+def main(n=1_000_000, profile=False, repeat=5, against=()):
+    with tempfile.TemporaryDirectory() as tmp:
+        codes = [("this tree", breakmat)] + [(rev, import_revision(rev, tmp)) for rev in against]
+        cases = []
+        for label, package in codes:
+            mat, state, load, unload, ez = setup(n, package=package)
+            cases.append((label, mat, state, load, unload))
+        print(
+            f"{n} points at axial strain {ez:.3f}, t = {state.t[0]:.4g} on the breakage path "
+            f"(block_size {mat.block_size}, best of {repeat}, "
+            f"{'the codes and ' if against else ''}the two steps alternating)"
+        )
+        calls = []
+        for _, mat, state, load, unload in cases:
+            calls += [lambda m=mat, s=state, x=load: m.update(x, s)]
+            calls += [lambda m=mat, s=state, x=unload: m.update(x, s)]
+        wall, cpu = best_of(calls, repeat)
+        print(
+            f"  {'code':10s} {'breaking points/s':>19s} {'elastic points/s':>19s} "
+            f"{'breaking/elastic':>17s} {'peak memory':>12s}"
+        )
+        print(f"  {'':10s} {'wall':>9s} {'cpu':>9s} {'wall':>9s} {'cpu':>9s} {'wall':>8s} {'cpu':>8s}")
+        for k, (label, mat, state, load, unload) in enumerate(cases):
+            tb, te, cb, ce = wall[2 * k], wall[2 * k + 1], cpu[2 * k], cpu[2 * k + 1]
+            new_b = mat.update(load, state)[2]
+            new_e = mat.update(unload, state)[2]
+            assert np.all(new_b.t > state.t) and np.all(new_e.t == state.t)
+            peak, kept = peak_memory(lambda m=mat, s=state, x=load: m.update(x, s), n)
+            print(
+                f"  {label:10s} {n / tb:9.3g} {n / cb:9.3g} {n / te:9.3g} {n / ce:9.3g} "
+                f"{tb / te:8.2f} {cb / ce:8.2f}   {peak:5.0f} B/point ({kept:.0f} kept)"
+            )
+        print(
+            "  (every point breaks in the breaking step, none in the elastic one; peak memory: "
+            "tracemalloc peak of one breaking call, kept = the returned stress, tangent and state)"
+        )
+        if profile:
+            _, mat, state, load, _ = cases[0]
+            pr = cProfile.Profile()
+            pr.enable()
+            mat.update(load, state)
+            pr.disable()
+            pstats.Stats(pr).sort_stats("tottime").print_stats(12)
 
 
 if __name__ == "__main__":
     args = [a for a in sys.argv[1:] if not a.startswith("--")]
-    rep = [int(a.split("=", 1)[1]) for a in sys.argv[1:] if a.startswith("--repeat=")]
+    opts = dict(a[2:].split("=", 1) for a in sys.argv[1:] if a.startswith("--") and "=" in a)
     main(
         int(args[0]) if args else 1_000_000,
         profile="--profile" in sys.argv,
-        repeat=rep[0] if rep else 5,
+        repeat=int(opts.get("repeat", 5)),
+        against=[r for r in opts.get("against", "").split(",") if r],
     )
