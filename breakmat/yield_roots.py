@@ -29,9 +29,9 @@ Method (vectorised over points; no Python loop over points)
     * Skip ahead: with :math:`\Delta h \ge 0` and :math:`\eta` falling along the path,
       :math:`Z_v(t) \ge Z_{v,n} + \Delta h/\eta_0`, so no node before the first one with
       :math:`Q_k \le q^* = e^{c_0}(Z_{v,n} + \Delta h/\eta_0)^{-5/2}` can hold the crossing. That
-      node is found by binary lifting over a sparse table of range minima of Q
-      (:meth:`PathRoots.first_below`, :math:`O(\log N)` per point), then tightened twice with
-      the bound :math:`1/\eta \ge 1/\eta_k` beyond node k.
+      node is found by an exponential search over a sparse table of range minima of Q
+      (:meth:`PathRoots.first_below`, :math:`O(\log d)` per point for a skip of d nodes), then
+      tightened twice with the bound :math:`1/\eta \ge 1/\eta_k` beyond node k.
     * Scan: the nodes after that are scanned in windows of 2, 4, 8, ... nodes on the points
       still walking, to the first node where :math:`\phi \le 0`; this brackets the root in one
       Hermite piece of the path table.

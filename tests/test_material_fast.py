@@ -140,3 +140,28 @@ def test_breaking_points_land_on_the_yield_surface():
     assert broke.sum() > 300
     assert np.max(np.abs(y[broke])) < 1e-12
     assert np.max(y[~broke & ~new.saturated]) < 1e-12
+
+
+def test_first_below_equals_the_first_node_at_or_below_the_bound():
+    """PathRoots.first_below (exponential search over the range-minimum table) against its
+    definition: the first node k >= first with Q_k <= q (N if none), on real paths and on bounds
+    below, between and above the path's Q, with starts beyond the table and nan bounds."""
+    from breakmat.yield_roots import PathRoots
+
+    rng = np.random.default_rng(7)
+    mat = material()
+    for path in mat.paths:
+        roots = PathRoots(path)
+        Q, N = path.Q, path.Q.size
+        m = 2000
+        first = rng.integers(0, N + 3, m)
+        q = rng.uniform(Q.min() - 0.1 * np.ptp(Q), Q.max() + 0.1 * np.ptp(Q), m)
+        q[:20] = np.nan
+        q[20:40] = np.inf
+        q[40:60] = -np.inf
+        want = np.full(m, N)
+        for k in range(m):
+            hit = np.flatnonzero(Q[first[k] :] <= q[k])
+            if hit.size:
+                want[k] = first[k] + hit[0]
+        assert np.array_equal(roots.first_below(first, q), want)
