@@ -776,7 +776,7 @@ class ShenLiu2019:
         c0 = C - (5.0 / 3.0) * np.log((1.0 + e0) * (1.0 - ev))
         # path quantities at the start of the step
         tc = clip_to_path(path, t_n)
-        i_n = path.locate(tc)
+        i_n = self._path_roots(path).locate(tc)
         u_n = tc - path.t.take(i_n)
         eta_n = cubic_value(path.cubics["eta"], i_n, u_n)
         Q_n, Qt_n = cubic(path.cubics["Q"], i_n, u_n)
@@ -946,7 +946,7 @@ class ShenLiu2019:
         )
         t_j[up], sat_j[up] = fixed["t"], fixed["saturated"]
         b.i_new[k] = fixed["interval"]
-        start_j[up] = path.locate(t_j[up])
+        start_j[up] = self._path_roots(path).locate(clip_to_path(path, t_j[up]))
         b.i_j[k] = start_j[up]
         eta_ja[up], Q_ja[up] = fixed["eta"], fixed["Q"]
         with np.errstate(divide="ignore", invalid="ignore"):
@@ -1011,13 +1011,18 @@ class ShenLiu2019:
         """:meth:`breakmat.yield_roots.PathRoots.walk` on the block's ``points`` with this
         material's tolerances and yield shear term (its root tables are built once per path);
         records the points that do not converge (:meth:`_check`)."""
-        roots = self._roots.get(id(path))
-        if roots is None:
-            roots = self._roots[id(path)] = PathRoots(path)
+        roots = self._path_roots(path)
         tol = dict(root_tol=self.root_tol, yield_tol=self.yield_tol, max_iter=self.max_iter)
         res = roots.walk(t0, eta0, Zv_n, dh, c0, phi0, start0, shear, self._G, **tol)
         self._check(res, points, where)
         return res
+
+    def _path_roots(self, path: BreakagePath) -> PathRoots:
+        """The root tables of ``path`` (:class:`breakmat.yield_roots.PathRoots`), built once."""
+        roots = self._roots.get(id(path))
+        if roots is None:
+            roots = self._roots[id(path)] = PathRoots(path)
+        return roots
 
     def relative_breakage(self, state: BreakageState):
         """Einav's (D_u = 2.6) and Hardin's (0.074 mm cutoff) relative breakage against the initial

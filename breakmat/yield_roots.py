@@ -377,7 +377,9 @@ class PathRoots:
     Building it tabulates, once per path, ln Q at the nodes (-inf where Q <= 0), 1/eta and the
     sparse table of range minima of Q: level j holds min(Q[p : p + 2^j]) at p <= N - 2^j and
     -inf beyond (a block that runs past the table end is never skipped); every level has one
-    more entry, -inf, at p = N.
+    more entry, -inf, at p = N. It also holds a uniform grid over [t_0, t_end] (cells about
+    the shortest interval, at most 8 N of them) with the interval at each cell edge, for
+    :meth:`locate`.
     """
 
     def __init__(self, path: BreakagePath):
@@ -397,6 +399,42 @@ class PathRoots:
         self.levels = levels
         self.lnQ = lnQ
         self.inv_eta = 1.0 / path.eta
+        t = path.t
+        span = t[-1] - t[0]
+        if span > 0:
+            h_min = np.diff(t).min()
+            cells = int(min(np.ceil(span / h_min), 8 * N)) if h_min > 0 else 8 * N
+            self._cell_scale = cells / span
+            edges = t[0] + np.arange(cells + 1) / self._cell_scale
+        else:  # a path of no length: one cell
+            self._cell_scale = 0.0
+            edges = t[:1]
+        self._cell_interval = path.locate(edges)
+
+    def locate(self, tc):
+        """``path.locate(tc)`` (the interval [t_i, t_i+1] holding tc, clipped to the table) for
+        path coordinates ``tc`` clipped to the path, without a binary search per point: the
+        interval at the edge of the grid cell before tc's, then forward node by node (a few
+        steps at most); a point whose start is not at or before tc (rounding at a cell edge,
+        or nan) is located by ``path.locate``."""
+        path = self.path
+        tn = path.t
+        last = tn.size - 2
+        cells = self._cell_interval.size - 1
+        with np.errstate(invalid="ignore"):  # nan: any cell (located afresh below)
+            c = ((tc - tn[0]) * self._cell_scale).astype(np.intp)
+        np.clip(c - 1, 0, cells, out=c)
+        i = self._cell_interval.take(c)
+        ok = tn.take(i) <= tc
+        if not ok.all():
+            bad = np.flatnonzero(~ok)
+            i[bad] = path.locate(tc[bad])
+        idx = np.flatnonzero((tn.take(i + 1) <= tc) & (i < last))
+        while idx.size:
+            i[idx] += 1
+            j = i[idx]
+            idx = idx[(tn.take(j + 1) <= tc[idx]) & (j < last)]
+        return i
 
     def first_below(self, first, q_star):
         """Per point, the first node index k >= first with Q_k <= q_star (N if none).

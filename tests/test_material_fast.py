@@ -165,3 +165,26 @@ def test_first_below_equals_the_first_node_at_or_below_the_bound():
             if hit.size:
                 want[k] = first[k] + hit[0]
         assert np.array_equal(roots.first_below(first, q), want)
+
+
+def test_grid_locate_equals_binary_search():
+    """PathRoots.locate (grid cell, then node by node) equals BreakagePath.locate on every
+    path: random coordinates, the nodes themselves, their neighbouring floats, the ends, nan."""
+    from breakmat.yield_roots import PathRoots, clip_to_path
+
+    rng = np.random.default_rng(8)
+    mat = material()
+    for path in mat.paths:
+        t = path.t
+        x = np.concatenate(
+            [
+                rng.uniform(t[0], t[-1], 5000),
+                t,
+                np.nextafter(t, np.inf),
+                np.nextafter(t, -np.inf),
+                rng.uniform(-1.0, t[-1] + 1.0, 500),
+                [np.nan],
+            ]
+        )
+        tc = clip_to_path(path, x)
+        assert np.array_equal(PathRoots(path).locate(tc), path.locate(tc))
