@@ -29,9 +29,9 @@ Method (vectorised over points; no Python loop over points)
     * Skip ahead: with :math:`\Delta h \ge 0` and :math:`\eta` falling along the path,
       :math:`Z_v(t) \ge Z_{v,n} + \Delta h/\eta_0`, so no node before the first one with
       :math:`Q_k \le q^* = e^{c_0}(Z_{v,n} + \Delta h/\eta_0)^{-5/2}` can hold the crossing. That
-      node is found by binary lifting over a sparse table of range minima of Q
-      (:meth:`PathRoots.first_below`, :math:`O(\log N)` per point), then tightened twice with
-      the bound :math:`1/\eta \ge 1/\eta_k` beyond node k.
+      node is found by an exponential search over a sparse table of range minima of Q
+      (:meth:`PathRoots.first_below`, :math:`O(\log d)` per point for a skip of d nodes), then
+      tightened twice with the bound :math:`1/\eta \ge 1/\eta_k` beyond node k.
     * Scan: the nodes after that are scanned in windows of 2, 4, 8, ... nodes on the points
       still walking, to the first node where :math:`\phi \le 0`; this brackets the root in one
       Hermite piece of the path table.
@@ -87,10 +87,12 @@ def cubic_gathered(c, u):
     return ((c3 * u + c2) * u + c1) * u + c0, (c3x3 * u + c2x2) * u + c1
 
 
-def no_shear(r2):
-    """The shear term G of the yield for a law without one: G = 0, dG/d(rho^2) = 0."""
+def no_shear(r2, derivative=True, value=True):
+    """The shear term G of the yield for a law without one: G = 0, dG/d(rho^2) = 0 (the
+    ``gterm`` protocol: ``gterm(r2, derivative=True, value=True) -> (G, dG)``, None for the
+    one not asked for)."""
     z = np.zeros_like(r2)
-    return z, z
+    return (z if value else None), (z if derivative else None)
 
 
 def phi_piece(u, ce, cq, args, gterm):
@@ -134,6 +136,29 @@ def _onset_shear(six, al, beta, dbeta, dev):
     return N2, dN2
 
 
+def onset_phi0(
+    ev_n, Zv_n, lnQ_minus_C, e0, shear0=None, gterm=no_shear, beta_n=None, terms=False
+):
+    """phi_e(0), the yield of the step's start (:func:`onset_fraction`), per point: -inf where
+    Z_v <= 0 or G = -inf. ``shear0`` = (P.P, P.Q0, Q0.Q0) of :func:`onset_fraction`'s
+    ``six`` (None: no shear); ``beta_n`` = beta(``ev_n``) if the caller has it. With
+    ``terms``, also (5/3) ln(1+e) and (5/2) ln Z_v at the start (before the -inf)."""
+    if shear0 is None:
+        z = np.zeros_like(ev_n)
+        shear0 = (z, z, z)
+    pp, pq0, q00 = shear0
+    bn = hertz_terms(ev_n)[2] if beta_n is None else beta_n
+    # eps_v(0) = eps_v,n and Zv(0) = Zv_n, |dev Z(0)|^2 = |dev Z_n|^2
+    with np.errstate(divide="ignore", invalid="ignore"):
+        N2n = pp + 2.0 * bn * pq0 + bn**2 * q00
+        G0 = gterm(N2n / (Zv_n * Zv_n), derivative=False)[0]
+        le = (5.0 / 3.0) * np.log((1.0 + e0) * (1.0 - ev_n))
+        lz = 2.5 * np.log(Zv_n)
+        f0 = lnQ_minus_C + le + lz + G0
+    f0[~(Zv_n > 0) | ~(G0 > -np.inf)] = -np.inf
+    return (f0, le, lz) if terms else f0
+
+
 def onset_fraction(
     ev_n,
     ev,
@@ -148,6 +173,7 @@ def onset_fraction(
     *,
     yield_tol,
     max_iter,
+    f0=None,
 ):
     """Fraction alpha in [0, 1) of the step's strain at which the elastic trial reaches yield.
 
@@ -161,18 +187,15 @@ def onset_fraction(
     Elsewhere a safeguarded Newton iteration on [0, 1], started from the secant guess
     phi_e(0) / (phi_e(0) - phi_e(1)) (1/2 where that is not in (0, 1)), runs on the shrinking
     set of points not yet converged until |phi_e| <= ``yield_tol`` or the iterate or the
-    bracket stops moving (1e-15), at most ``max_iter`` times.
+    bracket stops moving (1e-15), at most ``max_iter`` times. ``f0``: phi_e(0)
+    (:func:`onset_phi0`) if the caller has it.
     """
     out = np.zeros_like(ev)
     if six is None:
         z = np.zeros_like(ev)
         six = (z,) * 6
-    # phi_e(0): eps_v(0) = eps_v,n and Zv(0) = Zv_n, |dev Z(0)|^2 = |dev Z_n|^2
-    with np.errstate(divide="ignore", invalid="ignore"):
-        N2n = six[0] + 2.0 * hertz_terms(ev_n)[2] * six[1] + hertz_terms(ev_n)[2] ** 2 * six[3]
-        G0 = gterm(N2n / (Zv_n * Zv_n))[0]
-        f0 = lnQ_minus_C + (5.0 / 3.0) * np.log((1.0 + e0) * (1.0 - ev_n)) + 2.5 * np.log(Zv_n) + G0
-    f0[~(Zv_n > 0) | ~(G0 > -np.inf)] = -np.inf
+    if f0 is None:
+        f0 = onset_phi0(ev_n, Zv_n, lnQ_minus_C, e0, (six[0], six[1], six[3]), gterm)
     idx = np.flatnonzero(f0 < -yield_tol)
     if not idx.size:
         return out
@@ -354,7 +377,9 @@ class PathRoots:
     Building it tabulates, once per path, ln Q at the nodes (-inf where Q <= 0), 1/eta and the
     sparse table of range minima of Q: level j holds min(Q[p : p + 2^j]) at p <= N - 2^j and
     -inf beyond (a block that runs past the table end is never skipped); every level has one
-    more entry, -inf, at p = N.
+    more entry, -inf, at p = N. It also holds a uniform grid over [t_0, t_end] (cells about
+    the shortest interval, at most 8 N of them) with the interval at each cell edge, for
+    :meth:`locate`.
     """
 
     def __init__(self, path: BreakagePath):
@@ -374,20 +399,78 @@ class PathRoots:
         self.levels = levels
         self.lnQ = lnQ
         self.inv_eta = 1.0 / path.eta
+        t = path.t
+        span = t[-1] - t[0]
+        if span > 0:
+            h_min = np.diff(t).min()
+            cells = int(min(np.ceil(span / h_min), 8 * N)) if h_min > 0 else 8 * N
+            self._cell_scale = cells / span
+            edges = t[0] + np.arange(cells + 1) / self._cell_scale
+        else:  # a path of no length: one cell
+            self._cell_scale = 0.0
+            edges = t[:1]
+        self._cell_interval = path.locate(edges)
+
+    def locate(self, tc):
+        """``path.locate(tc)`` (the interval [t_i, t_i+1] holding tc, clipped to the table) for
+        path coordinates ``tc`` clipped to the path, without a binary search per point: the
+        interval at the edge of the grid cell before tc's, then forward node by node (a few
+        steps at most); a point whose start is not at or before tc (rounding at a cell edge,
+        or nan) is located by ``path.locate``."""
+        path = self.path
+        tn = path.t
+        last = tn.size - 2
+        cells = self._cell_interval.size - 1
+        with np.errstate(invalid="ignore"):  # nan: any cell (located afresh below)
+            c = ((tc - tn[0]) * self._cell_scale).astype(np.intp)
+        np.clip(c - 1, 0, cells, out=c)
+        i = self._cell_interval.take(c)
+        ok = tn.take(i) <= tc
+        if not ok.all():
+            bad = np.flatnonzero(~ok)
+            i[bad] = path.locate(tc[bad])
+        idx = np.flatnonzero((tn.take(i + 1) <= tc) & (i < last))
+        while idx.size:
+            i[idx] += 1
+            j = i[idx]
+            idx = idx[(tn.take(j + 1) <= tc[idx]) & (j < last)]
+        return i
 
     def first_below(self, first, q_star):
         """Per point, the first node index k >= first with Q_k <= q_star (N if none).
 
-        Binary lifting over the sparse table of range minima, so a point that crosses thousands
-        of nodes in one step costs O(log N).
+        Exponential search over the sparse table of range minima: blocks of 1, 2, 4, ... nodes
+        are skipped while their minimum is above q_star, and the first block that is not is
+        halved down to the node. A point that crosses d nodes costs O(log d) (at most
+        O(log N)); the answer is that of a plain binary lifting from the top level.
         """
         levels = self.levels
+        top = len(levels) - 1
         N = self.path.Q.size
-        pos = np.minimum(first, N).astype(int)
-        for j in range(len(levels) - 1, -1, -1):
-            pos += (levels[j].take(pos) > q_star) * (2**j)
-        hit = levels[0].take(pos) <= q_star  # levels[0][N] = -inf
-        return pos if hit.all() else np.where(hit, pos, N)
+        p = np.minimum(first, N).astype(int)
+        q = np.asarray(q_star, dtype=float)
+        out = p.copy()
+        rows = None  # the points still skipping, indices into out (None: all of them)
+        j = 0
+        while True:
+            lev = min(j, top)
+            skip = levels[lev].take(p) > q
+            hit = np.flatnonzero(~skip)
+            if hit.size:  # the node is in [p, p + 2^lev): halve the block down
+                every = hit.size == p.size
+                ph, qh = (p, q) if every else (p[hit], q[hit])
+                for i in range(lev - 1, -1, -1):
+                    ph = ph + (levels[i].take(ph) > qh) * (2**i)
+                out[hit if rows is None else rows[hit]] = ph
+                if every:
+                    break
+                keep = np.flatnonzero(skip)
+                rows = keep if rows is None else rows[keep]
+                p, q = p[keep], q[keep]
+            p = p + 2**lev
+            j += 1
+        hit = levels[0].take(out) <= q_star  # levels[0][N] = -inf
+        return out if hit.all() else np.where(hit, out, N)
 
     def walk(
         self,
@@ -498,15 +581,17 @@ class PathRoots:
                 w1 = 0.5 * (ws + inv_eta.max())
                 r_ub = (np.sqrt(a0[sub]) + w1 * np.sqrt(a2[sub])) / zlb
                 r2_ub = np.where(zlb > 0, r_ub * r_ub, np.inf)
-                g_lb = np.minimum(gterm(np.zeros_like(zs))[0], gterm(r2_ub)[0])
+                g0 = gterm(np.zeros(1), derivative=False)[0]
+                g_lb = np.minimum(g0, gterm(r2_ub, derivative=False)[0])
                 cg = cs - g_lb
                 q_star = np.exp(cg - 2.5 * np.log(zlb))
-            k_f = self.first_below(start0[sub] + 1, np.nan_to_num(q_star, nan=np.inf))
+            # nan (no bound, e.g. Z_v <= 0) -> inf: no node is skipped
+            k_f = self.first_below(start0[sub] + 1, np.fmin(q_star, np.inf))
             for _ in range(2):
                 kk = np.minimum(k_f, N - 1)
                 with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
                     q2 = np.exp(cg - 2.5 * np.log(zs + hs * (ws + inv_eta.take(kk))))
-                k_f = np.maximum(k_f, self.first_below(k_f, np.nan_to_num(q2, nan=np.inf)))
+                k_f = np.maximum(k_f, self.first_below(k_f, np.fmin(q2, np.inf)))
             start[sub] = np.maximum(start0[sub], k_f - 1)
         return start
 
@@ -560,7 +645,7 @@ class PathRoots:
         w = 0.5 * (w0 + self.inv_eta[kc])
         with np.errstate(divide="ignore", invalid="ignore"):
             Zv = Zv_n + dh * w
-            G = gterm((a0 + w * (2.0 * a1 + a2 * w)) / (Zv * Zv))[0]
+            G = gterm((a0 + w * (2.0 * a1 + a2 * w)) / (Zv * Zv), derivative=False)[0]
             ph = self.lnQ[kc] + 2.5 * np.log(Zv) + G - c0
         bad = ~(Zv > 0) | ~(G > -np.inf)
         if bad.any():
@@ -577,4 +662,5 @@ __all__ = [
     "cubic",
     "cubic_value",
     "onset_fraction",
+    "onset_phi0",
 ]
