@@ -391,12 +391,11 @@ def write_checkpoint(
         "f_int": committed.f_int,
         "digests": np.array(json.dumps(digests or {}, sort_keys=True)),
     }
-    for f in dataclasses.fields(state):
-        arrays[f"state.{f.name}"] = np.asarray(getattr(state, f.name))
-    for i, bstate in enumerate(committed.boundary):  # the boundary terms' states (dataclasses)
-        if bstate is not None:
-            for f in dataclasses.fields(bstate):
-                arrays[f"boundary.{i}.{f.name}"] = np.asarray(getattr(bstate, f.name))
+    parts = {"state": state, **{f"boundary.{i}": b for i, b in enumerate(committed.boundary)}}
+    for prefix, obj in parts.items():  # the material's and the boundary terms' dataclasses
+        if obj is not None:
+            for f in dataclasses.fields(obj):
+                arrays[f"{prefix}.{f.name}"] = np.asarray(getattr(obj, f.name))
     with atomic_path(path) as tmp, open(tmp, "wb") as fh:
         np.savez(fh, **arrays)
     return Path(path)

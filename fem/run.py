@@ -459,7 +459,6 @@ def _config_difference(there: dict, here: dict, ignore=("measured",)) -> str:
 
 def _restore(ck: dict, oed: Oedometer, t_values) -> tuple[Committed, int]:
     """The committed solution of a checkpoint and its step, checked against the problem."""
-    import dataclasses
 
     step = int(ck["step"])
     if not np.array_equal(ck["t_values"], t_values):
@@ -473,14 +472,6 @@ def _restore(ck: dict, oed: Oedometer, t_values) -> tuple[Committed, int]:
             f"cannot resume: the checkpoint holds a {str(ck['state_type'])} state; the config "
             f"makes a {kind}"
         )
-    arrays = {}
-    for f in dataclasses.fields(template):
-        key = f"state.{f.name}"
-        want = np.shape(getattr(template, f.name))
-        if key not in ck or ck[key].shape != want:
-            got = ck[key].shape if key in ck else "missing"
-            raise ValueError(f"cannot resume: checkpoint {key} has shape {got}; expected {want}")
-        arrays[f.name] = ck[key]
     if ck["u"].shape != (oed.basis.N,):
         raise ValueError(
             f"cannot resume: checkpoint u has shape {ck['u'].shape}; expected ({oed.basis.N},)"
@@ -488,7 +479,7 @@ def _restore(ck: dict, oed: Oedometer, t_values) -> tuple[Committed, int]:
     c = Committed(
         float(ck["t"]),
         ck["u"],
-        type(template)(**arrays),
+        _state_from(ck, "state", template),
         ck["stress"],
         ck["tangent"],
         ck["f_int"],
@@ -499,29 +490,32 @@ def _restore(ck: dict, oed: Oedometer, t_values) -> tuple[Committed, int]:
 
 def _restore_boundary(ck: dict, oed: Oedometer) -> tuple:
     """The boundary terms' states of a checkpoint (``boundary.<i>.<field>``), checked against
-    the terms' initial states."""
+    the terms' initial states (None stays None)."""
+    terms, inits = oed.problem.terms, oed.problem.initial_boundary_state()
+    return tuple(
+        None
+        if init is None
+        else _state_from(ck, f"boundary.{i}", init, f" (the state of {t.name})")
+        for i, (t, init) in enumerate(zip(terms, inits, strict=True))
+    )
+
+
+def _state_from(ck: dict, prefix: str, template, what: str = ""):
+    """The dataclass of ``template``'s type from the checkpoint's arrays ``<prefix>.<field>``,
+    each of the template's shape (a ValueError names the first that is missing or not)."""
     import dataclasses
 
-    out = []
-    for i, (term, init) in enumerate(
-        zip(oed.problem.terms, oed.problem.initial_boundary_state(), strict=True)
-    ):
-        if init is None:
-            out.append(None)
-            continue
-        fields = {}
-        for f in dataclasses.fields(init):
-            key = f"boundary.{i}.{f.name}"
-            want = np.shape(getattr(init, f.name))
-            if key not in ck or ck[key].shape != want:
-                got = ck[key].shape if key in ck else "missing"
-                raise ValueError(
-                    f"cannot resume: checkpoint {key} (the state of {term.name}) has shape "
-                    f"{got}; expected {want}"
-                )
-            fields[f.name] = ck[key]
-        out.append(type(init)(**fields))
-    return tuple(out)
+    arrays = {}
+    for f in dataclasses.fields(template):
+        key = f"{prefix}.{f.name}"
+        want = np.shape(getattr(template, f.name))
+        if key not in ck or ck[key].shape != want:
+            got = ck[key].shape if key in ck else "missing"
+            raise ValueError(
+                f"cannot resume: checkpoint {key}{what} has shape {got}; expected {want}"
+            )
+        arrays[f.name] = ck[key]
+    return type(template)(**arrays)
 
 
 def _verify_csv(path: Path, last_step: int, digest: str | None) -> None:
