@@ -213,19 +213,9 @@ class ForcePlaten(_Stateless):
         f = np.zeros(n)
         f[s] = f_int[s] + c * (u[m] - u[s])
         f[m] = total - f_int[s].sum()
-        ones = np.ones(len(s))
-        K = _rows(
-            n,
-            np.concatenate([s, s]),
-            np.concatenate([s, np.full(len(s), m)]),
-            np.concatenate([c * ones, -c * ones]),
-        )
-        C = _rows(
-            n,
-            np.concatenate([s, np.full(len(s), m)]),
-            np.concatenate([s, s]),
-            np.concatenate([-ones, ones]),
-        )
+        ms, ones = np.full(len(s), m), np.ones(len(s))
+        K = _rows(n, np.r_[s, s], np.r_[s, ms], np.r_[c, -c])
+        C = _rows(n, np.r_[s, ms], np.r_[s, s], np.r_[-ones, ones])
         return BoundaryForce(f, K, C, state)
 
     def __repr__(self) -> str:
@@ -315,7 +305,7 @@ class CoulombFriction(_Stateless):
             slip |= state.slip == 1  # the predictor of a step that goes on: so does the sliding
         s = np.sign(xi)
         f = np.zeros(n)
-        f[tan] = np.where(slip, bound * s, f_int[tan] - c * (ut - state.anchor))
+        f[tan] = np.where(slip, bound * s, xi)  # stick: xi = f_int - c g, the row -c g
         st = ~slip
         a = np.where(slip & (N > 0), self.mu * self.outward * s, 0.0)
         on = a != 0
@@ -324,9 +314,9 @@ class CoulombFriction(_Stateless):
         if st.any() or on.any():
             C = _rows(
                 n,
-                np.concatenate([tan[st], tan[on]]),
-                np.concatenate([tan[st], nor[on]]),
-                np.concatenate([-np.ones(int(st.sum())), a[on]]),
+                np.r_[tan[st], tan[on]],
+                np.r_[tan[st], nor[on]],
+                np.r_[-np.ones(st.sum()), a[on]],
             )
         trial = FrictionState(
             ut.copy(), slip.astype(np.int8), np.array(float(t)), np.array(direction)

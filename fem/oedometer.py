@@ -169,13 +169,10 @@ class Oedometer:
         base_z = b.get_dofs("bottom").all("u^2")
         axis_r = b.get_dofs("inner").all("u^1")
         ring_r = b.get_dofs("outer").all("u^1")
-        ring_z = np.setdiff1d(b.get_dofs("outer").all("u^2"), base_z)
-        # a flexible platen leaves the top corner's u_z to the ring (the top corner's vertical
-        # DOF is in ring_z); a rigid platen takes it
-        if PLATENS[control].rigid:
-            ring_z = np.setdiff1d(ring_z, top_z)
-        elif wall == "coulomb":
-            ring_z = np.setdiff1d(ring_z, top_z)  # the pressure loads it, no friction there
+        ring_z = np.setdiff1d(b.get_dofs("outer").all("u^2"), np.concatenate([base_z, top_z]))
+        # the top corner's u_z: the platen's when rigid; otherwise the wall's to hold or not
+        corner_z = np.intersect1d(b.get_dofs("outer").all("u^2"), top_z)
+        top_corner_z = corner_z[:0] if PLATENS[control].rigid else corner_z
         edge = np.concatenate([axis_r, ring_r])
         dofs = CellDofs(
             axis_r=axis_r,
@@ -183,6 +180,7 @@ class Oedometer:
             ring_r=ring_r,
             ring_z=ring_z,
             top_z=top_z,
+            top_corner_z=top_corner_z,
             unit_pressure=self.unit_pressure,
             height=self.height,
             base_r=np.setdiff1d(b.get_dofs("bottom").all("u^1"), edge),
@@ -215,10 +213,9 @@ class Oedometer:
         # the ring's u_z DOFs on which the wall acts (held, or frictional)
         acted = [self.problem.fixed]
         acted += [t.tangential for t in terms if isinstance(t, CoulombFriction)]
-        self.ring_wall = np.intersect1d(b.get_dofs("outer").all("u^2"), np.concatenate(acted))
-        self.ring_wall = np.setdiff1d(self.ring_wall, base_z)
-        if PLATENS[control].rigid:
-            self.ring_wall = np.setdiff1d(self.ring_wall, top_z)
+        self.ring_wall = np.intersect1d(
+            np.concatenate([ring_z, top_corner_z]), np.concatenate(acted)
+        )
         self.solver = NewtonSolver(self.problem, material, options)
         self.state0 = state0(self.points_shape) if callable(state0) else state0
         self.config = None  # the OedometerConfig when built by :func:`build`

@@ -63,9 +63,10 @@ class CellDofs:
     base_z : u_z on the base z = 0.
     base_r : u_r on the base, less the axis's and the ring's.
     ring_r : u_r on the ring r = R.
-    ring_z : u_z on the ring, less the base's and, under a rigid platen, the platen's (the
-        top corner node belongs to the platen).
+    ring_z : u_z on the ring, less the corners' (the base's and the top's).
     top_z : u_z on the top z = H.
+    top_corner_z : the top corner's u_z under a flexible platen (the ring's to hold or not);
+        empty under a rigid platen, which takes it.
     top_r : u_r on the top, less the axis's and the ring's.
     unit_pressure : numpy.ndarray
         Load vector (N,) of a unit pressure on the top, N.
@@ -78,6 +79,7 @@ class CellDofs:
     ring_r: np.ndarray
     ring_z: np.ndarray
     top_z: np.ndarray
+    top_corner_z: np.ndarray
     unit_pressure: np.ndarray
     height: float
     base_r: np.ndarray = field(default_factory=lambda: _NONE)
@@ -90,12 +92,15 @@ def smooth_ring(d: CellDofs, mu: float = 0.0) -> list[BoundaryTerm]:
 
 
 def rough_ring(d: CellDofs, mu: float = 0.0) -> list[BoundaryTerm]:
-    """A bonded (rough) rigid ring: u_r = u_z = 0, no slip."""
-    return [Support("rough ring", np.concatenate([d.ring_r, d.ring_z]))]
+    """A bonded (rough) rigid ring: u_r = u_z = 0, no slip (the top corner too under a flexible
+    platen)."""
+    return [Support("rough ring", np.concatenate([d.ring_r, d.ring_z, d.top_corner_z]))]
 
 
 def coulomb_ring(d: CellDofs, mu: float = 0.0) -> list[BoundaryTerm]:
-    """A rigid ring with Coulomb friction ``mu``: u_r = 0, stick or slip along z."""
+    """A rigid ring with Coulomb friction ``mu``: u_r = 0, stick or slip along z. Under a
+    flexible platen the top corner's u_z is left to the pressure (the friction term would not
+    see the pressure load on that DOF)."""
     return [
         Support("ring", d.ring_r),
         CoulombFriction("ring friction", d.ring_z - 1, d.ring_z, +1, mu),
