@@ -210,6 +210,8 @@ class Oedometer:
             fb = FacetBasis(mesh, b.elem, facets=mesh.boundaries[name], intorder=intorder)
             self.facet_area = np.maximum(self.facet_area, _facet_area.assemble(fb))
         self.problem = Problem(b, terms)
+        self.weights = volume_weights(b)  # 2 pi r dx of the quadrature points, m^3
+        self.z_points = np.asarray(b.global_coordinates()[1])  # their z, m
         # the ring's u_z DOFs on which the wall acts (held, or frictional)
         acted = [self.problem.fixed]
         acted += [t.tangential for t in terms if isinstance(t, CoulombFriction)]
@@ -236,7 +238,7 @@ class Oedometer:
             raise ValueError("no initial material state given")
         c = self.solver.initial(state0, 0.0)
         if self.control != "displacement":
-            w = volume_weights(self.basis)
+            w = self.weights
             t0 = float(-np.sum(w * c.stress[..., 1]) / np.sum(w)) + 0.0
             c = Committed(t0, c.u, c.state, c.stress, c.tangent, c.f_int, c.boundary)
         return c
@@ -261,7 +263,7 @@ class Oedometer:
         else:
             settlement = -float(self.top_mean @ c.u) + 0.0
             sigma_v = c.t
-        w = volume_weights(self.basis)
+        w = self.weights
         sigma_v_mean = float(-np.sum(w * c.stress[..., 1]) / np.sum(w))
         sigma_h = -float(f[self.ring_r].sum()) / self.ring_area + 0.0
         return {
@@ -341,10 +343,8 @@ class Oedometer:
         """
         if nbins is None:
             nbins = self.config.nz if self.config is not None else 10
-        z = self.basis.global_coordinates()[1]
-        w = volume_weights(self.basis)
-        k = np.clip((z / self.height * nbins).astype(int), 0, nbins - 1).ravel()
-        wv = w.ravel()
+        k = np.clip((self.z_points / self.height * nbins).astype(int), 0, nbins - 1).ravel()
+        wv = self.weights.ravel()
         vol = np.bincount(k, wv, minlength=nbins)
         fields = {"sigma_v": -c.stress[..., 1], **self.fields(c)}
         out = {"z": (np.arange(nbins) + 0.5) * self.height / nbins}

@@ -31,7 +31,6 @@ from breakmat.io.runfolder import RunFolder
 from breakmat.io.stamp import leading_comments, stamp
 
 from . import config as _config
-from .forms import volume_weights
 from .oedometer import Oedometer, build, programme, response_units
 from .output import (
     INT_COLUMNS,
@@ -239,7 +238,7 @@ class _Recorder:
         self.csv = self.series = None
         self.checkpoint = False
         self.config_toml = _config.to_toml(self.cfg.raw)
-        self.w = volume_weights(oed.basis)
+        self.w = oed.weights
 
     def open(self, out: Path, checkpoint: bool, resume: bool, c: Committed):
         """Start the files of a new run in ``out``, or reopen those of the interrupted run
