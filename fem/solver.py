@@ -2,8 +2,10 @@ r"""Global Newton solver with commit, revert and step cutting.
 
 The problem is driven by one scalar control value ``t`` (a pressure, an axial strain, ...).
 Its boundary terms (:mod:`fem.boundary`) prescribe the displacement on the DOFs ``fixed`` and
-add the external force :math:`f_{ext}(u, t)` with its stiffness :math:`K_b`. A step takes the
-committed solution at ``t_n`` to ``t_{n+1}``.
+add the external force :math:`f_{ext}(u, t, f_{int})` with its stiffness :math:`K_b` and its
+coupling :math:`C_b = -\partial f_{ext}/\partial f_{int}` (a friction force bounded by the
+normal reaction, a platen under force control). A step takes the committed solution at
+``t_n`` to ``t_{n+1}``.
 
 Newton iteration (MGIS-style commit and revert)
     Every iteration starts the material from the *committed* state ``S_n``:
@@ -11,12 +13,14 @@ Newton iteration (MGIS-style commit and revert)
     1. :math:`\varepsilon_k` = strain of :math:`u_k` at the quadrature points;
     2. :math:`(\sigma_k, \mathbb{D}_k, S_k) = \text{material.update}(\varepsilon_k, S_n)`,
        one call for all points;
-    3. :math:`r_k = f_{ext}(u_k, t_{n+1}) - f_{int}(\sigma_k)`; converged when
+    3. :math:`r_k = f_{ext}(u_k, t_{n+1}, f_{int}) - f_{int}(\sigma_k)`; converged when
        :math:`\|r_k\|_{free} \le \text{rtol}\,\max(\|f_{int}\|, \|f_{ext}\|) + \text{atol}`
        (the norms over all DOFs include the reactions, so the scale is also right under
        displacement control);
-    4. otherwise :math:`(K(\mathbb{D}_k) + K_b)\,\delta u = r_k` with :math:`\delta u = 0` on
-       the fixed DOFs, :math:`u_{k+1} = u_k + \delta u`.
+    4. otherwise :math:`(K + K_b + C_b K)\,\delta u = r_k`, :math:`K = K(\mathbb{D}_k)`, with
+       :math:`\delta u = 0` on the fixed DOFs, :math:`u_{k+1} = u_k + \delta u` (after the
+       line search). The terms' constraint rows are scaled by the diagonal of the predictor's
+       :math:`K`, fixed for the attempt.
 
     The predictor (k = 0) uses the tangent of the last converged iterate and applies the whole
     increment of the prescribed displacements.
@@ -340,14 +344,12 @@ class Problem:
         """The terms' states before the first step."""
         return tuple(term.initial_state() for term in self.terms)
 
-    def boundary(self, u: np.ndarray, t: float, states: tuple, f_int: np.ndarray, k=None):
+    def boundary(self, u: np.ndarray, t: float, states: tuple, f_int: np.ndarray, k):
         r"""``(f_ext, K_b, C_b, trial_states)``: the terms' summed force (N,), their stiffness
         :math:`-\partial f/\partial u` and coupling :math:`-\partial f/\partial f_{int}` (each
         None when no term has one) at ``u``, ``t`` and the internal force ``f_int``, from their
         committed ``states`` (:mod:`fem.boundary`); ``k`` (N,) is the diagonal of the material
-        stiffness, the scale of constraint rows (ones when not given)."""
-        if k is None:
-            k = np.ones(self.basis.N)
+        stiffness, the scale of constraint rows."""
         f = np.zeros(self.basis.N)
         K = C = None
         trial = []
