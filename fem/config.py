@@ -41,11 +41,11 @@ Schema (SI units)::
     [solver]    rtol (>= 0), atol (N, >= 0), max_iter (>= 1), max_cuts (>= 0),
                 max_stall (>= 1), line_search (halvings of a correction, >= 0; 0: none);
                 linear = the linear solver, a name of
-                fem.linalg.LINEAR_SOLVERS: "superlu-reuse" (default; the SuperLU
-                factorisation of each step's predictor tangent preconditions GMRES on the exact
-                tangent of the step's iterations; refactorised when GMRES slows down) |
-                "superlu-reuse-run" (the factorisation kept across steps: fewer of them, a
-                resumed run equal to the Newton tolerance instead of bit for bit) |
+                fem.linalg.LINEAR_SOLVERS: "superlu-reuse-run" (default; a kept SuperLU
+                factorisation of an earlier tangent preconditions GMRES on the exact tangent,
+                across iterations and steps; refactorised when GMRES slows down or a step is
+                cut; the fill-reducing ordering computed once per run) | "superlu-reuse" (a
+                new factorisation at each step's predictor) |
                 "pardiso-reuse" | "pardiso-reuse-run" | "mumps-reuse" | "mumps-reuse-run"
                 (the same with PARDISO or MUMPS) | "superlu" | "pardiso" | "mumps" |
                 "umfpack" (a fresh factorisation of every tangent) | "amg" (pyamg + Krylov);
@@ -124,7 +124,7 @@ max_iter = 25
 max_cuts = 8            # halvings of a step's increment before giving up
 max_stall = 4           # iterations without a new smallest residual before an attempt fails
 line_search = 8         # halvings of a Newton correction until the residual falls (0: none)
-linear = "superlu-reuse"  # a name of fem.linalg.LINEAR_SOLVERS (breakmat oedometer --help)
+linear = "superlu-reuse-run"  # a name of fem.linalg.LINEAR_SOLVERS (breakmat oedometer --help)
 assembly = "fast"       # "fast" (precomputed B operator) | "skfem" (scikit-fem forms)
 
 [output]

@@ -8,11 +8,13 @@ DOFs (:class:`Condensation`). Back ends (:data:`LINEAR_SOLVERS`, chosen by ``[so
   python-mumps, the extra ``mumps``, which builds against the system's libmumps) and
   ``"umfpack"`` (scikit-umfpack). PARDISO and MUMPS do the symbolic analysis (fill-reducing
   ordering, METIS) once per sparsity pattern, i.e. once per run, and only the numerical
-  factorisation per tangent; scipy's SuperLU cannot keep a symbolic factorisation;
-- ``"<direct>-reuse"`` (``"superlu-reuse"``, ``"pardiso-reuse"``, ``"mumps-reuse"``,
-  :class:`ReusedFactorisation`): the factorisation of the step's predictor tangent
-  preconditions GMRES (:func:`fgmres`) on the exact current tangent for the step's Newton
-  iterations; ``"<direct>-reuse-run"``: the same, the factorisation kept across steps;
+  factorisation per tangent; scipy's SuperLU cannot keep a symbolic factorisation, but the
+  fill-reducing ordering it would recompute is kept per pattern here (:mod:`fem.ordering`);
+- ``"<direct>-reuse-run"`` (``"superlu-reuse-run"``, ``"pardiso-reuse-run"``,
+  ``"mumps-reuse-run"``, :class:`ReusedFactorisation`): a kept factorisation of an earlier
+  tangent preconditions GMRES (:func:`fgmres`) on the exact current tangent, across Newton
+  iterations and steps, refactorised when GMRES slows down or a step is cut;
+  ``"<direct>-reuse"``: the same, with a new factorisation at every step's predictor;
 - ``"amg"``: pyamg smoothed aggregation as preconditioner of CG or GMRES.
 
 A direct back end solves to round-off; an iterative one is an inexact Newton step that stops at
@@ -20,10 +22,13 @@ the absolute residual :math:`\|b - K_{ff}\,x\| \le a` it is given (:func:`solve_
 :math:`a = c\,\max(\eta\,\min(\|b\|, s),\ a_0)` with the back end's ``tolerance_factor``
 :math:`c`, the forcing term :math:`\eta` and the floor :math:`a_0` of :mod:`fem.solver`).
 
-``"superlu-reuse"`` is the default: it installs with the package's own dependencies, and a
-run with it, interrupted or not, is reproducible bit for bit; ``"superlu-reuse-run"`` was
-faster on this project's benchmark but makes a resumed run equal to the uninterrupted one only
-to the Krylov tolerance (``tests/benchmarks/bench_fem_scaling.py``, ``docs/performance.md``).
+``"superlu-reuse-run"`` is the default: it installs with the package's own dependencies, it
+was the fastest of those on this project's benchmark (``tests/benchmarks/bench_fem_scaling.py``,
+``docs/performance.md``), and a run with it, interrupted or not, is reproducible bit for bit:
+the checkpoint keeps the matrix whose factorisation the run keeps
+(:meth:`ReusedFactorisation.kept`), and a resumed run factorises it again with the same
+ordering. SuperLU's fill-reducing ordering is computed once per sparsity pattern
+(:mod:`fem.ordering`: METIS nested dissection).
 Every back end has ``reset()``, which drops a kept numerical factorisation (the Newton solver
 calls it when a step is cut) and keeps the symbolic analysis.
 """
@@ -38,6 +43,8 @@ import numpy as np
 from scipy.linalg import solve_triangular
 from scipy.sparse import csc_matrix, csr_matrix
 from scipy.sparse.linalg import splu
+
+from fem.ordering import SymmetricPermutation, fill_ordering
 
 __all__ = [
     "LINEAR_SOLVERS",
@@ -133,31 +140,68 @@ def _same_array(a: np.ndarray, b: np.ndarray) -> bool:
 
 
 class _SuperLU:
-    r"""scipy's SuperLU with the minimum-degree ordering on :math:`A^T + A`.
+    r"""scipy's SuperLU on the matrix ordered once per sparsity pattern.
 
-    The CSR arrays of :math:`K_{ff}` read as CSC are :math:`K_{ff}^T`; it is factorised without
-    a copy and :math:`K_{ff}\,x = b` solved as the transposed system (``trans="T"``).
-    FE matrices are structurally symmetric: minimum degree on :math:`A^T + A` fills about half
-    as much as the default COLAMD (2-3x faster at 20k DOFs). scipy does not expose SuperLU's
-    symbolic factorisation, so the ordering is recomputed with every factorisation.
+    scipy does not expose SuperLU's symbolic factorisation, but the costly part of it, the
+    fill-reducing ordering, depends only on the pattern: :func:`fem.ordering.fill_ordering`
+    (METIS nested dissection on :math:`A + A^T`, or SuperLU's minimum degree without pymetis)
+    runs once per pattern, and every tangent is factorised as :math:`P A P^T` with
+    ``permc_spec="NATURAL"`` and SuperLU's partial pivoting (diagonal pivots, as a rule, for
+    these tangents). The CSR arrays of :math:`P A P^T` read as CSC are its transpose; it is
+    factorised without a copy and solved as the transposed system (``trans="T"``).
+    ``ordering="superlu"`` leaves the ordering to SuperLU at every factorisation
+    (``MMD_AT_PLUS_A``: minimum degree on :math:`A^T + A`). ``ordering_seconds`` is the wall
+    time spent in the kept orderings.
     """
 
     name = "superlu"
 
+    def __init__(self, ordering: str = "auto"):
+        if ordering not in ("auto", "metis", "mmd", "superlu"):
+            raise ValueError(
+                f"SuperLU ordering must be 'auto', 'metis', 'mmd' or 'superlu'; got {ordering!r}"
+            )
+        self.ordering = ordering
+        self.ordering_seconds = 0.0  # wall time spent ordering (once per pattern)
+        self._pattern = _Pattern()
+        self._perm = None
+
+    def _permutation(self, A: csr_matrix) -> SymmetricPermutation:
+        if self._pattern.changed(A) or self._perm is None:
+            t0 = time.perf_counter()
+            self._perm = SymmetricPermutation(A, fill_ordering(A, self.ordering))
+            self.ordering_seconds += time.perf_counter() - t0
+        return self._perm
+
     def factorize(self, A: csr_matrix):
         r"""A function ``b -> x`` that solves :math:`A\,x = b` with a new factorisation of ``A``."""
-        At = csc_matrix((A.data, A.indices, A.indptr), shape=A.shape[::-1])
+        A = csr_matrix(A)
+        if not A.has_sorted_indices:
+            A.sort_indices()
         try:
-            lu = splu(At, permc_spec="MMD_AT_PLUS_A")
+            if self.ordering == "superlu":
+                At = csc_matrix((A.data, A.indices, A.indptr), shape=A.shape[::-1])
+                lu = splu(At, permc_spec="MMD_AT_PLUS_A")
+                return lambda b: lu.solve(b, trans="T")
+            P = self._permutation(A)
+            Bt = csc_matrix((P.data(A), P.indices, P.indptr), shape=A.shape)
+            lu = splu(Bt, permc_spec="NATURAL")
         except RuntimeError as exc:  # "Factor is exactly singular"
             raise NewtonFailure(f"singular tangent stiffness ({exc})") from exc
-        return lambda b: lu.solve(b, trans="T")
+        p = P.perm
+
+        def solve(b):
+            x = np.empty_like(b)
+            x[p] = lu.solve(b[p], trans="T")
+            return x
+
+        return solve
 
     def solve(self, A: csr_matrix, b: np.ndarray, atol: float) -> np.ndarray:
         return self.factorize(A)(b)
 
     def reset(self):
-        """Nothing is kept between solves."""
+        """The numerical factorisation is not kept; the ordering is."""
 
 
 class _Pattern:
@@ -200,7 +244,7 @@ class _Pardiso:
         except ImportError as exc:
             raise ValueError(
                 "solver.linear = 'pardiso' needs pypardiso (pip install 'breakmat[pardiso]'), "
-                f"which is not installed ({exc}); use linear = 'superlu-reuse'"
+                f"which is not installed ({exc}); use linear = 'superlu-reuse-run'"
             ) from exc
         self._solver = PyPardisoSolver(mtype=11)
         self._pattern = _Pattern()
@@ -256,7 +300,7 @@ class _Mumps:
             raise ValueError(
                 "solver.linear = 'mumps' needs python-mumps (pip install 'breakmat[mumps]', "
                 "which builds against the system's MUMPS, e.g. apt install libmumps-seq-dev), "
-                f"which is not installed ({exc}); use linear = 'superlu-reuse'"
+                f"which is not installed ({exc}); use linear = 'superlu-reuse-run'"
             ) from exc
         self._mumps = mumps
         self._ctx = mumps.Context()
@@ -292,7 +336,7 @@ class _Umfpack:
             raise ValueError(
                 "solver.linear = 'umfpack' needs scikit-umfpack (pip install scikit-umfpack, which "
                 f"builds against SuiteSparse), which cannot be imported ({exc}); use linear = "
-                "'superlu-reuse'"
+                "'superlu-reuse-run'"
             ) from exc
         self._umfpack = umfpack
 
@@ -332,7 +376,7 @@ class _AMG:
         except ImportError as exc:
             raise ValueError(
                 "solver.linear = 'amg' needs pyamg (pip install 'breakmat[amg]'), which cannot be "
-                f"imported ({exc}); use linear = 'superlu-reuse'"
+                f"imported ({exc}); use linear = 'superlu-reuse-run'"
             ) from exc
         self._pyamg = pyamg
         self.maxiter = maxiter
@@ -483,8 +527,9 @@ class ReusedFactorisation:
       (:meth:`new_step`, called by the Newton solver): the kept factorisation is then a
       function of the committed solution, so a run is reproducible bit for bit and a resumed
       run equals the uninterrupted one bit for bit; with ``across_steps`` (``"*-reuse-run"``)
-      it is kept from step to step, fewer factorisations, and a resumed run equals the
-      uninterrupted one to the Krylov tolerance;
+      it is kept from step to step, fewer factorisations; the checkpoint then holds the
+      factorised matrix (:meth:`kept`, :meth:`restore`), and a resumed run equals the
+      uninterrupted one bit for bit too;
     - when GMRES does not reach the tolerance within ``max_iter`` iterations, or its rate
       shows it will not (then the current tangent is factorised and the system solved
       directly);
@@ -533,8 +578,28 @@ class ReusedFactorisation:
     def reset(self):
         """Drop the kept factorisation: the next solve factorises afresh."""
         self._factor = None
+        self._kept_data = None
+        self._pending = None
         self._t_factor = np.inf
         self.direct.reset()
+
+    def kept(self) -> dict:
+        """What a checkpoint needs to restore the kept factorisation: with ``across_steps`` and a
+        factorisation kept, ``{"name": ..., "tangent": ...}`` (the entries of the factorised
+        matrix in the pattern's order); else empty. A resumed run factorises the same matrix
+        with the same ordering, so its preconditioner, and its answer, are those of the
+        uninterrupted run bit for bit."""
+        if not self.across_steps or self._factor is None or self._kept_data is None:
+            return {}
+        return {"name": np.array(self.name), "tangent": self._kept_data}
+
+    def restore(self, kept: dict) -> None:
+        """Take a checkpoint's :meth:`kept` arrays: the next solve factorises that matrix (of
+        the current pattern) and preconditions with it. Arrays of another back end, or none,
+        leave the next solve to factorise its own tangent."""
+        self.reset()
+        if kept and str(kept.get("name", "")) == self.name and "tangent" in kept:
+            self._pending = np.asarray(kept["tangent"], dtype=float)
 
     def new_step(self):
         """A new step (attempt) starts: without ``across_steps``, drop the kept factorisation."""
@@ -544,6 +609,10 @@ class ReusedFactorisation:
     def solve(self, A: csr_matrix, b: np.ndarray, atol: float) -> np.ndarray:
         if not np.any(b):
             return np.zeros_like(b)
+        if self._pending is not None:  # a restored checkpoint's kept matrix, of A's pattern
+            pending, self._pending = self._pending, None
+            if pending.shape == A.data.shape:
+                self._factorize(csr_matrix((pending, A.indices, A.indptr), shape=A.shape))
         if self._factor is not None:
             t0 = time.perf_counter()
             tol = max(atol, self.min_rtol * float(np.linalg.norm(b)))
@@ -556,16 +625,20 @@ class ReusedFactorisation:
                     self.refactor_time is not None and elapsed > self.refactor_time * self._t_factor
                 )
                 if its > self.refactor_iterations or slow:
-                    self._factor = None
+                    self._factor = self._kept_data = None
                 return x
         t0 = time.perf_counter()
-        self._factor = self.direct.factorize(A)
+        self._factorize(A)
         x = self._factor(b)
         self._t_factor = time.perf_counter() - t0
         self.seconds["factorise"] += self._t_factor
-        self.factorisations += 1
         self.iterations.append(0)
         return x
+
+    def _factorize(self, A: csr_matrix) -> None:
+        self._factor = self.direct.factorize(A)
+        self._kept_data = A.data
+        self.factorisations += 1
 
 
 def _reused(direct, across_steps=False):
@@ -573,8 +646,8 @@ def _reused(direct, across_steps=False):
 
 
 LINEAR_SOLVERS = {
-    "superlu-reuse": _reused(_SuperLU),
     "superlu-reuse-run": _reused(_SuperLU, across_steps=True),
+    "superlu-reuse": _reused(_SuperLU),
     "superlu": _SuperLU,
     "pardiso-reuse": _reused(_Pardiso),
     "pardiso-reuse-run": _reused(_Pardiso, across_steps=True),

@@ -363,7 +363,13 @@ def text_digest(text: str) -> str:
 
 
 def write_checkpoint(
-    path, step: int, t_values, committed, config_toml: str, digests: dict | None = None
+    path,
+    step: int,
+    t_values,
+    committed,
+    config_toml: str,
+    digests: dict | None = None,
+    linear: dict | None = None,
 ) -> Path:
     """Save what a run needs to continue after ``step`` (atomic; replaces the previous one).
 
@@ -373,7 +379,9 @@ def write_checkpoint(
     predictor), ``f_int`` (N), every field of the material state (a dataclass of arrays) as
     ``state.<name>`` and of the state of boundary term i (a dataclass or None) as
     ``boundary.<i>.<name>``; ``digests`` (file or part name -> SHA-256) let a resumed run verify the
-    files it continues (:func:`fem.run.run`).
+    files it continues (:func:`fem.run.run`); ``linear`` (the linear solver's ``kept()``, e.g.
+    the matrix whose factorisation a ``*-reuse-run`` back end keeps across steps) is saved as
+    ``linear.<name>``.
     """
     import dataclasses
 
@@ -391,6 +399,8 @@ def write_checkpoint(
         "f_int": committed.f_int,
         "digests": np.array(json.dumps(digests or {}, sort_keys=True)),
     }
+    for key, value in (linear or {}).items():
+        arrays[f"linear.{key}"] = np.asarray(value)
     parts = {"state": state, **{f"boundary.{i}": b for i, b in enumerate(committed.boundary)}}
     for prefix, obj in parts.items():  # the material's and the boundary terms' dataclasses
         if obj is not None:

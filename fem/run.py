@@ -280,6 +280,9 @@ class _Recorder:
         cfg, files = self.cfg, self.files
         ck = _read_resume(files, cfg)
         c, start = _restore(ck, self.oed, self.t_values)
+        restore = getattr(self.oed.solver.linear, "restore", None)
+        if restore is not None:  # the kept factorisation of a "*-reuse-run" back end
+            restore({k[len("linear.") :]: v for k, v in ck.items() if k.startswith("linear.")})
         self.digests = json.loads(str(ck["digests"])) if "digests" in ck else {}
         header = csv_header(self.columns, self.units)
         _check_csv_header(files["csv"], header)
@@ -357,8 +360,15 @@ class _Recorder:
             self.csv.append(row)
             self.digests["csv"] = text_digest(self.csv.data_text())  # not the stamps
         if self.checkpoint:
+            kept = getattr(self.oed.solver.linear, "kept", dict)()
             write_checkpoint(
-                self.files["checkpoint"], step, self.t_values, c, self.config_toml, self.digests
+                self.files["checkpoint"],
+                step,
+                self.t_values,
+                c,
+                self.config_toml,
+                self.digests,
+                kept,
             )
         if self.folder is not None:
             self.folder.keep()  # a result is on disk: the folder stays whatever happens next

@@ -141,12 +141,13 @@ class NewtonOptions:
         best one so far (divergence or a cycle, e.g. across a kink of the material response).
     linear : str
         Linear solver of the Newton corrections, a name of :data:`LINEAR_SOLVERS`
-        (:func:`linear_solver`): ``"superlu-reuse"`` (the default), ``"pardiso-reuse"`` or
-        ``"mumps-reuse"`` factorise the predictor's tangent of every step and use it as the
-        preconditioner of GMRES on the exact tangent of the step's iterations
-        (:class:`~fem.linalg.ReusedFactorisation`), ``"*-reuse-run"`` keep it across steps; ``"superlu"``, ``"pardiso"``,
-        ``"mumps"`` and ``"umfpack"`` factorise every tangent afresh; ``"amg"`` is
-        pyamg-preconditioned Krylov. All give the same answer to the Newton tolerance.
+        (:func:`linear_solver`): ``"superlu-reuse-run"`` (the default),
+        ``"pardiso-reuse-run"`` or ``"mumps-reuse-run"`` keep a factorisation of an earlier
+        tangent as the preconditioner of GMRES on the exact tangent, across iterations and
+        steps (:class:`~fem.linalg.ReusedFactorisation`); ``"*-reuse"`` factorise the
+        predictor's tangent of every step; ``"superlu"``, ``"pardiso"``, ``"mumps"`` and
+        ``"umfpack"`` factorise every tangent afresh; ``"amg"`` is pyamg-preconditioned
+        Krylov. All give the same answer to the Newton tolerance.
     assembly : {"fast", "skfem"}
         Assembly path (:mod:`fem.forms`): precomputed strain-displacement operator, or
         scikit-fem's form assembly; both give the same matrices to round-off.

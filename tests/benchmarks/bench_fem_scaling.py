@@ -18,13 +18,17 @@ solution with every linear solver of ``--linear`` (default: every installed one,
 :func:`fem.linalg.available_linear_solvers`), each with a new solver (a ``*-reuse`` back end
 starts without a factorisation, so its first solve factorises), in ``--rounds`` interleaved
 rounds (solver A, B, ..., A, B, ...); the figure and the fits take each solver's best round.
-Per solver and size the benchmark reports the wall time per Newton iteration (per linear
+A SuperLU name may carry ``@ORDERING`` (``superlu-reuse@superlu``: SuperLU orders every
+factorisation itself, as before the ordering was kept per pattern; ``@mmd``, ``@metis``: the
+kept ordering of that method), so that the orderings run side by side. Per solver and size the
+benchmark reports the wall time per Newton iteration (per linear
 solve, predictor included) split into
 
 - material update (``material.update``, one call for all points),
 - assembly (strain at the quadrature points, internal force and tangent stiffness, fast path,
   ``--threads`` threads),
-- solve (condensation + factorisation or GMRES + solve),
+- solve (condensation + factorisation or GMRES + solve; a SuperLU back end's fill-reducing
+  ordering, computed once per run, is reported apart as ``ordering_s``),
 
 the Newton iterations per step, the factorisations, the mean Krylov iterations per solve, the
 part of the solve spent in GMRES (the cost per iteration once factorisations are rare, as in a
@@ -74,6 +78,7 @@ from fem import config  # noqa: E402
 from fem.linalg import (  # noqa: E402
     DEFAULT_LINEAR_SOLVER,
     ReusedFactorisation,
+    _SuperLU,
     available_linear_solvers,
     fgmres,
 )
@@ -118,6 +123,7 @@ def measure(oed, solver, c, steps):
     oed.solver = solver
     t0 = dict(solver.timings)
     n0 = dict(solver.counts)
+    o0 = _ordering_seconds(solver.linear)
     iters, cuts, D0 = [], 0, float(c.state.D.mean())
     wall0 = time.perf_counter()
     for t in steps:
@@ -127,14 +133,23 @@ def measure(oed, solver, c, steps):
     wall = time.perf_counter() - wall0
     ns = solver.counts["solve"] - n0["solve"]
     per = {k: (solver.timings[k] - t0[k]) / ns for k in t0}
+    # the kept ordering is computed once per run: reported apart, not in the solves
+    ordering = _ordering_seconds(solver.linear) - o0
+    per["solve"] -= ordering / ns
     return c, {
         **per,
+        "ordering_s": ordering,
         "solves": ns,
         "iters_per_step": float(np.mean(iters)),
         "cuts": cuts,
         "dD": float(c.state.D.mean()) - D0,
         "wall_s": wall,
     }
+
+
+def _ordering_seconds(lin) -> float:
+    """Seconds a SuperLU back end spent on its kept ordering (0 for the others)."""
+    return getattr(getattr(lin, "direct", lin), "ordering_seconds", 0.0)
 
 
 def fit_exponent(x, y) -> float:
@@ -217,7 +232,8 @@ def main(argv=None):
     ap.add_argument("--sizes", default="25,50,100,158")
     ap.add_argument("--walls", default="smooth,rough,coulomb0.2")
     ap.add_argument(
-        "--linear", default="", help="linear solvers, comma separated (default: every installed)"
+        "--linear", default="", help="linear solvers, comma separated (default: every installed); SuperLU ones may "
+        "take @auto|metis|mmd|superlu (the ordering)"
     )
     ap.add_argument("--rounds", type=int, default=1, help="interleaved rounds over the solvers")
     ap.add_argument("--rtol", type=float, default=1e-8)
@@ -280,8 +296,7 @@ def main(argv=None):
             finals, first = {}, len(rows)
             for rnd in range(args.rounds):
                 for name in names:
-                    opts = dataclasses.replace(base.options, linear=name)
-                    s = NewtonSolver(oed.problem, oed.material, opts)
+                    s = newton_solver(oed, base, name)
                     s.assembler = base.assembler  # one operator in memory; same threads
                     seen = record_factorisations(s.linear)
                     c_end, m = measure(oed, s, c_pre, measured)
@@ -323,6 +338,25 @@ def main(argv=None):
     png = out / "fem_scaling.png"
     plot(best, png)
     print(f"wrote {png}")
+
+
+def newton_solver(oed, base, name: str) -> NewtonSolver:
+    """A Newton solver like ``base`` with the linear solver ``name``: a name of
+    :data:`fem.linalg.LINEAR_SOLVERS`, or a SuperLU one with ``@ORDERING`` (``auto``, ``metis``,
+    ``mmd`` or ``superlu``: the ordering left to SuperLU at every factorisation, as before the
+    ordering was kept per pattern), e.g. ``superlu-reuse@superlu``."""
+    linear, _, ordering = name.partition("@")
+    s = NewtonSolver(oed.problem, oed.material, dataclasses.replace(base.options, linear=linear))
+    if ordering:
+        lin = s.linear
+        direct = lin.direct if isinstance(lin, ReusedFactorisation) else lin
+        if not isinstance(direct, _SuperLU):
+            raise SystemExit(f"--linear {name}: an @ordering applies to SuperLU back ends only")
+        if isinstance(lin, ReusedFactorisation):
+            lin.direct = _SuperLU(ordering)
+        else:
+            s.linear = _SuperLU(ordering)
+    return s
 
 
 def record_factorisations(lin, most: int = 4) -> list:
@@ -373,6 +407,7 @@ def row_of(wall, n, oed, name, rnd, m, lin) -> dict:
         "update_ms": 1e3 * m["update"],
         "assembly_ms": 1e3 * m["assembly"],
         "solve_ms": 1e3 * m["solve"],
+        "ordering_s": m.get("ordering_s", 0.0),  # once per run, not in solve_ms
         "iteration_ms": 1e3 * it,
         "iters_per_step": m["iters_per_step"],
         "factorisations": getattr(lin, "factorisations", m.get("solves", np.nan)),
@@ -391,7 +426,8 @@ def row_of(wall, n, oed, name, rnd, m, lin) -> dict:
         f"{row['assembly_ms']:6.1f} {row['solve_ms']:7.1f} {row['iteration_ms']:7.1f} "
         f"{row['iters_per_step']:6.2f} {row['factorisations']:4.0f} "
         f"{row['krylov_per_solve']:5.2f} {row['gmres_ms']:6.1f} "
-        f"{row['random_its']:5.1f} {row['random_ms']:6.1f} {row['random_fail']:2d}  cuts {m['cuts']}, mean dD {m['dD']:.3f}",
+        f"{row['random_its']:5.1f} {row['random_ms']:6.1f} {row['random_fail']:2d}  cuts {m['cuts']}, mean dD {m['dD']:.3f}, "
+        f"ordering {row['ordering_s']:.2f} s",
         flush=True,
     )
     return row

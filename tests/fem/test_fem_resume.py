@@ -214,3 +214,39 @@ def test_killed_subprocess_resumes(tmp_path):
     got = read_response_csv(out / "oedometer.csv")
     for key, col in ref.table.items():
         np.testing.assert_allclose(got[key], col, rtol=1e-12, err_msg=key)
+
+
+@requires_shenliu
+def test_resume_with_the_factorisation_kept_across_steps_is_bitwise(tmp_path, monkeypatch):
+    """superlu-reuse-run keeps a factorisation from step to step; the checkpoint holds the
+    matrix it factorised, so the resumed run preconditions GMRES as the uninterrupted one did
+    and gives its answer bit for bit. Without that matrix (the restore made a no-op) the
+    resumed run's preconditioner is another one and its answer differs in the last bits."""
+    from fem.linalg import ReusedFactorisation
+
+    cfg = {
+        "mesh": {"nr": 6, "nz": 6},
+        "loading": {"steps": [6, 3]},
+        "boundary": {"wall": "coulomb", "wall_friction": 0.2},
+        "solver": {"linear": "superlu-reuse-run"},
+        "output": {"vtu": False},
+    }
+    ref = run(cfg, tmp_path / "ref", progress=False)
+    out = tmp_path / "run"
+    with pytest.raises(KeyboardInterrupt):
+        run(cfg, out, progress=False, checkpoint=True, on_step=_interrupt_after(4))
+    ck = read_checkpoint(out / "oedometer_checkpoint.npz")
+    assert str(ck["linear.name"]) == "superlu-reuse-run"
+    assert ck["linear.tangent"].ndim == 1 and ck["linear.tangent"].size > 0
+    for sub in ("a", "b"):  # two resumes of copies of the interrupted folder
+        import shutil
+
+        shutil.copytree(out, tmp_path / sub)
+    res = run(cfg, tmp_path / "a", progress=False, resume=True)
+    np.testing.assert_array_equal(res.final.u, ref.final.u)
+    assert _data_lines(tmp_path / "a" / "oedometer.csv") == _data_lines(ref.files["csv"])
+
+    monkeypatch.setattr(ReusedFactorisation, "restore", lambda self, kept: self.reset())
+    other = run(cfg, tmp_path / "b", progress=False, resume=True)
+    assert not np.array_equal(other.final.u, ref.final.u)  # the check above can fail
+    np.testing.assert_allclose(other.final.u, ref.final.u, rtol=0, atol=1e-9 * abs(ref.final.u).max())

@@ -264,4 +264,4 @@ def test_cli_help_lists_the_installed_back_ends():
 
     (action,) = [a for a in build_parser()._actions if "--linear" in a.option_strings]
     assert action.help.endswith("installed here: " + ", ".join(INSTALLED))
-    assert "default superlu-reuse)" in action.help
+    assert "default superlu-reuse-run)" in action.help

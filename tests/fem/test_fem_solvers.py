@@ -150,7 +150,7 @@ def test_config_selects_the_solver():
     [
         (
             {"solver": {"linear": "lu"}},
-            r"solver\.linear must be one of \['superlu-reuse', .*'amg'\]; got 'lu'",
+            r"solver\.linear must be one of \['superlu-reuse-run', .*'amg'\]; got 'lu'",
         ),
         (
             {"solver": {"assembly": "numba"}},
