@@ -147,10 +147,10 @@ class _SuperLU:
     (METIS nested dissection on :math:`A + A^T`, or SuperLU's minimum degree without pymetis)
     runs once per pattern, and every tangent is factorised as :math:`P A P^T` with
     ``permc_spec="NATURAL"`` and SuperLU's partial pivoting (diagonal pivots, as a rule, for
-    these tangents). The CSR arrays of :math:`P A P^T` read as CSC are its transpose; it is
-    factorised without a copy and solved as the transposed system (``trans="T"``).
+    these tangents), gathered into CSC storage by one precomputed index map.
     ``ordering="superlu"`` leaves the ordering to SuperLU at every factorisation
-    (``MMD_AT_PLUS_A``: minimum degree on :math:`A^T + A`). ``ordering_seconds`` is the wall
+    (``MMD_AT_PLUS_A``: minimum degree on :math:`A^T + A`; the CSR arrays read as CSC, i.e.
+    the transpose, factorised without a copy and solved with ``trans="T"``). ``ordering_seconds`` is the wall
     time spent in the kept orderings.
     """
 
@@ -184,15 +184,14 @@ class _SuperLU:
                 lu = splu(At, permc_spec="MMD_AT_PLUS_A")
                 return lambda b: lu.solve(b, trans="T")
             P = self._permutation(A)
-            Bt = csc_matrix((P.data(A), P.indices, P.indptr), shape=A.shape)
-            lu = splu(Bt, permc_spec="NATURAL")
+            lu = splu(P.matrix(A), permc_spec="NATURAL")
         except RuntimeError as exc:  # "Factor is exactly singular"
             raise NewtonFailure(f"singular tangent stiffness ({exc})") from exc
         p = P.perm
 
         def solve(b):
             x = np.empty_like(b)
-            x[p] = lu.solve(b[p], trans="T")
+            x[p] = lu.solve(b[p])
             return x
 
         return solve

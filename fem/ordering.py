@@ -126,11 +126,13 @@ def fill_ordering(A, method: str = "auto") -> np.ndarray:
 
 
 class SymmetricPermutation:
-    r""":math:`B = P A P^T` for the matrices of one sparsity pattern, as CSR arrays.
+    r""":math:`B = P A P^T` for the matrices of one sparsity pattern, as CSC arrays.
 
     The index work is done once (:math:`B`'s ``indptr`` and ``indices`` and the gather map of
     ``A.data``); :meth:`data` is then one gather. ``perm`` is the ordering ``p``
-    (:math:`B_{ij} = A_{p_i p_j}`): :math:`A x = b` is :math:`B\,(x_p) = b_p`.
+    (:math:`B_{ij} = A_{p_i p_j}`): :math:`A x = b` is :math:`B\,(x_p) = b_p`. CSC, the
+    storage SuperLU factorises: a CSR matrix read as CSC is the transpose, whose triangular
+    solves (``trans="T"``) were 1.2x slower than those of the matrix itself.
     """
 
     def __init__(self, A: csr_matrix, perm: np.ndarray):
@@ -138,11 +140,15 @@ class SymmetricPermutation:
         self.perm = np.asarray(perm, dtype=np.int64)
         # entries numbered 1..nnz (exact in float64), permuted; the numbers are the gather map
         numbered = csr_matrix((np.arange(1, A.nnz + 1, dtype=float), A.indices, A.indptr), A.shape)
-        B = numbered[self.perm][:, self.perm].tocsr()
+        B = csc_matrix(numbered[self.perm][:, self.perm])
         B.sort_indices()
         self.gather = B.data.astype(np.int64) - 1
         self.indptr, self.indices, self.shape = B.indptr, B.indices, A.shape
 
     def data(self, A: csr_matrix) -> np.ndarray:
-        """The entries of :math:`P A P^T` in this pattern's order."""
+        """The entries of :math:`P A P^T` in this pattern's (CSC) order."""
         return A.data[self.gather]
+
+    def matrix(self, A: csr_matrix) -> csc_matrix:
+        """:math:`P A P^T` as a CSC matrix."""
+        return csc_matrix((self.data(A), self.indices, self.indptr), shape=self.shape)

@@ -92,7 +92,7 @@ def test_symmetric_permutation_is_p_a_pt():
     P = SymmetricPermutation(A, p)
     A2 = A.copy()
     A2.data = np.random.default_rng(2).standard_normal(A.nnz)  # another matrix of the pattern
-    B = sp.csr_matrix((P.data(A2), P.indices, P.indptr), shape=A.shape)
+    B = P.matrix(A2)
     np.testing.assert_array_equal(B.toarray(), A2.toarray()[np.ix_(p, p)])
 
 
