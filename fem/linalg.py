@@ -49,6 +49,7 @@ from fem.ordering import SymmetricPermutation, fill_ordering
 __all__ = [
     "LINEAR_SOLVERS",
     "Condensation",
+    "KeptPattern",
     "NewtonFailure",
     "ReusedFactorisation",
     "available_linear_solvers",
@@ -127,6 +128,78 @@ class Condensation:
             M.has_sorted_indices = True
             out.append(M)
         return out[0], out[1]
+
+
+class KeptPattern:
+    r""":math:`K + E` on a sparsity pattern kept for the run.
+
+    ``K`` is the material stiffness (the assembler's pattern, fixed for the run) and ``E`` the
+    boundary terms' :math:`K_b + C_b K`, whose entries sit on a few rows and appear and vanish
+    with the terms' state (a node that sticks or slips). scipy's sparse sum drops the entries
+    that vanish, so the pattern of :math:`K + E` would change from one iteration to the next,
+    and with it the work kept per pattern (:class:`Condensation`'s index maps, the fill-reducing
+    ordering of :mod:`fem.ordering`). Here :math:`E` is scattered into a kept pattern, the
+    assembler's extended by every entry :math:`E` has had so far (explicit zeros where an entry
+    vanished), so the sum keeps one pattern, and the same index arrays, unless :math:`E`
+    brings an entry never seen before.
+    """
+
+    def __init__(self):
+        self._base = None  # (indptr, indices) of K the kept pattern was built for
+        self._indptr = self._indices = self._keys = self._kmap = None
+
+    def _keys_of(self, indptr, indices, n) -> np.ndarray:
+        rows = np.repeat(np.arange(len(indptr) - 1, dtype=np.int64), np.diff(indptr))
+        return rows * n + indices
+
+    def _reset(self, K: csr_matrix):
+        self._base = (K.indptr, K.indices)
+        self._indptr, self._indices = K.indptr, K.indices
+        self._keys = self._keys_of(K.indptr, K.indices, K.shape[1])
+        self._kmap = None  # K's entries are the kept pattern's, in order
+
+    def _extend(self, K: csr_matrix, E: csr_matrix):
+        ones = csr_matrix((np.ones(len(self._indices)), self._indices, self._indptr), K.shape)
+        U = (ones + csr_matrix((np.ones(E.nnz), E.indices, E.indptr), K.shape)).tocsr()
+        U.sort_indices()
+        self._indptr, self._indices = U.indptr, U.indices.astype(K.indices.dtype)
+        self._keys = self._keys_of(U.indptr, U.indices, K.shape[1])
+        self._kmap = np.searchsorted(self._keys, self._keys_of(K.indptr, K.indices, K.shape[1]))
+
+    def add(self, K: csr_matrix, E) -> csr_matrix:
+        """:math:`K + E` (``E`` may be None) on the kept pattern."""
+        K = K if isinstance(K, csr_matrix) else csr_matrix(K)
+        if not K.has_sorted_indices:
+            K = K.copy()
+            K.sum_duplicates()
+        b = self._base
+        if b is None or not (
+            (_same_array(b[0], K.indptr) and _same_array(b[1], K.indices))
+            or (np.array_equal(b[0], K.indptr) and np.array_equal(b[1], K.indices))
+        ):
+            self._reset(K)
+        pos = None
+        if E is not None:
+            E = csr_matrix(E)
+            E.sum_duplicates()
+            keys = self._keys_of(E.indptr, E.indices, K.shape[1])
+            pos = np.searchsorted(self._keys, keys)
+            inside = pos < len(self._keys)
+            inside[inside] = self._keys[pos[inside]] == keys[inside]
+            if not inside.all():
+                self._extend(K, E)
+                pos = np.searchsorted(self._keys, keys)
+        if self._kmap is None:
+            data = K.data.copy()
+        else:
+            data = np.zeros(len(self._indices))
+            data[self._kmap] = K.data
+        if pos is not None:
+            data[pos] += E.data  # E canonical: its positions are distinct
+        out = csr_matrix((data, self._indices, self._indptr), shape=K.shape)
+        out.has_sorted_indices = True
+        out.has_canonical_format = True
+        return out
 
 
 def _same_array(a: np.ndarray, b: np.ndarray) -> bool:

@@ -93,6 +93,7 @@ from .linalg import (
     DEFAULT_LINEAR_SOLVER,
     LINEAR_SOLVERS,
     Condensation,
+    KeptPattern,
     NewtonFailure,
     ReusedFactorisation,
     linear_solver,
@@ -381,6 +382,7 @@ class NewtonSolver:
             B[1::2, 1] = 1.0
             self.linear.near_null = np.ascontiguousarray(B[problem.free])
         self.condensation = Condensation(problem.free, problem.fixed, problem.basis.N)
+        self.pattern = KeptPattern()
         # wall time (s) of the phases and their counts, summed over the solver's life
         self.timings = {"update": 0.0, "assembly": 0.0, "solve": 0.0}
         self.counts = {"evaluate": 0, "solve": 0}
@@ -416,10 +418,10 @@ class NewtonSolver:
         p = self.problem
         t0 = time.perf_counter()
         K = self.assembler.stiffness(tangent) if K_mat is None else K_mat
-        if C_b is not None:
-            K = K + C_b @ K
+        E = None if C_b is None else C_b @ K
         if K_b is not None:
-            K = K + K_b
+            E = K_b if E is None else E + K_b
+        K = self.pattern.add(K, E)  # one pattern for the run's linear solves
         t1 = time.perf_counter()
         du = solve_condensed(
             K, r, p.free, p.fixed, du_fixed, self.linear, self.condensation, eta, scale, 0.1 * tol
