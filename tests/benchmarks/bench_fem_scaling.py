@@ -164,10 +164,11 @@ def plot(rows, path: Path):
     import matplotlib.pyplot as plt
 
     walls = sorted({r["wall"] for r in rows}, key=lambda w: (w != "smooth", w != "rough", w))
-    fig, axes = plt.subplots(1, len(walls), figsize=(6.8 * len(walls), 5.4), sharey=True)
+    fig, axes = plt.subplots(1, len(walls), figsize=(6.8 * len(walls), 7.6), sharey=True)
     axes = np.atleast_1d(axes)
     names = list(dict.fromkeys(r["linear"] for r in rows))
-    colors = dict(zip(names, plt.rcParams["axes.prop_cycle"].by_key()["color"] * 2, strict=False))
+    palette = [plt.get_cmap("tab20")(i) for i in (0, 1, 2, 3, 6, 7, 8, 9, 4, 5, 10, 11, 14, 15)]
+    colors = dict(zip(names, palette * 2, strict=False))
     for ax, wall in zip(axes, walls, strict=True):
         sub = [r for r in rows if r["wall"] == wall]
         for name in names:
@@ -179,17 +180,20 @@ def plot(rows, path: Path):
             pre = np.array([not np.isfinite(float(r["iters_per_step"])) for r in curve])
             ok = ~pre  # the exponent of the converged (breaking) steps only
             fit = f"  ~ N^{fit_exponent(dofs[ok], y[ok]):.2f}" if ok.sum() > 1 else ""
-            ls = "-" if name.endswith("-reuse") else "--"
-            ax.loglog(dofs, y, ls, color=colors[name], label=f"iteration, {name}{fit}")
+            base_name = name.partition("@")[0]
+            ls = "-" if base_name.endswith("-run") else "--" if base_name.endswith("-reuse") else "-."
+            lw = 2.5 if name == DEFAULT_LINEAR_SOLVER else 1.0 if "@" in name else 1.5
+            label = f"{name}{' (default)' if name == DEFAULT_LINEAR_SOLVER else ''}{fit}"
+            ax.loglog(dofs, y, ls, color=colors[name], lw=lw, label=label)
             ax.loglog(dofs[~pre], y[~pre], "o", color=colors[name])
             ax.loglog(dofs[pre], y[pre], "o", color=colors[name], mfc="none")
         base = [r for r in sub if r["linear"] == DEFAULT_LINEAR_SOLVER]
         if len(base) > 1:
             dofs = np.array([r["dofs"] for r in base], dtype=float)
-            for key, color in (("update", "tab:green"), ("assembly", "tab:orange")):
+            for key, color in (("update", "black"), ("assembly", "grey")):
                 y = np.array([r[f"{key}_ms"] for r in base])
                 p = fit_exponent(dofs, y)
-                ax.loglog(dofs, y, ":", color=color, lw=2, label=f"{key}  ~ N^{p:.2f}")
+                ax.loglog(dofs, y, ":", color=color, lw=2, label=f"{key} (default) ~ N^{p:.2f}")
         for goal in GOALS:
             ax.plot(goal[0], goal[1], "k*", ms=12)
         title = f"{wall} wall: time per Newton iteration (update + assembly + solve)"
@@ -198,11 +202,18 @@ def plot(rows, path: Path):
         ax.set_title(title, fontsize=9)
         ax.set_xlabel("DOFs N (stars: the goals of issue 13)")
         ax.grid(True, which="both", alpha=0.3)
-        ax.legend(title="fitted exponent", loc="upper left", fontsize=7)
+        ax.legend(
+            title="time per iteration ~ N^exponent",
+            loc="upper center",
+            bbox_to_anchor=(0.5, -0.14),
+            ncol=2,
+            fontsize=7,
+        )
     axes[0].set_ylabel("wall time per iteration (ms)")
     fig.suptitle(
-        "breakmat FE oedometer (ShenLiu2019, default config), 2 cores: every linear solver "
-        "(solid: factorisation reused as GMRES preconditioner)",
+        "breakmat FE oedometer (ShenLiu2019, default config), 2 cores: every linear solver\n"
+        "solid: factorisation kept across steps, dashed: one per step, dash-dot: fresh or AMG;"
+        " @superlu: SuperLU orders every factorisation (as before the kept ordering)",
         fontsize=10,
     )
     fig.tight_layout()
