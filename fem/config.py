@@ -43,9 +43,10 @@ Schema (SI units)::
                 linear = the linear solver, a name of
                 fem.linalg.LINEAR_SOLVERS: "superlu-reuse-run" (default; a kept SuperLU
                 factorisation of an earlier tangent preconditions GMRES on the exact tangent,
-                across iterations and steps; refactorised when GMRES slows down or a step is
-                cut; the fill-reducing ordering computed once per run) | "superlu-reuse" (a
-                new factorisation at each step's predictor) |
+                across iterations and steps; refactorised when GMRES slows down, when its
+                iterations since the factorisation reach fem.linalg.REFACTOR_BUDGET, or when a
+                step is cut; the fill-reducing ordering computed once per run) |
+                "superlu-reuse" (a new factorisation at each step's predictor) |
                 "pardiso-reuse" | "pardiso-reuse-run" | "mumps-reuse" | "mumps-reuse-run"
                 (the same with PARDISO or MUMPS) | "superlu" | "pardiso" | "mumps" |
                 "umfpack" (a fresh factorisation of every tangent) | "amg" (pyamg + Krylov);

@@ -605,6 +605,13 @@ class ReusedFactorisation:
     - when GMRES does not reach the tolerance within ``max_iter`` iterations, or its rate
       shows it will not (then the current tangent is factorised and the system solved
       directly);
+    - at the solve after the GMRES iterations since the last factorisation passed
+      ``refactor_budget`` (None: no budget; the ``*-reuse-run`` back ends of
+      :data:`LINEAR_SOLVERS` take :data:`REFACTOR_BUDGET` = 24): about the cost of one SuperLU
+      factorisation in GMRES iterations (15 at 80k DOFs, 22 at 200k on the benchmark), so the
+      kept factorisation is replaced once it has cost as much in iterations as a new one would
+      (the rule of ski rental: at most twice the cost of the best schedule in hindsight). A
+      count, not a time, so that the schedule, and the answer, do not depend on the machine;
     - at the solve after one that took more than ``refactor_iterations`` GMRES iterations, or,
       when ``refactor_time`` is set (default None: off), more than ``refactor_time`` times
       the wall time of the last factorisation and its solve. A time criterion would make the
@@ -633,6 +640,7 @@ class ReusedFactorisation:
         max_iter: int = 40,
         refactor_iterations: int = 15,
         refactor_time: float | None = None,
+        refactor_budget: int | None = None,
         min_rtol: float = 1e-12,
     ):
         self.direct = direct
@@ -641,6 +649,8 @@ class ReusedFactorisation:
         self.max_iter = max_iter
         self.refactor_iterations = refactor_iterations
         self.refactor_time = refactor_time
+        self.refactor_budget = refactor_budget
+        self._since = 0  # GMRES iterations since the last factorisation
         self.min_rtol = min_rtol
         self.factorisations = 0
         self.iterations: list[int] = []
@@ -663,7 +673,11 @@ class ReusedFactorisation:
         uninterrupted run bit for bit."""
         if not self.across_steps or self._factor is None or self._kept_data is None:
             return {}
-        return {"name": np.array(self.name), "tangent": self._kept_data}
+        return {
+            "name": np.array(self.name),
+            "tangent": self._kept_data,
+            "since": np.array(self._since),
+        }
 
     def restore(self, kept: dict) -> None:
         """Take a checkpoint's :meth:`kept` arrays: the next solve factorises that matrix (of
@@ -672,6 +686,7 @@ class ReusedFactorisation:
         self.reset()
         if kept and str(kept.get("name", "")) == self.name and "tangent" in kept:
             self._pending = np.asarray(kept["tangent"], dtype=float)
+            self._pending_since = int(kept.get("since", 0))
 
     def new_step(self):
         """A new step (attempt) starts: without ``across_steps``, drop the kept factorisation."""
@@ -685,6 +700,7 @@ class ReusedFactorisation:
             pending, self._pending = self._pending, None
             if pending.shape == A.data.shape:
                 self._factorize(csr_matrix((pending, A.indices, A.indptr), shape=A.shape))
+                self._since = self._pending_since
         if self._factor is not None:
             t0 = time.perf_counter()
             tol = max(atol, self.min_rtol * float(np.linalg.norm(b)))
@@ -696,7 +712,9 @@ class ReusedFactorisation:
                 slow = (
                     self.refactor_time is not None and elapsed > self.refactor_time * self._t_factor
                 )
-                if its > self.refactor_iterations or slow:
+                self._since += its
+                spent = self.refactor_budget is not None and self._since > self.refactor_budget
+                if its > self.refactor_iterations or slow or spent:
                     self._factor = self._kept_data = None
                 return x
         t0 = time.perf_counter()
@@ -710,11 +728,18 @@ class ReusedFactorisation:
     def _factorize(self, A: csr_matrix) -> None:
         self._factor = self.direct.factorize(A)
         self._kept_data = A.data
+        self._since = 0
         self.factorisations += 1
 
 
+REFACTOR_BUDGET = 24
+"""GMRES iterations after which a ``*-reuse-run`` back end refactorises (see
+:class:`ReusedFactorisation`); a ``*-reuse`` one refactorises at every step instead."""
+
+
 def _reused(direct, across_steps=False):
-    return lambda: ReusedFactorisation(direct(), across_steps)
+    budget = REFACTOR_BUDGET if across_steps else None
+    return lambda: ReusedFactorisation(direct(), across_steps, refactor_budget=budget)
 
 
 LINEAR_SOLVERS = {

@@ -91,10 +91,11 @@ def test_reuse_equals_fresh_factorisations(linear, wall):
     assert float(cs[-1].state.D.mean()) > float(ref_cs[0].state.D.mean()) + 0.05  # breaking
     assert_same_newton(reports, ref_reports, oed)
     assert_same_answer(cs, ref_cs)
-    # the factorisation was reused: one per step at most, far fewer across steps
+    # the factorisation was reused: one per step at most; across steps, one more only for
+    # each refactor_budget GMRES iterations spent (and the first)
     assert lin.factorisations <= len(reports)
     if lin.across_steps:
-        assert lin.factorisations <= 2
+        assert lin.factorisations <= 2 + sum(lin.iterations) // lin.refactor_budget
 
 
 class BreaksOnLargeIncrements(CubicVolumetric):
@@ -227,6 +228,26 @@ def test_reuse_refactorises_when_gmres_slows_down():
     lin.reset()  # as after a step cut
     lin.solve(A(3.001), b, 1e-10)
     assert lin.factorisations == 4 and lin.iterations[-1] == 0
+
+
+def test_reuse_refactorises_when_the_iteration_budget_is_spent():
+    """With ``refactor_budget`` B the solve after the one that took the GMRES iterations since
+    the last factorisation past B factorises; the kept checkpoint arrays carry the count."""
+    A0, A = _drifting()
+    b = np.random.default_rng(3).standard_normal(A0.shape[0])
+    lin = ReusedFactorisation(_SuperLU(), across_steps=True, refactor_budget=6)
+    drifts = [0.0] + [1e-3 * k for k in range(1, 11)]
+    for s in drifts:
+        lin.solve(A(s), b, 1e-10 * np.linalg.norm(b))
+    its = lin.iterations
+    print("\nGMRES iterations per solve (0: factorised):", its)
+    since, expected = 0, []
+    for k in its:  # the rule, replayed from the iteration counts
+        expected.append(k == 0 or since > 6)
+        since = 0 if k == 0 else since + k
+    assert [k == 0 for k in its] == expected[: len(its)]
+    assert 2 <= lin.factorisations < len(drifts)  # reused, and refactorised
+    assert int(lin.kept()["since"]) == sum(its[len(its) - its[::-1].index(0) :])
 
 
 def test_missing_pardiso_and_mumps_name_the_key(monkeypatch):
