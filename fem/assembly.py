@@ -139,7 +139,7 @@ class FastAssembler:
     ``min(2, os.cpu_count())`` (measured figures in ``docs/performance.md``).
 
     Every matrix shares the same ``indptr`` and ``indices`` arrays, so the linear solvers can
-    reuse index work done on the pattern (:class:`fem.linalg.Condensation`).
+    reuse index work done on the pattern (:class:`fem.sparsity.Condensation`).
     """
 
     def __init__(self, basis, threads: int | None = None):

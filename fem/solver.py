@@ -26,7 +26,7 @@ Newton iteration (MGIS-style commit and revert)
     increment of the prescribed displacements.
 
 Linear solves (``NewtonOptions.linear``, :mod:`fem.linalg`)
-    The correction solves the free-DOF system of :class:`~fem.linalg.Condensation` with the
+    The correction solves the free-DOF system of :class:`~fem.sparsity.Condensation` with the
     back end ``linear``. An iterative back end gives an inexact Newton step: it stops at
 
     .. math:: \|r_f - K\,\delta u\| \le c\,\max\big(\eta_k \min(\|b\|, s_n),\
@@ -92,13 +92,12 @@ from .boundary import BoundaryTerm
 from .linalg import (
     DEFAULT_LINEAR_SOLVER,
     LINEAR_SOLVERS,
-    Condensation,
-    KeptPattern,
     NewtonFailure,
     ReusedFactorisation,
     linear_solver,
     solve_condensed,
 )
+from .sparsity import Condensation, KeptPattern
 
 logger = logging.getLogger(__name__)
 

@@ -181,7 +181,13 @@ def plot(rows, path: Path):
             ok = ~pre  # the exponent of the converged (breaking) steps only
             fit = f"  ~ N^{fit_exponent(dofs[ok], y[ok]):.2f}" if ok.sum() > 1 else ""
             base_name = name.partition("@")[0]
-            ls = "-" if base_name.endswith("-run") else "--" if base_name.endswith("-reuse") else "-."
+            ls = (
+                "-"
+                if base_name.endswith("-run")
+                else "--"
+                if base_name.endswith("-reuse")
+                else "-."
+            )
             lw = 2.5 if name == DEFAULT_LINEAR_SOLVER else 1.0 if "@" in name else 1.5
             label = f"{name}{' (default)' if name == DEFAULT_LINEAR_SOLVER else ''}{fit}"
             ax.loglog(dofs, y, ls, color=colors[name], lw=lw, label=label)
@@ -243,8 +249,10 @@ def main(argv=None):
     ap.add_argument("--sizes", default="25,50,100,158")
     ap.add_argument("--walls", default="smooth,rough,coulomb0.2")
     ap.add_argument(
-        "--linear", default="", help="linear solvers, comma separated (default: every installed); SuperLU ones may "
-        "take @auto|metis|mmd|superlu (the ordering)"
+        "--linear",
+        default="",
+        help="linear solvers, comma separated (default: every installed); SuperLU ones may "
+        "take @auto|metis|mmd|superlu (the ordering)",
     )
     ap.add_argument("--rounds", type=int, default=1, help="interleaved rounds over the solvers")
     ap.add_argument("--rtol", type=float, default=1e-8)

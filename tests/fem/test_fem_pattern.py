@@ -1,11 +1,12 @@
-"""One sparsity pattern for a run's linear solves (fem.linalg.KeptPattern), and the work kept
+"""One sparsity pattern for a run's linear solves (fem.sparsity.KeptPattern), and the work kept
 per pattern done once on a frictional ring, whose boundary terms come and go with stick/slip."""
 
 import numpy as np
 import scipy.sparse as sp
 
 import fem.linalg as linalg
-from fem.linalg import KeptPattern
+import fem.sparsity as sparsity
+from fem.sparsity import KeptPattern
 
 
 def _random_rows(n, rows, cols_per_row, rng, zero=False):
@@ -54,7 +55,9 @@ def test_the_pattern_is_kept_while_no_new_entry_comes():
     b = kp.add(K, E2)
     c = kp.add(K, None)
     for m in (b, c):  # the same memory: the kept per-pattern work is found without a compare
-        assert linalg._same_array(m.indices, a.indices) and linalg._same_array(m.indptr, a.indptr)
+        assert sparsity._same_array(m.indices, a.indices) and sparsity._same_array(
+            m.indptr, a.indptr
+        )
     np.testing.assert_array_equal(c.toarray(), K.toarray())  # explicit zeros where E vanished
     np.testing.assert_array_equal(b.toarray(), K.toarray() + E2.toarray())
 

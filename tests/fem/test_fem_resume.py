@@ -249,4 +249,6 @@ def test_resume_with_the_factorisation_kept_across_steps_is_bitwise(tmp_path, mo
     monkeypatch.setattr(ReusedFactorisation, "restore", lambda self, kept: self.reset())
     other = run(cfg, tmp_path / "b", progress=False, resume=True)
     assert not np.array_equal(other.final.u, ref.final.u)  # the check above can fail
-    np.testing.assert_allclose(other.final.u, ref.final.u, rtol=0, atol=1e-9 * abs(ref.final.u).max())
+    np.testing.assert_allclose(
+        other.final.u, ref.final.u, rtol=0, atol=1e-9 * abs(ref.final.u).max()
+    )
