@@ -3,7 +3,10 @@
 The figures are linear fits to runs of the default problem on this project's benchmark
 machine (``docs/performance.md``, section fem): resident memory about 90 MB plus 8 kB per DOF
 (the assembler's operators, the sparse tangent and its factorisation, the material state), and
-one VTU file about 120 bytes per element plus 4 kB. :func:`check` refuses a run whose
+one VTU file about 120 bytes per element plus 4 kB, and the checkpoint (one file, replaced after
+every step; the command line always keeps it) about 590 bytes per DOF (the solution, the
+material state and tangents at the Gauss points, and the matrix whose factorisation the linear
+solver keeps). :func:`check` refuses a run whose
 estimate exceeds the machine (80 % of its physical memory, or the free disk space of the output
 folder) or that has more than :data:`MAX_STEPS` steps, naming the config keys that set the
 size, unless forced.
@@ -27,6 +30,7 @@ _MEMORY_PER_DOF = 8e3
 _VTU_PER_ELEMENT = 120.0
 _VTU_BASE = 12e3  # the field data (the response row, units and conventions) included
 _CSV_PER_STEP = 600.0
+_CHECKPOINT_PER_DOF = 590.0  # fit to the default problem on 20 x 20 and 60 x 60 element meshes
 
 
 @dataclass(frozen=True)
@@ -55,15 +59,16 @@ def _size(n: float) -> str:
     return f"{n:.0f} B"
 
 
-def estimate(cfg) -> Budget:
-    """The :class:`Budget` of a validated :class:`fem.config.OedometerConfig`."""
+def estimate(cfg, checkpoint: bool = False) -> Budget:
+    """The :class:`Budget` of a validated :class:`fem.config.OedometerConfig`; ``checkpoint``:
+    the run keeps a checkpoint (its disk counted once)."""
     elements = cfg.nr * cfg.nz
     dofs = 2 * (2 * cfg.nr + 1) * (2 * cfg.nz + 1)  # quadratic quadrilaterals, 2 components
     per_direction = cfg.intorder // 2 + 1  # Gauss points of order intorder
     points = elements * per_direction**2
     steps = int(sum(cfg.steps))
     vtu = (_VTU_BASE + _VTU_PER_ELEMENT * elements) if cfg.vtu else 0.0
-    disk = (steps + 1) * (vtu + _CSV_PER_STEP)
+    disk = (steps + 1) * (vtu + _CSV_PER_STEP) + (_CHECKPOINT_PER_DOF * dofs if checkpoint else 0)
     return Budget(dofs, points, elements, steps, _BASE_MEMORY + _MEMORY_PER_DOF * dofs, disk)
 
 

@@ -313,7 +313,7 @@ def main(argv=None, prog: str = "breakmat oedometer") -> int:
         return _run_failed(exc, out, args, prog)
     from fem import budget
 
-    size = budget.estimate(cfg)
+    size = budget.estimate(cfg, checkpoint=True)  # the command line always keeps one
     try:
         budget.check(size, out, force=args.force)
     except ValueError as exc:

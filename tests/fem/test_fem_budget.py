@@ -19,6 +19,20 @@ def test_disk_estimate_matches_what_a_run_writes(tmp_path):
     assert 0.5 < est.disk / written < 2.0, (est.disk, written)
 
 
+def test_disk_estimate_with_the_checkpoint_matches_what_a_run_writes(tmp_path):
+    """The checkpoint (the command line's runs always keep one) is counted once; on a mesh
+    where it dominates the output the estimate still holds."""
+    cfg = config.load(
+        {"mesh": {"nr": 20, "nz": 20}, "loading": {"steps": [2, 1]}, "output": {"vtu": False}}
+    )
+    est = budget.estimate(cfg, checkpoint=True)
+    res = run(cfg, tmp_path, progress=False, checkpoint=True)
+    written = sum(p.stat().st_size for p in tmp_path.glob("oedometer*"))
+    assert res.files["checkpoint"].stat().st_size > 0.8 * written  # the checkpoint dominates
+    assert 0.7 < est.disk / written < 1.4, (est.disk, written)
+    assert budget.estimate(cfg).disk < 0.1 * est.disk
+
+
 def test_too_many_steps_is_refused_unless_forced():
     cfg = config.load({"loading": {"steps": [20000, 20]}})
     with pytest.raises(ValueError, match=r"loading\.steps: 20,020 steps"):
