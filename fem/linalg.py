@@ -78,8 +78,8 @@ class _SuperLU:
     these tangents), gathered into CSC storage by one precomputed index map.
     ``ordering="superlu"`` leaves the ordering to SuperLU at every factorisation
     (``MMD_AT_PLUS_A``: minimum degree on :math:`A^T + A`; the CSR arrays read as CSC, i.e.
-    the transpose, factorised without a copy and solved with ``trans="T"``). ``ordering_seconds`` is the wall
-    time spent in the kept orderings.
+    the transpose, factorised without a copy and solved with ``trans="T"``).
+    ``ordering_seconds`` is the wall time spent in the kept orderings.
     """
 
     name = "superlu"
@@ -95,7 +95,7 @@ class _SuperLU:
         self._perm = None
 
     def _permutation(self, A: csr_matrix) -> SymmetricPermutation:
-        if self._pattern.changed(A) or self._perm is None:
+        if self._pattern.changed(A):
             t0 = time.perf_counter()
             self._perm = SymmetricPermutation(A, fill_ordering(A, self.ordering))
             self.ordering_seconds += time.perf_counter() - t0
@@ -517,8 +517,7 @@ class ReusedFactorisation:
         leave the next solve to factorise its own tangent."""
         self.reset()
         if kept and str(kept.get("name", "")) == self.name and "tangent" in kept:
-            self._pending = np.asarray(kept["tangent"], dtype=float)
-            self._pending_since = int(kept.get("since", 0))
+            self._pending = (np.asarray(kept["tangent"], dtype=float), int(kept.get("since", 0)))
 
     def new_step(self):
         """A new step (attempt) starts: without ``across_steps``, drop the kept factorisation."""
@@ -529,10 +528,10 @@ class ReusedFactorisation:
         if not np.any(b):
             return np.zeros_like(b)
         if self._pending is not None:  # a restored checkpoint's kept matrix, of A's pattern
-            pending, self._pending = self._pending, None
-            if pending.shape == A.data.shape:
-                self._factorize(csr_matrix((pending, A.indices, A.indptr), shape=A.shape))
-                self._since = self._pending_since
+            (data, since), self._pending = self._pending, None
+            if data.shape == A.data.shape:
+                self._factorize(csr_matrix((data, A.indices, A.indptr), shape=A.shape))
+                self._since = since
         if self._factor is not None:
             t0 = time.perf_counter()
             tol = max(atol, self.min_rtol * float(np.linalg.norm(b)))

@@ -53,15 +53,7 @@ class Condensation:
         """``(K_ff, K_fc)`` as CSR matrices."""
         K = K.tocsr()
         p = self._pattern
-        if p is None or not (
-            (_same_array(p[0], K.indptr) and _same_array(p[1], K.indices))
-            or (
-                p[0].shape == K.indptr.shape
-                and p[1].shape == K.indices.shape
-                and np.array_equal(p[0], K.indptr)
-                and np.array_equal(p[1], K.indices)
-            )
-        ):
+        if p is None or not _same_pattern(p[0], p[1], K):
             if not K.has_canonical_format:
                 K = K.copy()
                 K.sum_duplicates()
@@ -119,10 +111,7 @@ class KeptPattern:
             K = K.copy()
             K.sum_duplicates()
         b = self._base
-        if b is None or not (
-            (_same_array(b[0], K.indptr) and _same_array(b[1], K.indices))
-            or (np.array_equal(b[0], K.indptr) and np.array_equal(b[1], K.indices))
-        ):
+        if b is None or not _same_pattern(b[0], b[1], K):
             self._reset(K)
         pos = None
         if E is not None:
@@ -136,6 +125,8 @@ class KeptPattern:
                 self._extend(K, E)
                 pos = np.searchsorted(self._keys, keys)
         if self._kmap is None:
+            if pos is None:
+                return K  # nothing to add, and K's pattern is the kept one
             data = K.data.copy()
         else:
             data = np.zeros(len(self._indices))
@@ -158,6 +149,17 @@ def _same_array(a: np.ndarray, b: np.ndarray) -> bool:
     )
 
 
+def _same_pattern(indptr: np.ndarray, indices: np.ndarray, A) -> bool:
+    """True when ``A`` has the sparsity pattern ``(indptr, indices)``: the same memory (no data
+    read, the common case: one run's matrices share their index arrays) or equal arrays."""
+    return (_same_array(indptr, A.indptr) and _same_array(indices, A.indices)) or (
+        indptr.shape == A.indptr.shape
+        and indices.shape == A.indices.shape
+        and np.array_equal(indptr, A.indptr)
+        and np.array_equal(indices, A.indices)
+    )
+
+
 class _Pattern:
     """The sparsity pattern a symbolic analysis was done for; ``changed(A)`` compares cheaply
     (the condensed matrices of one run share their index arrays, :class:`Condensation`)."""
@@ -166,16 +168,7 @@ class _Pattern:
         self._indptr = self._indices = None
 
     def changed(self, A) -> bool:
-        p, i = self._indptr, self._indices
-        if p is not None and (
-            (_same_array(p, A.indptr) and _same_array(i, A.indices))
-            or (
-                p.shape == A.indptr.shape
-                and i.shape == A.indices.shape
-                and np.array_equal(p, A.indptr)
-                and np.array_equal(i, A.indices)
-            )
-        ):
+        if self._indptr is not None and _same_pattern(self._indptr, self._indices, A):
             return False
         self._indptr, self._indices = A.indptr.copy(), A.indices.copy()
         return True
