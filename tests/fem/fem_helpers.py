@@ -56,3 +56,14 @@ def quadratic_order(residuals, scale, floor=1e-13):
     return [
         np.log(rho[k + 1] / rho[k]) / np.log(rho[k] / rho[k - 1]) for k in range(1, len(rho) - 1)
     ]
+
+
+def interrupt_after(k: int):
+    """An ``on_step`` callback of :func:`fem.run.run` that interrupts the run (as Ctrl-C does)
+    once step ``k`` is on disk."""
+
+    def on_step(step, committed, oed):
+        if step == k:
+            raise KeyboardInterrupt
+
+    return on_step

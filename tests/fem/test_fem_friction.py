@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from fem_helpers import requires_shenliu
+from fem_helpers import interrupt_after, requires_shenliu
 
 from fem.oedometer import build, programme
 from fem.run import run
@@ -228,9 +228,7 @@ def test_resume_of_a_coulomb_ring_equals_the_uninterrupted_run(tmp_path):
     }
     ref = run(cfg, tmp_path / "ref", progress=False)
 
-    def stop(step, committed, oed):
-        if step == 4:  # in unloading: nodes stick and slip
-            raise KeyboardInterrupt
+    stop = interrupt_after(4)  # in unloading: nodes stick and slip
 
     out = tmp_path / "run"
     with pytest.raises(KeyboardInterrupt):

@@ -6,6 +6,7 @@ from __future__ import annotations
 import meshio
 import numpy as np
 import pytest
+from fem_helpers import interrupt_after
 
 import breakmat
 from breakmat.app import cli
@@ -183,9 +184,7 @@ def test_resume_keeps_the_stamp_and_the_data_lines_equal_an_uninterrupted_run(tm
     ref = run(LINEAR, tmp_path / "ref", progress=False)
     out = tmp_path / "run"
 
-    def stop(step, committed, oed):
-        if step == 3:
-            raise KeyboardInterrupt
+    stop = interrupt_after(3)
 
     with pytest.raises(KeyboardInterrupt):
         run(LINEAR, out, progress=False, checkpoint=True, on_step=stop)
@@ -217,9 +216,7 @@ def _old_format(path):
 
 
 def test_resume_of_an_old_format_csv_is_refused_by_name(tmp_path, capsys):
-    def stop(step, committed, oed):
-        if step == 2:
-            raise KeyboardInterrupt
+    stop = interrupt_after(2)
 
     with pytest.raises(KeyboardInterrupt):
         run(LINEAR, tmp_path, progress=False, checkpoint=True, on_step=stop)
@@ -246,9 +243,7 @@ def test_a_resumed_run_interrupted_before_its_checkpoint_resumes_again(tmp_path)
     ref = run(LINEAR, None, progress=False)
     out = tmp_path / "run"
 
-    def stop(step, committed, oed):
-        if step == 2:
-            raise KeyboardInterrupt
+    stop = interrupt_after(2)
 
     with pytest.raises(KeyboardInterrupt):
         run(LINEAR, out, progress=False, checkpoint=True, on_step=stop)
@@ -269,9 +264,7 @@ def test_a_resumed_run_interrupted_before_its_checkpoint_resumes_again(tmp_path)
 
 
 def test_a_refused_resume_leaves_the_csv_as_it_was(tmp_path):
-    def stop(step, committed, oed):
-        if step == 3:
-            raise KeyboardInterrupt
+    stop = interrupt_after(3)
 
     with pytest.raises(KeyboardInterrupt):
         run(LINEAR, tmp_path, progress=False, checkpoint=True, on_step=stop)

@@ -12,7 +12,7 @@ import time
 import meshio
 import numpy as np
 import pytest
-from fem_helpers import requires_shenliu
+from fem_helpers import interrupt_after, requires_shenliu
 
 from breakmat.app.oedometer_cli import main as cli_main
 from breakmat.io.stamp import leading_comments
@@ -42,14 +42,6 @@ def _data_lines(path):
     return lines[leading_comments(lines) :]
 
 
-def _interrupt_after(k):
-    def on_step(step, committed, oed):
-        if step == k:
-            raise KeyboardInterrupt
-
-    return on_step
-
-
 def _assert_readable(out, basename, n_rows):
     rows = _rows(out / f"{basename}.csv")
     assert [int(r["step"]) for r in rows] == list(range(n_rows))
@@ -66,7 +58,7 @@ def test_interrupt_then_resume_equals_uninterrupted(tmp_path, k):
     ref = run(SLAG, tmp_path / "ref", progress=False)
     out = tmp_path / "run"
     with pytest.raises(KeyboardInterrupt):
-        run(SLAG, out, progress=False, checkpoint=True, on_step=_interrupt_after(k))
+        run(SLAG, out, progress=False, checkpoint=True, on_step=interrupt_after(k))
     _assert_readable(out, "oedometer", k + 1)
     assert int(read_checkpoint(out / "oedometer_checkpoint.npz")["step"]) == k
 
@@ -124,7 +116,7 @@ def test_resume_drops_a_step_that_was_not_checkpointed(tmp_path):
 def test_resume_checks_the_config(tmp_path):
     out = tmp_path / "run"
     with pytest.raises(KeyboardInterrupt):
-        run(LINEAR, out, progress=False, checkpoint=True, on_step=_interrupt_after(1))
+        run(LINEAR, out, progress=False, checkpoint=True, on_step=interrupt_after(1))
     other = {**LINEAR, "loading": {**LINEAR["loading"], "targets": [2e6, 2e5]}}
     with pytest.raises(ValueError, match=r"loading.targets = \[1000000.0, 200000.0\] there"):
         run(other, out, progress=False, resume=True)
@@ -141,7 +133,7 @@ def test_resume_may_change_the_linear_solver(tmp_path):
     is still refused."""
     out = tmp_path / "run"
     with pytest.raises(KeyboardInterrupt):
-        run(LINEAR, out, progress=False, checkpoint=True, on_step=_interrupt_after(1))
+        run(LINEAR, out, progress=False, checkpoint=True, on_step=interrupt_after(1))
     strict = {**LINEAR, "solver": {**LINEAR.get("solver", {}), "rtol": 1e-6}}
     with pytest.raises(ValueError, match=r"solver.rtol"):
         run(strict, out, progress=False, resume=True)
@@ -164,7 +156,7 @@ def test_cli_resume_without_config_file(tmp_path, capsys):
     )
     out = tmp_path / "out"
     with pytest.raises(KeyboardInterrupt):
-        run(cfg, out, progress=False, checkpoint=True, on_step=_interrupt_after(2))
+        run(cfg, out, progress=False, checkpoint=True, on_step=interrupt_after(2))
     assert cli_main(["--out", str(out), "--resume", "--no-progress"]) == 0
     assert "resumed after step 2" in capsys.readouterr().out
     assert len(_rows(out / "oedometer.csv")) == 6
@@ -234,7 +226,7 @@ def test_resume_with_the_factorisation_kept_across_steps_is_bitwise(tmp_path, mo
     ref = run(cfg, tmp_path / "ref", progress=False)
     out = tmp_path / "run"
     with pytest.raises(KeyboardInterrupt):
-        run(cfg, out, progress=False, checkpoint=True, on_step=_interrupt_after(4))
+        run(cfg, out, progress=False, checkpoint=True, on_step=interrupt_after(4))
     ck = read_checkpoint(out / "oedometer_checkpoint.npz")
     assert str(ck["linear.name"]) == "superlu-reuse-run"
     assert ck["linear.tangent"].ndim == 1 and ck["linear.tangent"].size > 0

@@ -5,6 +5,7 @@ saying what to do (before: a "successful" resume, a zip() error, or exit 3 "a bu
 from __future__ import annotations
 
 import pytest
+from fem_helpers import interrupt_after
 
 from breakmat.app import cli
 from fem.run import run
@@ -17,9 +18,7 @@ LINEAR = {
 
 
 def _interrupted(out, k=3):
-    def stop(step, committed, oed):
-        if step == k:
-            raise KeyboardInterrupt
+    stop = interrupt_after(k)
 
     with pytest.raises(KeyboardInterrupt):
         run(LINEAR, out, progress=False, checkpoint=True, on_step=stop)

@@ -10,7 +10,7 @@ import sys
 import numpy as np
 import pytest
 import scipy.sparse as sp
-from fem_helpers import CubicVolumetric, requires_shenliu
+from fem_helpers import CubicVolumetric, interrupt_after, requires_shenliu
 
 from breakmat.errors import BreakageError
 from fem import config
@@ -155,14 +155,6 @@ def test_reuse_across_step_cuts(linear):
 SLAG = {"mesh": {"nr": 3, "nz": 2}, "loading": {"steps": [8, 3]}}
 
 
-def _interrupt_after(k):
-    def on_step(step, committed, oed):
-        if step == k:
-            raise KeyboardInterrupt
-
-    return on_step
-
-
 @requires_shenliu
 def test_resume_is_answer_neutral_across_back_ends(tmp_path):
     """Interrupted under SuperLU, resumed under every installed reuse back end (a fresh
@@ -176,7 +168,7 @@ def test_resume_is_answer_neutral_across_back_ends(tmp_path):
                 out,
                 progress=False,
                 checkpoint=True,
-                on_step=_interrupt_after(5),
+                on_step=interrupt_after(5),
             )
         res = run({**SLAG, "solver": {"linear": linear}}, out, progress=False, resume=True)
         assert res.table["mean_D"][-1] > 1.5  # crushed after the resume
