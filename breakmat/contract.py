@@ -87,10 +87,13 @@ class MaterialError(RuntimeError):
     reason : str
         What went wrong, e.g. ``"volumetric strain >= e0/(1+e0) = 0.444444 (void ratio <= 0:
         no pore space left)"``.
+    detail : str
+        More about it (may be empty), appended to the message.
     """
 
     def __init__(self, reason: str, indices=None, detail: str = ""):
         self.reason = reason
+        self.detail = detail
         self.indices = np.zeros((0, 0), dtype=int) if indices is None else np.asarray(indices)
         n = len(self.indices)
         where = f" at {n} point(s), first {tuple(int(i) for i in self.indices[0])}" if n else ""

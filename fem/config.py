@@ -54,7 +54,9 @@ Schema (SI units)::
                 (python-mumps and the system's libmumps), umfpack scikit-umfpack, amg pyamg;
                 every choice gives the
                 same answer to the Newton tolerance (a resumed run may change it);
-                assembly = "fast" | "skfem" (the assembly path); see fem.solver.NewtonOptions
+                assembly = "fast" | "skfem" (the assembly path); processes = "auto" | an
+                integer >= 1 (the material update's processes, the same answer bit for bit);
+                see fem.solver.NewtonOptions
     [output]    basename (file stem), vtu (bool: write the VTU/PVD series)
     [measured]  csv = "path/to/file.csv" (measurements to compare with; "" for none): columns
                 e and the vertical stress with its unit in the name, sigma_v_Pa, sigma_v_kPa
@@ -127,6 +129,7 @@ max_stall = 4           # iterations without a new smallest residual before an a
 line_search = 8         # halvings of a Newton correction until the residual falls (0: none)
 linear = "superlu-reuse-run"  # a name of fem.linalg.LINEAR_SOLVERS (breakmat oedometer --help)
 assembly = "fast"       # "fast" (precomputed B operator) | "skfem" (scikit-fem forms)
+processes = "auto"      # material update on this many processes ("auto": the cores, at most 2)
 
 [output]
 basename = "oedometer"
@@ -333,8 +336,12 @@ def _solver(s: Section) -> dict:
         "line_search": s.integer("line_search", 0),
         "linear": s.choice("linear", tuple(LINEAR_SOLVERS)),
         "assembly": s.choice("assembly", ASSEMBLY),
+        "processes": s.pop("processes"),
     }
     s.done()
+    p = solver["processes"]
+    if p != "auto" and (isinstance(p, bool) or not isinstance(p, int) or p < 1):
+        raise ValueError(f'solver.processes must be "auto" or an integer >= 1; got {p!r}')
     if solver["rtol"] == 0 and solver["atol"] == 0:
         raise ValueError("solver.rtol and solver.atol cannot both be 0")
     return solver

@@ -448,7 +448,7 @@ def _read_resume(files: dict, cfg) -> dict:
 
 # keys that change how a step is solved but not its answer (beyond the Newton tolerance):
 # a resumed run may change them, e.g. to finish a long run with another linear solver
-ANSWER_NEUTRAL = {("solver", "linear"), ("solver", "assembly")}
+ANSWER_NEUTRAL = {("solver", "linear"), ("solver", "assembly"), ("solver", "processes")}
 
 
 def _config_difference(there: dict, here: dict, ignore=("measured",)) -> str:

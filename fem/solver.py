@@ -87,7 +87,7 @@ import numpy as np
 
 from breakmat.contract import MaterialError
 
-from .assembly import ASSEMBLY, make_assembler
+from .assembly import ASSEMBLY, default_threads, make_assembler
 from .boundary import BoundaryTerm
 from .linalg import (
     DEFAULT_LINEAR_SOLVER,
@@ -98,6 +98,7 @@ from .linalg import (
     solve_condensed,
 )
 from .sparsity import Condensation, KeptPattern
+from .update_pool import UpdatePool
 
 logger = logging.getLogger(__name__)
 
@@ -154,6 +155,13 @@ class NewtonOptions:
     line_search : int
         Halvings of a correction allowed when the full step does not decrease the residual
         norm (module docstring, Line search); 0 takes every full Newton step.
+    processes : int or "auto"
+        Processes of the material update (:class:`~fem.update_pool.UpdatePool`): the points
+        are cut into that many chunks, one updated in the calling process and the others in
+        worker processes, for the same result bit for bit; ``"auto"`` (the default) takes
+        :func:`~fem.assembly.default_threads` (``BREAKMAT_NUM_THREADS``, else
+        ``min(2, os.cpu_count())``; 1 in the worker processes of a parallel sweep). An update of
+        fewer than :data:`~fem.update_pool.MIN_POINTS` points always runs serially.
     forcing : float
         Largest relative residual :math:`\eta_{max}` an iterative linear solve may leave, before
         the back end's factor (1 for ``"amg"``, 0.01 for ``"*-reuse"``; see the module
@@ -171,6 +179,7 @@ class NewtonOptions:
     assembly: str = "fast"
     forcing: float = 1e-3
     line_search: int = 8
+    processes: int | str = "auto"
 
     def __post_init__(self):
         for name in ("rtol", "atol"):
@@ -195,6 +204,9 @@ class NewtonOptions:
             raise ValueError(f"linear must be one of {list(LINEAR_SOLVERS)}; got {self.linear!r}")
         if self.assembly not in ASSEMBLY:
             raise ValueError(f"assembly must be one of {list(ASSEMBLY)}; got {self.assembly!r}")
+        p = self.processes
+        if p != "auto" and (isinstance(p, bool) or not isinstance(p, (int, np.integer)) or p < 1):
+            raise ValueError(f'processes must be "auto" or an integer >= 1; got {p!r}')
 
 
 #: c of the sufficient decrease of the line search (module docstring, Line search)
@@ -382,6 +394,10 @@ class NewtonSolver:
             self.linear.near_null = np.ascontiguousarray(B[problem.free])
         self.condensation = Condensation(problem.free, problem.fixed, problem.basis.N)
         self.pattern = KeptPattern()
+        procs = self.options.processes
+        self.points = UpdatePool(material, default_threads() if procs == "auto" else int(procs))
+        if int(np.prod(problem.points_shape)) >= self.points.min_points:
+            self.points.start()  # before the first step: its start is not a phase's time
         # wall time (s) of the phases and their counts, summed over the solver's life
         self.timings = {"update": 0.0, "assembly": 0.0, "solve": 0.0}
         self.counts = {"evaluate": 0, "solve": 0}
@@ -391,7 +407,7 @@ class NewtonSolver:
         t0 = time.perf_counter()
         eps = self.assembler.strain(u)
         t1 = time.perf_counter()
-        stress, tangent, trial = self.material.update(eps, state)
+        stress, tangent, trial = self.points.update(eps, state)
         t2 = time.perf_counter()
         f_int = self.assembler.internal_force(stress)
         t3 = time.perf_counter()

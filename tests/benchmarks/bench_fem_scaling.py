@@ -20,7 +20,9 @@ starts without a factorisation, so its first solve factorises), in ``--rounds`` 
 rounds (solver A, B, ..., A, B, ...); the figure and the fits take each solver's best round.
 A SuperLU name may carry ``@ORDERING`` (``superlu-reuse@superlu``: SuperLU orders every
 factorisation itself, as before the ordering was kept per pattern; ``@mmd``, ``@metis``: the
-kept ordering of that method), so that the orderings run side by side. Per solver and size the
+kept ordering of that method), so that the orderings run side by side; any name may end in
+``/pK`` (``superlu-reuse-run/p1``): the material update on K processes
+(``[solver] processes``, default ``"auto"``: 2 here), so that the serial update runs beside. Per solver and size the
 benchmark reports the wall time per Newton iteration (per linear
 solve, predictor included) split into
 
@@ -36,9 +38,9 @@ long run), and the largest difference of the final displacement from fresh Super
 ``*-reuse`` back ends it also solves, on the first four recorded tangents with the
 factorisation kept at that solve, a random right-hand side to 1e-10 relative: the smooth
 ring's solution is homogeneous and its Newton right-hand sides need about one GMRES iteration;
-a random one stands for a non-homogeneous problem. The material update runs in the calling
-thread. The Newton tolerance is ``--rtol`` (default 1e-8, not the config's 1e-10), with
-``--max-iter`` 60 and ``--max-stall`` 10, and the rough wall is seated at ``--rough-p0`` =
+a random one stands for a non-homogeneous problem. The material update runs on
+``[solver] processes`` processes (:mod:`fem.update_pool`). The Newton tolerance is ``--rtol``
+(default 1e-8, not the config's 1e-10), with ``--max-iter`` 60 and ``--max-stall`` 10, and the rough wall is seated at ``--rough-p0`` =
 100 kPa instead of the config's 1 kPa: with a rough wall a few points at the top of the ring
 go into tension, and seated at 1 kPa the 5k-DOF case needs 11.3 iterations per step and a cut
 (3.67 and none at 100 kPa). From 20k DOFs on the rough pre-load (three large geometric steps)
@@ -363,9 +365,15 @@ def newton_solver(oed, base, name: str) -> NewtonSolver:
     """A Newton solver like ``base`` with the linear solver ``name``: a name of
     :data:`fem.linalg.LINEAR_SOLVERS`, or a SuperLU one with ``@ORDERING`` (``auto``, ``metis``,
     ``mmd`` or ``superlu``: the ordering left to SuperLU at every factorisation, as before the
-    ordering was kept per pattern), e.g. ``superlu-reuse@superlu``."""
+    ordering was kept per pattern), e.g. ``superlu-reuse@superlu``; any name may end in
+    ``/pK``: the material update on K processes (``NewtonOptions.processes``; default
+    ``"auto"``), e.g. ``superlu-reuse-run/p1``."""
+    name, _, processes = name.partition("/p")
     linear, _, ordering = name.partition("@")
-    s = NewtonSolver(oed.problem, oed.material, dataclasses.replace(base.options, linear=linear))
+    opts = dataclasses.replace(base.options, linear=linear)
+    if processes:
+        opts = dataclasses.replace(opts, processes=int(processes))
+    s = NewtonSolver(oed.problem, oed.material, opts)
     if ordering:
         lin = s.linear
         direct = lin.direct if isinstance(lin, ReusedFactorisation) else lin

@@ -67,3 +67,28 @@ def interrupt_after(k: int):
             raise KeyboardInterrupt
 
     return on_step
+
+
+class BrittleLinear:
+    """The linear material, failing where the radial strain exceeds ``limit``: with a
+    :class:`~breakmat.contract.MaterialError` naming those points, or (``bug=True``) with a
+    ZeroDivisionError, as a defect of a material would."""
+
+    def __init__(self, limit=1e-2, bug=False):
+        self.lin = linear()
+        self.layout = self.lin.layout
+        self.limit = float(limit)
+        self.bug = bug
+
+    def initial_state(self, shape):
+        return self.lin.initial_state(shape)
+
+    def update(self, strain, state):
+        from breakmat.contract import MaterialError
+
+        bad = strain[..., 0] > self.limit
+        if bad.any():
+            if self.bug:
+                raise ZeroDivisionError("a defect of the material")
+            raise MaterialError("radial strain beyond the limit", np.argwhere(bad))
+        return self.lin.update(strain, state)

@@ -1,0 +1,419 @@
+r"""The material update of the FE host's Gauss points on more than one process.
+
+A material update (:meth:`breakmat.contract.Material.update`) is pointwise: the stress, tangent
+and new state of a point depend on that point's strain and state alone. Its numpy calls are
+short (5-50 us on a block of 8192 points), and threads do not run them in parallel: the GIL is
+handed over at every call (``docs/performance.md``). :class:`UpdatePool` runs it on
+``processes`` processes instead: the points (elements, the leading axis) are cut into
+``processes`` contiguous chunks; the first ``processes - 1`` go to worker processes, the last is
+updated in the calling process meanwhile, and the parts are joined in order. Every point sees the
+same operations as in one call, so the result is the serial one bit for bit (the material's
+blocks group points by breakage path, and each point's arithmetic does not depend on its
+block-mates; ``tests/fem/test_fem_update_pool.py`` checks ``array_equal``).
+
+Transport
+    The inputs (the chunk's strain and the state's array fields) and the outputs (stress,
+    tangent and the new state's array fields) pass through memory-mapped files in ``/dev/shm``
+    (a RAM file system; the system's temporary directory where it does not exist), one input and
+    one output file per worker, written and read in place: one copy each way instead of a pickle
+    through a pipe (8-10 ms for the 45,000 points of half an 80k-DOF mesh). Only the layout (names,
+    dtypes, shapes, offsets) and the state's non-array fields go through the pipe.
+
+Contract
+    The state must be a dataclass (:class:`~breakmat.contract.MaterialState`) whose array fields
+    all have the leading point shape; the other fields pass whole. A state of another kind, a
+    chunk of fewer than ``min_points`` points, or ``processes == 1`` takes the plain serial call.
+    The workers' copy of the material is the caller's: its pickle is compared at every split
+    call (0.14 ms for the ShenLiu2019 material of the FE default) and sent again when it changed,
+    e.g. after :meth:`~breakmat.material.ShenLiu2019.initial_state` registered a breakage path
+    for a new initial gradation. An update must not change its material (the contract's
+    update is a function of ``strain`` and ``state``): what a worker's copy learns stays there.
+
+Errors
+    A :class:`~breakmat.contract.MaterialError` in any chunk is raised as one
+    ``MaterialError`` whose ``indices`` are those of the whole array (every chunk's failed
+    points, in order). Any other exception in a worker raises a :class:`RuntimeError` carrying
+    the worker's traceback; a worker that died raises a ``RuntimeError`` naming its exit code.
+    The pool is then closed, and later calls run serially.
+
+Lifecycle
+    Workers start with the ``spawn`` method (safe beside the assembly's threads and BLAS
+    pools), either at :meth:`start` or at the first large update; they are daemons, and
+    :meth:`close` (also run when the pool is garbage collected or the interpreter exits) stops
+    them and removes the files.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import multiprocessing
+import os
+import pickle
+import signal
+import tempfile
+import time
+import traceback
+import weakref
+from pathlib import Path
+
+import numpy as np
+
+from breakmat.contract import MaterialError
+
+__all__ = ["MIN_POINTS", "UpdatePool"]
+
+MIN_POINTS = 20_000
+"""Points below which an update stays serial: a worker's round trip costs about 1 ms plus the
+copies, against about 1 us per breaking point."""
+
+_ALIGN = 64
+
+
+def _shm_dir() -> str:
+    return "/dev/shm" if os.path.isdir("/dev/shm") and os.access("/dev/shm", os.W_OK) else None
+
+
+class _Arena:
+    """A memory-mapped file of ``size`` bytes (grown, never shrunk, by :meth:`reserve`)."""
+
+    def __init__(self, prefix: str):
+        self.prefix = prefix
+        self.path = None
+        self.size = 0
+        self.map = None
+
+    def reserve(self, size: int) -> bool:
+        """At least ``size`` bytes; True when the file was replaced (a new path)."""
+        if size <= self.size:
+            return False
+        self.remove()
+        fd, path = tempfile.mkstemp(prefix=self.prefix, dir=_shm_dir())
+        os.close(fd)
+        size = max(int(size * 1.25), _ALIGN)  # room for a slightly larger chunk
+        with open(path, "r+b") as fh:
+            fh.truncate(size)
+        self.path, self.size = path, size
+        self.map = np.memmap(path, dtype=np.uint8, mode="r+", shape=(size,))
+        return True
+
+    def remove(self):
+        self.map = None
+        if self.path is not None:
+            Path(self.path).unlink(missing_ok=True)
+        self.path, self.size = None, 0
+
+
+def _layout(arrays: dict) -> tuple[list, int]:
+    """[(key, dtype str, shape, offset)] of ``arrays`` packed with 64-byte alignment, and the
+    total size."""
+    out, off = [], 0
+    for key, a in arrays.items():
+        out.append((key, np.dtype(a.dtype).str, tuple(a.shape), off))
+        off += -(-a.nbytes // _ALIGN) * _ALIGN
+    return out, off
+
+
+def _views(buf: np.ndarray, layout: list) -> dict:
+    out = {}
+    for key, dtype, shape, off in layout:
+        dt = np.dtype(dtype)
+        n = int(np.prod(shape, dtype=np.int64))
+        out[key] = buf[off : off + n * dt.itemsize].view(dt).reshape(shape)
+    return out
+
+
+def _split_fields(state) -> tuple[dict, dict] | None:
+    """(array fields with the leading point shape, other fields) of a dataclass state; None
+    when the state is not a dataclass or an array field has another leading shape."""
+    if not dataclasses.is_dataclass(state) or isinstance(state, type):
+        return None
+    shape = tuple(state.shape)
+    arrays, other = {}, {}
+    for f in dataclasses.fields(state):
+        if not f.init:
+            return None
+        v = getattr(state, f.name)
+        if isinstance(v, np.ndarray) and v.ndim >= len(shape) and v.shape[: len(shape)] == shape:
+            arrays[f.name] = v
+        elif isinstance(v, np.ndarray) and v.ndim > 0:
+            return None  # an array of another shape: cannot be cut by points
+        else:
+            other[f.name] = v
+    return arrays, other
+
+
+def _outputs(stress, tangent, new_state) -> tuple[dict, dict]:
+    split = _split_fields(new_state)
+    if split is None:
+        raise TypeError(
+            f"the material's new state ({type(new_state).__name__}) is not a dataclass of "
+            "arrays with the point shape"
+        )
+    arrays, other = split
+    return {
+        "stress": stress,
+        "tangent": tangent,
+        **{f"state.{k}": v for k, v in arrays.items()},
+    }, other
+
+
+def _serve(conn) -> None:
+    """A worker's loop: update the chunk described by each message until ``None``. Ctrl-C
+    reaches the whole process group; the worker ignores it and leaves the interrupt to the
+    caller, which stops it."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    maps: dict = {}
+    material = None
+
+    def arena(path):
+        if path not in maps:
+            if len(maps) >= 2:
+                maps.clear()  # a file was replaced by a larger one
+            maps[path] = np.memmap(path, dtype=np.uint8, mode="r+")
+        return maps[path]
+
+    while True:
+        msg = conn.recv()
+        if msg is None:
+            break
+        path_in, lay_in, path_out, lay_out, cls, other, blob = msg
+        try:
+            if blob is not None:
+                material = pickle.loads(blob)
+            buf_in, buf_out = arena(path_in), arena(path_out)
+            inputs = _views(buf_in, lay_in)
+            strain = inputs.pop("strain")
+            state = cls(**{k[len("state.") :]: v for k, v in inputs.items()}, **other)
+            arrays, _ = _outputs(*material.update(strain, state))
+            views = _views(buf_out, lay_out)
+            if set(views) != set(arrays):
+                raise RuntimeError(
+                    f"the update returned the fields {sorted(arrays)}, not {sorted(views)}"
+                )
+            for key, a in arrays.items():
+                if a.shape != views[key].shape or a.dtype != views[key].dtype:
+                    raise RuntimeError(
+                        f"the update returned {key} of shape {a.shape} and dtype {a.dtype}, "
+                        f"not {views[key].shape} and {views[key].dtype}"
+                    )
+                views[key][...] = a
+            del views, inputs, strain, state
+            conn.send(("ok",))
+        except MaterialError as exc:
+            conn.send(("material", exc.reason, exc.indices, exc.detail))
+        except BaseException:  # noqa: BLE001 - the caller re-raises it with this traceback
+            conn.send(("error", traceback.format_exc()))
+
+
+def _shutdown(workers, arenas) -> None:
+    for _proc, conn in workers:
+        try:
+            conn.send(None)
+        except (OSError, ValueError):
+            pass
+    for proc, conn in workers:
+        proc.join(timeout=5)
+        if proc.is_alive():
+            proc.terminate()
+            proc.join(timeout=5)
+        conn.close()
+    for a in arenas:
+        a.remove()
+    workers.clear()
+
+
+class UpdatePool:
+    """``update(strain, state)`` of ``material`` on ``processes`` processes (module docstring).
+
+    ``processes`` is an integer >= 1 (1: every call is the serial one); ``min_points`` the size
+    of the smallest update that is split. The outputs' layout (their dtypes and per-point
+    shapes) comes from an update of the first element at the first split call.
+    ``seconds["start"]`` is the wall time spent starting the workers.
+    """
+
+    def __init__(self, material, processes: int = 2, min_points: int = MIN_POINTS):
+        if (
+            isinstance(processes, bool)
+            or not isinstance(processes, (int, np.integer))
+            or processes < 1
+        ):
+            raise ValueError(f"processes must be an integer >= 1; got {processes!r}")
+        self.material = material
+        self.processes = int(processes)
+        self.min_points = int(min_points)
+        self.seconds = {"start": 0.0}
+        self._workers: list = []  # (process, connection)
+        self._arenas: list = []  # (input arena, output arena) per worker
+        self._out_like: dict | None = None  # key -> (dtype, per-point shape) of the outputs
+        self._sent: list = []  # the material's pickle as each worker has it
+        self._closed = False
+        self._finalizer = weakref.finalize(self, _shutdown, self._workers, [])
+
+    @property
+    def running(self) -> bool:
+        """Whether worker processes are up."""
+        return bool(self._workers)
+
+    def start(self) -> None:
+        """Start the worker processes (the first large update does it otherwise)."""
+        if self._workers or self.processes == 1 or self._closed:
+            return
+        t0 = time.perf_counter()
+        ctx = multiprocessing.get_context("spawn")
+        for k in range(self.processes - 1):
+            mine, theirs = ctx.Pipe()
+            proc = ctx.Process(
+                target=_serve,
+                args=(theirs,),
+                daemon=True,
+                name=f"breakmat-update-{k + 1}",
+            )
+            proc.start()
+            theirs.close()
+            self._workers.append((proc, mine))
+            self._sent.append(None)
+            self._arenas.append((_Arena("breakmat-in-"), _Arena("breakmat-out-")))
+        # the finaliser holds the workers and the arenas, never self
+        self._finalizer.detach()
+        flat = [a for pair in self._arenas for a in pair]
+        self._finalizer = weakref.finalize(self, _shutdown, self._workers, flat)
+        self.seconds["start"] += time.perf_counter() - t0
+
+    def close(self) -> None:
+        """Stop the workers and remove their files; later updates run serially."""
+        self._closed = True
+        self._finalizer()
+        self._workers.clear()
+        self._arenas.clear()
+        self._sent.clear()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def update(self, strain: np.ndarray, state):
+        """The material's ``(stress, tangent, new_state)``: the same contract and values."""
+        split = None if self.processes == 1 or self._closed else _split_fields(state)
+        if split is None:
+            return self.material.update(strain, state)
+        shape = tuple(state.shape)
+        points = int(np.prod(shape, dtype=np.int64))
+        if not shape or shape[0] < self.processes or points < self.min_points:
+            return self.material.update(strain, state)
+        if self._out_like is None:  # the outputs' layout, from the update of one element
+            try:
+                probe = self.material.update(strain[:1], _take(state, *split, 0, 1))
+            except MaterialError:
+                return self.material.update(strain, state)  # the serial call names the points
+            arrays, _ = _outputs(*probe)
+            self._out_like = {k: (v.dtype, v.shape[1:]) for k, v in arrays.items()}
+        self.start()
+        try:
+            return self._split_update(strain, state, *split)
+        except MaterialError:
+            raise
+        except BaseException:
+            self.close()  # a worker may be mid-reply: never reuse the pool
+            raise
+
+    def _split_update(self, strain, state, arrays, other):
+        n = state.shape[0]
+        bounds = np.linspace(0, n, self.processes + 1).round().astype(int)
+        # the workers' copy of the material is the caller's: sent again when its pickle changed
+        # (e.g. a material that registers a breakage path for a new initial gradation)
+        blob = pickle.dumps(self.material, protocol=pickle.HIGHEST_PROTOCOL)
+        sent = []
+        for k, ((proc, conn), (a_in, a_out)) in enumerate(
+            zip(self._workers, self._arenas, strict=True)
+        ):
+            lo, hi = int(bounds[k]), int(bounds[k + 1])
+            inputs = {"strain": strain[lo:hi]}
+            inputs.update({f"state.{key}": v[lo:hi] for key, v in arrays.items()})
+            lay_in, size_in = _layout(inputs)
+            lay_out, size_out = _layout(
+                {key: _Like(dt, (hi - lo,) + pp) for key, (dt, pp) in self._out_like.items()}
+            )
+            a_in.reserve(size_in)
+            a_out.reserve(size_out)
+            for key, view in _views(a_in.map, lay_in).items():
+                view[...] = inputs[key]
+            new = blob if blob != self._sent[k] else None
+            try:
+                conn.send((a_in.path, lay_in, a_out.path, lay_out, type(state), other, new))
+            except OSError as exc:
+                raise _gone(proc) from exc
+            self._sent[k] = blob
+            sent.append((lo, hi, proc, conn, a_out, lay_out))
+        lo_main = int(bounds[len(sent)])
+        failures = []
+        local = None
+        try:
+            local = self.material.update(strain[lo_main:], _take(state, arrays, other, lo_main, n))
+        except MaterialError as exc:
+            failures.append((lo_main, exc))
+        replies = []
+        for lo, hi, proc, conn, a_out, lay_out in sent:
+            try:
+                reply = conn.recv()
+            except (EOFError, OSError) as exc:
+                raise _gone(proc) from exc
+            if reply[0] == "error":
+                raise RuntimeError(
+                    f"the material update failed in worker process {proc.name}:\n{reply[1]}"
+                )
+            if reply[0] == "material":
+                failures.append((lo, MaterialError(*reply[1:])))
+            replies.append((lo, hi, a_out, lay_out))
+        if failures:
+            raise _joined(failures, len(state.shape))
+        main_arrays, _ = _outputs(*local)
+        if {k: (v.dtype, v.shape[1:]) for k, v in main_arrays.items()} != self._out_like:
+            raise RuntimeError("the material update changed the layout of its outputs")
+        full = {k: np.empty((n,) + v.shape[1:], v.dtype) for k, v in main_arrays.items()}
+        for lo, hi, a_out, lay_out in replies:
+            for key, view in _views(a_out.map, lay_out).items():
+                full[key][lo:hi] = view
+        for key, v in main_arrays.items():
+            full[key][lo_main:] = v
+        new_state = dataclasses.replace(
+            local[2], **{k[len("state.") :]: v for k, v in full.items() if k.startswith("state.")}
+        )
+        return full["stress"], full["tangent"], new_state
+
+
+@dataclasses.dataclass(frozen=True)
+class _Like:
+    """The dtype and shape of an array not yet made (for :func:`_layout`)."""
+
+    dtype: np.dtype
+    shape: tuple
+
+    @property
+    def nbytes(self) -> int:
+        return int(np.prod(self.shape, dtype=np.int64)) * np.dtype(self.dtype).itemsize
+
+
+def _gone(proc) -> RuntimeError:
+    proc.join(timeout=1)
+    return RuntimeError(
+        f"the material update's worker process {proc.name} exited (exit code {proc.exitcode})"
+    )
+
+
+def _take(state, arrays, other, lo, hi):
+    """The state of elements ``lo:hi`` (views of ``state``'s arrays)."""
+    return type(state)(**{k: v[lo:hi] for k, v in arrays.items()}, **other)
+
+
+def _joined(failures, ndim) -> MaterialError:
+    """One MaterialError for the chunks' failures: (first element of the chunk, error)."""
+    failures.sort(key=lambda f: f[0])
+    indices = []
+    for lo, exc in failures:
+        idx = np.asarray(exc.indices, dtype=int).reshape(-1, ndim).copy()
+        idx[:, 0] += lo
+        indices.append(idx)
+    first = failures[0][1]
+    return MaterialError(first.reason, np.concatenate(indices), first.detail)
