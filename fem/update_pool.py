@@ -37,23 +37,29 @@ Errors
     The pool is then closed, and later calls run serially.
 
 Lifecycle
-    Workers start with the ``spawn`` method (safe beside the assembly's threads and BLAS
-    pools), either at :meth:`start` or at the first large update; they are daemons, and
-    :meth:`close` (also run when the pool is garbage collected or the interpreter exits) stops
-    them and removes the files.
+    A worker is a new interpreter (``python -c``, the caller's ``sys.path``; POSIX pipes), not
+    a fork (safe beside the assembly's threads and the BLAS pools) and not
+    :mod:`multiprocessing`'s ``spawn`` (which would run the caller's script again in the child
+    unless it has an ``if __name__ == "__main__":`` guard). Workers start at :meth:`start` or at
+    the first large update, about 0.6 s; :meth:`close` (also run when the pool is garbage
+    collected or the interpreter exits) stops them and removes the files, and a worker whose
+    caller died without it exits at the end of its pipe. Where ``os.name`` is not ``"posix"``
+    every update is serial.
 """
 
 from __future__ import annotations
 
 import dataclasses
-import multiprocessing
 import os
 import pickle
 import signal
+import subprocess
+import sys
 import tempfile
 import time
 import traceback
 import weakref
+from multiprocessing.connection import Connection
 from pathlib import Path
 
 import numpy as np
@@ -157,7 +163,7 @@ def _outputs(stress, tangent, new_state) -> tuple[dict, dict]:
     }, other
 
 
-def _serve(conn) -> None:
+def _serve(inbox, outbox) -> None:
     """A worker's loop: update the chunk described by each message until ``None``. Ctrl-C
     reaches the whole process group; the worker ignores it and leaves the interrupt to the
     caller, which stops it."""
@@ -173,7 +179,10 @@ def _serve(conn) -> None:
         return maps[path]
 
     while True:
-        msg = conn.recv()
+        try:
+            msg = inbox.recv()
+        except EOFError:  # the caller is gone
+            break
         if msg is None:
             break
         path_in, lay_in, path_out, lay_out, cls, other, blob = msg
@@ -198,28 +207,93 @@ def _serve(conn) -> None:
                     )
                 views[key][...] = a
             del views, inputs, strain, state
-            conn.send(("ok",))
+            outbox.send(("ok",))
         except MaterialError as exc:
-            conn.send(("material", exc.reason, exc.indices, exc.detail))
+            outbox.send(("material", exc.reason, exc.indices, exc.detail))
         except BaseException:  # noqa: BLE001 - the caller re-raises it with this traceback
-            conn.send(("error", traceback.format_exc()))
+            outbox.send(("error", traceback.format_exc()))
 
 
 def _shutdown(workers, arenas) -> None:
-    for _proc, conn in workers:
+    for w in workers:
         try:
-            conn.send(None)
+            w.send(None)
         except (OSError, ValueError):
             pass
-    for proc, conn in workers:
-        proc.join(timeout=5)
-        if proc.is_alive():
-            proc.terminate()
-            proc.join(timeout=5)
-        conn.close()
+    for w in workers:
+        w.join(timeout=5)
+        if w.is_alive():
+            w.kill()
+            w.join(timeout=5)
+        w.close()
     for a in arenas:
         a.remove()
     workers.clear()
+
+
+_BOOT = (
+    "import sys\n"
+    "from multiprocessing.connection import Connection\n"
+    "inbox = Connection(int(sys.argv[1]), writable=False)\n"
+    "outbox = Connection(int(sys.argv[2]), readable=False)\n"
+    "sys.path[:] = inbox.recv()\n"
+    "from fem.update_pool import _serve\n"
+    "_serve(inbox, outbox)\n"
+)
+
+
+class _Worker:
+    """A worker process: a new interpreter (``python -c``) that imports :mod:`fem.update_pool`
+    and serves on two pipes. Not :mod:`multiprocessing`'s ``spawn``, which imports the
+    caller's ``__main__`` again in the child and so runs a script without an
+    ``if __name__ == "__main__":`` guard a second time."""
+
+    def __init__(self, name: str):
+        self.name = name
+        to_child, from_parent = os.pipe()
+        to_parent, from_child = os.pipe()
+        self.popen = subprocess.Popen(
+            [sys.executable, "-c", _BOOT, str(to_child), str(from_child)],
+            pass_fds=(to_child, from_child),
+            stdin=subprocess.DEVNULL,
+        )
+        os.close(to_child)
+        os.close(from_child)
+        self._out = Connection(from_parent, readable=False)
+        self._in = Connection(to_parent, writable=False)
+        self._out.send(list(sys.path))
+
+    def send(self, msg) -> None:
+        self._out.send(msg)
+
+    def recv(self):
+        return self._in.recv()
+
+    def is_alive(self) -> bool:
+        return self.popen.poll() is None
+
+    def join(self, timeout=None) -> None:
+        try:
+            self.popen.wait(timeout)
+        except subprocess.TimeoutExpired:
+            pass
+
+    def kill(self) -> None:
+        self.popen.kill()
+
+    @property
+    def exitcode(self):
+        return self.popen.poll()
+
+    def gone(self) -> RuntimeError:
+        self.join(timeout=1)
+        return RuntimeError(
+            f"the material update's worker process {self.name} exited (exit code {self.exitcode})"
+        )
+
+    def close(self) -> None:
+        self._out.close()
+        self._in.close()
 
 
 class UpdatePool:
@@ -242,7 +316,7 @@ class UpdatePool:
         self.processes = int(processes)
         self.min_points = int(min_points)
         self.seconds = {"start": 0.0}
-        self._workers: list = []  # (process, connection)
+        self._workers: list[_Worker] = []
         self._arenas: list = []  # (input arena, output arena) per worker
         self._out_like: dict | None = None  # key -> (dtype, per-point shape) of the outputs
         self._sent: list = []  # the material's pickle as each worker has it
@@ -259,18 +333,8 @@ class UpdatePool:
         if self._workers or self.processes == 1 or self._closed:
             return
         t0 = time.perf_counter()
-        ctx = multiprocessing.get_context("spawn")
         for k in range(self.processes - 1):
-            mine, theirs = ctx.Pipe()
-            proc = ctx.Process(
-                target=_serve,
-                args=(theirs,),
-                daemon=True,
-                name=f"breakmat-update-{k + 1}",
-            )
-            proc.start()
-            theirs.close()
-            self._workers.append((proc, mine))
+            self._workers.append(_Worker(f"breakmat-update-{k + 1}"))
             self._sent.append(None)
             self._arenas.append((_Arena("breakmat-in-"), _Arena("breakmat-out-")))
         # the finaliser holds the workers and the arenas, never self
@@ -295,7 +359,8 @@ class UpdatePool:
 
     def update(self, strain: np.ndarray, state):
         """The material's ``(stress, tangent, new_state)``: the same contract and values."""
-        split = None if self.processes == 1 or self._closed else _split_fields(state)
+        serial = self.processes == 1 or self._closed or os.name != "posix"
+        split = None if serial else _split_fields(state)
         if split is None:
             return self.material.update(strain, state)
         shape = tuple(state.shape)
@@ -325,9 +390,7 @@ class UpdatePool:
         # (e.g. a material that registers a breakage path for a new initial gradation)
         blob = pickle.dumps(self.material, protocol=pickle.HIGHEST_PROTOCOL)
         sent = []
-        for k, ((proc, conn), (a_in, a_out)) in enumerate(
-            zip(self._workers, self._arenas, strict=True)
-        ):
+        for k, (w, (a_in, a_out)) in enumerate(zip(self._workers, self._arenas, strict=True)):
             lo, hi = int(bounds[k]), int(bounds[k + 1])
             inputs = {"strain": strain[lo:hi]}
             inputs.update({f"state.{key}": v[lo:hi] for key, v in arrays.items()})
@@ -341,11 +404,11 @@ class UpdatePool:
                 view[...] = inputs[key]
             new = blob if blob != self._sent[k] else None
             try:
-                conn.send((a_in.path, lay_in, a_out.path, lay_out, type(state), other, new))
+                w.send((a_in.path, lay_in, a_out.path, lay_out, type(state), other, new))
             except OSError as exc:
-                raise _gone(proc) from exc
+                raise w.gone() from exc
             self._sent[k] = blob
-            sent.append((lo, hi, proc, conn, a_out, lay_out))
+            sent.append((lo, hi, w, a_out, lay_out))
         lo_main = int(bounds[len(sent)])
         failures = []
         local = None
@@ -354,14 +417,14 @@ class UpdatePool:
         except MaterialError as exc:
             failures.append((lo_main, exc))
         replies = []
-        for lo, hi, proc, conn, a_out, lay_out in sent:
+        for lo, hi, w, a_out, lay_out in sent:
             try:
-                reply = conn.recv()
+                reply = w.recv()
             except (EOFError, OSError) as exc:
-                raise _gone(proc) from exc
+                raise w.gone() from exc
             if reply[0] == "error":
                 raise RuntimeError(
-                    f"the material update failed in worker process {proc.name}:\n{reply[1]}"
+                    f"the material update failed in worker process {w.name}:\n{reply[1]}"
                 )
             if reply[0] == "material":
                 failures.append((lo, MaterialError(*reply[1:])))
@@ -393,13 +456,6 @@ class _Like:
     @property
     def nbytes(self) -> int:
         return int(np.prod(self.shape, dtype=np.int64)) * np.dtype(self.dtype).itemsize
-
-
-def _gone(proc) -> RuntimeError:
-    proc.join(timeout=1)
-    return RuntimeError(
-        f"the material update's worker process {proc.name} exited (exit code {proc.exitcode})"
-    )
 
 
 def _take(state, arrays, other, lo, hi):

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import dataclasses
 import os
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -171,7 +173,7 @@ def test_a_dead_worker_is_an_error_naming_it_then_the_updates_are_serial():
     pool = UpdatePool(mat, 2, min_points=1)
     pool.update(strain, state)
     pool.update(strain, state)
-    proc = pool._workers[0][0]
+    proc = pool._workers[0]
     files = [a.path for pair in pool._arenas for a in pair]
     assert all(os.path.exists(f) for f in files)
     proc.kill()
@@ -190,7 +192,7 @@ def test_close_removes_the_files_and_stops_the_workers():
     pool = UpdatePool(mat, 2, min_points=1)
     pool.update(strain, state)
     pool.update(strain, state)
-    procs = [p for p, _ in pool._workers]
+    procs = list(pool._workers)
     files = [a.path for pair in pool._arenas for a in pair]
     assert files and all(os.path.exists(f) for f in files)
     pool.close()
@@ -237,3 +239,26 @@ def test_an_oedometer_on_two_processes_is_the_serial_run_bit_for_bit():
 
 def cfg_targets(cfg, c):
     return [float(t) for t in programme(c.t, cfg.targets, cfg.steps, cfg.spacing)]
+
+
+def test_a_script_without_a_main_guard_runs_once(tmp_path):
+    """The workers are new interpreters, not multiprocessing's spawn, which would import the
+    calling script again in each worker (and fail there)."""
+    script = tmp_path / "no_guard.py"
+    script.write_text(
+        "import numpy as np\n"
+        "from breakmat.linear import LinearElastic\n"
+        "from fem.update_pool import UpdatePool\n"
+        "print('top level ran', flush=True)\n"
+        "mat = LinearElastic(80e6, 0.3)\n"
+        "state = mat.initial_state((40, 4))\n"
+        "strain = np.full((40, 4, 4), 1e-4)\n"
+        "pool = UpdatePool(mat, 2, min_points=1)\n"
+        "out = pool.update(strain, state)\n"
+        "assert pool.running\n"
+        "assert np.array_equal(out[0], mat.update(strain, state)[0])\n"
+        "print('done', flush=True)\n"
+    )
+    run = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120)
+    assert run.returncode == 0, run.stderr
+    assert run.stdout.split() == ["top", "level", "ran", "done"]
