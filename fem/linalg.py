@@ -450,6 +450,15 @@ class ReusedFactorisation:
       instants of refactorisation, and so the round-off of the answer, depend on the
       machine's load; the iteration count alone keeps runs reproducible.
 
+    A refactorisation due by the last two rules waits for the next solve that is not a step's
+    predictor (the first solve after :meth:`new_step`): the predictor's tangent is that of the
+    last converged iterate, which the step's corrections leave behind, so a factorisation there
+    preconditions the rest of the step badly. On the recorded Newton matrices of the Coulomb
+    ring at 80k DOFs (three breaking steps) the predictor's tangent was within 3e-6 of the last
+    step's converged one and 43 % away from the first corrector's, which is within 4 % of the
+    step's later ones; factorised at a predictor, the step's corrections took 7-8 GMRES
+    iterations each, factorised at its first corrector 4-5.
+
     ``factorisations`` counts the factorisations; ``iterations`` holds the GMRES iterations
     of every solve (0: a direct solve after a new factorisation); ``seconds`` the wall time
     spent in factorisations with their direct solves (``"factorise"``) and in GMRES
@@ -494,6 +503,8 @@ class ReusedFactorisation:
         self._factor = None
         self._kept_data = None
         self._pending = None
+        self._due = False  # refactorise at the next solve that is not a predictor
+        self._predictor = False
         self._t_factor = np.inf
         self.direct.reset()
 
@@ -509,6 +520,7 @@ class ReusedFactorisation:
             "name": np.array(self.name),
             "tangent": self._kept_data,
             "since": np.array(self._since),
+            "due": np.array(self._due),
         }
 
     def restore(self, kept: dict) -> None:
@@ -517,21 +529,29 @@ class ReusedFactorisation:
         leave the next solve to factorise its own tangent."""
         self.reset()
         if kept and str(kept.get("name", "")) == self.name and "tangent" in kept:
-            self._pending = (np.asarray(kept["tangent"], dtype=float), int(kept.get("since", 0)))
+            since = int(kept.get("since", 0))
+            spent = self.refactor_budget is not None and since > self.refactor_budget
+            due = bool(kept.get("due", spent))
+            self._pending = (np.asarray(kept["tangent"], dtype=float), since, due)
 
     def new_step(self):
-        """A new step (attempt) starts: without ``across_steps``, drop the kept factorisation."""
+        """A new step (attempt) starts: without ``across_steps``, drop the kept factorisation;
+        with it, the next solve is the step's predictor."""
         if not self.across_steps:
             self.reset()
+        self._predictor = True
 
     def solve(self, A: csr_matrix, b: np.ndarray, atol: float) -> np.ndarray:
         if not np.any(b):
             return np.zeros_like(b)
         if self._pending is not None:  # a restored checkpoint's kept matrix, of A's pattern
-            (data, since), self._pending = self._pending, None
+            (data, since, due), self._pending = self._pending, None
             if data.shape == A.data.shape:
                 self._factorize(csr_matrix((data, A.indices, A.indptr), shape=A.shape))
-                self._since = since
+                self._since, self._due = since, due
+        predictor, self._predictor = self._predictor, False
+        if self._due and not predictor:
+            self._factor = self._kept_data = None
         if self._factor is not None:
             t0 = time.perf_counter()
             tol = max(atol, self.min_rtol * float(np.linalg.norm(b)))
@@ -545,8 +565,7 @@ class ReusedFactorisation:
                 )
                 self._since += its
                 spent = self.refactor_budget is not None and self._since > self.refactor_budget
-                if its > self.refactor_iterations or slow or spent:
-                    self._factor = self._kept_data = None
+                self._due = its > self.refactor_iterations or slow or spent
                 return x
         t0 = time.perf_counter()
         self._factorize(A)
@@ -560,6 +579,7 @@ class ReusedFactorisation:
         self._factor = self.direct.factorize(A)
         self._kept_data = A.data
         self._since = 0
+        self._due = False
         self.factorisations += 1
 
 

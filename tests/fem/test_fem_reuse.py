@@ -242,6 +242,42 @@ def test_reuse_refactorises_when_the_iteration_budget_is_spent():
     assert int(lin.kept()["since"]) == sum(its[len(its) - its[::-1].index(0) :])
 
 
+def test_a_due_refactorisation_waits_for_the_first_corrector():
+    """A refactorisation due at a step's predictor happens at the next solve instead: the
+    predictor runs GMRES on the kept factorisation, the first corrector factorises. A run
+    resumed from the kept checkpoint arrays does the same, bit for bit."""
+    A0, A = _drifting()
+    b = np.random.default_rng(4).standard_normal(A0.shape[0])
+    tol = 1e-10 * np.linalg.norm(b)
+
+    def back_end():
+        return ReusedFactorisation(_SuperLU(), across_steps=True, refactor_iterations=2)
+
+    lin = back_end()
+    lin.new_step()
+    lin.solve(A(0.0), b, tol)  # the run's first solve factorises, predictor or not
+    lin.solve(A(2e-2), b, tol)  # drifted: more than refactor_iterations GMRES iterations
+    assert lin.iterations[-1] > 2 and lin.factorisations == 1
+    kept = lin.kept()  # the checkpoint after this step
+    assert bool(kept["due"])
+    step2 = []
+    for k, s in enumerate((2e-2, 2.1e-2, 2.2e-2)):
+        if k == 0:
+            lin.new_step()
+        step2.append(lin.solve(A(s), b, tol))
+    # the predictor ran GMRES on the old factorisation, the first corrector factorised
+    assert lin.iterations[2] > 0 and lin.iterations[3] == 0 and lin.factorisations == 2
+    resumed = back_end()
+    resumed.restore(kept)
+    again = []
+    for k, s in enumerate((2e-2, 2.1e-2, 2.2e-2)):
+        if k == 0:
+            resumed.new_step()
+        again.append(resumed.solve(A(s), b, tol))
+    assert resumed.iterations == lin.iterations[2:]
+    assert all(np.array_equal(x, y) for x, y in zip(step2, again, strict=True))
+
+
 def test_missing_pardiso_and_mumps_name_the_key(monkeypatch):
     monkeypatch.setitem(sys.modules, "pypardiso", None)
     monkeypatch.setitem(sys.modules, "mumps", None)
