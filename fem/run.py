@@ -138,7 +138,8 @@ def run(
     resume : bool
         Continue the run in ``out_dir`` from its checkpoint (implies ``checkpoint``). The
         config must equal the one the run wrote there (``<basename>.toml``; the ``[measured]``
-        section and the answer-neutral ``solver.linear`` and ``solver.assembly`` may differ);
+        section and the answer-neutral ``solver.linear``, ``solver.assembly`` and
+        ``solver.processes`` may differ);
         the CSV, PVD and Newton log are cut back to the checkpoint's step and appended to. The
         result is the same, bit for bit, as that of an uninterrupted run (with another linear
         solver or assembly: the same to the Newton tolerance); ``table`` holds every step,

@@ -97,6 +97,7 @@ from .linalg import (
     linear_solver,
     solve_condensed,
 )
+from .memory import keep_freed_memory
 from .sparsity import Condensation, KeptPattern
 from .update_pool import UpdatePool
 
@@ -394,6 +395,7 @@ class NewtonSolver:
             self.linear.near_null = np.ascontiguousarray(B[problem.free])
         self.condensation = Condensation(problem.free, problem.fixed, problem.basis.N)
         self.pattern = KeptPattern()
+        keep_freed_memory()  # every iteration reallocates the same large arrays (fem.memory)
         procs = self.options.processes
         self.points = UpdatePool(material, default_threads() if procs == "auto" else int(procs))
         if int(np.prod(problem.points_shape)) >= self.points.min_points:

@@ -66,6 +66,8 @@ import numpy as np
 
 from breakmat.contract import MaterialError
 
+from .memory import keep_freed_memory
+
 __all__ = ["MIN_POINTS", "UpdatePool"]
 
 MIN_POINTS = 20_000
@@ -168,6 +170,7 @@ def _serve(inbox, outbox) -> None:
     reaches the whole process group; the worker ignores it and leaves the interrupt to the
     caller, which stops it."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    keep_freed_memory()  # each call reallocates the same outputs (fem.memory)
     maps: dict = {}
     material = None
 
@@ -238,6 +241,7 @@ _BOOT = (
     "outbox = Connection(int(sys.argv[2]), readable=False)\n"
     "sys.path[:] = inbox.recv()\n"
     "from fem.update_pool import _serve\n"
+    "outbox.send(('ready',))\n"
     "_serve(inbox, outbox)\n"
 )
 
@@ -341,6 +345,17 @@ class UpdatePool:
         self._finalizer.detach()
         flat = [a for pair in self._arenas for a in pair]
         self._finalizer = weakref.finalize(self, _shutdown, self._workers, flat)
+        try:
+            for w in self._workers:  # wait until every worker has imported the package
+                try:
+                    reply = w.recv()
+                except (EOFError, OSError) as exc:
+                    raise w.gone() from exc
+                if reply != ("ready",):
+                    raise RuntimeError(f"worker process {w.name} did not start: {reply!r}")
+        except BaseException:
+            self.close()
+            raise
         self.seconds["start"] += time.perf_counter() - t0
 
     def close(self) -> None:
