@@ -14,7 +14,7 @@ project's 2-core VM ``clear_page_erms`` was 40 % of the CPU time of the FE bench
 import), and glibc's ``mmap`` of large blocks and trim of the heap (``mallopt`` with
 ``M_MMAP_MAX = 0`` and ``M_TRIM_THRESHOLD`` = 2 GiB). The memory the process has freed then
 stays mapped, and its resident size stays near its peak. Where the C library is not glibc
-only numpy's switch applies. A :class:`~fem.solver.NewtonSolver` calls it when it is built
+only numpy's switch applies. ``BREAKMAT_KEEP_MEMORY=0`` in the environment turns it off. A :class:`~fem.solver.NewtonSolver` calls it when it is built
 (so every FE run, ``breakmat oedometer`` included), and so do the material update's worker
 processes (:mod:`fem.update_pool`).
 """
@@ -24,11 +24,15 @@ from __future__ import annotations
 import ctypes
 import ctypes.util
 import functools
+import os
 import platform
 
 import numpy as np
 
-__all__ = ["keep_freed_memory"]
+__all__ = ["ENV", "keep_freed_memory"]
+
+ENV = "BREAKMAT_KEEP_MEMORY"
+"""Set to ``0`` to leave the process's allocator as it is."""
 
 _M_TRIM_THRESHOLD = -1
 _M_MMAP_MAX = -4
@@ -40,6 +44,8 @@ def keep_freed_memory() -> dict:
     """Keep this process's freed memory mapped (module docstring); once per process. Returns
     what was set: ``{"numpy_hugepage": False, "glibc": True}`` where both applied."""
     done = {}
+    if os.environ.get(ENV, "").strip() == "0":
+        return done
     core = getattr(np, "_core", None) or getattr(np, "core", None)
     switch = getattr(getattr(core, "multiarray", None), "_set_madvise_hugepage", None)
     if switch is not None:

@@ -187,6 +187,7 @@ def run(
         if not resume:
             rec.claim(0)
             rec.record(0, c, None)
+        stack.callback(oed.solver.close)  # the update workers end with the run
         c, reports = _steps(oed, c, t_values, start, rec, progress)
     table = {k: np.array(v) for k, v in rec.table.items()}
     resumed = start if resume else None

@@ -404,6 +404,12 @@ class NewtonSolver:
         self.timings = {"update": 0.0, "assembly": 0.0, "solve": 0.0}
         self.counts = {"evaluate": 0, "solve": 0}
 
+    def close(self) -> None:
+        """Stop the material update's worker processes (:meth:`UpdatePool.close
+        <fem.update_pool.UpdatePool.close>`); later updates run serially. Also done when the
+        solver is garbage collected."""
+        self.points.close()
+
     def evaluate(self, u: np.ndarray, state):
         """Material response and internal force at ``u`` from the committed ``state``."""
         t0 = time.perf_counter()

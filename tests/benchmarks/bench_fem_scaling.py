@@ -71,6 +71,7 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import argparse  # noqa: E402
 import csv  # noqa: E402
 import dataclasses  # noqa: E402
+import gc  # noqa: E402
 import time  # noqa: E402
 from pathlib import Path  # noqa: E402
 
@@ -325,6 +326,9 @@ def main(argv=None):
                     finals[name] = c_end.u
                     rows.append(row_of(wall, n, oed, name, rnd, m, s.linear))
                     oed.solver = base
+                    s.close()  # its update worker, now: the next solver starts its own
+                    del s, seen
+                    gc.collect()
             ref = finals.get("superlu")
             if ref is not None:  # the answer of every solver against fresh SuperLU's
                 for r in rows[first:]:
