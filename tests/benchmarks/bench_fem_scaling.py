@@ -183,7 +183,7 @@ def plot(rows, path: Path):
             pre = np.array([not np.isfinite(float(r["iters_per_step"])) for r in curve])
             ok = ~pre  # the exponent of the converged (breaking) steps only
             fit = f"  ~ N^{fit_exponent(dofs[ok], y[ok]):.2f}" if ok.sum() > 1 else ""
-            base_name = name.partition("@")[0]
+            base_name = name.partition("/p")[0].partition("@")[0]
             ls = (
                 "-"
                 if base_name.endswith("-run")
@@ -191,7 +191,13 @@ def plot(rows, path: Path):
                 if base_name.endswith("-reuse")
                 else "-."
             )
-            lw = 2.5 if name == DEFAULT_LINEAR_SOLVER else 1.0 if "@" in name else 1.5
+            lw = (
+                2.5
+                if name == DEFAULT_LINEAR_SOLVER
+                else 1.0
+                if "@" in name or "/p" in name
+                else 1.5
+            )
             label = f"{name}{' (default)' if name == DEFAULT_LINEAR_SOLVER else ''}{fit}"
             ax.loglog(dofs, y, ls, color=colors[name], lw=lw, label=label)
             ax.loglog(dofs[~pre], y[~pre], "o", color=colors[name])
@@ -222,7 +228,8 @@ def plot(rows, path: Path):
     fig.suptitle(
         "breakmat FE oedometer (ShenLiu2019, default config), 2 cores: every linear solver\n"
         "solid: factorisation kept across steps, dashed: one per step, dash-dot: fresh or AMG;"
-        " @superlu: SuperLU orders every factorisation (as before the kept ordering)",
+        "\n@superlu: SuperLU orders every factorisation (as before the kept ordering);"
+        " /p1: the material update on one process",
         fontsize=10,
     )
     fig.tight_layout()
