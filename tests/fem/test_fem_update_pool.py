@@ -166,16 +166,22 @@ def test_a_defect_in_a_worker_carries_its_traceback_then_the_updates_are_serial(
     _assert_same(pool.update(fine, state), mat.update(fine, state))
 
 
-def test_a_dead_worker_is_an_error_naming_it_then_the_updates_are_serial():
+def _running_pool():
+    """A linear material's pool that has done a split update: (pool, material, strain, state,
+    the pool's files)."""
     mat = linear()
     state = mat.initial_state((40, 4))
     strain = np.full((40, 4, 4), 1e-4)
     pool = UpdatePool(mat, 2, min_points=1)
     pool.update(strain, state)
-    pool.update(strain, state)
-    proc = pool._workers[0]
     files = [a.path for pair in pool._arenas for a in pair]
-    assert all(os.path.exists(f) for f in files)
+    assert files and all(os.path.exists(f) for f in files)
+    return pool, mat, strain, state, files
+
+
+def test_a_dead_worker_is_an_error_naming_it_then_the_updates_are_serial():
+    pool, mat, strain, state, files = _running_pool()
+    proc = pool._workers[0]
     proc.kill()
     proc.join()
     with pytest.raises(RuntimeError, match="breakmat-update-1 exited"):
@@ -186,15 +192,8 @@ def test_a_dead_worker_is_an_error_naming_it_then_the_updates_are_serial():
 
 
 def test_close_removes_the_files_and_stops_the_workers():
-    mat = linear()
-    state = mat.initial_state((40, 4))
-    strain = np.full((40, 4, 4), 1e-4)
-    pool = UpdatePool(mat, 2, min_points=1)
-    pool.update(strain, state)
-    pool.update(strain, state)
+    pool, *_, files = _running_pool()
     procs = list(pool._workers)
-    files = [a.path for pair in pool._arenas for a in pair]
-    assert files and all(os.path.exists(f) for f in files)
     pool.close()
     assert not any(p.is_alive() for p in procs)
     assert not any(os.path.exists(f) for f in files)
