@@ -36,7 +36,7 @@ SOLVERS = [
         name,
         marks=pytest.mark.skipif(
             name not in INSTALLED,
-            reason=f"linear = {name!r} needs {NEEDS.get(name.removesuffix('-reuse'))}, which is not "
+            reason=f"linear = {name!r} needs {NEEDS.get(name.partition('-')[0])}, which is not "
             "installed",
         ),
     )
