@@ -15,7 +15,9 @@ Transport
     The inputs (the chunk's strain and the state's array fields) and the outputs (stress,
     tangent and the new state's array fields) pass through memory-mapped files in ``/dev/shm``
     (a RAM file system; the system's temporary directory where it does not exist), one input and
-    one output file per worker, written and read in place: one copy each way instead of a pickle
+    one output file per worker, removed from the file system as soon as both processes have
+    mapped them (so a process killed without :meth:`UpdatePool.close` leaves none), written and
+    read in place: one copy each way instead of a pickle
     through a pipe (8-10 ms for the 45,000 points of half an 80k-DOF mesh). Only the layout (names,
     dtypes, shapes, offsets) and the state's non-array fields go through the pipe.
 
@@ -104,10 +106,15 @@ class _Arena:
         self.map = np.memmap(path, dtype=np.uint8, mode="r+", shape=(size,))
         return True
 
-    def remove(self):
-        self.map = None
+    def unlink(self):
+        """Remove the file and keep the mapping (once the worker has mapped it too: a process
+        that dies without :meth:`UpdatePool.close`, e.g. on SIGTERM, leaves nothing behind)."""
         if self.path is not None:
             Path(self.path).unlink(missing_ok=True)
+
+    def remove(self):
+        self.unlink()
+        self.map = None
         self.path, self.size = None, 0
 
 
@@ -174,10 +181,10 @@ def _serve(inbox, outbox) -> None:
     maps: dict = {}
     material = None
 
-    def arena(path):
-        if path not in maps:
-            if len(maps) >= 2:
-                maps.clear()  # a file was replaced by a larger one
+    def arena(path, keep):
+        for old in [p for p in maps if p not in keep]:
+            del maps[old]  # a file replaced by a larger one
+        if path not in maps:  # a new file: the caller removes it once this call has replied
             maps[path] = np.memmap(path, dtype=np.uint8, mode="r+")
         return maps[path]
 
@@ -192,7 +199,8 @@ def _serve(inbox, outbox) -> None:
         try:
             if blob is not None:
                 material = pickle.loads(blob)
-            buf_in, buf_out = arena(path_in), arena(path_out)
+            keep = (path_in, path_out)
+            buf_in, buf_out = arena(path_in, keep), arena(path_out, keep)
             inputs = _views(buf_in, lay_in)
             strain = inputs.pop("strain")
             state = cls(**{k[len("state.") :]: v for k, v in inputs.items()}, **other)
@@ -444,6 +452,8 @@ class UpdatePool:
             if reply[0] == "material":
                 failures.append((lo, MaterialError(*reply[1:])))
             replies.append((lo, hi, a_out, lay_out))
+            for a in self._arenas[len(replies) - 1]:
+                a.unlink()  # both processes have it mapped now
         if failures:
             raise _joined(failures, len(state.shape))
         main_arrays, _ = _outputs(*local)

@@ -175,7 +175,9 @@ def _running_pool():
     pool = UpdatePool(mat, 2, min_points=1)
     pool.update(strain, state)
     files = [a.path for pair in pool._arenas for a in pair]
-    assert files and all(os.path.exists(f) for f in files)
+    # removed from the file system once both processes mapped them; the mappings still work
+    assert files and not any(os.path.exists(f) for f in files)
+    _assert_same(pool.update(strain, state), mat.update(strain, state))
     return pool, mat, strain, state, files
 
 
@@ -187,7 +189,7 @@ def test_a_dead_worker_is_an_error_naming_it_then_the_updates_are_serial():
     with pytest.raises(RuntimeError, match="breakmat-update-1 exited"):
         pool.update(strain, state)
     assert not pool.running
-    assert not any(os.path.exists(f) for f in files)  # the files are removed
+    assert not any(os.path.exists(f) for f in files)
     _assert_same(pool.update(strain, state), mat.update(strain, state))
 
 
@@ -261,3 +263,24 @@ def test_a_script_without_a_main_guard_runs_once(tmp_path):
     run = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=120)
     assert run.returncode == 0, run.stderr
     assert run.stdout.split() == ["top", "level", "ran", "done"]
+
+
+def test_a_killed_caller_leaves_no_files():
+    """SIGKILL runs no finaliser: the files must already be gone from the file system."""
+    script = (
+        "import os, signal, numpy as np\n"
+        "from breakmat.linear import LinearElastic\n"
+        "from fem.update_pool import UpdatePool\n"
+        "mat = LinearElastic(80e6, 0.3)\n"
+        "state = mat.initial_state((40, 4))\n"
+        "pool = UpdatePool(mat, 2, min_points=1)\n"
+        "pool.update(np.full((40, 4, 4), 1e-4), state)\n"
+        "print(' '.join(a.path for pair in pool._arenas for a in pair), flush=True)\n"
+        "os.kill(os.getpid(), signal.SIGKILL)\n"
+    )
+    run = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, timeout=120
+    )
+    assert run.returncode == -9
+    files = run.stdout.split()
+    assert len(files) == 2 and not any(os.path.exists(f) for f in files)
