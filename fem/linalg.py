@@ -510,8 +510,10 @@ class ReusedFactorisation:
 
     def kept(self) -> dict:
         """What a checkpoint needs to restore the kept factorisation: with ``across_steps`` and a
-        factorisation kept, ``{"name": ..., "tangent": ...}`` (the entries of the factorised
-        matrix in the pattern's order); else empty. A resumed run factorises the same matrix
+        factorisation kept, ``{"name": ..., "tangent": ..., "since": ..., "due": ...}`` (the
+        entries of the factorised matrix in the pattern's order, the GMRES iterations since it
+        was factorised, and whether a refactorisation waits for the next corrector); else
+        empty. A resumed run factorises the same matrix
         with the same ordering, so its preconditioner, and its answer, are those of the
         uninterrupted run bit for bit."""
         if not self.across_steps or self._factor is None or self._kept_data is None:
@@ -565,7 +567,8 @@ class ReusedFactorisation:
                 )
                 self._since += its
                 spent = self.refactor_budget is not None and self._since > self.refactor_budget
-                self._due = its > self.refactor_iterations or slow or spent
+                # once due, it stays due through a predictor (it waits for the next solve)
+                self._due = self._due or its > self.refactor_iterations or slow or spent
                 return x
         t0 = time.perf_counter()
         self._factorize(A)

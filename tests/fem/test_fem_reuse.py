@@ -278,6 +278,22 @@ def test_a_due_refactorisation_waits_for_the_first_corrector():
     assert all(np.array_equal(x, y) for x, y in zip(step2, again, strict=True))
 
 
+def test_a_due_refactorisation_survives_a_quick_predictor():
+    """Due after a slow solve, it is not cancelled by a predictor that GMRES solves quickly on
+    the old factorisation: the first corrector still factorises."""
+    A0, A = _drifting()
+    b = np.random.default_rng(5).standard_normal(A0.shape[0])
+    tol = 1e-10 * np.linalg.norm(b)
+    lin = ReusedFactorisation(_SuperLU(), across_steps=True, refactor_iterations=2)
+    lin.solve(A(0.0), b, tol)
+    lin.solve(A(2e-2), b, tol)  # slow: due
+    lin.new_step()
+    lin.solve(A(0.0), b, tol)  # the predictor, on the factorised matrix itself: quick
+    assert 0 < lin.iterations[-1] <= 2 and lin.factorisations == 1
+    lin.solve(A(2e-2), b, tol)  # the first corrector
+    assert lin.iterations[-1] == 0 and lin.factorisations == 2
+
+
 def test_missing_pardiso_and_mumps_name_the_key(monkeypatch):
     monkeypatch.setitem(sys.modules, "pypardiso", None)
     monkeypatch.setitem(sys.modules, "mumps", None)
