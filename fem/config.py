@@ -82,6 +82,7 @@ from breakmat.io.toml import to_toml as _to_toml
 
 from .assembly import ASSEMBLY
 from .linalg import LINEAR_SOLVERS
+from .update_pool import check_processes
 from .walls import BASE_CONTACTS, PLATENS, TOP_CONTACTS, WALLS
 
 DEFAULT_TOML = f"""\
@@ -336,12 +337,9 @@ def _solver(s: Section) -> dict:
         "line_search": s.integer("line_search", 0),
         "linear": s.choice("linear", tuple(LINEAR_SOLVERS)),
         "assembly": s.choice("assembly", ASSEMBLY),
-        "processes": s.pop("processes"),
+        "processes": check_processes(s.pop("processes"), "solver.processes"),
     }
     s.done()
-    p = solver["processes"]
-    if p != "auto" and (isinstance(p, bool) or not isinstance(p, int) or p < 1):
-        raise ValueError(f'solver.processes must be "auto" or an integer >= 1; got {p!r}')
     if solver["rtol"] == 0 and solver["atol"] == 0:
         raise ValueError("solver.rtol and solver.atol cannot both be 0")
     return solver

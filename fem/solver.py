@@ -87,7 +87,7 @@ import numpy as np
 
 from breakmat.contract import MaterialError
 
-from .assembly import ASSEMBLY, default_threads, make_assembler
+from .assembly import ASSEMBLY, make_assembler
 from .boundary import BoundaryTerm
 from .linalg import (
     DEFAULT_LINEAR_SOLVER,
@@ -99,7 +99,7 @@ from .linalg import (
 )
 from .memory import keep_freed_memory
 from .sparsity import Condensation, KeptPattern
-from .update_pool import UpdatePool
+from .update_pool import UpdatePool, check_processes
 
 logger = logging.getLogger(__name__)
 
@@ -205,9 +205,7 @@ class NewtonOptions:
             raise ValueError(f"linear must be one of {list(LINEAR_SOLVERS)}; got {self.linear!r}")
         if self.assembly not in ASSEMBLY:
             raise ValueError(f"assembly must be one of {list(ASSEMBLY)}; got {self.assembly!r}")
-        p = self.processes
-        if p != "auto" and (isinstance(p, bool) or not isinstance(p, (int, np.integer)) or p < 1):
-            raise ValueError(f'processes must be "auto" or an integer >= 1; got {p!r}')
+        check_processes(self.processes)
 
 
 #: c of the sufficient decrease of the line search (module docstring, Line search)
@@ -396,8 +394,7 @@ class NewtonSolver:
         self.condensation = Condensation(problem.free, problem.fixed, problem.basis.N)
         self.pattern = KeptPattern()
         keep_freed_memory()  # every iteration reallocates the same large arrays (fem.memory)
-        procs = self.options.processes
-        self.points = UpdatePool(material, default_threads() if procs == "auto" else int(procs))
+        self.points = UpdatePool(material, self.options.processes)
         if int(np.prod(problem.points_shape)) >= self.points.min_points:
             self.points.start()  # before the first step: its start is not a phase's time
         # wall time (s) of the phases and their counts, summed over the solver's life

@@ -68,15 +68,24 @@ import numpy as np
 
 from breakmat.contract import MaterialError
 
+from .assembly import default_threads
 from .memory import keep_freed_memory
 
-__all__ = ["MIN_POINTS", "UpdatePool"]
+__all__ = ["MIN_POINTS", "UpdatePool", "check_processes"]
 
 MIN_POINTS = 20_000
 """Points below which an update stays serial: a worker's round trip costs about 1 ms plus the
 copies, against about 1 us per breaking point."""
 
 _ALIGN = 64
+
+
+def check_processes(value, name: str = "processes"):
+    """``value`` when it is ``"auto"`` or an integer >= 1; else a ValueError naming ``name``."""
+    bad = isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1
+    if value != "auto" and bad:
+        raise ValueError(f'{name} must be "auto" or an integer >= 1; got {value!r}')
+    return value
 
 
 def _shm_dir() -> str:
@@ -92,10 +101,10 @@ class _Arena:
         self.size = 0
         self.map = None
 
-    def reserve(self, size: int) -> bool:
-        """At least ``size`` bytes; True when the file was replaced (a new path)."""
+    def reserve(self, size: int) -> None:
+        """At least ``size`` bytes (a new, larger file when needed)."""
         if size <= self.size:
-            return False
+            return
         self.remove()
         fd, path = tempfile.mkstemp(prefix=self.prefix, dir=_shm_dir())
         os.close(fd)
@@ -104,7 +113,6 @@ class _Arena:
             fh.truncate(size)
         self.path, self.size = path, size
         self.map = np.memmap(path, dtype=np.uint8, mode="r+", shape=(size,))
-        return True
 
     def unlink(self):
         """Remove the file and keep the mapping (once the worker has mapped it too: a process
@@ -118,13 +126,14 @@ class _Arena:
         self.path, self.size = None, 0
 
 
-def _layout(arrays: dict) -> tuple[list, int]:
-    """[(key, dtype str, shape, offset)] of ``arrays`` packed with 64-byte alignment, and the
-    total size."""
+def _layout(specs: dict) -> tuple[list, int]:
+    """[(key, dtype str, shape, offset)] of arrays of ``specs`` (key -> (dtype, shape)) packed
+    with 64-byte alignment, and the total size."""
     out, off = [], 0
-    for key, a in arrays.items():
-        out.append((key, np.dtype(a.dtype).str, tuple(a.shape), off))
-        off += -(-a.nbytes // _ALIGN) * _ALIGN
+    for key, (dtype, shape) in specs.items():
+        dt = np.dtype(dtype)
+        out.append((key, dt.str, tuple(shape), off))
+        off += -(-int(np.prod(shape, dtype=np.int64)) * dt.itemsize // _ALIGN) * _ALIGN
     return out, off
 
 
@@ -226,6 +235,7 @@ def _serve(inbox, outbox) -> None:
 
 
 def _shutdown(workers, arenas) -> None:
+    """Stop ``workers`` and remove the files of ``arenas`` (pairs); both lists are emptied."""
     for w in workers:
         try:
             w.send(None)
@@ -237,9 +247,11 @@ def _shutdown(workers, arenas) -> None:
             w.kill()
             w.join(timeout=5)
         w.close()
-    for a in arenas:
-        a.remove()
+    for pair in arenas:
+        for a in pair:
+            a.remove()
     workers.clear()
+    arenas.clear()
 
 
 _BOOT = (
@@ -311,21 +323,17 @@ class _Worker:
 class UpdatePool:
     """``update(strain, state)`` of ``material`` on ``processes`` processes (module docstring).
 
-    ``processes`` is an integer >= 1 (1: every call is the serial one); ``min_points`` the size
+    ``processes`` is an integer >= 1 (1: every call is the serial one) or ``"auto"``
+    (:func:`~fem.assembly.default_threads`); ``min_points`` the size
     of the smallest update that is split. The outputs' layout (their dtypes and per-point
     shapes) comes from an update of the first element at the first split call.
     ``seconds["start"]`` is the wall time spent starting the workers.
     """
 
-    def __init__(self, material, processes: int = 2, min_points: int = MIN_POINTS):
-        if (
-            isinstance(processes, bool)
-            or not isinstance(processes, (int, np.integer))
-            or processes < 1
-        ):
-            raise ValueError(f"processes must be an integer >= 1; got {processes!r}")
+    def __init__(self, material, processes: int | str = 2, min_points: int = MIN_POINTS):
+        processes = check_processes(processes)
         self.material = material
-        self.processes = int(processes)
+        self.processes = default_threads() if processes == "auto" else int(processes)
         self.min_points = int(min_points)
         self.seconds = {"start": 0.0}
         self._workers: list[_Worker] = []
@@ -333,7 +341,8 @@ class UpdatePool:
         self._out_like: dict | None = None  # key -> (dtype, per-point shape) of the outputs
         self._sent: list = []  # the material's pickle as each worker has it
         self._closed = False
-        self._finalizer = weakref.finalize(self, _shutdown, self._workers, [])
+        # the finaliser holds the workers and the arenas, never self
+        self._finalizer = weakref.finalize(self, _shutdown, self._workers, self._arenas)
 
     @property
     def running(self) -> bool:
@@ -349,10 +358,6 @@ class UpdatePool:
             self._workers.append(_Worker(f"breakmat-update-{k + 1}"))
             self._sent.append(None)
             self._arenas.append((_Arena("breakmat-in-"), _Arena("breakmat-out-")))
-        # the finaliser holds the workers and the arenas, never self
-        self._finalizer.detach()
-        flat = [a for pair in self._arenas for a in pair]
-        self._finalizer = weakref.finalize(self, _shutdown, self._workers, flat)
         try:
             for w in self._workers:  # wait until every worker has imported the package
                 try:
@@ -370,8 +375,6 @@ class UpdatePool:
         """Stop the workers and remove their files; later updates run serially."""
         self._closed = True
         self._finalizer()
-        self._workers.clear()
-        self._arenas.clear()
         self._sent.clear()
 
     def __enter__(self):
@@ -396,7 +399,7 @@ class UpdatePool:
             except MaterialError:
                 return self.material.update(strain, state)  # the serial call names the points
             arrays, _ = _outputs(*probe)
-            self._out_like = {k: (v.dtype, v.shape[1:]) for k, v in arrays.items()}
+            self._out_like = _per_point(arrays)
         self.start()
         try:
             return self._split_update(strain, state, *split)
@@ -417,9 +420,9 @@ class UpdatePool:
             lo, hi = int(bounds[k]), int(bounds[k + 1])
             inputs = {"strain": strain[lo:hi]}
             inputs.update({f"state.{key}": v[lo:hi] for key, v in arrays.items()})
-            lay_in, size_in = _layout(inputs)
+            lay_in, size_in = _layout({key: (v.dtype, v.shape) for key, v in inputs.items()})
             lay_out, size_out = _layout(
-                {key: _Like(dt, (hi - lo,) + pp) for key, (dt, pp) in self._out_like.items()}
+                {key: (dt, (hi - lo,) + pp) for key, (dt, pp) in self._out_like.items()}
             )
             a_in.reserve(size_in)
             a_out.reserve(size_out)
@@ -431,7 +434,7 @@ class UpdatePool:
             except OSError as exc:
                 raise w.gone() from exc
             self._sent[k] = blob
-            sent.append((lo, hi, w, a_out, lay_out))
+            sent.append((lo, hi, w, (a_in, a_out), lay_out))
         lo_main = int(bounds[len(sent)])
         failures = []
         local = None
@@ -440,7 +443,7 @@ class UpdatePool:
         except MaterialError as exc:
             failures.append((lo_main, exc))
         replies = []
-        for lo, hi, w, a_out, lay_out in sent:
+        for lo, hi, w, pair, lay_out in sent:
             try:
                 reply = w.recv()
             except (EOFError, OSError) as exc:
@@ -451,13 +454,13 @@ class UpdatePool:
                 )
             if reply[0] == "material":
                 failures.append((lo, MaterialError(*reply[1:])))
-            replies.append((lo, hi, a_out, lay_out))
-            for a in self._arenas[len(replies) - 1]:
+            for a in pair:
                 a.unlink()  # both processes have it mapped now
+            replies.append((lo, hi, pair[1], lay_out))
         if failures:
             raise _joined(failures, len(state.shape))
         main_arrays, _ = _outputs(*local)
-        if {k: (v.dtype, v.shape[1:]) for k, v in main_arrays.items()} != self._out_like:
+        if _per_point(main_arrays) != self._out_like:
             raise RuntimeError("the material update changed the layout of its outputs")
         full = {k: np.empty((n,) + v.shape[1:], v.dtype) for k, v in main_arrays.items()}
         for lo, hi, a_out, lay_out in replies:
@@ -471,16 +474,9 @@ class UpdatePool:
         return full["stress"], full["tangent"], new_state
 
 
-@dataclasses.dataclass(frozen=True)
-class _Like:
-    """The dtype and shape of an array not yet made (for :func:`_layout`)."""
-
-    dtype: np.dtype
-    shape: tuple
-
-    @property
-    def nbytes(self) -> int:
-        return int(np.prod(self.shape, dtype=np.int64)) * np.dtype(self.dtype).itemsize
+def _per_point(arrays: dict) -> dict:
+    """key -> (dtype, shape after the first axis) of ``arrays``."""
+    return {k: (v.dtype, v.shape[1:]) for k, v in arrays.items()}
 
 
 def _take(state, arrays, other, lo, hi):
