@@ -38,6 +38,7 @@ from __future__ import annotations
 import functools
 import math
 import time
+import weakref
 
 import numpy as np
 from scipy.linalg import solve_triangular
@@ -83,6 +84,10 @@ class _SuperLU:
     """
 
     name = "superlu"
+    refactor = (15, 24)
+    """``(refactor_iterations, refactor_budget)`` of :class:`ReusedFactorisation` for this back
+    end (see :data:`REFACTOR_BUDGET`): one factorisation costs about 17 GMRES iterations at 80k
+    DOFs (0.49 s against 29 ms per iteration) and 22 at 200k."""
 
     def __init__(self, ordering: str = "auto"):
         if ordering not in ("auto", "metis", "mmd", "superlu"):
@@ -132,15 +137,33 @@ class _SuperLU:
 
 
 class _Pardiso:
-    r"""MKL PARDISO (real non-symmetric, ``mtype = 11``) through pypardiso.
+    r"""MKL PARDISO (real non-symmetric, ``mtype = 11``), the MKL that pypardiso loads.
 
-    Phase 11 (METIS nested-dissection ordering and symbolic factorisation) runs once per
-    sparsity pattern, phase 22 (numerical LU with MKL's default static pivoting, scaling and
-    matching) once per tangent, phase 33 (solve with iterative refinement) per right-hand side.
-    MKL threads: ``MKL_NUM_THREADS`` (default: all cores).
+    Phase 11 (METIS nested-dissection ordering, ``iparm(2) = 2``, and symbolic factorisation)
+    runs once per sparsity pattern, phase 22 (numerical LU with static pivoting, pivots below
+    :math:`10^{-13}\,\|A\|` perturbed, ``iparm(10) = 13``, after scaling and weighted matching,
+    ``iparm(11) = iparm(13) = 1``) once per tangent, phase 33 (forward and backward
+    substitution) per right-hand side. PARDISO is called here directly rather than through
+    ``pypardiso.PyPardisoSolver._call_pardiso``, for two settings pypardiso does not make:
+
+    - zero-based indexing (``iparm(35) = 1``): the CSR arrays are passed as they are, where
+      pypardiso copies both index arrays, shifted by one, at every call (2.5 million entries
+      at 80k DOFs);
+    - MKL's own rule for iterative refinement (``iparm(8) = 0``): two steps when the
+      factorisation perturbed a pivot (``iparm(14) > 0``), none otherwise. PARDISO's defaults,
+      which pypardiso takes, refine twice at every solve: three substitutions and two products
+      with :math:`A` per solve, which the direct solve of an unperturbed factorisation does not
+      need and the preconditioner of GMRES, which works on the exact tangent, never needs.
+
+    MKL threads: ``MKL_NUM_THREADS`` (default: all cores). The factorisation's memory is
+    released (phase -1) when the solver is garbage-collected.
     """
 
     name = "pardiso"
+    refactor = (4, 12)
+    """``(refactor_iterations, refactor_budget)`` of :class:`ReusedFactorisation`: MKL's
+    factorisation on two threads costs about 6 GMRES iterations at 80k DOFs (0.12-0.17 s
+    against 20-30 ms per iteration), so a kept one is replaced sooner than SuperLU's."""
 
     def __init__(self):
         try:
@@ -150,35 +173,55 @@ class _Pardiso:
                 "solver.linear = 'pardiso' needs pypardiso (pip install 'breakmat[pardiso]'), "
                 f"which is not installed ({exc}); use linear = 'superlu-reuse-run'"
             ) from exc
-        self._solver = PyPardisoSolver(mtype=11)
+        loader = PyPardisoSolver(mtype=11)  # finds and loads MKL's mkl_rt, declares argtypes
+        self._pardiso = loader._mkl_pardiso
+        self._pt = np.zeros(64, dtype=loader.pt.dtype)  # PARDISO's internal handle
+        self.iparm = np.zeros(64, dtype=np.int32)
+        for i, v in ((1, 1), (2, 2), (8, 0), (10, 13), (11, 1), (13, 1), (18, -1), (35, 1)):
+            self.iparm[i - 1] = v  # iparm(i), one-based as in MKL's manual
         self._pattern = _Pattern()
         self._A = None
+        self._release = None
 
     def _call(self, phase: int, A, b):
-        from pypardiso.pardiso_wrapper import PyPardisoError
+        x, error = _pardiso_call(self._pardiso, self._pt, self.iparm, phase, A, b)
+        if error != 0:
+            raise NewtonFailure(f"PARDISO phase {phase} failed with error {error}")
+        return x
 
-        self._solver.set_phase(phase)
-        try:
-            return self._solver._call_pardiso(A, b)
-        except PyPardisoError as exc:
-            raise NewtonFailure(f"PARDISO phase {phase} failed: {exc}") from exc
+    def _csr(self, A) -> csr_matrix:
+        A = csr_matrix(A)
+        if not A.has_sorted_indices:
+            A.sort_indices()
+        if A.indptr.dtype != np.int32 or A.indices.dtype != np.int32:
+            A = csr_matrix((A.data, A.indices.astype(np.int32), A.indptr.astype(np.int32)), A.shape)
+        if A.data.dtype != np.float64 or not A.data.flags.c_contiguous:
+            A = csr_matrix((np.ascontiguousarray(A.data, np.float64), A.indices, A.indptr), A.shape)
+        return A
 
     def factorize(self, A: csr_matrix):
         r"""A function ``b -> x`` that solves :math:`A\,x = b` with a new numerical factorisation
         of ``A`` (the symbolic one is redone only when the pattern changed)."""
-        A = csr_matrix(A)
-        if not A.has_sorted_indices:
-            A.sort_indices()
+        A = self._csr(A)
         dummy = np.zeros(A.shape[0])
         if self._pattern.changed(A):
+            self._free()
             self._call(11, A, dummy)
+            self._release = weakref.finalize(
+                self, _pardiso_free, self._pardiso, self._pt, self.iparm, A.shape[0]
+            )
         self._call(22, A, dummy)
-        self._A = A  # phase 33 reads A for its iterative refinement
+        self._A = A  # phase 33 reads A for an iterative refinement
 
         def solve(b, A=A):
-            return self._call(33, A, np.asfortranarray(b, dtype=np.float64))
+            return self._call(33, A, np.ascontiguousarray(b, dtype=np.float64))
 
         return solve
+
+    @property
+    def perturbed_pivots(self) -> int:
+        """Pivots the last factorisation perturbed (``iparm(14)``)."""
+        return int(self.iparm[13])
 
     def solve(self, A, b, atol):
         return self.factorize(A)(b)
@@ -186,6 +229,46 @@ class _Pardiso:
     def reset(self):
         """The numerical factorisation is overwritten by the next one; the analysis is kept."""
         self._A = None
+
+    def _free(self):
+        if self._release is not None:
+            self._release()
+            self._release = None
+
+
+def _pardiso_call(pardiso, pt, iparm, phase: int, A, b):
+    """One call of MKL's ``pardiso`` (``mtype = 11``, one right-hand side, zero-based CSR
+    ``A``): returns ``(x, error)``."""
+    import ctypes
+
+    i32 = ctypes.POINTER(ctypes.c_int32)
+    x = np.zeros_like(b)
+    error = ctypes.c_int32(0)
+    pardiso(
+        pt.ctypes.data_as(ctypes.POINTER(np.ctypeslib.as_ctypes_type(pt.dtype))),
+        ctypes.byref(ctypes.c_int32(1)),  # maxfct
+        ctypes.byref(ctypes.c_int32(1)),  # mnum
+        ctypes.byref(ctypes.c_int32(11)),  # mtype: real non-symmetric
+        ctypes.byref(ctypes.c_int32(phase)),
+        ctypes.byref(ctypes.c_int32(A.shape[0])),
+        A.data.ctypes.data_as(ctypes.c_void_p),
+        A.indptr.ctypes.data_as(i32),
+        A.indices.ctypes.data_as(i32),
+        None,  # perm: not used
+        ctypes.byref(ctypes.c_int32(1)),  # nrhs
+        iparm.ctypes.data_as(i32),
+        ctypes.byref(ctypes.c_int32(0)),  # msglvl: silent
+        b.ctypes.data_as(ctypes.c_void_p),
+        x.ctypes.data_as(ctypes.c_void_p),
+        ctypes.byref(error),
+    )
+    return x, error.value
+
+
+def _pardiso_free(pardiso, pt, iparm, n: int) -> None:
+    """PARDISO phase -1: release all of its memory for the handle ``pt``."""
+    empty = csr_matrix((n, n))
+    _pardiso_call(pardiso, pt, iparm, -1, empty, np.zeros(n))
 
 
 class _Mumps:
@@ -196,6 +279,7 @@ class _Mumps:
     """
 
     name = "mumps"
+    refactor = _SuperLU.refactor  # not measured apart: SuperLU's rule
 
     def __init__(self):
         try:
@@ -439,12 +523,15 @@ class ReusedFactorisation:
       directly);
     - at the solve after the GMRES iterations since the last factorisation passed
       ``refactor_budget`` (None: no budget; the ``*-reuse-run`` back ends of
-      :data:`LINEAR_SOLVERS` take :data:`REFACTOR_BUDGET` = 24): about the cost of one SuperLU
-      factorisation in GMRES iterations (15 at 80k DOFs, 22 at 200k on the benchmark), so the
-      kept factorisation is replaced once it has cost as much in iterations as a new one would
-      (the rule of ski rental: at most twice the cost of the best schedule in hindsight). A
-      count, not a time, so that the schedule, and the answer, do not depend on the machine;
-    - at the solve after one that took more than ``refactor_iterations`` GMRES iterations, or,
+      :data:`LINEAR_SOLVERS` take their direct back end's ``refactor[1]``: 24 for SuperLU,
+      :data:`REFACTOR_BUDGET`, 12 for PARDISO): about the cost of one or two factorisations in
+      GMRES iterations (SuperLU 17 at 80k DOFs, 22 at 200k; PARDISO 6 at 80k), so the
+      kept factorisation is replaced once it has cost about as much in iterations as a new one
+      would (the rule of ski rental: at most twice the cost of the best schedule in hindsight).
+      A count, not a time, so that the schedule, and the answer, do not depend on the machine;
+    - at the solve after one that took more than ``refactor_iterations`` GMRES iterations (the
+      reused back ends of :data:`LINEAR_SOLVERS`: ``refactor[0]``, 15 for SuperLU, 4 for
+      PARDISO), or,
       when ``refactor_time`` is set (default None: off), more than ``refactor_time`` times
       the wall time of the last factorisation and its solve. A time criterion would make the
       instants of refactorisation, and so the round-off of the answer, depend on the
@@ -586,14 +673,24 @@ class ReusedFactorisation:
         self.factorisations += 1
 
 
-REFACTOR_BUDGET = 24
-"""GMRES iterations after which a ``*-reuse-run`` back end refactorises (see
-:class:`ReusedFactorisation`); a ``*-reuse`` one refactorises at every step instead."""
+REFACTOR_BUDGET = _SuperLU.refactor[1]
+"""GMRES iterations after which ``superlu-reuse-run`` refactorises (see
+:class:`ReusedFactorisation`); every direct back end has its own ``refactor`` rule
+(``_Pardiso.refactor``: 12), and a ``*-reuse`` one refactorises at every step instead."""
 
 
 def _reused(direct, across_steps=False):
-    budget = REFACTOR_BUDGET if across_steps else None
-    return lambda: ReusedFactorisation(direct(), across_steps, refactor_budget=budget)
+    iterations, budget = direct.refactor
+
+    def make():
+        return ReusedFactorisation(
+            direct(),
+            across_steps,
+            refactor_iterations=iterations,
+            refactor_budget=budget if across_steps else None,
+        )
+
+    return make
 
 
 LINEAR_SOLVERS = {

@@ -91,11 +91,15 @@ def test_reuse_equals_fresh_factorisations(linear, wall):
     assert float(cs[-1].state.D.mean()) > float(ref_cs[0].state.D.mean()) + 0.05  # breaking
     assert_same_newton(reports, ref_reports, oed)
     assert_same_answer(cs, ref_cs)
-    # the factorisation was reused: one per step at most; across steps, one more only for
-    # each refactor_budget GMRES iterations spent (and the first)
-    assert lin.factorisations <= len(reports)
+    # the factorisation was reused: beyond one per step (or, across steps, the first and one
+    # for each refactor_budget GMRES iterations spent), one more only after a solve that took
+    # more than refactor_iterations
+    slow = sum(its > lin.refactor_iterations for its in lin.iterations)
+    assert lin.factorisations < len(lin.iterations)
     if lin.across_steps:
-        assert lin.factorisations <= 2 + sum(lin.iterations) // lin.refactor_budget
+        assert lin.factorisations <= 2 + slow + sum(lin.iterations) // lin.refactor_budget
+    else:
+        assert lin.factorisations <= len(reports) + slow
 
 
 class BreaksOnLargeIncrements(CubicVolumetric):
