@@ -41,16 +41,18 @@ Schema (SI units)::
     [solver]    rtol (>= 0), atol (N, >= 0), max_iter (>= 1), max_cuts (>= 0),
                 max_stall (>= 1), line_search (halvings of a correction, >= 0; 0: none);
                 linear = the linear solver, a name of
-                fem.linalg.LINEAR_SOLVERS: "superlu-reuse-run" (default; a kept SuperLU
-                factorisation of an earlier tangent preconditions GMRES on the exact tangent,
-                across iterations and steps; refactorised when GMRES slows down, when its
-                iterations since the factorisation reach fem.linalg.REFACTOR_BUDGET, or when a
-                step is cut; the fill-reducing ordering computed once per run) |
+                fem.linalg.LINEAR_SOLVERS: "auto" (default: "pardiso-reuse-run" where
+                pypardiso is installed, else "superlu-reuse-run") | "superlu-reuse-run" (a
+                kept SuperLU factorisation of an earlier tangent preconditions GMRES on the
+                exact tangent, across iterations and steps; refactorised when GMRES slows
+                down, when its iterations since the factorisation pass the back end's budget,
+                or when a step is cut; the fill-reducing ordering computed once per run) |
                 "superlu-reuse" (a new factorisation at each step's predictor) |
                 "pardiso-reuse" | "pardiso-reuse-run" | "mumps-reuse" | "mumps-reuse-run"
                 (the same with PARDISO or MUMPS) | "superlu" | "pardiso" | "mumps" |
                 "umfpack" (a fresh factorisation of every tangent) | "amg" (pyamg + Krylov);
-                pardiso needs the extra pardiso (pypardiso, MKL), mumps the extra mumps
+                pardiso needs pypardiso (MKL; installed with the package on x86-64, else
+                the extra pardiso where MKL exists), mumps the extra mumps
                 (python-mumps and the system's libmumps), umfpack scikit-umfpack, amg pyamg;
                 every choice gives the
                 same answer to the Newton tolerance (a resumed run may change it);
@@ -128,7 +130,7 @@ max_iter = 25
 max_cuts = 8            # halvings of a step's increment before giving up
 max_stall = 4           # iterations without a new smallest residual before an attempt fails
 line_search = 8         # halvings of a Newton correction until the residual falls (0: none)
-linear = "superlu-reuse-run"  # a name of fem.linalg.LINEAR_SOLVERS (breakmat oedometer --help)
+linear = "auto"         # a name of fem.linalg.LINEAR_SOLVERS (breakmat oedometer --help)
 assembly = "fast"       # "fast" (precomputed B operator) | "skfem" (scikit-fem forms)
 processes = "auto"      # material update on this many processes ("auto": the cores, at most 2)
 

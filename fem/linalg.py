@@ -22,10 +22,13 @@ the absolute residual :math:`\|b - K_{ff}\,x\| \le a` it is given (:func:`solve_
 :math:`a = c\,\max(\eta\,\min(\|b\|, s),\ a_0)` with the back end's ``tolerance_factor``
 :math:`c`, the forcing term :math:`\eta` and the floor :math:`a_0` of :mod:`fem.solver`).
 
-``"superlu-reuse-run"`` is the default: it installs with the package's own dependencies, it
-was the fastest of those on this project's benchmark (``tests/benchmarks/bench_fem_scaling.py``,
-``docs/performance.md``), and a run with it, interrupted or not, is reproducible bit for bit:
-the checkpoint keeps the matrix whose factorisation the run keeps
+The default, ``"auto"``, is ``"pardiso-reuse-run"`` where pypardiso is installed (a
+dependency of the package on x86-64, where MKL has wheels) and ``"superlu-reuse-run"``
+elsewhere (:data:`AUTO_ORDER`, :func:`auto_linear_solver`). On this project's benchmark
+(``tests/benchmarks/bench_fem_scaling.py``, ``docs/performance.md``) ``"pardiso-reuse-run"``
+was the fastest back end on the smooth and on the Coulomb ring, ``"superlu-reuse-run"`` the
+fastest of those that need scipy alone. A run with either, interrupted or not, is reproducible
+bit for bit: the checkpoint keeps the matrix whose factorisation the run keeps
 (:meth:`ReusedFactorisation.kept`), and a resumed run factorises it again with the same
 ordering. SuperLU's fill-reducing ordering is computed once per sparsity pattern
 (:mod:`fem.ordering`: METIS nested dissection).
@@ -52,6 +55,7 @@ __all__ = [
     "LINEAR_SOLVERS",
     "NewtonFailure",
     "ReusedFactorisation",
+    "auto_linear_solver",
     "available_linear_solvers",
     "fgmres",
     "linear_solver",
@@ -141,22 +145,48 @@ class _Pardiso:
 
     Phase 11 (METIS nested-dissection ordering, ``iparm(2) = 2``, and symbolic factorisation)
     runs once per sparsity pattern, phase 22 (numerical LU with static pivoting, pivots below
-    :math:`10^{-13}\,\|A\|` perturbed, ``iparm(10) = 13``, after scaling and weighted matching,
-    ``iparm(11) = iparm(13) = 1``) once per tangent, phase 33 (forward and backward
-    substitution) per right-hand side. PARDISO is called here directly rather than through
-    ``pypardiso.PyPardisoSolver._call_pardiso``, for two settings pypardiso does not make:
+    :math:`10^{-13}\,\|A\|` perturbed, ``iparm(10) = 13``) once per tangent, phase 33 (forward
+    and backward substitution) per right-hand side. Scaling and weighted matching
+    (``iparm(11) = iparm(13) = 0``, where PARDISO's non-symmetric default is 1) are off: they
+    are computed in phase 11 from the values of the first matrix, so a resumed run, which
+    analyses the checkpoint's kept tangent instead, would factorise differently; without them
+    phase 11 depends on the pattern alone. The tangents here have a positive definite
+    symmetric part, so elimination in the ordering's sequence needs no pivoting (on the 80k
+    Coulomb tangents: the same 13.4 million entries in the factors, the substitution's
+    residual :math:`3.7\cdot10^{-15}\,\|b\|`). PARDISO is called here directly rather than
+    through ``pypardiso.PyPardisoSolver._call_pardiso``, for two settings pypardiso does not
+    make:
 
     - zero-based indexing (``iparm(35) = 1``): the CSR arrays are passed as they are, where
       pypardiso copies both index arrays, shifted by one, at every call (2.5 million entries
       at 80k DOFs);
-    - MKL's own rule for iterative refinement (``iparm(8) = 0``): two steps when the
-      factorisation perturbed a pivot (``iparm(14) > 0``), none otherwise. PARDISO's defaults,
-      which pypardiso takes, refine twice at every solve: three substitutions and two products
-      with :math:`A` per solve, which the direct solve of an unperturbed factorisation does not
-      need and the preconditioner of GMRES, which works on the exact tangent, never needs.
+    - iterative refinement only where it is needed. PARDISO's defaults, which pypardiso
+      takes, refine twice at every solve (``iparm(8) = 2``): three substitutions and two
+      products with :math:`A`, 41-54 ms against 10-13 ms for one substitution at 80k DOFs.
+      The preconditioner of GMRES, which iterates on the exact tangent, needs none
+      (``solve.precondition``: one forward and backward substitution, ``iparm(8) = 0``); the
+      direct solve (``solve``) checks the residual of the substitution and refines twice when
+      it exceeds ``refine_rtol`` :math:`\|b\|` (``1e-12``). Static pivoting can lose accuracy
+      without perturbing a pivot: on a test matrix with a pivot of :math:`5\cdot10^{-14}` of
+      its row the substitution left :math:`3.5\cdot10^{-5}\,\|b\|` with ``iparm(14) = 0``,
+      the refinement :math:`8\cdot10^{-15}\,\|b\|`; on the tangents of the Coulomb ring the
+      substitution alone leaves :math:`4\cdot10^{-15}\,\|b\|`.
+
+    Reproducibility: on two threads, MKL's factorisation and substitution change in the last
+    bits from call to call (on a 22,500-unknown test matrix, 1 to 5 of 6 refactorisations and
+    up to 8 of 15 substitutions of one right-hand side differed), which would make a run, and
+    a resumed run, differ in the last bits from the same run repeated. So the first instance
+    switches MKL to conditional numerical reproducibility (``MKL_CBWR_AUTO``), unless the
+    environment chose a mode (``MKL_CBWR``) or ``BREAKMAT_MKL_REPRODUCIBLE=0`` trades it for
+    speed; ``reproducible`` says whether it is on. It costs the substitution (28-31 ms against
+    11-14 ms at 80k DOFs), not the factorisation (0.13-0.15 s). Newton iterations on the
+    Coulomb ring, ``pardiso-reuse-run`` (``docs/performance.md``): 307 ms at 80k DOFs and
+    1038 ms at 200k reproducible, 998 ms at 200k with one MKL thread (also reproducible),
+    810 ms at 200k not reproducible.
 
     MKL threads: ``MKL_NUM_THREADS`` (default: all cores). The factorisation's memory is
-    released (phase -1) when the solver is garbage-collected.
+    released (phase -1) when the solver is garbage-collected. ``ordering_seconds`` is the wall
+    time spent in phase 11.
     """
 
     name = "pardiso"
@@ -174,14 +204,17 @@ class _Pardiso:
                 f"which is not installed ({exc}); use linear = 'superlu-reuse-run'"
             ) from exc
         loader = PyPardisoSolver(mtype=11)  # finds and loads MKL's mkl_rt, declares argtypes
+        self.reproducible = _reproducible(loader.libmkl)
         self._pardiso = loader._mkl_pardiso
         self._pt = np.zeros(64, dtype=loader.pt.dtype)  # PARDISO's internal handle
         self.iparm = np.zeros(64, dtype=np.int32)
-        for i, v in ((1, 1), (2, 2), (8, 0), (10, 13), (11, 1), (13, 1), (18, -1), (35, 1)):
+        for i, v in ((1, 1), (2, 2), (8, 0), (10, 13), (11, 0), (13, 0), (18, -1), (35, 1)):
             self.iparm[i - 1] = v  # iparm(i), one-based as in MKL's manual
         self._pattern = _Pattern()
         self._A = None
         self._release = None
+        self.ordering_seconds = 0.0  # wall time of phase 11 (once per pattern)
+        self.refine_rtol = 1e-12
 
     def _call(self, phase: int, A, b):
         x, error = _pardiso_call(self._pardiso, self._pt, self.iparm, phase, A, b)
@@ -206,16 +239,29 @@ class _Pardiso:
         dummy = np.zeros(A.shape[0])
         if self._pattern.changed(A):
             self._free()
+            t0 = time.perf_counter()
             self._call(11, A, dummy)
+            self.ordering_seconds += time.perf_counter() - t0
             self._release = weakref.finalize(
                 self, _pardiso_free, self._pardiso, self._pt, self.iparm, A.shape[0]
             )
         self._call(22, A, dummy)
         self._A = A  # phase 33 reads A for an iterative refinement
 
-        def solve(b, A=A):
+        def substitute(b):
             return self._call(33, A, np.ascontiguousarray(b, dtype=np.float64))
 
+        def solve(b):
+            x = substitute(b)
+            if np.linalg.norm(b - A @ x) > self.refine_rtol * np.linalg.norm(b):
+                self.iparm[7] = 2  # two steps of PARDISO's iterative refinement
+                try:
+                    x = substitute(b)
+                finally:
+                    self.iparm[7] = 0
+            return x
+
+        solve.precondition = substitute
         return solve
 
     @property
@@ -234,6 +280,30 @@ class _Pardiso:
         if self._release is not None:
             self._release()
             self._release = None
+
+
+# mkl_service.h: the option MKL_CBWR_BRANCH, and the branches MKL_CBWR_BRANCH_OFF (no
+# reproducibility, the default) and MKL_CBWR_AUTO
+_MKL_CBWR_BRANCH = 1
+_MKL_CBWR_BRANCH_OFF = 1
+_MKL_CBWR_AUTO = 2
+
+
+def _reproducible(libmkl) -> bool:
+    """Ask MKL for conditional numerical reproducibility (``MKL_CBWR_AUTO``: the same results
+    from run to run on the same machine and thread count) unless ``MKL_CBWR`` is set in the
+    environment or ``BREAKMAT_MKL_REPRODUCIBLE=0``; True when a reproducible mode is in
+    force."""
+    import ctypes
+    import os
+
+    get, set_ = libmkl.MKL_CBWR_Get, libmkl.MKL_CBWR_Set  # the C (by-value) entry points
+    get.restype = set_.restype = ctypes.c_int
+    get.argtypes = set_.argtypes = [ctypes.c_int]
+    ask = "MKL_CBWR" not in os.environ and os.environ.get("BREAKMAT_MKL_REPRODUCIBLE") != "0"
+    if ask and get(_MKL_CBWR_BRANCH) == _MKL_CBWR_BRANCH_OFF:
+        set_(_MKL_CBWR_AUTO)  # fails (and leaves it off) once MKL has computed in another mode
+    return get(_MKL_CBWR_BRANCH) not in (0, _MKL_CBWR_BRANCH_OFF)
 
 
 def _pardiso_call(pardiso, pt, iparm, phase: int, A, b):
@@ -275,7 +345,8 @@ class _Mumps:
     """MUMPS (sequential, METIS ordering) through python-mumps.
 
     The analysis (ordering and symbolic factorisation) runs once per sparsity pattern; every
-    tangent then gets a numerical factorisation that reuses it.
+    tangent then gets a numerical factorisation that reuses it. ``ordering_seconds`` is the
+    wall time spent in the analyses.
     """
 
     name = "mumps"
@@ -293,13 +364,16 @@ class _Mumps:
         self._mumps = mumps
         self._ctx = mumps.Context()
         self._pattern = _Pattern()
+        self.ordering_seconds = 0.0  # wall time of the analyses (once per pattern)
 
     def factorize(self, A: csr_matrix):
         r"""A function ``b -> x`` that solves :math:`A\,x = b` with a new numerical factorisation
         of ``A`` (the analysis is redone only when the pattern changed)."""
         try:
             if self._pattern.changed(A):
+                t0 = time.perf_counter()
                 self._ctx.analyze(A, ordering="metis")
+                self.ordering_seconds += time.perf_counter() - t0
             self._ctx.factor(A, ordering="metis", reuse_analysis=True)
         except self._mumps.MUMPSError as exc:
             raise NewtonFailure(f"MUMPS factorisation failed: {exc}") from exc
@@ -506,8 +580,10 @@ class ReusedFactorisation:
     GMRES (:func:`fgmres`) solves :math:`K\,x = b` with the current :math:`K` and stops at the
     absolute residual it is given, so Newton's convergence does not depend on the age of
     :math:`M`. The solve never goes below :math:`10^{-12}\,\|b\|` (``min_rtol``, about the
-    backward error of a direct solve of these tangents). The direct back end ``direct``
-    factorises afresh (and solves directly, to round-off)
+    backward error of a direct solve of these tangents). GMRES applies the factorisation's
+    ``precondition`` where ``direct.factorize`` gives one (PARDISO: the substitution without
+    iterative refinement), else its solve. The direct back end ``direct`` factorises afresh
+    (and solves directly, to round-off)
 
     - at the first solve, and after :meth:`reset` (the Newton solver calls it when a step is
       cut: the failed attempt's iterates may have been far from the solution);
@@ -644,7 +720,8 @@ class ReusedFactorisation:
         if self._factor is not None:
             t0 = time.perf_counter()
             tol = max(atol, self.min_rtol * float(np.linalg.norm(b)))
-            x, its, res = fgmres(A, b, self._factor, tol, self.max_iter)
+            precondition = getattr(self._factor, "precondition", self._factor)
+            x, its, res = fgmres(A, b, precondition, tol, self.max_iter)
             elapsed = time.perf_counter() - t0
             self.seconds["gmres"] += elapsed
             if res <= tol:
@@ -693,7 +770,23 @@ def _reused(direct, across_steps=False):
     return make
 
 
+AUTO_ORDER = ("pardiso-reuse-run", "superlu-reuse-run")
+"""What ``"auto"`` takes: the first of these whose package is installed. pypardiso (MKL) is a
+dependency of the package where MKL has wheels (x86-64), scipy's SuperLU everywhere."""
+
+
+def auto_linear_solver() -> str:
+    """The back end that ``"auto"`` stands for here: the first of :data:`AUTO_ORDER` whose
+    package is installed."""
+    return next(name for name in AUTO_ORDER if _installed(name))
+
+
+def _auto():
+    return linear_solver(auto_linear_solver())
+
+
 LINEAR_SOLVERS = {
+    "auto": _auto,
     "superlu-reuse-run": _reused(_SuperLU, across_steps=True),
     "superlu-reuse": _reused(_SuperLU),
     "superlu": _SuperLU,
@@ -706,7 +799,9 @@ LINEAR_SOLVERS = {
     "umfpack": _Umfpack,
     "amg": _AMG,
 }
-"""Linear solvers by ``[solver] linear`` name (a factory each); the first is the default."""
+"""Linear solvers by ``[solver] linear`` name (a factory each); the first, ``"auto"``, is the
+default: it resolves to a back end of :data:`AUTO_ORDER`, whose ``name`` the solver carries
+(and a checkpoint records)."""
 
 DEFAULT_LINEAR_SOLVER = next(iter(LINEAR_SOLVERS))
 
@@ -724,16 +819,18 @@ def available_linear_solvers() -> list[str]:
     return list(_available())
 
 
-@functools.cache
 def _available() -> tuple[str, ...]:
-    out = []
-    for name in LINEAR_SOLVERS:
-        try:
-            linear_solver(name)
-        except ValueError:
-            continue
-        out.append(name)
-    return tuple(out)
+    return tuple(name for name in LINEAR_SOLVERS if name == "auto" or _installed(name))
+
+
+@functools.cache
+def _installed(name: str) -> bool:
+    """Whether the back end ``name`` can be made here (its package imports)."""
+    try:
+        linear_solver(name)
+    except ValueError:
+        return False
+    return True
 
 
 def solve_condensed(

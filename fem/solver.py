@@ -143,7 +143,8 @@ class NewtonOptions:
         best one so far (divergence or a cycle, e.g. across a kink of the material response).
     linear : str
         Linear solver of the Newton corrections, a name of :data:`LINEAR_SOLVERS`
-        (:func:`linear_solver`): ``"superlu-reuse-run"`` (the default),
+        (:func:`linear_solver`): ``"auto"`` (the default) is ``"pardiso-reuse-run"`` where
+        pypardiso is installed, else ``"superlu-reuse-run"``; ``"superlu-reuse-run"``,
         ``"pardiso-reuse-run"`` or ``"mumps-reuse-run"`` keep a factorisation of an earlier
         tangent as the preconditioner of GMRES on the exact tangent, across iterations and
         steps (:class:`~fem.linalg.ReusedFactorisation`); ``"*-reuse"`` factorise the

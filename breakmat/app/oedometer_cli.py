@@ -26,7 +26,7 @@ from ..io.runfolder import RunFolder
 
 
 def build_parser(prog: str = "breakmat oedometer") -> argparse.ArgumentParser:
-    from fem.linalg import LINEAR_SOLVERS, available_linear_solvers
+    from fem.linalg import LINEAR_SOLVERS, auto_linear_solver, available_linear_solvers
 
     ap = argparse.ArgumentParser(
         prog=prog,
@@ -73,7 +73,7 @@ def build_parser(prog: str = "breakmat oedometer") -> argparse.ArgumentParser:
         "--linear",
         choices=list(LINEAR_SOLVERS),
         help="linear solver of the Newton corrections (overrides [solver] linear; default "
-        f"{next(iter(LINEAR_SOLVERS))}); installed here: "
+        f"{next(iter(LINEAR_SOLVERS))}, here {auto_linear_solver()}); installed here: "
         f"{', '.join(available_linear_solvers())}",
     )
     ap.add_argument(

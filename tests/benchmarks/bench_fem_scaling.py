@@ -29,8 +29,8 @@ solve, predictor included) split into
 - material update (``material.update``, one call for all points),
 - assembly (strain at the quadrature points, internal force and tangent stiffness, fast path,
   ``--threads`` threads),
-- solve (condensation + factorisation or GMRES + solve; a SuperLU back end's fill-reducing
-  ordering, computed once per run, is reported apart as ``ordering_s``),
+- solve (condensation + factorisation or GMRES + solve; a direct back end's fill-reducing
+  ordering and analysis, computed once per run, are reported apart as ``ordering_s``),
 
 the Newton iterations per step, the factorisations, the mean Krylov iterations per solve, the
 part of the solve spent in GMRES (the cost per iteration once factorisations are rare, as in a
@@ -79,9 +79,9 @@ import numpy as np  # noqa: E402
 
 from fem import config  # noqa: E402
 from fem.linalg import (  # noqa: E402
-    DEFAULT_LINEAR_SOLVER,
     ReusedFactorisation,
     _SuperLU,
+    auto_linear_solver,
     available_linear_solvers,
     fgmres,
 )
@@ -91,6 +91,7 @@ from fem.solver import NewtonSolver, StepCutLimitError  # noqa: E402
 PRELOAD = 27201885.32691603  # Pa: the default programme's step just before breakage
 MEASURED = 3  # steps of the default programme after PRELOAD
 GOALS = [(80e3, 300.0), (200e3, 800.0)]  # (DOFs, ms per iteration): issue 13
+DEFAULT = auto_linear_solver()  # what the default linear = "auto" stands for here
 
 
 def _boundary(wall: str) -> dict:
@@ -151,7 +152,8 @@ def measure(oed, solver, c, steps):
 
 
 def _ordering_seconds(lin) -> float:
-    """Seconds a SuperLU back end spent on its kept ordering (0 for the others)."""
+    """Seconds a direct back end spent on its once-per-pattern ordering (SuperLU's kept
+    ordering, PARDISO's phase 11, MUMPS's analysis; 0 for the others)."""
     return getattr(getattr(lin, "direct", lin), "ordering_seconds", 0.0)
 
 
@@ -191,18 +193,12 @@ def plot(rows, path: Path):
                 if base_name.endswith("-reuse")
                 else "-."
             )
-            lw = (
-                2.5
-                if name == DEFAULT_LINEAR_SOLVER
-                else 1.0
-                if "@" in name or "/p" in name
-                else 1.5
-            )
-            label = f"{name}{' (default)' if name == DEFAULT_LINEAR_SOLVER else ''}{fit}"
+            lw = 2.5 if name == DEFAULT else 1.0 if "@" in name or "/p" in name else 1.5
+            label = f"{name}{' (default)' if name == DEFAULT else ''}{fit}"
             ax.loglog(dofs, y, ls, color=colors[name], lw=lw, label=label)
             ax.loglog(dofs[~pre], y[~pre], "o", color=colors[name])
             ax.loglog(dofs[pre], y[pre], "o", color=colors[name], mfc="none")
-        base = [r for r in sub if r["linear"] == DEFAULT_LINEAR_SOLVER]
+        base = [r for r in sub if r["linear"] == DEFAULT]
         if len(base) > 1:
             dofs = np.array([r["dofs"] for r in base], dtype=float)
             for key, color in (("update", "black"), ("assembly", "grey")):
@@ -287,7 +283,9 @@ def main(argv=None):
         plot(best_of_rounds(rows), out / "fem_scaling.png")
         print(f"wrote {out / 'fem_scaling.png'}")
         return
-    names = [s for s in args.linear.split(",") if s] or available_linear_solvers()
+    names = [s for s in args.linear.split(",") if s] or [
+        n for n in available_linear_solvers() if n != "auto"
+    ]
     sizes = [int(s) for s in args.sizes.split(",") if s]
     walls = [w for w in args.walls.split(",") if w]
     rows = []

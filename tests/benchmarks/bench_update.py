@@ -153,7 +153,9 @@ def main(n=1_000_000, profile=False, repeat=5, against=()):
             f"  {'code':10s} {'breaking points/s':>19s} {'elastic points/s':>19s} "
             f"{'breaking/elastic':>17s} {'peak memory':>12s}"
         )
-        print(f"  {'':10s} {'wall':>9s} {'cpu':>9s} {'wall':>9s} {'cpu':>9s} {'wall':>8s} {'cpu':>8s}")
+        print(
+            f"  {'':10s} {'wall':>9s} {'cpu':>9s} {'wall':>9s} {'cpu':>9s} {'wall':>8s} {'cpu':>8s}"
+        )
         for k, (label, mat, state, load, unload) in enumerate(cases):
             tb, te, cb, ce = wall[2 * k], wall[2 * k + 1], cpu[2 * k], cpu[2 * k + 1]
             new_b = mat.update(load, state)[2]

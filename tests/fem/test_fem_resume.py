@@ -16,6 +16,7 @@ from fem_helpers import interrupt_after, requires_shenliu
 
 from breakmat.app.oedometer_cli import main as cli_main
 from breakmat.io.stamp import leading_comments
+from fem.linalg import available_linear_solvers
 from fem.output import read_checkpoint, read_pvd, read_response_csv
 from fem.run import run
 
@@ -209,18 +210,33 @@ def test_killed_subprocess_resumes(tmp_path):
 
 
 @requires_shenliu
-def test_resume_with_the_factorisation_kept_across_steps_is_bitwise(tmp_path, monkeypatch):
-    """superlu-reuse-run keeps a factorisation from step to step; the checkpoint holds the
-    matrix it factorised, so the resumed run preconditions GMRES as the uninterrupted one did
-    and gives its answer bit for bit. Without that matrix (the restore made a no-op) the
-    resumed run's preconditioner is another one and its answer differs in the last bits."""
-    from fem.linalg import ReusedFactorisation
+@pytest.mark.parametrize(
+    "linear",
+    [
+        "superlu-reuse-run",
+        pytest.param(
+            "pardiso-reuse-run",
+            marks=pytest.mark.skipif(
+                "pardiso-reuse-run" not in available_linear_solvers(),
+                reason="needs pypardiso, which is not installed",
+            ),
+        ),
+        "auto",
+    ],
+)
+def test_resume_with_the_factorisation_kept_across_steps_is_bitwise(tmp_path, monkeypatch, linear):
+    """A ``*-reuse-run`` back end keeps a factorisation from step to step; the checkpoint holds
+    the matrix it factorised, so the resumed run preconditions GMRES as the uninterrupted one
+    did and gives its answer bit for bit. Without that matrix (the restore made a no-op) the
+    resumed run's preconditioner is another one and its answer differs in the last bits.
+    ``"auto"`` is recorded as the back end it stands for."""
+    from fem.linalg import ReusedFactorisation, auto_linear_solver
 
     cfg = {
         "mesh": {"nr": 6, "nz": 6},
         "loading": {"steps": [6, 3]},
         "boundary": {"wall": "coulomb", "wall_friction": 0.2},
-        "solver": {"linear": "superlu-reuse-run"},
+        "solver": {"linear": linear},
         "output": {"vtu": False},
     }
     ref = run(cfg, tmp_path / "ref", progress=False)
@@ -228,7 +244,7 @@ def test_resume_with_the_factorisation_kept_across_steps_is_bitwise(tmp_path, mo
     with pytest.raises(KeyboardInterrupt):
         run(cfg, out, progress=False, checkpoint=True, on_step=interrupt_after(4))
     ck = read_checkpoint(out / "oedometer_checkpoint.npz")
-    assert str(ck["linear.name"]) == "superlu-reuse-run"
+    assert str(ck["linear.name"]) == (auto_linear_solver() if linear == "auto" else linear)
     assert ck["linear.tangent"].ndim == 1 and ck["linear.tangent"].size > 0
     for sub in ("a", "b"):  # two resumes of copies of the interrupted folder
         import shutil

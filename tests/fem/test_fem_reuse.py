@@ -17,6 +17,7 @@ from fem import config
 from fem.linalg import (
     ReusedFactorisation,
     _SuperLU,
+    auto_linear_solver,
     available_linear_solvers,
     fgmres,
     linear_solver,
@@ -333,4 +334,4 @@ def test_cli_help_lists_the_installed_back_ends():
 
     (action,) = [a for a in build_parser()._actions if "--linear" in a.option_strings]
     assert action.help.endswith("installed here: " + ", ".join(INSTALLED))
-    assert "default superlu-reuse-run)" in action.help
+    assert f"default auto, here {auto_linear_solver()})" in action.help

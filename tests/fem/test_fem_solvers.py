@@ -17,7 +17,12 @@ import pytest
 from fem_helpers import CubicVolumetric, requires_shenliu
 
 from fem import config
-from fem.linalg import LINEAR_SOLVERS, available_linear_solvers, linear_solver
+from fem.linalg import (
+    LINEAR_SOLVERS,
+    auto_linear_solver,
+    available_linear_solvers,
+    linear_solver,
+)
 from fem.mesh import cylinder_mesh
 from fem.oedometer import Oedometer, build, programme
 from fem.solver import NewtonOptions
@@ -141,8 +146,8 @@ def test_config_selects_the_solver():
         )
         oed = build(cfg)
         assert oed.solver.options.linear == name
-        assert oed.solver.linear.name == name
-    assert {"superlu", "superlu-reuse"} <= set(available_linear_solvers())
+        assert oed.solver.linear.name == (auto_linear_solver() if name == "auto" else name)
+    assert {"auto", "superlu", "superlu-reuse"} <= set(available_linear_solvers())
 
 
 @pytest.mark.parametrize(
@@ -150,7 +155,7 @@ def test_config_selects_the_solver():
     [
         (
             {"solver": {"linear": "lu"}},
-            r"solver\.linear must be one of \['superlu-reuse-run', .*'amg'\]; got 'lu'",
+            r"solver\.linear must be one of \['auto', 'superlu-reuse-run', .*'amg'\]; got 'lu'",
         ),
         (
             {"solver": {"assembly": "numba"}},
