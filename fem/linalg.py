@@ -192,8 +192,11 @@ class _Pardiso:
     name = "pardiso"
     refactor = (4, 12)
     """``(refactor_iterations, refactor_budget)`` of :class:`ReusedFactorisation`: MKL's
-    factorisation on two threads costs about 6 GMRES iterations at 80k DOFs (0.12-0.17 s
-    against 20-30 ms per iteration), so a kept one is replaced sooner than SuperLU's."""
+    factorisation on two threads costs about 4 GMRES iterations at 80k DOFs (0.15-0.18 s
+    against about 40 ms per iteration, reproducible) and 7 at 200k, so a kept one is replaced
+    sooner than SuperLU's. Replayed on 29 recorded Newton matrices of the 80k Coulomb ring,
+    (4, 12) costs 153 ms per solve, the best rule found 150, (15, 24) 197 and a fresh
+    factorisation of every tangent 185."""
 
     def __init__(self):
         try:
@@ -601,7 +604,7 @@ class ReusedFactorisation:
       ``refactor_budget`` (None: no budget; the ``*-reuse-run`` back ends of
       :data:`LINEAR_SOLVERS` take their direct back end's ``refactor[1]``: 24 for SuperLU,
       :data:`REFACTOR_BUDGET`, 12 for PARDISO): about the cost of one or two factorisations in
-      GMRES iterations (SuperLU 17 at 80k DOFs, 22 at 200k; PARDISO 6 at 80k), so the
+      GMRES iterations (SuperLU 17 at 80k DOFs, 22 at 200k; PARDISO 4 at 80k, 7 at 200k), so the
       kept factorisation is replaced once it has cost about as much in iterations as a new one
       would (the rule of ski rental: at most twice the cost of the best schedule in hindsight).
       A count, not a time, so that the schedule, and the answer, do not depend on the machine;
