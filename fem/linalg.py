@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import functools
 import math
+import os
 import time
 import weakref
 
@@ -184,7 +185,10 @@ class _Pardiso:
     1038 ms at 200k reproducible, 998 ms at 200k with one MKL thread (also reproducible),
     810 ms at 200k not reproducible.
 
-    MKL threads: ``MKL_NUM_THREADS`` (default: all cores). The factorisation's memory is
+    MKL threads: ``MKL_NUM_THREADS`` (default: all cores); they sleep as soon as a call ends
+    (``KMP_BLOCKTIME=0`` unless set: Intel OpenMP's 200 ms of spinning took the core that the
+    material update's worker needs next, 53-55 against 34-50 ms per update at 20k DOFs on the
+    Coulomb ring, three rounds each). The factorisation's memory is
     released (phase -1) when the solver is garbage-collected. ``ordering_seconds`` is the wall
     time spent in phase 11.
     """
@@ -199,6 +203,10 @@ class _Pardiso:
     factorisation of every tangent 185."""
 
     def __init__(self):
+        # MKL's OpenMP threads sleep as soon as a call ends (Intel OpenMP's default is to spin
+        # for 200 ms, on the core the update's worker process and the assembly's second thread
+        # need next); read when Intel OpenMP starts, i.e. at the first PARDISO call
+        os.environ.setdefault("KMP_BLOCKTIME", "0")
         try:
             from pypardiso import PyPardisoSolver
         except ImportError as exc:
@@ -298,7 +306,6 @@ def _reproducible(libmkl) -> bool:
     environment or ``BREAKMAT_MKL_REPRODUCIBLE=0``; True when a reproducible mode is in
     force."""
     import ctypes
-    import os
 
     get, set_ = libmkl.MKL_CBWR_Get, libmkl.MKL_CBWR_Set  # the C (by-value) entry points
     get.restype = set_.restype = ctypes.c_int
