@@ -2,6 +2,7 @@
 per pattern done once on a frictional ring, whose boundary terms come and go with stick/slip."""
 
 import numpy as np
+import pytest
 import scipy.sparse as sp
 
 import fem.linalg as linalg
@@ -62,13 +63,28 @@ def test_the_pattern_is_kept_while_no_new_entry_comes():
     np.testing.assert_array_equal(b.toarray(), K.toarray() + E2.toarray())
 
 
-def test_a_frictional_ring_keeps_one_pattern_for_the_run(monkeypatch):
+@pytest.mark.parametrize(
+    "linear",
+    [
+        "superlu-reuse-run",
+        pytest.param(
+            "pardiso-reuse-run",
+            marks=pytest.mark.skipif(
+                "pardiso-reuse-run" not in linalg.available_linear_solvers(),
+                reason="needs pypardiso, which is not installed",
+            ),
+        ),
+    ],
+)
+def test_a_frictional_ring_keeps_one_pattern_for_the_run(monkeypatch, linear):
     """On the Coulomb ring the boundary terms' entries come and go with the nodes' stick/slip
-    state; the condensation's index maps and the fill-reducing ordering are built once."""
+    state; the condensation's index maps and the fill-reducing ordering (SuperLU's kept
+    ordering, PARDISO's phase 11) are built once."""
     from fem.run import run
 
     counts = {"build": 0, "order": 0}
     build, order = linalg.Condensation._build, linalg.fill_ordering
+    call = linalg._Pardiso._call
 
     def counting_build(self, K):
         counts["build"] += 1
@@ -78,12 +94,18 @@ def test_a_frictional_ring_keeps_one_pattern_for_the_run(monkeypatch):
         counts["order"] += 1
         return order(A, method)
 
+    def counting_call(self, phase, A, b):
+        counts["order"] += phase == 11
+        return call(self, phase, A, b)
+
     monkeypatch.setattr(linalg.Condensation, "_build", counting_build)
     monkeypatch.setattr(linalg, "fill_ordering", counting_order)
+    monkeypatch.setattr(linalg._Pardiso, "_call", counting_call)
     cfg = {
         "mesh": {"nr": 6, "nz": 6},
         "boundary": {"wall": "coulomb", "wall_friction": 0.2},
         "loading": {"steps": [8, 3]},
+        "solver": {"linear": linear},
         "output": {"vtu": False},
     }
     res = run(cfg, None, progress=False)
