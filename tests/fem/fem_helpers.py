@@ -19,6 +19,20 @@ requires_shenliu = pytest.mark.skipif(
 E_LIN, NU_LIN = 80e6, 0.3
 
 
+def installed(linear: str):
+    """``linear`` (a name of ``fem.linalg.LINEAR_SOLVERS``) as a pytest parameter, skipped
+    where its package is not installed."""
+    from fem.linalg import available_linear_solvers
+
+    return pytest.param(
+        linear,
+        marks=pytest.mark.skipif(
+            linear not in available_linear_solvers(),
+            reason=f"linear = {linear!r} needs a package that is not installed",
+        ),
+    )
+
+
 def linear():
     return LinearElastic(E_LIN, NU_LIN)
 

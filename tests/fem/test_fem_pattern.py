@@ -4,6 +4,7 @@ per pattern done once on a frictional ring, whose boundary terms come and go wit
 import numpy as np
 import pytest
 import scipy.sparse as sp
+from fem_helpers import installed
 
 import fem.linalg as linalg
 import fem.sparsity as sparsity
@@ -67,13 +68,7 @@ def test_the_pattern_is_kept_while_no_new_entry_comes():
     "linear",
     [
         "superlu-reuse-run",
-        pytest.param(
-            "pardiso-reuse-run",
-            marks=pytest.mark.skipif(
-                "pardiso-reuse-run" not in linalg.available_linear_solvers(),
-                reason="needs pypardiso, which is not installed",
-            ),
-        ),
+        installed("pardiso-reuse-run"),
     ],
 )
 def test_a_frictional_ring_keeps_one_pattern_for_the_run(monkeypatch, linear):

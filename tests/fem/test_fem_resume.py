@@ -12,11 +12,10 @@ import time
 import meshio
 import numpy as np
 import pytest
-from fem_helpers import interrupt_after, requires_shenliu
+from fem_helpers import installed, interrupt_after, requires_shenliu
 
 from breakmat.app.oedometer_cli import main as cli_main
 from breakmat.io.stamp import leading_comments
-from fem.linalg import available_linear_solvers
 from fem.output import read_checkpoint, read_pvd, read_response_csv
 from fem.run import run
 
@@ -214,13 +213,7 @@ def test_killed_subprocess_resumes(tmp_path):
     "linear",
     [
         "superlu-reuse-run",
-        pytest.param(
-            "pardiso-reuse-run",
-            marks=pytest.mark.skipif(
-                "pardiso-reuse-run" not in available_linear_solvers(),
-                reason="needs pypardiso, which is not installed",
-            ),
-        ),
+        installed("pardiso-reuse-run"),
         "auto",
     ],
 )
