@@ -514,7 +514,7 @@ def _hopeless(its: int, k: int, atol: float, r0: float, rk: float, maxiter: int)
     return its + (math.log(atol) - math.log(rk)) / rate > maxiter
 
 
-def fgmres(A, b: np.ndarray, precondition, atol: float, maxiter: int = 40):
+def fgmres(A, b: np.ndarray, precondition, atol: float, maxiter: int = 40, work=None):
     r"""Right-preconditioned (flexible) GMRES for :math:`A\,x = b` from :math:`x_0 = 0`.
 
     With :math:`z_j = M^{-1} v_j` (``precondition``) the Arnoldi process builds
@@ -528,7 +528,17 @@ def fgmres(A, b: np.ndarray, precondition, atol: float, maxiter: int = 40):
     would need more than ``maxiter`` iterations in all. Returns ``(x, iterations,
     residual)``: ``residual`` :math:`= \|b - A\,x\|`, which exceeds ``atol`` only when it gave
     up or ``maxiter`` iterations did not reach it.
+
+    ``work`` (float64, at least ``(2 maxiter + 1, b.size)``, C-contiguous) holds the bases
+    :math:`V` and :math:`Z`; a caller that solves many systems of one size passes the same
+    array every time (:class:`ReusedFactorisation` does), without it every call takes new
+    memory for them.
     """
+    n = b.size
+    if work is None:
+        work = np.empty((2 * maxiter + 1, n))  # pages touched when used
+    elif work.dtype != np.float64 or work.shape[0] < 2 * maxiter + 1 or work.shape[1] != n:
+        raise ValueError(f"fgmres: work must be float64 of shape ({2 * maxiter + 1}, {n})")
     x = np.zeros_like(b)
     r = b
     res = float(np.linalg.norm(r))
@@ -537,7 +547,7 @@ def fgmres(A, b: np.ndarray, precondition, atol: float, maxiter: int = 40):
     its, hopeless = 0, False
     while res > atol and its < maxiter and not hopeless:
         m = maxiter - its
-        V, Z = np.empty((m + 1, b.size)), np.empty((m, b.size))  # pages touched when used
+        V, Z = work[: m + 1], work[m + 1 : 2 * m + 1]
         V[0] = r / res
         R = np.zeros((m + 1, m))  # the rotated Hessenberg matrix (upper triangular part)
         cs, sn = np.zeros(m), np.zeros(m)
@@ -669,6 +679,7 @@ class ReusedFactorisation:
         self.factorisations = 0
         self.iterations: list[int] = []
         self.seconds = {"factorise": 0.0, "gmres": 0.0}
+        self._work = None  # GMRES's bases, kept from solve to solve (fgmres)
         self.reset()
 
     def reset(self):
@@ -731,7 +742,10 @@ class ReusedFactorisation:
             t0 = time.perf_counter()
             tol = max(atol, self.min_rtol * float(np.linalg.norm(b)))
             precondition = getattr(self._factor, "precondition", self._factor)
-            x, its, res = fgmres(A, b, precondition, tol, self.max_iter)
+            shape = (2 * self.max_iter + 1, b.size)
+            if self._work is None or self._work.shape != shape:
+                self._work = np.empty(shape)
+            x, its, res = fgmres(A, b, precondition, tol, self.max_iter, self._work)
             elapsed = time.perf_counter() - t0
             self.seconds["gmres"] += elapsed
             if res <= tol:

@@ -205,6 +205,22 @@ def test_fgmres_reaches_the_true_residual():
     assert its == 2 and res > 1e-14 * np.linalg.norm(b)
 
 
+def test_fgmres_with_a_kept_workspace_is_the_same_solve():
+    """The bases in a caller's array, reused (dirty) from solve to solve, give the solve of
+    fresh memory bit for bit, restarts included; a wrong array is refused by name."""
+    A0, A = _drifting()
+    b = np.random.default_rng(1).standard_normal(A0.shape[0])
+    M = _SuperLU().factorize(A0)
+    work = np.full((2 * 40 + 1, b.size), np.nan)
+    for s, maxiter in ((0.3, 40), (0.6, 40), (3.0, 40)):
+        ref = fgmres(A(s), b, M, 1e-10 * np.linalg.norm(b), maxiter)
+        got = fgmres(A(s), b, M, 1e-10 * np.linalg.norm(b), maxiter, work)
+        np.testing.assert_array_equal(got[0], ref[0])
+        assert got[1:] == ref[1:]
+    with pytest.raises(ValueError, match=r"fgmres: work must be float64 of shape \(81, 400\)"):
+        fgmres(A(0.3), b, M, 1e-10, 40, np.empty((10, b.size)))
+
+
 def test_reuse_refactorises_when_gmres_slows_down():
     A0, A = _drifting()
     b = np.random.default_rng(2).standard_normal(A0.shape[0])
