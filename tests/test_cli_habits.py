@@ -152,6 +152,9 @@ def test_every_run_records_its_provenance(tmp_path, capsys):
     assert first["command"] == "breakmat oedometer" and "--out" in first["command_line"]
     assert "[mesh]\nnr = 2\nnz = 2" in first["config_toml"]
     assert first["date"].endswith("+00:00") and first["git_revision"] == git_revision()
+    from fem.linalg import auto_linear_solver
+
+    assert first["linear_solver"] == auto_linear_solver()  # the default "auto", resolved
     assert cli.main(["point", "--out", str(tmp_path / "p"), "--no-progress"]) == 0
     point = json.loads((tmp_path / "p" / "point_provenance.json").read_text())["runs"]
     assert point[0]["command"] == "breakmat point" and "[material]" in point[0]["config_toml"]

@@ -282,16 +282,20 @@ def _write_figures(table, out: Path, basename: str, comparison, gradations, fold
 
 
 def _write_provenance(folder, cfg, prog: str, command_line) -> None:
-    """``<basename>_provenance.json``: versions, git revision, command line, date and the
-    merged config of this run, after those of the run it resumes."""
+    """``<basename>_provenance.json``: versions, git revision, command line, date, the
+    merged config of this run and the linear solver it uses (``linear_solver``: what
+    ``"auto"`` stands for here), after those of the run it resumes."""
     from fem import config as _config
+    from fem.linalg import auto_linear_solver
 
     from ..io.atomic import atomic_write_text
     from .provenance import provenance_json
 
     path = folder.add(folder.path / f"{cfg.basename}_provenance.json")
     earlier = path.read_text(encoding="utf-8") if path.is_file() else None
-    text = provenance_json(prog, _config.to_toml(cfg.raw), command_line, earlier=earlier)
+    linear = cfg.raw["solver"]["linear"]
+    used = {"linear_solver": auto_linear_solver() if linear == "auto" else linear}
+    text = provenance_json(prog, _config.to_toml(cfg.raw), command_line, earlier, used)
     atomic_write_text(path, text)
 
 

@@ -18,9 +18,11 @@ from ..io.stamp import git_revision, now
 __all__ = ["git_revision", "provenance", "provenance_json"]
 
 
-def provenance(command: str, config_toml: str | None = None, argv=None) -> dict:
+def provenance(command: str, config_toml: str | None = None, argv=None, extra=None) -> dict:
     """The record of a run: ``command`` (e.g. ``"breakmat oedometer"``), the merged config
-    text, the command line (``sys.argv`` unless ``argv``) and the software it ran on."""
+    text, the command line (``sys.argv`` unless ``argv``), the software it ran on (MKL and
+    pypardiso where installed: the default linear solver of the FE host uses them) and the
+    entries of ``extra`` (e.g. the linear solver a config's ``"auto"`` stood for)."""
     versions = {
         "breakmat": breakmat.__version__,
         "numpy": np.__version__,
@@ -30,6 +32,11 @@ def provenance(command: str, config_toml: str | None = None, argv=None) -> dict:
         versions["scikit-fem"] = metadata.version("scikit-fem")
     except metadata.PackageNotFoundError:  # pragma: no cover - a dependency of the install
         pass
+    for optional in ("pypardiso", "mkl"):
+        try:
+            versions[optional] = metadata.version(optional)
+        except metadata.PackageNotFoundError:
+            pass
     return {
         "command": command,
         "command_line": list(sys.argv if argv is None else argv),
@@ -39,17 +46,21 @@ def provenance(command: str, config_toml: str | None = None, argv=None) -> dict:
         "python": platform.python_version(),
         "platform": platform.platform(),
         "config_toml": config_toml,
+        **(extra or {}),
     }
 
 
-def provenance_json(command: str, config_toml: str | None = None, argv=None, earlier=None) -> str:
+def provenance_json(
+    command: str, config_toml: str | None = None, argv=None, earlier=None, extra=None
+) -> str:
     """The JSON text of the sidecar: ``{"runs": [record, ...]}``, the records of ``earlier``
-    (the text of the sidecar of the run this one resumes) followed by this run's."""
+    (the text of the sidecar of the run this one resumes) followed by this run's
+    (:func:`provenance`, with ``extra``)."""
     runs = []
     if earlier:
         try:
             runs = list(json.loads(earlier).get("runs", []))
         except (ValueError, AttributeError):
             runs = []
-    runs.append(provenance(command, config_toml, argv))
+    runs.append(provenance(command, config_toml, argv, extra))
     return json.dumps({"runs": runs}, indent=1) + "\n"
