@@ -781,9 +781,8 @@ REFACTOR_BUDGET = _SuperLU.refactor[1]
 
 
 def _reused(direct, across_steps=False):
-    iterations, budget = direct.refactor
-
     def make():
+        iterations, budget = direct.refactor
         return ReusedFactorisation(
             direct(),
             across_steps,
