@@ -5,7 +5,7 @@ import pytest
 import scipy.sparse as sp
 from scipy.sparse.linalg import splu, spsolve
 
-import fem.linalg as linalg
+import fem.direct as direct
 from fem import ordering
 from fem.linalg import ReusedFactorisation, _SuperLU
 from fem.ordering import SymmetricPermutation, fill_ordering, have_metis, supervariables
@@ -107,13 +107,13 @@ def test_superlu_on_the_kept_ordering_solves_to_round_off(method):
 
 def test_the_ordering_is_computed_once_per_pattern(monkeypatch):
     calls = []
-    real = linalg.fill_ordering
+    real = direct.fill_ordering
 
     def counting(A, method="auto"):
         calls.append(A.shape)
         return real(A, method)
 
-    monkeypatch.setattr(linalg, "fill_ordering", counting)
+    monkeypatch.setattr(direct, "fill_ordering", counting)
     A = grid_elasticity_like(8, seed=7)
     lin = ReusedFactorisation(_SuperLU())
     b = np.ones(A.shape[0])

@@ -6,6 +6,7 @@ import pytest
 import scipy.sparse as sp
 from fem_helpers import installed
 
+import fem.direct as direct
 import fem.linalg as linalg
 import fem.sparsity as sparsity
 from fem.sparsity import KeptPattern
@@ -78,8 +79,8 @@ def test_a_frictional_ring_keeps_one_pattern_for_the_run(monkeypatch, linear):
     from fem.run import run
 
     counts = {"build": 0, "order": 0}
-    build, order = linalg.Condensation._build, linalg.fill_ordering
-    call = linalg._Pardiso._call
+    build, order = linalg.Condensation._build, direct.fill_ordering
+    call = direct._Pardiso._call
 
     def counting_build(self, K):
         counts["build"] += 1
@@ -94,8 +95,8 @@ def test_a_frictional_ring_keeps_one_pattern_for_the_run(monkeypatch, linear):
         return call(self, phase, A, b)
 
     monkeypatch.setattr(linalg.Condensation, "_build", counting_build)
-    monkeypatch.setattr(linalg, "fill_ordering", counting_order)
-    monkeypatch.setattr(linalg._Pardiso, "_call", counting_call)
+    monkeypatch.setattr(direct, "fill_ordering", counting_order)
+    monkeypatch.setattr(direct._Pardiso, "_call", counting_call)
     cfg = {
         "mesh": {"nr": 6, "nz": 6},
         "boundary": {"wall": "coulomb", "wall_friction": 0.2},

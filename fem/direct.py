@@ -1,0 +1,381 @@
+r"""The direct back ends of the Newton corrections' linear solves, and the failure they raise.
+
+Each has ``name``, ``solve(A, b, atol)`` (to round-off, ``atol`` ignored) and ``reset()``; those
+with ``factorize(A) -> (b -> x)`` and a refactorisation rule ``refactor`` can be kept as the
+preconditioner of GMRES (:class:`fem.linalg.ReusedFactorisation`): scipy's SuperLU on a
+fill-reducing ordering kept per pattern (:class:`_SuperLU`), MKL PARDISO (:class:`_Pardiso`),
+MUMPS (:class:`_Mumps`); UMFPACK (:class:`_Umfpack`) solves afresh. :mod:`fem.linalg` names them
+(``LINEAR_SOLVERS``) and holds the iterative layer.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import time
+import weakref
+
+import numpy as np
+from scipy.sparse import csc_matrix, csr_matrix
+from scipy.sparse.linalg import splu
+
+from fem.ordering import SymmetricPermutation, fill_ordering
+from fem.sparsity import _Pattern
+
+__all__ = ["NewtonFailure"]
+
+
+class NewtonFailure(RuntimeError):
+    """One Newton attempt failed (no convergence, or a linear solve failed): the step is cut.
+    ``residuals`` holds the attempt's residual history (N)."""
+
+    def __init__(self, message: str, residuals=()):
+        super().__init__(message)
+        self.residuals = list(residuals)
+
+
+class _SuperLU:
+    r"""scipy's SuperLU on the matrix ordered once per sparsity pattern.
+
+    scipy does not expose SuperLU's symbolic factorisation, but the costly part of it, the
+    fill-reducing ordering, depends only on the pattern: :func:`fem.ordering.fill_ordering`
+    (METIS nested dissection on :math:`A + A^T`, or SuperLU's minimum degree without pymetis)
+    runs once per pattern, and every tangent is factorised as :math:`P A P^T` with
+    ``permc_spec="NATURAL"`` and SuperLU's partial pivoting (diagonal pivots, as a rule, for
+    these tangents), gathered into CSC storage by one precomputed index map.
+    ``ordering="superlu"`` leaves the ordering to SuperLU at every factorisation
+    (``MMD_AT_PLUS_A``: minimum degree on :math:`A^T + A`; the CSR arrays read as CSC, i.e.
+    the transpose, factorised without a copy and solved with ``trans="T"``).
+    ``ordering_seconds`` is the wall time spent in the kept orderings.
+    """
+
+    name = "superlu"
+    refactor = (15, 24)
+    """``(refactor_iterations, refactor_budget)`` of :class:`~fem.linalg.ReusedFactorisation` for this back
+    end (see :data:`~fem.linalg.REFACTOR_BUDGET`): one factorisation costs about 17 GMRES iterations at 80k
+    DOFs (0.49 s against 29 ms per iteration) and 22 at 200k."""
+
+    def __init__(self, ordering: str = "auto"):
+        if ordering not in ("auto", "metis", "mmd", "superlu"):
+            raise ValueError(
+                f"SuperLU ordering must be 'auto', 'metis', 'mmd' or 'superlu'; got {ordering!r}"
+            )
+        self.ordering = ordering
+        self.ordering_seconds = 0.0  # wall time spent ordering (once per pattern)
+        self._pattern = _Pattern()
+        self._perm = None
+
+    def _permutation(self, A: csr_matrix) -> SymmetricPermutation:
+        if self._pattern.changed(A):
+            t0 = time.perf_counter()
+            self._perm = SymmetricPermutation(A, fill_ordering(A, self.ordering))
+            self.ordering_seconds += time.perf_counter() - t0
+        return self._perm
+
+    def factorize(self, A: csr_matrix):
+        r"""A function ``b -> x`` that solves :math:`A\,x = b` with a new factorisation of ``A``."""
+        A = csr_matrix(A)
+        if not A.has_sorted_indices:
+            A.sort_indices()
+        try:
+            if self.ordering == "superlu":
+                At = csc_matrix((A.data, A.indices, A.indptr), shape=A.shape[::-1])
+                lu = splu(At, permc_spec="MMD_AT_PLUS_A")
+                return lambda b: lu.solve(b, trans="T")
+            P = self._permutation(A)
+            lu = splu(P.matrix(A), permc_spec="NATURAL")
+        except RuntimeError as exc:  # "Factor is exactly singular"
+            raise NewtonFailure(f"singular tangent stiffness ({exc})") from exc
+        p = P.perm
+
+        def solve(b):
+            x = np.empty_like(b)
+            x[p] = lu.solve(b[p])
+            return x
+
+        return solve
+
+    def solve(self, A: csr_matrix, b: np.ndarray, atol: float) -> np.ndarray:
+        return self.factorize(A)(b)
+
+    def reset(self):
+        """The numerical factorisation is not kept; the ordering is."""
+
+
+class _Pardiso:
+    r"""MKL PARDISO (real non-symmetric, ``mtype = 11``), the MKL that pypardiso loads.
+
+    Phase 11 (METIS nested-dissection ordering, ``iparm(2) = 2``, and symbolic factorisation)
+    runs once per sparsity pattern, phase 22 (numerical LU with static pivoting, pivots below
+    :math:`10^{-13}\,\|A\|` perturbed, ``iparm(10) = 13``) once per tangent, phase 33 (forward
+    and backward substitution) per right-hand side. Scaling and weighted matching
+    (``iparm(11) = iparm(13) = 0``, where PARDISO's non-symmetric default is 1) are off: they
+    are computed in phase 11 from the values of the first matrix, so a resumed run, which
+    analyses the checkpoint's kept tangent instead, would factorise differently; without them
+    phase 11 depends on the pattern alone. The tangents here have a positive definite
+    symmetric part, so elimination in the ordering's sequence needs no pivoting (on the 80k
+    Coulomb tangents: the same 13.4 million entries in the factors, the substitution's
+    residual :math:`3.7\cdot10^{-15}\,\|b\|`). PARDISO is called here directly rather than
+    through ``pypardiso.PyPardisoSolver._call_pardiso``, for two settings pypardiso does not
+    make:
+
+    - zero-based indexing (``iparm(35) = 1``): the CSR arrays are passed as they are, where
+      pypardiso copies both index arrays, shifted by one, at every call (2.5 million entries
+      at 80k DOFs);
+    - iterative refinement only where it is needed. PARDISO's defaults, which pypardiso
+      takes, refine twice at every solve (``iparm(8) = 2``): three substitutions and two
+      products with :math:`A`, 41-54 ms against 10-13 ms for one substitution at 80k DOFs.
+      The preconditioner of GMRES, which iterates on the exact tangent, needs none
+      (``solve.precondition``: one forward and backward substitution, ``iparm(8) = 0``); the
+      direct solve (``solve``) checks the residual of the substitution and refines twice when
+      it exceeds ``refine_rtol`` :math:`\|b\|` (``1e-12``). Static pivoting can lose accuracy
+      without perturbing a pivot: on a test matrix with a pivot of :math:`5\cdot10^{-14}` of
+      its row the substitution left :math:`3.5\cdot10^{-5}\,\|b\|` with ``iparm(14) = 0``,
+      the refinement :math:`8\cdot10^{-15}\,\|b\|`; on the tangents of the Coulomb ring the
+      substitution alone leaves :math:`4\cdot10^{-15}\,\|b\|`.
+
+    Reproducibility: on two threads, MKL's factorisation and substitution change in the last
+    bits from call to call (on a 22,500-unknown test matrix, 1 to 5 of 6 refactorisations and
+    up to 8 of 15 substitutions of one right-hand side differed), which would make a run, and
+    a resumed run, differ in the last bits from the same run repeated. So the first instance
+    switches MKL to conditional numerical reproducibility (``MKL_CBWR_AUTO``), unless the
+    environment chose a mode (``MKL_CBWR``) or ``BREAKMAT_MKL_REPRODUCIBLE=0`` trades it for
+    speed; ``reproducible`` says whether it is on. It costs the substitution (28-31 ms against
+    11-14 ms at 80k DOFs), not the factorisation (0.13-0.15 s). Newton iterations on the
+    Coulomb ring, ``pardiso-reuse-run`` (``docs/performance.md``): 307 ms at 80k DOFs and
+    1038 ms at 200k reproducible, 998 ms at 200k with one MKL thread (also reproducible),
+    810 ms at 200k not reproducible.
+
+    MKL threads: ``MKL_NUM_THREADS`` (default: all cores); they sleep as soon as a call ends
+    (``KMP_BLOCKTIME=0`` unless set: Intel OpenMP's 200 ms of spinning took the core that the
+    material update's worker needs next, 53-55 against 34-50 ms per update at 20k DOFs on the
+    Coulomb ring, three rounds each). The factorisation's memory is
+    released (phase -1) when the solver is garbage-collected. ``ordering_seconds`` is the wall
+    time spent in phase 11.
+    """
+
+    name = "pardiso"
+    refactor = (4, 12)
+    """``(refactor_iterations, refactor_budget)`` of :class:`~fem.linalg.ReusedFactorisation`: MKL's
+    factorisation on two threads costs about 4 GMRES iterations at 80k DOFs (0.15-0.18 s
+    against about 40 ms per iteration, reproducible) and 7 at 200k, so a kept one is replaced
+    sooner than SuperLU's. Replayed on 29 recorded Newton matrices of the 80k Coulomb ring,
+    (4, 12) costs 153 ms per solve, the best rule found 150, (15, 24) 197 and a fresh
+    factorisation of every tangent 185."""
+
+    def __init__(self):
+        # MKL's OpenMP threads sleep as soon as a call ends (Intel OpenMP's default is to spin
+        # for 200 ms, on the core the update's worker process and the assembly's second thread
+        # need next); read when Intel OpenMP starts, i.e. at the first PARDISO call
+        os.environ.setdefault("KMP_BLOCKTIME", "0")
+        try:
+            from pypardiso import PyPardisoSolver
+        except ImportError as exc:
+            raise ValueError(
+                "solver.linear = 'pardiso' needs pypardiso (pip install 'breakmat[pardiso]'), "
+                f"which is not installed ({exc}); use linear = 'superlu-reuse-run'"
+            ) from exc
+        loader = PyPardisoSolver(mtype=11)  # finds and loads MKL's mkl_rt, declares argtypes
+        self.reproducible = _reproducible(loader.libmkl)
+        self._pardiso = loader._mkl_pardiso
+        self._pt = np.zeros(64, dtype=loader.pt.dtype)  # PARDISO's internal handle
+        self.iparm = np.zeros(64, dtype=np.int32)
+        for i, v in ((1, 1), (2, 2), (8, 0), (10, 13), (11, 0), (13, 0), (18, -1), (35, 1)):
+            self.iparm[i - 1] = v  # iparm(i), one-based as in MKL's manual
+        self._pattern = _Pattern()
+        self._release = None
+        self.ordering_seconds = 0.0  # wall time of phase 11 (once per pattern)
+        self.refine_rtol = 1e-12
+
+    def _call(self, phase: int, A, b):
+        x, error = _pardiso_call(self._pardiso, self._pt, self.iparm, phase, A, b)
+        if error != 0:
+            raise NewtonFailure(f"PARDISO phase {phase} failed with error {error}")
+        return x
+
+    def _csr(self, A) -> csr_matrix:
+        A = csr_matrix(A)
+        if not A.has_sorted_indices:
+            A.sort_indices()
+        if A.indptr.dtype != np.int32 or A.indices.dtype != np.int32:
+            A = csr_matrix((A.data, A.indices.astype(np.int32), A.indptr.astype(np.int32)), A.shape)
+        if A.data.dtype != np.float64 or not A.data.flags.c_contiguous:
+            A = csr_matrix((np.ascontiguousarray(A.data, np.float64), A.indices, A.indptr), A.shape)
+        return A
+
+    def factorize(self, A: csr_matrix):
+        r"""A function ``b -> x`` that solves :math:`A\,x = b` with a new numerical factorisation
+        of ``A`` (the symbolic one is redone only when the pattern changed)."""
+        A = self._csr(A)
+        dummy = np.zeros(A.shape[0])
+        if self._pattern.changed(A):
+            self._free()
+            t0 = time.perf_counter()
+            self._call(11, A, dummy)
+            self.ordering_seconds += time.perf_counter() - t0
+            self._release = weakref.finalize(
+                self, _pardiso_free, self._pardiso, self._pt, self.iparm, A.shape[0]
+            )
+        self._call(22, A, dummy)
+
+        def substitute(b):
+            return self._call(33, A, np.ascontiguousarray(b, dtype=np.float64))
+
+        def solve(b):
+            x = substitute(b)
+            if np.linalg.norm(b - A @ x) > self.refine_rtol * np.linalg.norm(b):
+                self.iparm[7] = 2  # two steps of PARDISO's iterative refinement
+                try:
+                    x = substitute(b)
+                finally:
+                    self.iparm[7] = 0
+            return x
+
+        solve.precondition = substitute
+        return solve
+
+    @property
+    def perturbed_pivots(self) -> int:
+        """Pivots the last factorisation perturbed (``iparm(14)``)."""
+        return int(self.iparm[13])
+
+    def solve(self, A, b, atol):
+        return self.factorize(A)(b)
+
+    def reset(self):
+        """The numerical factorisation is overwritten by the next one; the analysis is kept."""
+
+    def _free(self):
+        if self._release is not None:
+            self._release()
+            self._release = None
+
+
+# mkl_service.h: the option MKL_CBWR_BRANCH, and the branches MKL_CBWR_BRANCH_OFF (no
+# reproducibility, the default) and MKL_CBWR_AUTO
+_MKL_CBWR_BRANCH = 1
+_MKL_CBWR_BRANCH_OFF = 1
+_MKL_CBWR_AUTO = 2
+
+
+def _reproducible(libmkl) -> bool:
+    """Ask MKL for conditional numerical reproducibility (``MKL_CBWR_AUTO``: the same results
+    from run to run on the same machine and thread count) unless ``MKL_CBWR`` is set in the
+    environment or ``BREAKMAT_MKL_REPRODUCIBLE=0``; True when a reproducible mode is in
+    force."""
+    get, set_ = libmkl.MKL_CBWR_Get, libmkl.MKL_CBWR_Set  # the C (by-value) entry points
+    get.restype = set_.restype = ctypes.c_int
+    get.argtypes = set_.argtypes = [ctypes.c_int]
+    ask = "MKL_CBWR" not in os.environ and os.environ.get("BREAKMAT_MKL_REPRODUCIBLE") != "0"
+    if ask and get(_MKL_CBWR_BRANCH) == _MKL_CBWR_BRANCH_OFF:
+        set_(_MKL_CBWR_AUTO)  # fails (and leaves it off) once MKL has computed in another mode
+    return get(_MKL_CBWR_BRANCH) not in (0, _MKL_CBWR_BRANCH_OFF)
+
+
+def _pardiso_call(pardiso, pt, iparm, phase: int, A, b):
+    """One call of MKL's ``pardiso`` (``mtype = 11``, one right-hand side, zero-based CSR
+    ``A``): returns ``(x, error)``."""
+    i32 = ctypes.POINTER(ctypes.c_int32)
+    x = np.zeros_like(b)
+    error = ctypes.c_int32(0)
+    pardiso(
+        pt.ctypes.data_as(ctypes.POINTER(np.ctypeslib.as_ctypes_type(pt.dtype))),
+        ctypes.byref(ctypes.c_int32(1)),  # maxfct
+        ctypes.byref(ctypes.c_int32(1)),  # mnum
+        ctypes.byref(ctypes.c_int32(11)),  # mtype: real non-symmetric
+        ctypes.byref(ctypes.c_int32(phase)),
+        ctypes.byref(ctypes.c_int32(A.shape[0])),
+        A.data.ctypes.data_as(ctypes.c_void_p),
+        A.indptr.ctypes.data_as(i32),
+        A.indices.ctypes.data_as(i32),
+        None,  # perm: not used
+        ctypes.byref(ctypes.c_int32(1)),  # nrhs
+        iparm.ctypes.data_as(i32),
+        ctypes.byref(ctypes.c_int32(0)),  # msglvl: silent
+        b.ctypes.data_as(ctypes.c_void_p),
+        x.ctypes.data_as(ctypes.c_void_p),
+        ctypes.byref(error),
+    )
+    return x, error.value
+
+
+def _pardiso_free(pardiso, pt, iparm, n: int) -> None:
+    """PARDISO phase -1: release all of its memory for the handle ``pt``."""
+    empty = csr_matrix((n, n))
+    _pardiso_call(pardiso, pt, iparm, -1, empty, np.zeros(n))
+
+
+class _Mumps:
+    """MUMPS (sequential, METIS ordering) through python-mumps.
+
+    The analysis (ordering and symbolic factorisation) runs once per sparsity pattern; every
+    tangent then gets a numerical factorisation that reuses it. ``ordering_seconds`` is the
+    wall time spent in the analyses.
+    """
+
+    name = "mumps"
+    refactor = _SuperLU.refactor  # not measured apart: SuperLU's rule
+
+    def __init__(self):
+        try:
+            import mumps
+        except ImportError as exc:
+            raise ValueError(
+                "solver.linear = 'mumps' needs python-mumps (pip install 'breakmat[mumps]', "
+                "which builds against the system's MUMPS, e.g. apt install libmumps-seq-dev), "
+                f"which is not installed ({exc}); use linear = 'superlu-reuse-run'"
+            ) from exc
+        self._mumps = mumps
+        self._ctx = mumps.Context()
+        self._pattern = _Pattern()
+        self.ordering_seconds = 0.0  # wall time of the analyses (once per pattern)
+
+    def factorize(self, A: csr_matrix):
+        r"""A function ``b -> x`` that solves :math:`A\,x = b` with a new numerical factorisation
+        of ``A`` (the analysis is redone only when the pattern changed)."""
+        try:
+            if self._pattern.changed(A):
+                t0 = time.perf_counter()
+                self._ctx.analyze(A, ordering="metis")
+                self.ordering_seconds += time.perf_counter() - t0
+            self._ctx.factor(A, ordering="metis", reuse_analysis=True)
+        except self._mumps.MUMPSError as exc:
+            raise NewtonFailure(f"MUMPS factorisation failed: {exc}") from exc
+        return self._ctx.solve
+
+    def solve(self, A, b, atol):
+        return self.factorize(A)(b)
+
+    def reset(self):
+        """The numerical factorisation is overwritten by the next one; the analysis is kept."""
+
+
+class _Umfpack:
+    """UMFPACK (SuiteSparse) through scikit-umfpack."""
+
+    name = "umfpack"
+
+    def __init__(self):
+        try:
+            import scikits.umfpack as umfpack
+        except ImportError as exc:
+            raise ValueError(
+                "solver.linear = 'umfpack' needs scikit-umfpack (pip install scikit-umfpack, which "
+                f"builds against SuiteSparse), which cannot be imported ({exc}); use linear = "
+                "'superlu-reuse-run'"
+            ) from exc
+        self._umfpack = umfpack
+
+    def solve(self, A, b, atol):
+        import warnings
+
+        with warnings.catch_warnings():
+            # scikit-umfpack reports a singular matrix as a warning and returns inf/nan
+            warnings.simplefilter("error")
+            try:
+                return self._umfpack.spsolve(A.tocsc(), b)
+            except (RuntimeError, Warning) as exc:
+                raise NewtonFailure(f"UMFPACK failed: {exc}") from exc
+
+    def reset(self):
+        """Nothing is kept between solves."""
