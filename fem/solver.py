@@ -88,6 +88,7 @@ import numpy as np
 from breakmat.contract import MaterialError
 
 from .assembly import ASSEMBLY, make_assembler
+from .blas_threads import one_blas_thread
 from .boundary import BoundaryTerm
 from .linalg import (
     DEFAULT_LINEAR_SOLVER,
@@ -464,10 +465,15 @@ class NewtonSolver:
         """One Newton attempt from ``committed`` to control value ``t``.
 
         Returns the new :class:`Committed`; raises :class:`NewtonFailure` or
-        :class:`~breakmat.contract.MaterialError`. ``committed`` is never modified.
+        :class:`~breakmat.contract.MaterialError`. ``committed`` is never modified. numpy's
+        OpenBLAS computes on one thread meanwhile (:func:`fem.blas_threads.one_blas_thread`).
         """
+        with one_blas_thread():
+            return self._attempt(committed, t, AttemptLog(committed.t, t) if log is None else log)
+
+    def _attempt(self, committed: Committed, t: float, log: AttemptLog):
+        """The body of :meth:`solve_step`."""
         p, opt = self.problem, self.options
-        log = AttemptLog(committed.t, t) if log is None else log
         if isinstance(self.linear, ReusedFactorisation):
             self.linear.new_step()  # "*-reuse": factorise the predictor's tangent afresh
         t0 = time.perf_counter()

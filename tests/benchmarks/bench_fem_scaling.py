@@ -56,32 +56,25 @@ and the goals of issue 13 (80k DOFs: 0.3 s, 200k: 0.8 s), is written to
 
 from __future__ import annotations
 
+import argparse
+import csv
+import dataclasses
+import gc
 import os
+import time
+from pathlib import Path
 
-# One BLAS thread (unless set by the caller): on the shared 2-core machine OpenBLAS's second
-# thread made pyamg's setup 10x slower (its spectral-radius estimate runs many short BLAS-1
-# calls: 1.5 s against 0.14 s at 20k DOFs while another process used a core); SuperLU and the
-# assembly do not change (splu 0.94 s against 0.98 s at 80k DOFs).
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+import numpy as np
 
-import argparse  # noqa: E402
-import csv  # noqa: E402
-import dataclasses  # noqa: E402
-import gc  # noqa: E402
-import time  # noqa: E402
-from pathlib import Path  # noqa: E402
-
-import numpy as np  # noqa: E402
-
-from fem import config  # noqa: E402
-from fem.linalg import (  # noqa: E402
+from fem import config
+from fem.linalg import (
     ReusedFactorisation,
     _SuperLU,
     auto_linear_solver,
     available_linear_solvers,
 )
-from fem.oedometer import build, programme  # noqa: E402
-from fem.solver import NewtonSolver, StepCutLimitError  # noqa: E402
+from fem.oedometer import build, programme
+from fem.solver import NewtonSolver, StepCutLimitError
 
 PRELOAD = 27201885.32691603  # Pa: the default programme's step just before breakage
 MEASURED = 3  # steps of the default programme after PRELOAD
