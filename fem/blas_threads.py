@@ -17,6 +17,11 @@ runs inside it, so every Newton iteration of a run or of a caller's script does.
 threads PARDISO uses, is not touched; nor is a BLAS other than OpenBLAS (an MKL-linked numpy
 keeps its threads). ``BREAKMAT_ONE_BLAS_THREAD=0`` in the environment leaves OpenBLAS as it
 is.
+
+The limit also takes OpenBLAS's thread count out of the answer: its sums (GMRES's inner
+products and norms) are split among its threads, so the same run on OpenBLAS's one and two
+threads differed in the last bits (the 80k-DOF Coulomb run of ``breakmat oedometer``: every
+displacement and stress of the last VTU file, relative differences about 1e-15).
 """
 
 from __future__ import annotations

@@ -161,11 +161,13 @@ class _Pardiso:
     name = "pardiso"
     refactor = (4, 12)
     """``(refactor_iterations, refactor_budget)`` of :class:`~fem.linalg.ReusedFactorisation`: MKL's
-    factorisation on two threads costs about 6 GMRES iterations at 80k DOFs (0.13-0.17 s against
-    about 24 ms per iteration), so a kept one is replaced sooner than SuperLU's. Replayed on 29
-    recorded Newton matrices of the 80k Coulomb ring with these costs, (4, 12) costs 106 ms per
-    solve, the best rule on the grid (iterations 1-15, budgets 4-24 or none), SuperLU's (15, 24)
-    127, and a fresh factorisation of every tangent 162."""
+    factorisation on two threads, with its solve, costs about 8 GMRES iterations at 80k DOFs
+    (164 against 22 ms per iteration) and 9 at 200k (485 against 50 ms), so a kept one is
+    replaced sooner than SuperLU's. Replayed on the recorded Newton matrices of the Coulomb ring
+    with these costs, (4, 12) is the best rule on the grid (iterations 2-15, budgets 4-32 or
+    none) at 80k DOFs (29 matrices: 95 ms per solve; SuperLU's (15, 24) 120, a fresh
+    factorisation of every tangent 164) and within 4 % of it at 200k (30 matrices: 279 ms
+    against 269 for (6, 24); (15, 24) 311, fresh 485)."""
 
     def __init__(self):
         # MKL's OpenMP threads sleep as soon as a call ends (Intel OpenMP's default is to spin

@@ -256,7 +256,7 @@ class ReusedFactorisation:
       ``refactor_budget`` (None: no budget; the ``*-reuse-run`` back ends of
       :data:`LINEAR_SOLVERS` take their direct back end's ``refactor[1]``: 24 for SuperLU,
       :data:`REFACTOR_BUDGET`, 12 for PARDISO): about the cost of one or two factorisations in
-      GMRES iterations (SuperLU 17 at 80k DOFs, 22 at 200k; PARDISO about 6 at 80k, 10 at
+      GMRES iterations (SuperLU 17 at 80k DOFs, 22 at 200k; PARDISO about 8 at 80k, 9 at
       200k), so the kept factorisation is replaced once it has cost about as much in
       iterations as a new one would (the rule of ski rental: at most twice the cost of the
       best schedule in hindsight).
