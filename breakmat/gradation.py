@@ -64,7 +64,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from ._derivs import Derivatives, check_order, finalize, from_log_coordinates
-from ._special import moments, phi
+from ._special import moments, phis
 from ._validate import (
     as_float_array,
     check_closed_interval,
@@ -547,30 +547,40 @@ def _check_is_gradation(g, name: str) -> Gradation:
     return g
 
 
-def _phi(k: int, c: float) -> float:
-    return float(phi(k, np.atleast_1d(float(c)))[0])
+def _area_passing_LD(lam_min, D) -> np.ndarray:
+    """Area under the passing curve in the log-size plane, int_0^{d_max} F d(ln d), per
+    (lam_min, D) (arrays, broadcast): -L phi_1(c) / phi_0(c), c = (3 - D) L, L = ln lam_min."""
+    L = np.log(lam_min)
+    ph = phis(1, (3.0 - D) * L)
+    return -L * ph[1] / ph[0]
+
+
+def _area_retained_above_LD(lam_min, D, u_c) -> np.ndarray:
+    """Hardin's breakage potential in ln units, int_{cutoff}^inf (1 - F) d(ln d), per
+    (lam_min, D) (arrays, broadcast) with u_c = ln(cutoff / d_max); 0 where u_c >= 0.
+
+    With L = ln lam_min and a = 3 - D it is (L - u_c) + L^2 (phi_0(aL) - phi_1(aL)) / E where
+    the cutoff lies below d_min (u_c <= L), u_c^2 (phi_0(a u_c) - phi_1(a u_c)) / E otherwise,
+    E = -L phi_0(aL)."""
+    L = np.log(lam_min)
+    a = 3.0 - D
+    denom = -L * phis(0, a * L)[0]
+    below = u_c <= L
+    x = np.where(below, L, u_c)  # the lower end of the stretch where 0 < F < 1
+    ph = phis(1, a * x)
+    area = np.where(below, L - u_c, 0.0) + x * x * (ph[0] - ph[1]) / denom
+    return np.where(u_c >= 0.0, 0.0, area)
 
 
 def _area_passing(g: Gradation) -> float:
-    """Area under the passing curve in the log-size plane, int_0^{d_max} F d(ln d)."""
-    L = np.log(g.lam_min)
-    c = (3.0 - g.D) * L
-    return float(-L * _phi(1, c) / _phi(0, c))
+    """:func:`_area_passing_LD` of one gradation."""
+    return float(_area_passing_LD(np.array([g.lam_min]), np.array([g.D]))[0])
 
 
 def _area_retained_above(g: Gradation, cutoff: float) -> float:
-    """Hardin's breakage potential in ln units, int_{cutoff}^inf (1 - F) d(ln d)."""
-    u_c = float(np.log(cutoff / g.d_max))
-    if u_c >= 0.0:
-        return 0.0
-    L = float(np.log(g.lam_min))
-    a = 3.0 - g.D
-    denom = -L * _phi(0, a * L)
-    if u_c <= L:
-        c = a * L
-        return (L - u_c) + L * L * (_phi(0, c) - _phi(1, c)) / denom
-    c = a * u_c
-    return u_c * u_c * (_phi(0, c) - _phi(1, c)) / denom
+    """:func:`_area_retained_above_LD` of one gradation and a cutoff diameter (m)."""
+    u_c = np.array([np.log(cutoff / g.d_max)])
+    return float(_area_retained_above_LD(np.array([g.lam_min]), np.array([g.D]), u_c)[0])
 
 
 def hardin_breakage(initial: Gradation, current: Gradation, cutoff: float = 0.074e-3) -> float:
@@ -680,6 +690,51 @@ def einav_breakage(
     return float((area - area0) / Bp)
 
 
+def relative_breakage(lam_min0, D0, lam_min, D, r_max, D_u=2.6, cutoff=0.074e-3):
+    """Einav's and Hardin's relative breakage (:func:`einav_breakage` with the untruncated
+    ultimate curve, :func:`hardin_breakage`) of many gradations at once, all with the one
+    largest radius ``r_max`` (m), as a material point's gradation keeps it (THEORY section 0).
+
+    ``lam_min0``, ``D0`` (the initial gradations) and ``lam_min``, ``D`` (the current ones)
+    are arrays that broadcast together; returns ``(B_einav, B_hardin)`` of their shape, in the
+    closed forms of the two functions, vectorised. ``D_u`` must be < 3; Hardin's needs
+    ``cutoff`` (m) below ``2 r_max`` (``cutoff=None``: B_hardin is None). Raises ``ValueError`` naming the field for a bad
+    gradation, and for an initial gradation that is not coarser than the ultimate curve
+    (naming its first point).
+    """
+    lam0 = check_lam_min(lam_min0, "lam_min0")
+    d0 = check_fractal_dim(D0, "D0")
+    lam = check_lam_min(lam_min, "lam_min")
+    d = check_fractal_dim(D, "D")
+    r = _scalar(r_max, "r_max", check_positive)
+    D_u = _scalar(D_u, "D_u", check_fractal_dim)
+    d_c = None if cutoff is None else _scalar(cutoff, "cutoff", check_positive)
+    if D_u >= 3.0:
+        raise ValueError(f"D_u must be < 3 (the untruncated ultimate curve); got {D_u!r}")
+    if d_c is not None and not d_c < 2.0 * r:
+        raise ValueError(
+            f"cutoff = {d_c!r} m is not below the largest diameter d_max = {2.0 * r!r} m, so "
+            "the breakage potential is zero"
+        )
+    lam0, d0, lam, d = np.broadcast_arrays(lam0, d0, lam, d)
+    area0 = _area_passing_LD(lam0, d0)
+    Bp = 1.0 / (3.0 - D_u) - area0
+    if not np.all(Bp > 0.0):
+        k = int(np.argmax(~(Bp > 0.0)))
+        raise ValueError(
+            f"the ultimate curve (D_u = {D_u!r}) is not finer than the initial gradation "
+            f"(lam_min0 = {float(lam0.flat[k])!r}, D0 = {float(d0.flat[k])!r}, point {k} of "
+            f"the flattened arrays): breakage potential {float(Bp.flat[k])!r} <= 0"
+        )
+    einav = (_area_passing_LD(lam, d) - area0) / Bp
+    if d_c is None:
+        return einav, None
+    u_c = np.log(d_c / (2.0 * r))
+    Bp0 = _area_retained_above_LD(lam0, d0, u_c)
+    hardin = (Bp0 - _area_retained_above_LD(lam, d, u_c)) / Bp0
+    return einav, hardin
+
+
 __all__ = [
     "Derivatives",
     "specific_surface",
@@ -692,4 +747,5 @@ __all__ = [
     "fit_sieve",
     "hardin_breakage",
     "einav_breakage",
+    "relative_breakage",
 ]

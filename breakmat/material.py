@@ -48,7 +48,7 @@ from .elasticity import (
     yield_shear_term,
 )
 from .errors import BreakageError
-from .gradation import Gradation, einav_breakage, hardin_breakage
+from .gradation import relative_breakage
 from .micro import theta_1
 from .params import Parameters
 from .return_mapping import gradation_into, matmul, matvec
@@ -367,18 +367,14 @@ class ShenLiu2019:
 
     def relative_breakage(self, state: BreakageState):
         """Einav's (D_u = 2.6) and Hardin's (0.074 mm cutoff) relative breakage against the initial
-        gradation, per point (evaluated once per distinct pair of gradations)."""
-        keys = np.stack([state.lam_min0, state.D0, state.lam_min, state.D], -1).reshape(-1, 4)
-        uniq, inv = np.unique(keys, axis=0, return_inverse=True)
+        gradation, per point (:func:`breakmat.gradation.relative_breakage`; Hardin's is 0 for
+        grains below the cutoff)."""
         r = self.params.r_max
-        e_u = np.empty(len(uniq))
-        h_u = np.empty(len(uniq))
-        for k, (l0, d0, l1, d1) in enumerate(uniq):
-            g0, g1 = Gradation(l0, d0, r), Gradation(l1, d1, r)
-            e_u[k] = einav_breakage(g0, g1)
-            h_u[k] = hardin_breakage(g0, g1) if 2 * r > 0.074e-3 else 0.0
-        inv = inv.ravel()
-        return e_u[inv].reshape(state.shape), h_u[inv].reshape(state.shape)
+        cutoff = 0.074e-3 if 2 * r > 0.074e-3 else None
+        einav, hardin = relative_breakage(
+            state.lam_min0, state.D0, state.lam_min, state.D, r, cutoff=cutoff
+        )
+        return einav, np.zeros_like(einav) if hardin is None else hardin
 
     def _floor_tangent(self) -> np.ndarray:
         """``tension_tangent`` times dsigma/dZ of the isotropic seating state at p0; divided by eta

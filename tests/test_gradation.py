@@ -21,6 +21,7 @@ from breakmat.gradation import (
     einav_breakage,
     fit_sieve,
     hardin_breakage,
+    relative_breakage,
 )
 
 # --------------------------------------------------------------------------------------------
@@ -425,6 +426,42 @@ def test_einav_against_quadrature(g0, g):
     assert einav_breakage(g0, g, D_u=2.8, d_min=1e-6) == pytest.approx(
         einav_ref(g0, g, 2.8, d_min=1e-6), abs=1e-10
     )
+
+
+def test_relative_breakage_of_many_gradations_against_quadrature():
+    """The vectorised indices (one call, every branch of the closed forms in one array: cutoff
+    below the initial d_min and inside both curves, D at 0, 2 and 3, a coarser current
+    gradation) against the quadrature of their definitions, point by point."""
+    r = 1e-3
+    pairs = [
+        ((0.3, 1.0), (0.1, 2.0)),
+        ((0.3, 1.0), (1e-4, 3.0)),
+        ((0.5, 0.0), (1e-3, 2.5)),
+        ((0.2, 2.0), (1e-2, 2.4)),  # the cutoff (0.074 mm) inside both curves
+        ((0.01, 1.8), (1e-3, 2.2)),  # the cutoff below the initial d_min
+        ((0.3, 1.0), (0.3, 0.5)),  # coarser: negative B_r
+        ((0.25, 1.0), (0.25, 1.0)),  # no breakage
+    ]
+    (lam0, D0), (lam, D) = (np.array(v).T for v in zip(*pairs, strict=True))
+    einav, hardin = relative_breakage(lam0.reshape(7, 1), D0[:, None], lam[:, None], D[:, None], r)
+    assert einav.shape == hardin.shape == (7, 1)
+    for k, ((l0, d0), (l1, d1)) in enumerate(pairs):
+        g0, g = Gradation(l0, d0, r), Gradation(l1, d1, r)
+        assert einav[k, 0] == pytest.approx(einav_ref(g0, g, 2.6), abs=1e-10)
+        assert hardin[k, 0] == pytest.approx(hardin_ref(g0, g, 0.074e-3), abs=1e-10)
+    assert einav[-1, 0] == 0.0 and hardin[-1, 0] == 0.0
+    assert relative_breakage(lam0, D0, lam, D, r, cutoff=None)[1] is None
+
+
+def test_relative_breakage_bad_input_names_the_field():
+    with pytest.raises(ValueError, match="lam_min0"):
+        relative_breakage([0.3, 1.2], 1.0, 0.1, 2.0, 1e-3)
+    with pytest.raises(ValueError, match="D must"):
+        relative_breakage(0.3, 1.0, 0.1, [2.0, np.nan], 1e-3)
+    with pytest.raises(ValueError, match="cutoff"):
+        relative_breakage(0.3, 1.0, 0.1, 2.0, 1e-5)  # grains below the 0.074 mm cutoff
+    with pytest.raises(ValueError, match=r"lam_min0 = 1e-06, D0 = 3.0, point 1 .* <= 0"):
+        relative_breakage([0.3, 1e-6], [1.0, 3.0], 1e-7, 3.0, 1e-3)  # finer than the ultimate
 
 
 def test_einav_allows_D_u_3_when_truncated():
