@@ -14,9 +14,12 @@ project's 2-core VM ``clear_page_erms`` was 40 % of the CPU time of the FE bench
 import), and glibc's ``mmap`` of large blocks and trim of the heap (``mallopt`` with
 ``M_MMAP_MAX = 0`` and ``M_TRIM_THRESHOLD`` = 2 GiB). The memory the process has freed then
 stays mapped, and its resident size stays near its peak. Where the C library is not glibc
-only numpy's switch applies. ``BREAKMAT_KEEP_MEMORY=0`` in the environment turns it off. A :class:`~fem.solver.NewtonSolver` calls it when it is built
-(so every FE run, ``breakmat oedometer`` included), and so do the material update's worker
-processes (:mod:`fem.update_pool`).
+only numpy's switch applies. ``BREAKMAT_KEEP_MEMORY=0`` in the environment turns it off. A :class:`~fem.solver.NewtonSolver` calls it first thing when it is
+built, and an :class:`~fem.oedometer.Oedometer` before it builds its bases (so every FE run,
+``breakmat oedometer`` included), and so do the material update's worker processes
+(:mod:`fem.update_pool`). Called before the first large arrays, it also spares the
+set-up the huge pages' zeroing: building the 200k-DOF oedometer took 9.2 s when it was called
+after the assembler's pattern, 3.6-3.9 s now.
 """
 
 from __future__ import annotations

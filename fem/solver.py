@@ -383,6 +383,7 @@ class NewtonSolver:
     """Newton solver for :class:`Problem` with a material obeying the breakmat contract."""
 
     def __init__(self, problem: Problem, material, options: NewtonOptions | None = None):
+        keep_freed_memory()  # every iteration reallocates the same large arrays (fem.memory)
         self.problem = problem
         self.material = material
         self.options = NewtonOptions() if options is None else options
@@ -395,7 +396,6 @@ class NewtonSolver:
             self.linear.near_null = np.ascontiguousarray(B[problem.free])
         self.condensation = Condensation(problem.free, problem.fixed, problem.basis.N)
         self.pattern = KeptPattern()
-        keep_freed_memory()  # every iteration reallocates the same large arrays (fem.memory)
         self.points = UpdatePool(material, self.options.processes)
         if int(np.prod(problem.points_shape)) >= self.points.min_points:
             self.points.start()  # before the first step: its start is not a phase's time
