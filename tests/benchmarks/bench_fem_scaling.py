@@ -35,7 +35,9 @@ solve, predictor included) split into
 the Newton iterations per step, the factorisations, the mean Krylov iterations per solve, the
 part of the solve spent in GMRES (the cost per iteration once factorisations are rare, as in a
 long run), and the largest difference of the final displacement from fresh SuperLU's. The
-material update runs on ``[solver] processes`` processes (:mod:`fem.update_pool`). The Newton
+material update runs on ``[solver] processes`` processes (:mod:`fem.update_pool`), and numpy's
+OpenBLAS on one thread during the Newton steps, as in any FE run (:mod:`fem.blas_threads`; the
+benchmark does not set ``OPENBLAS_NUM_THREADS``). The Newton
 tolerance is ``--rtol`` (default 1e-8, not the config's 1e-10), with ``--max-iter`` 60 and ``--max-stall`` 10, and the rough wall is seated at ``--rough-p0`` =
 100 kPa instead of the config's 1 kPa: with a rough wall a few points at the top of the ring
 go into tension, and seated at 1 kPa the 5k-DOF case needs 11.3 iterations per step and a cut
