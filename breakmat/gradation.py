@@ -698,9 +698,9 @@ def relative_breakage(lam_min0, D0, lam_min, D, r_max, D_u=2.6, cutoff=0.074e-3)
     ``lam_min0``, ``D0`` (the initial gradations) and ``lam_min``, ``D`` (the current ones)
     are arrays that broadcast together; returns ``(B_einav, B_hardin)`` of their shape, in the
     closed forms of the two functions, vectorised. ``D_u`` must be < 3; Hardin's needs
-    ``cutoff`` (m) below ``2 r_max`` (``cutoff=None``: B_hardin is None). Raises ``ValueError`` naming the field for a bad
-    gradation, and for an initial gradation that is not coarser than the ultimate curve
-    (naming its first point).
+    ``cutoff`` (m) below ``2 r_max`` (``cutoff=None``: B_hardin is None). Raises
+    ``ValueError`` naming the field for a bad gradation, and for an initial gradation that is
+    not coarser than the ultimate curve (naming its first point).
     """
     lam0 = check_lam_min(lam_min0, "lam_min0")
     d0 = check_fractal_dim(D0, "D0")

@@ -50,12 +50,6 @@ def _openblas():
 @contextlib.contextmanager
 def one_blas_thread():
     """Within the block, every loaded OpenBLAS computes on one thread (module docstring)."""
-    if os.environ.get(ENV, "").strip() == "0":
-        yield
-        return
-    found = _openblas()
-    if found is None:
-        yield
-        return
-    with found.limit(limits=1):
+    found = None if os.environ.get(ENV, "").strip() == "0" else _openblas()
+    with contextlib.nullcontext() if found is None else found.limit(limits=1):
         yield
