@@ -51,7 +51,6 @@ from .errors import BreakageError
 from .gradation import relative_breakage
 from .micro import theta_1
 from .params import Parameters
-from .return_mapping import gradation_into, matmul, matvec
 from .state import BreakageState, flatten
 from .yield_roots import (
     PathRoots,
@@ -332,10 +331,10 @@ class ShenLiu2019:
         Z, ret, Rp, zr = rm.cone_return(self, Ztr, zr)
         sig, C, _, _, pos = potential_cm(Z, self.law.A, self.law.b, self.layout.shear, zv_r2=zr)
         if ret.size:
-            C[:, :, ret] = matmul(C[:, :, ret], Rp)
+            C[:, :, ret] = rm.matmul(C[:, :, ret], Rp)
         # dsigma/deps = A C + (C u) (x) m + sum (C vec) (x) cov, formed in C's memory
-        Cu = matvec(C, u)
-        Cterms = [(matvec(C, vec), cov) for vec, cov in terms]
+        Cu = rm.matvec(C, u)
+        Cterms = [(rm.matvec(C, vec), cov) for vec, cov in terms]
         C *= A
         C[:, :3] += Cu[:, None]
         for Cv, cov in Cterms:
@@ -348,7 +347,7 @@ class ShenLiu2019:
         sig_o[...] = sig.T
         Z_o[...] = Z.T
         i_new = None if brk is None else brk.i_new
-        moved = gradation_into(path, lam_o, D_o, t_o, t_n, lam_n, D_n, i_new)
+        moved = rm.gradation_into(path, lam_o, D_o, t_o, t_n, lam_n, D_n, i_new)
         rm.step_energies(self, path, tr, brk, Ztr, Z, sig, ret, t_n, moved, zr, out[7:])
 
     def _G(self, r2, derivative=True, value=True):
