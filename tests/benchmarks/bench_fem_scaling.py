@@ -34,7 +34,13 @@ solve, predictor included) split into
 
 the Newton iterations per step, the factorisations, the mean Krylov iterations per solve, the
 part of the solve spent in GMRES (the cost per iteration once factorisations are rare, as in a
-long run), and the largest difference of the final displacement from fresh SuperLU's. The
+long run), the largest difference of the final displacement from fresh SuperLU's, and the
+machine's speed beside the row (``reference_us``, :func:`machine_reference`: microseconds per
+point of a serial material update with the same inputs for every row of a case, measured after
+the row), and the page faults of the calling process per iteration (memory it takes from
+the system, zeroed page by page). This machine's speed changes by more than the differences measured here: the same
+code took 288 and 384 ms per iteration on the 80k-DOF Coulomb ring in two runs ten minutes
+apart, so two runs' rows compare only beside their references. The
 material update runs on ``[solver] processes`` processes (:mod:`fem.update_pool`), and numpy's
 OpenBLAS on one thread during the Newton steps, as in any FE run (:mod:`fem.blas_threads`; the
 benchmark does not set ``OPENBLAS_NUM_THREADS``). The Newton
@@ -63,6 +69,7 @@ import csv
 import dataclasses
 import gc
 import os
+import resource
 import time
 from pathlib import Path
 
@@ -81,6 +88,7 @@ from fem.solver import NewtonSolver, StepCutLimitError
 PRELOAD = 27201885.32691603  # Pa: the default programme's step just before breakage
 MEASURED = 3  # steps of the default programme after PRELOAD
 GOALS = [(80e3, 300.0), (200e3, 800.0)]  # (DOFs, ms per iteration): issue 13
+REFERENCE_ELEMENTS = 2000  # of machine_reference: 18,000 points, about 50 ms per update
 DEFAULT = auto_linear_solver()  # what the default linear = "auto" stands for here
 
 
@@ -119,12 +127,14 @@ def measure(oed, solver, c, steps):
     n0 = dict(solver.counts)
     o0 = _ordering_seconds(solver.linear)
     iters, cuts, D0 = [], 0, float(c.state.D.mean())
+    faults0 = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
     wall0 = time.perf_counter()
     for t in steps:
         c, report = oed.advance(c, float(t))
         iters.append(report.iterations)
         cuts += report.cuts
     wall = time.perf_counter() - wall0
+    faults = resource.getrusage(resource.RUSAGE_SELF).ru_minflt - faults0
     ns = solver.counts["solve"] - n0["solve"]
     per = {k: (solver.timings[k] - t0[k]) / ns for k in t0}
     # the kept ordering is computed once per run: reported apart, not in the solves
@@ -138,7 +148,26 @@ def measure(oed, solver, c, steps):
         "cuts": cuts,
         "dD": float(c.state.D.mean()) - D0,
         "wall_s": wall,
+        "faults": faults / ns,  # the calling process's page faults (minor) per iteration
     }
+
+
+def machine_reference(oed, c_from, c_to, elements: int = REFERENCE_ELEMENTS, repeats: int = 3):
+    """Microseconds per point of one serial material update (the best of ``repeats``) of the
+    first ``elements`` elements, from the committed state of ``c_from`` to the strain of
+    ``c_to``: the breaking update of the measured steps, on one process, no other work. Its
+    inputs are the same for every back end and round of a case (``c_to`` differs from one back
+    end to the next in the last bits only), so it tells how fast the machine ran beside each
+    row, and whether two runs' rows differ by the code or by the machine."""
+    k = min(elements, c_from.state.shape[0])
+    strain = np.ascontiguousarray(oed.solver.assembler.strain(c_to.u)[:k])
+    state = c_from.state[:k]
+    best = np.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        oed.material.update(strain, state)
+        best = min(best, time.perf_counter() - t0)
+    return 1e6 * best / strain[..., 0].size
 
 
 def _ordering_seconds(lin) -> float:
@@ -316,6 +345,7 @@ def main(argv=None):
                     s = newton_solver(oed, base, name)
                     s.assembler = base.assembler  # one operator in memory; same threads
                     c_end, m = measure(oed, s, c_pre, measured)
+                    m["reference_us"] = machine_reference(oed, c_pre, c_end)
                     finals[name] = c_end.u
                     rows.append(row_of(wall, n, oed, name, rnd, m, s.linear))
                     oed.solver = base
@@ -406,6 +436,8 @@ def row_of(wall, n, oed, name, rnd, m, lin) -> dict:
         "cuts": m["cuts"],
         "dD": m["dD"],
         "du_rel_superlu": np.nan,  # filled in when every solver of the size has run
+        "reference_us": m.get("reference_us", np.nan),  # machine_reference, after the row
+        "faults_per_iteration": m.get("faults", np.nan),
     }
     print(
         f"{wall:6s} {n:4d} {row['dofs']:7d} {name:>14s} {row['update_ms']:7.1f} "
@@ -413,7 +445,8 @@ def row_of(wall, n, oed, name, rnd, m, lin) -> dict:
         f"{row['iters_per_step']:6.2f} {row['factorisations']:4.0f} "
         f"{row['krylov_per_solve']:5.2f} {row['gmres_ms']:6.1f}  "
         f"cuts {m['cuts']}, mean dD {m['dD']:.3f}, "
-        f"ordering {row['ordering_s']:.2f} s",
+        f"ordering {row['ordering_s']:.2f} s, reference {row['reference_us']:.2f} us/point, "
+        f"{row['faults_per_iteration']:.0f} page faults per iteration",
         flush=True,
     )
     return row
