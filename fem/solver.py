@@ -436,14 +436,15 @@ class NewtonSolver:
         K_mat=None,
     ):
         r"""Assemble :math:`K(\mathbb{D}) + K_b + C_b K(\mathbb{D})` and solve for the Newton
-        correction (timed); ``K_mat`` is :math:`K(\mathbb{D})` when already assembled."""
+        correction (timed); ``K_mat`` is :math:`K(\mathbb{D})` when already assembled, and is
+        consumed (the sum is formed in its entries)."""
         p = self.problem
         t0 = time.perf_counter()
         K = self.assembler.stiffness(tangent) if K_mat is None else K_mat
         E = None if C_b is None else C_b @ K
         if K_b is not None:
             E = K_b if E is None else E + K_b
-        K = self.pattern.add(K, E)  # one pattern for the run's linear solves
+        K = self.pattern.add(K, E, overwrite_K=True)  # one pattern for the run's solves
         t1 = time.perf_counter()
         du = solve_condensed(
             K, r, p.free, p.fixed, du_fixed, self.linear, self.condensation, eta, scale, 0.1 * tol

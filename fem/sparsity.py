@@ -104,8 +104,14 @@ class KeptPattern:
         self._keys = self._keys_of(U.indptr, U.indices, K.shape[1])
         self._kmap = np.searchsorted(self._keys, self._keys_of(K.indptr, K.indices, K.shape[1]))
 
-    def add(self, K: csr_matrix, E) -> csr_matrix:
-        """:math:`K + E` (``E`` may be None) on the kept pattern."""
+    def add(self, K: csr_matrix, E, overwrite_K: bool = False) -> csr_matrix:
+        """:math:`K + E` (``E`` may be None) on the kept pattern.
+
+        With ``overwrite_K`` the sum may be formed in ``K.data`` (when the kept pattern is
+        ``K``'s own), which the caller then must not use again: the Newton solver's ``K`` is a
+        fresh matrix of the assembler, and a copy of its entries (50 MB at 200k DOFs, 23-39 ms
+        per iteration, more where the heap still grows) is spared.
+        """
         K = K if isinstance(K, csr_matrix) else csr_matrix(K)
         if not K.has_sorted_indices:
             K = K.copy()
@@ -127,7 +133,7 @@ class KeptPattern:
         if self._kmap is None:
             if pos is None:
                 return K  # nothing to add, and K's pattern is the kept one
-            data = K.data.copy()
+            data = K.data if overwrite_K and K.data.dtype == np.float64 else K.data.copy()
         else:
             data = np.zeros(len(self._indices))
             data[self._kmap] = K.data

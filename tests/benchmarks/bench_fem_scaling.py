@@ -4,7 +4,7 @@ Not collected by pytest (``tests/benchmarks`` is ignored). Run:
 
     python tests/benchmarks/bench_fem_scaling.py [--out DIR] [--sizes 25,50,100,158]
         [--walls smooth,rough,coulomb0.2] [--linear superlu-reuse,superlu,...] [--rounds 2]
-        [--rtol 1e-8] [--threads 2]
+        [--rtol 1e-8] [--threads 2] [--no-warmup]
 
 For each n in ``--sizes`` (an n x n mesh of ``ElementQuad2`` on the default specimen,
 2 (2n+1)^2 DOFs: 25 -> 5.2k, 50 -> 20k, 100 -> 81k, 158 -> 201k) and each wall (``smooth``,
@@ -18,6 +18,12 @@ solution with every linear solver of ``--linear`` (default: every installed one,
 :func:`fem.linalg.available_linear_solvers`), each with a new solver (a ``*-reuse`` back end
 starts without a factorisation, so its first solve factorises), in ``--rounds`` interleaved
 rounds (solver A, B, ..., A, B, ...); the figure and the fits take each solver's best round.
+Before the rounds the first solver of ``--linear`` takes the measured steps once, untimed
+(``--no-warmup`` skips it): the process's heap grows to its working size there, as in the first
+steps of a long run. Without it the first row of every round paid that growth (page faults on
+fresh memory, each of them expensive on this VM): on the 200k-DOF Coulomb ring the same back
+end listed twice took 1113 and 685 ms per iteration in the first round, 865 and 701 in the
+second, with 6,775 and 507 page faults per iteration in the first.
 A SuperLU name may carry ``@ORDERING`` (``superlu-reuse@superlu``: SuperLU orders every
 factorisation itself, as before the ordering was kept per pattern; ``@mmd``, ``@metis``: the
 kept ordering of that method), so that the orderings run side by side; any name may end in
@@ -288,6 +294,12 @@ def main(argv=None):
     ap.add_argument("--preload-cuts", type=int, default=1)
     ap.add_argument("--threads", type=int, default=2, help="assembly threads")
     ap.add_argument(
+        "--warmup",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="take the measured steps once, untimed, before the rounds",
+    )
+    ap.add_argument(
         "--replot", action="store_true", help="only redraw the PNG from DIR/fem_scaling.csv"
     )
     args = ap.parse_args(argv)
@@ -339,6 +351,14 @@ def main(argv=None):
                 )
                 rows.append(row_of(wall, n, oed, base.options.linear, 0, m, base.linear))
                 continue
+            if args.warmup:  # untimed: the heap grows to its working size (module docstring)
+                s = newton_solver(oed, base, names[0])
+                s.assembler = base.assembler
+                measure(oed, s, c_pre, measured)
+                oed.solver = base
+                s.close()
+                del s
+                gc.collect()
             finals, first = {}, len(rows)
             for rnd in range(args.rounds):
                 for name in names:

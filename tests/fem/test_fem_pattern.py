@@ -65,6 +65,25 @@ def test_the_pattern_is_kept_while_no_new_entry_comes():
     np.testing.assert_array_equal(b.toarray(), K.toarray() + E2.toarray())
 
 
+@pytest.mark.parametrize("overwrite", [False, True])
+def test_overwrite_forms_the_sum_in_K_only_when_asked(overwrite):
+    """``overwrite_K``: the same sum, in ``K.data`` itself (no copy) where the kept pattern is
+    ``K``'s; without it ``K`` is left as it was."""
+    rng = np.random.default_rng(4)
+    n = 30
+    K = (sp.random(n, n, density=0.2, random_state=5, format="csr") + sp.eye(n)).tocsr()
+    K.sort_indices()
+    rows = np.array([2, 11])  # E's entries inside K's pattern: the kept pattern stays K's
+    cols = np.array([K.indices[K.indptr[r]] for r in rows])
+    E = sp.csr_matrix((rng.standard_normal(2), (rows, cols)), shape=(n, n))
+    before = K.toarray()
+    S = KeptPattern().add(K, E, overwrite_K=overwrite)
+    np.testing.assert_array_equal(S.toarray(), before + E.toarray())
+    assert np.shares_memory(S.data, K.data) == overwrite
+    if not overwrite:
+        np.testing.assert_array_equal(K.toarray(), before)
+
+
 @pytest.mark.parametrize(
     "linear",
     [
