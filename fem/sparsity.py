@@ -109,8 +109,8 @@ class KeptPattern:
 
         With ``overwrite_K`` the sum may be formed in ``K.data`` (when the kept pattern is
         ``K``'s own), which the caller then must not use again: the Newton solver's ``K`` is a
-        fresh matrix of the assembler, and a copy of its entries (50 MB at 200k DOFs, 23-39 ms
-        per iteration, more where the heap still grows) is spared.
+        fresh matrix of the assembler, and a copy of its entries (50 MB at 200k DOFs) is spared
+        (``docs/performance.md``).
         """
         K = K if isinstance(K, csr_matrix) else csr_matrix(K)
         if not K.has_sorted_indices:

@@ -20,10 +20,8 @@ starts without a factorisation, so its first solve factorises), in ``--rounds`` 
 rounds (solver A, B, ..., A, B, ...); the figure and the fits take each solver's best round.
 Before the rounds the first solver of ``--linear`` takes the measured steps once, untimed
 (``--no-warmup`` skips it): the process's heap grows to its working size there, as in the first
-steps of a long run. Without it the first row of every round paid that growth (page faults on
-fresh memory, each of them expensive on this VM): on the 200k-DOF Coulomb ring the same back
-end listed twice took 1113 and 685 ms per iteration in the first round, 865 and 701 in the
-second, with 6,775 and 507 page faults per iteration in the first.
+steps of a long run; without it the first row of every round pays that growth (page faults on
+fresh memory, dear on this VM; ``docs/performance.md``).
 A SuperLU name may carry ``@ORDERING`` (``superlu-reuse@superlu``: SuperLU orders every
 factorisation itself, as before the ordering was kept per pattern; ``@mmd``, ``@metis``: the
 kept ordering of that method), so that the orderings run side by side; any name may end in
@@ -40,13 +38,12 @@ solve, predictor included) split into
 
 the Newton iterations per step, the factorisations, the mean Krylov iterations per solve, the
 part of the solve spent in GMRES (the cost per iteration once factorisations are rare, as in a
-long run), the largest difference of the final displacement from fresh SuperLU's, and the
+long run), the largest difference of the final displacement from fresh SuperLU's, the
 machine's speed beside the row (``reference_us``, :func:`machine_reference`: microseconds per
 point of a serial material update with the same inputs for every row of a case, measured after
-the row), and the page faults of the calling process per iteration (memory it takes from
-the system, zeroed page by page). This machine's speed changes by more than the differences measured here: the same
-code took 288 and 384 ms per iteration on the 80k-DOF Coulomb ring in two runs ten minutes
-apart, so two runs' rows compare only beside their references. The
+the row) and the calling process's page faults per iteration (memory taken from the system,
+zeroed page by page). This machine's speed changes by more than the differences measured
+here, so two runs' rows compare only beside their references. The
 material update runs on ``[solver] processes`` processes (:mod:`fem.update_pool`), and numpy's
 OpenBLAS on one thread during the Newton steps, as in any FE run (:mod:`fem.blas_threads`; the
 benchmark does not set ``OPENBLAS_NUM_THREADS``). The Newton
