@@ -12,7 +12,9 @@ project's 2-core VM ``clear_page_erms`` was 40 % of the CPU time of the FE bench
 :func:`keep_freed_memory` turns both off for the calling process: numpy's huge-page advice
 (its documented switch, the one the environment variable ``NUMPY_MADVISE_HUGEPAGE=0`` sets at
 import), and glibc's ``mmap`` of large blocks and trim of the heap (``mallopt`` with
-``M_MMAP_MAX = 0`` and ``M_TRIM_THRESHOLD`` = 2 GiB). The memory the process has freed then
+``M_MMAP_MAX = 0`` and ``M_TRIM_THRESHOLD = -1``, which turns the trim off: a threshold of
+2 GiB, the largest positive value, still gave back the free top of the heap at 200k DOFs, where
+SuperLU's factors and the arrays beside them exceed it). The memory the process has freed then
 stays mapped, and its resident size stays near its peak. Where the C library is not glibc
 only numpy's switch applies. ``BREAKMAT_KEEP_MEMORY=0`` in the environment turns it off. A :class:`~fem.solver.NewtonSolver` calls it first thing when it is
 built, and an :class:`~fem.oedometer.Oedometer` before it builds its bases (so every FE run,
@@ -39,7 +41,7 @@ ENV = "BREAKMAT_KEEP_MEMORY"
 
 _M_TRIM_THRESHOLD = -1
 _M_MMAP_MAX = -4
-_TRIM = 2**31 - 1  # bytes free at the heap's top before glibc gives them back (the int maximum)
+_TRIM = -1  # mallopt(3): "Setting M_TRIM_THRESHOLD to -1 disables trimming completely"
 
 
 @functools.cache
