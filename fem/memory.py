@@ -9,19 +9,18 @@ must then zero every page again at the next allocation's first touch, 2 MB at a 
 project's 2-core VM ``clear_page_erms`` was 40 % of the CPU time of the FE benchmark
 (``perf record``) and the process spent 19 of its 45 s in the kernel.
 
-:func:`keep_freed_memory` turns both off for the calling process: numpy's huge-page advice
-(its documented switch, the one the environment variable ``NUMPY_MADVISE_HUGEPAGE=0`` sets at
+:func:`keep_freed_memory` turns both off for the calling process: numpy's huge-page advice (its
+documented switch, the one the environment variable ``NUMPY_MADVISE_HUGEPAGE=0`` sets at
 import), and glibc's ``mmap`` of large blocks and trim of the heap (``mallopt`` with
-``M_MMAP_MAX = 0`` and ``M_TRIM_THRESHOLD = -1``, which turns the trim off: a threshold of
-2 GiB, the largest positive value, still gave back the free top of the heap at 200k DOFs, where
-SuperLU's factors and the arrays beside them exceed it). The memory the process has freed then
-stays mapped, and its resident size stays near its peak. Where the C library is not glibc
-only numpy's switch applies. ``BREAKMAT_KEEP_MEMORY=0`` in the environment turns it off. A :class:`~fem.solver.NewtonSolver` calls it first thing when it is
-built, and an :class:`~fem.oedometer.Oedometer` before it builds its bases (so every FE run,
-``breakmat oedometer`` included), and so do the material update's worker processes
-(:mod:`fem.update_pool`). Called before the first large arrays, it also spares the
-set-up the huge pages' zeroing: building the 200k-DOF oedometer took 9.2 s when it was called
-after the assembler's pattern, 3.6-3.9 s now.
+``M_MMAP_MAX = 0`` and ``M_TRIM_THRESHOLD = -1``, no trim at all: any positive threshold is at
+most 2 GiB, less than the free top of the heap at 200k DOFs). The memory the process has freed
+then stays mapped, and its resident size stays near its peak. Where the C library is not glibc
+only numpy's switch applies. ``BREAKMAT_KEEP_MEMORY=0`` in the environment turns it off. A
+:class:`~fem.solver.NewtonSolver` calls it first thing when it is built, and an
+:class:`~fem.oedometer.Oedometer` before it builds its bases (so every FE run, ``breakmat
+oedometer`` included), and so do the material update's worker processes
+(:mod:`fem.update_pool`). Called before the first large arrays, it also spares the set-up the
+huge pages' zeroing (``docs/performance.md``).
 """
 
 from __future__ import annotations

@@ -133,7 +133,7 @@ class KeptPattern:
         if self._kmap is None:
             if pos is None:
                 return K  # nothing to add, and K's pattern is the kept one
-            data = K.data if overwrite_K and K.data.dtype == np.float64 else K.data.copy()
+            data = K.data if overwrite_K else K.data.copy()
         else:
             data = np.zeros(len(self._indices))
             data[self._kmap] = K.data
