@@ -24,37 +24,13 @@ Conventions (THEORY section 0)
     q = sqrt(3/2)|dev sigma|, eps_s = sqrt(2/3)|dev eps|.
 """
 
-from ._derivs import Derivatives
-from .breakage import (
-    BreakagePath,
-    breakage_path,
-    breakage_q,
-    breakage_stress,
-    flow_direction,
-    ultimate_gradation,
-    yield_function,
-)
-from .calibrate import calibrate_E, calibrate_G_f
-from .elasticity import bulk_modulus
-from .errors import BreakageError
-from .gradation import (
-    Gradation,
-    SieveFit,
-    einav_breakage,
-    fit_sieve,
-    hardin_breakage,
-    mass_passing,
-    number_density,
-    number_density_coefficient,
-    specific_surface,
-)
-from .material import BreakageState, ShenLiu2019
-from .micro import coordination_number, eta, hertz_omega, theta, theta_1
-from .params import Parameters
+import importlib
 
 __version__ = "0.1.0"
 
-__all__ = [
+#: The top-level names and the module that defines each (imported on first use, PEP 562), so
+#: that ``import breakmat`` loads no model: the registry's lazy import defers the work.
+_LAZY = {name: "breakmat.models.shen_liu_2019" for name in (
     "BreakageError",
     "BreakagePath",
     "BreakageState",
@@ -84,4 +60,18 @@ __all__ = [
     "theta_1",
     "ultimate_gradation",
     "yield_function",
-]
+)}
+
+__all__ = sorted(_LAZY)
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        value = getattr(importlib.import_module(_LAZY[name]), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'breakmat' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

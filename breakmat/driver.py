@@ -40,9 +40,9 @@ import numpy as np
 
 from ._validate import as_float_array
 from .contract import MaterialError
-from .elasticity import invariants, strain_invariants
 from .io.atomic import atomic_path
 from .io.stamp import comment_line, stamp
+from .tensor import invariants, strain_invariants
 
 #: Units of the driver's own columns; the material's columns carry the units of its
 #: ``output_units``, the energy terms J/m^3.

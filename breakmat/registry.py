@@ -68,8 +68,8 @@ class MaterialSpec(Protocol):
 
 #: The materials shipped with breakmat: model name -> "module:attribute" of its spec.
 BUILTIN = {
-    "shen_liu_2019": "breakmat.specs.shen_liu_2019:SPEC",
-    "linear_elastic": "breakmat.specs.linear_elastic:SPEC",
+    "shen_liu_2019": "breakmat.models.shen_liu_2019.spec:SPEC",
+    "linear_elastic": "breakmat.models.linear_elastic:SPEC",
 }
 
 _REGISTERED: dict[str, MaterialSpec] = {}

@@ -79,7 +79,7 @@ import numpy as np
 
 import breakmat as bm
 from breakmat import driver
-from breakmat.gradation import Gradation, einav_breakage, hardin_breakage
+from breakmat.models.shen_liu_2019.gradation import Gradation, einav_breakage, hardin_breakage
 
 
 class Assumptions(NamedTuple):

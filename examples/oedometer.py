@@ -23,7 +23,7 @@ Equations
     :math:`\partial\sigma/\partial\varepsilon` (quadratic convergence),
     :math:`u_r = 0` on the axis and on the ring (smooth: :math:`u_z` free), :math:`u_z = 0` at
     the base. The stress comes from the Hertz strain and the gradation (Lam, D) walks along its
-    breakage path where the yield (41) is reached (:mod:`breakmat.material`). Each converged step
+    breakage path where the yield (41) is reached (:mod:`breakmat.models.shen_liu_2019.material`). Each converged step
     is committed and written (VTU + PVD, CSV) before the next begins.
 
 What to look at

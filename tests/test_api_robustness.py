@@ -18,8 +18,8 @@ from hypothesis import strategies as st
 
 import breakmat as bm
 from breakmat import driver
-from breakmat.errors import BreakageError
 from breakmat.io.toml import toml_value
+from breakmat.models.shen_liu_2019.errors import BreakageError
 
 SETTINGS = settings(
     max_examples=40,

@@ -59,20 +59,7 @@ STDLIB = set(sys.stdlib_module_names)
 #: What the material library (breakmat outside its application layer) may import.
 LIBRARY_MAY_IMPORT = {"numpy", "scipy", "tomli"}
 #: The modules of breakmat that know the Shen-Liu model; fem reaches it only via the registry.
-SHEN_LIU = (
-    "breakmat.material",
-    "breakmat.return_mapping",
-    "breakmat.breakage",
-    "breakmat.micro",
-    "breakmat.tables",
-    "breakmat.elasticity",
-    "breakmat.gradation",
-    "breakmat.params",
-    "breakmat.calibrate",
-    "breakmat.reference",
-    "breakmat.specs",
-    "breakmat.io.shen_liu",
-)
+SHEN_LIU = ("breakmat.models.shen_liu_2019",)
 
 
 def _module_name(path: Path) -> str:

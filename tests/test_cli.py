@@ -20,8 +20,8 @@ import pytest
 import breakmat as bm
 from breakmat import driver
 from breakmat.app.cli import COMMANDS, main
-from breakmat.calibrate import elastic_void_ratio
 from breakmat.io import pointconfig as pc
+from breakmat.models.shen_liu_2019.calibrate import elastic_void_ratio
 
 if sys.version_info >= (3, 11):
     import tomllib

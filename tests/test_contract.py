@@ -16,7 +16,7 @@ import pytest
 
 from breakmat import driver, registry
 from breakmat.contract import Material, MaterialError
-from breakmat.errors import BreakageError
+from breakmat.models.shen_liu_2019.errors import BreakageError
 
 # One representative parameter set and initial fields per registered material. A material added
 # to the registry without an entry here fails test_every_material_has_a_sample.

@@ -5,7 +5,7 @@ import pytest
 from scipy.optimize import minimize_scalar
 
 import breakmat as bm
-from breakmat.micro import eta_LD, nodes_for
+from breakmat.models.shen_liu_2019.micro import eta_LD, nodes_for
 
 PARAMS = bm.Parameters(E=100e9, nu=0.09, G_f=300.0, c_s=3.0, r_max=1e-3, e0=0.6)
 

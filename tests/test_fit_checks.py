@@ -8,7 +8,7 @@ import json
 import numpy as np
 
 from breakmat.app import cli
-from breakmat.gradation import Gradation
+from breakmat.models.shen_liu_2019.gradation import Gradation
 
 GRADATION = Gradation(0.25, 1.0, 0.85e-3)
 D_MM = np.array([0.3, 0.425, 0.6, 0.85, 1.18, 1.7])

@@ -15,7 +15,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import quad
 
-from breakmat.gradation import (
+from breakmat.models.shen_liu_2019.gradation import (
     Gradation,
     SieveFit,
     einav_breakage,

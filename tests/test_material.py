@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import breakmat as bm
-from breakmat.elasticity import hertz_h
+from breakmat.models.shen_liu_2019.elasticity import hertz_h
 
 P = bm.Parameters(E=100e9, nu=0.09, G_f=300.0, c_s=3.0, r_max=1e-3, e0=0.6)
 

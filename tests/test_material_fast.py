@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import breakmat as bm
-from breakmat.elasticity import hertz_strain
+from breakmat.models.shen_liu_2019.elasticity import hertz_strain
 
 P = bm.Parameters(E=100e9, nu=0.09, G_f=300.0, c_s=3.0, r_max=1e-3, e0=0.6)
 # gradations whose paths harden, soften then harden (partial jump), crush to lam_floor, reach D = 3
@@ -124,7 +124,7 @@ def test_breaking_points_land_on_the_yield_surface():
     """y = Theta_1 r_max Q ((1+e) p)^(5/3) / (c G_f) - 1 from the returned stress and void ratio
     and the path's Hermite form (``path.at``, not the power form the walk uses): 0 to 1e-12 where
     the gradation moved (a loose stop of the root left 2.6e-7), <= 0 where it did not."""
-    from breakmat.elasticity import invariants
+    from breakmat.tensor import invariants
 
     mat, st, eps = mixed_problem(n=2000, seed=1)
     stress, _, new = mat.update(eps, st)
@@ -146,7 +146,7 @@ def test_first_below_equals_the_first_node_at_or_below_the_bound():
     """PathRoots.first_below (exponential search over the range-minimum table) against its
     definition: the first node k >= first with Q_k <= q (N if none), on real paths and on bounds
     below, between and above the path's Q, with starts beyond the table and nan bounds."""
-    from breakmat.yield_roots import PathRoots
+    from breakmat.models.shen_liu_2019.yield_roots import PathRoots
 
     rng = np.random.default_rng(7)
     mat = material()
@@ -170,7 +170,7 @@ def test_first_below_equals_the_first_node_at_or_below_the_bound():
 def test_grid_locate_equals_binary_search():
     """PathRoots.locate (grid cell, then node by node) equals BreakagePath.locate on every
     path: random coordinates, the nodes themselves, their neighbouring floats, the ends, nan."""
-    from breakmat.yield_roots import PathRoots, clip_to_path
+    from breakmat.models.shen_liu_2019.yield_roots import PathRoots, clip_to_path
 
     rng = np.random.default_rng(8)
     mat = material()

@@ -12,7 +12,7 @@ import pytest
 
 import breakmat as bm
 from breakmat import driver
-from breakmat.linear import LinearElastic
+from breakmat.models.linear_elastic import LinearElastic
 from fem.output import ResponseCSV
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -10,7 +10,8 @@ import pytest
 
 import breakmat as bm
 from breakmat.contract import LAYOUTS
-from breakmat.elasticity import HertzPotential, invariants, shear_ratio
+from breakmat.models.shen_liu_2019.elasticity import HertzPotential, shear_ratio
+from breakmat.tensor import invariants
 
 THETA0 = 3.1e-7  # Pa^(-2/3), of the order of the paper's sand
 AX = LAYOUTS["axisymmetric"]

@@ -1,7 +1,7 @@
-"""The stress-controlled reference solution (breakmat.reference) and the material against it.
+"""The stress-controlled reference solution (breakmat.models.shen_liu_2019.reference) and the material against it.
 
 The reference integrates the paper's equations (35), (41)/(47) and the path (42) in stress
-control; the material (breakmat.material) integrates them in strain control with its own return
+control; the material (breakmat.models.shen_liu_2019.material) integrates them in strain control with its own return
 mapping. Shared building blocks: the breakage path table and theta_1 only.
 """
 
@@ -11,20 +11,20 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-import breakmat.material as material_module
-from breakmat.breakage import (
+import breakmat.models.shen_liu_2019.material as material_module
+from breakmat.models.shen_liu_2019.breakage import (
     BreakagePath,
     breakage_path,
     breakage_q,
     breakage_stress,
     yield_function,
 )
-from breakmat.elasticity import hertz_h
-from breakmat.material import ShenLiu2019
-from breakmat.micro import eta as eta_direct
-from breakmat.micro import theta_1
-from breakmat.params import Parameters
-from breakmat.reference import isotropic_reference
+from breakmat.models.shen_liu_2019.elasticity import hertz_h
+from breakmat.models.shen_liu_2019.material import ShenLiu2019
+from breakmat.models.shen_liu_2019.micro import eta as eta_direct
+from breakmat.models.shen_liu_2019.micro import theta_1
+from breakmat.models.shen_liu_2019.params import Parameters
+from breakmat.models.shen_liu_2019.reference import isotropic_reference
 
 HARD = (0.1, 1.5)  # well-graded start: Q decreases along the path (hardening)
 SOFT = (0.05, 0.5)  # Q rises along the whole path: a crushing jump to lam_floor

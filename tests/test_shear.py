@@ -12,8 +12,8 @@ import pytest
 import test_material as tm
 
 import breakmat as bm
-from breakmat.elasticity import invariants
-from breakmat.specs.shen_liu_2019 import ShenLiu2019Spec
+from breakmat.models.shen_liu_2019.spec import ShenLiu2019Spec
+from breakmat.tensor import invariants
 
 P = tm.P
 iso = tm.iso

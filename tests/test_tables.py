@@ -1,9 +1,9 @@
-"""The eta / Q table (breakmat.tables) against the direct quadrature (breakmat.micro.eta_LD).
+"""The eta / Q table (breakmat.models.shen_liu_2019.tables) against the direct quadrature (breakmat.models.shen_liu_2019.micro.eta_LD).
 
 The reference is computed here, at test time: 2e4 random points over the whole domain
 1e-8 <= lam_min <= 0.999, 0 <= D <= 3, plus the domain edges and corners and both sides of every
 patch edge. A slow test repeats it on 1.2e5 more points. Error measures (module docstring of
-breakmat.tables):
+breakmat.models.shen_liu_2019.tables):
 
 - eta: relative; d eta/d lam_min: relative; d eta/d D: relative to eta (it crosses zero);
 - Q: relative to |Q_lam| + |Q_D| (Q crosses zero at ultimate gradations). For lam_min > 0.99 the
@@ -16,10 +16,10 @@ import numpy as np
 import pytest
 
 import breakmat as bm
-from breakmat import tables
-from breakmat.breakage import q_LD
-from breakmat.gradation import specific_surface_LD
-from breakmat.micro import eta_LD
+from breakmat.models.shen_liu_2019 import tables
+from breakmat.models.shen_liu_2019.breakage import q_LD
+from breakmat.models.shen_liu_2019.gradation import specific_surface_LD
+from breakmat.models.shen_liu_2019.micro import eta_LD
 
 L_MIN, L_MAX = np.log(tables.LAM_RANGE[0]), np.log(tables.LAM_RANGE[1])
 NEAR_ONE = np.log(0.99)

@@ -159,8 +159,8 @@ def _fit(argv) -> int:
         return 0
     if args.sieve is None:
         raise UsageError("give a sieve CSV file (or --print-example-csv for an example)")
-    from ..gradation import fit_sieve
     from ..io.csvdata import read_sieve_csv
+    from ..models.shen_liu_2019.gradation import fit_sieve
 
     out = _outdir(args.out)
     r_max = None
@@ -204,8 +204,8 @@ FIT_BOUND_TOL = 1e-3
 
 def _check_fit_usable(fit, path: Path) -> None:
     """Refuse a fit whose parameters the other commands would reject (a run failure, 1)."""
-    from .._validate import check_initial_gradation
-    from ..specs.shen_liu_2019 import SANITY
+    from ..models.shen_liu_2019.spec import SANITY
+    from ..models.shen_liu_2019.validate import check_initial_gradation
 
     g = fit.gradation
     try:
@@ -311,7 +311,7 @@ def _calibrate(argv) -> int:
         sys.stdout.write(pc.DEFAULT_CALIBRATE_TOML)
         return 0
     out = _outdir(args.out) if args.out else None
-    from ..calibrate import calibrate, material_toml
+    from ..models.shen_liu_2019.calibrate import calibrate, material_toml
 
     cfg = pc.load_calibrate(args.config)
     cal = calibrate(cfg)
@@ -332,8 +332,8 @@ def _calibrate(argv) -> int:
 
 def _calibration_report(cfg, cal) -> list[str]:
     """The lines on the calibrated E and G_f, with the forward check of (34) and (47)."""
-    from ..breakage import breakage_stress
-    from ..elasticity import bulk_modulus
+    from ..models.shen_liu_2019.breakage import breakage_stress
+    from ..models.shen_liu_2019.elasticity import bulk_modulus
 
     P = cal.params
     K_fwd = float(bulk_modulus(P, cal.p_K, cal.lam_min, cal.D, cal.e_K))
@@ -436,7 +436,7 @@ def _run_point(cfg, progress: bool):
     from tqdm import tqdm
 
     from ..driver import DriverError
-    from ..errors import BreakageError
+    from ..models.shen_liu_2019.errors import BreakageError
     from . import point
 
     mat, state = point.build_material(cfg)

@@ -16,8 +16,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from ..gradation import Gradation  # noqa: E402
 from ..io.atomic import atomic_path  # noqa: E402
+from ..models.shen_liu_2019.gradation import Gradation  # noqa: E402
 from .point import loading_branch  # noqa: E402
 
 LABELS = {"sigma_v": r"vertical stress $\sigma_v$ (MPa)", "p": r"mean stress $p$ (MPa)"}

@@ -23,9 +23,9 @@ import numpy as np
 
 from .. import driver
 from ..driver import Table
-from ..gradation import Gradation
-from ..material import ShenLiu2019
-from ..params import Parameters
+from ..models.shen_liu_2019.gradation import Gradation
+from ..models.shen_liu_2019.material import ShenLiu2019
+from ..models.shen_liu_2019.params import Parameters
 
 if TYPE_CHECKING:
     from ..io.pointconfig import PointConfig

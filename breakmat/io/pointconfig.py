@@ -81,7 +81,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..specs.shen_liu_2019 import SPEC, gradation_values, parameter_values
+from ..models.shen_liu_2019.spec import SPEC, gradation_values, parameter_values
 from .csvdata import MAX_STRESS, MeasuredCurve, SieveData, read_measured_csv, read_sieve_csv
 from .toml import Section, check_number, is_number, loads, merge, read_toml
 
@@ -486,7 +486,7 @@ def _calibration_gradation(g: Section, base: Path) -> tuple:
 
 def _fixed_material(mat: Section, r_max) -> dict:
     """The fixed parameters of ``[material]`` (:data:`FIXED_KEYS`), all required."""
-    from ..params import Parameters
+    from ..models.shen_liu_2019.params import Parameters
 
     fixed = parameter_values(mat, FIXED_KEYS)
     for key in FIXED_KEYS:

@@ -4,7 +4,7 @@ Run: .venv/bin/python tests/benchmarks/bench_eta.py
 Two distributions are reported, because the cost grows with |ln lam_min| (the node count does):
 lam_min uniform in (1e-8, 0.999) and log-uniform in [1e-8, 0.999]. Both are timed by the
 direct quadrature (the default of ``breakmat.eta``) and by the tabulated interpolant
-(:func:`breakmat.tables.eta`; the one-off table build is timed separately).
+(:func:`breakmat.models.shen_liu_2019.tables.eta`; the one-off table build is timed separately).
 """
 
 import time
@@ -12,7 +12,7 @@ import time
 import numpy as np
 
 import breakmat as bm
-from breakmat import tables
+from breakmat.models.shen_liu_2019 import tables
 
 
 def bench(lam, D, repeat=3, eta=bm.eta):
@@ -41,7 +41,7 @@ def main(n=100_000):
     t_build = time.perf_counter() - t0
     f_u = bench(lam_u, D, eta=tables.eta)
     f_l = bench(lam_l, D, eta=tables.eta)
-    print(f"table (breakmat.tables.eta), built once in {t_build:.2f} s")
+    print(f"table (breakmat.models.shen_liu_2019.tables.eta), built once in {t_build:.2f} s")
     print(f"  lam_min uniform     : {f_u:.3f} s  ({n / f_u:.3g} points/s, {t_u / f_u:.0f}x)")
     print(f"  lam_min log-uniform : {f_l:.3f} s  ({n / f_l:.3g} points/s, {t_l / f_l:.0f}x)")
 

@@ -22,7 +22,7 @@ import sys
 import numpy as np
 from _timing import best
 
-from breakmat.linear import LinearElastic
+from breakmat.models.linear_elastic import LinearElastic
 from fem.assembly import FastAssembler, SkfemAssembler
 from fem.linalg import (
     ReusedFactorisation,
@@ -50,8 +50,8 @@ def broadcast_state(state, shape):
 
 
 def main(n=50):
-    from breakmat.material import ShenLiu2019
-    from breakmat.params import Parameters
+    from breakmat.models.shen_liu_2019.material import ShenLiu2019
+    from breakmat.models.shen_liu_2019.params import Parameters
 
     mesh = cylinder_mesh(0.025, 0.020, n, n, distortion=0.1)
     mat = ShenLiu2019(Parameters(E=100e9, nu=0.09, G_f=300.0, c_s=3.0, r_max=1.0e-3, e0=0.6))

@@ -1,4 +1,4 @@
-"""Tabulated eta and Q (breakmat.tables) against the direct quadrature: build time and speed-up.
+"""Tabulated eta and Q (breakmat.models.shen_liu_2019.tables) against the direct quadrature: build time and speed-up.
 
 Not collected by pytest (``tests/benchmarks`` is ignored). Run:
 
@@ -6,7 +6,7 @@ Not collected by pytest (``tests/benchmarks`` is ignored). Run:
 
 Times (best of ``repeat``) eta (order 0 and 1) and Q (order 0 and 1) on n random gradations,
 lam_min log-uniform in [1e-8, 0.999] and D uniform in [0, 3], by the direct quadrature
-(``breakmat.micro.eta_LD``, ``breakmat.breakage.q_LD``) and by the table, and prints the ratio
+(``breakmat.models.shen_liu_2019.micro.eta_LD``, ``breakmat.models.shen_liu_2019.breakage.q_LD``) and by the table, and prints the ratio
 (target >= 50) and the largest relative difference of eta.
 """
 
@@ -18,9 +18,9 @@ import time
 import numpy as np
 from _timing import best
 
-from breakmat import tables
-from breakmat.breakage import q_LD
-from breakmat.micro import eta_LD
+from breakmat.models.shen_liu_2019 import tables
+from breakmat.models.shen_liu_2019.breakage import q_LD
+from breakmat.models.shen_liu_2019.micro import eta_LD
 
 
 def main(n=100_000):

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from fem_helpers import E_LIN, NU_LIN, linear
 
-from breakmat.errors import BreakageError
+from breakmat.models.shen_liu_2019.errors import BreakageError
 from fem.mesh import cylinder_mesh
 from fem.oedometer import Oedometer
 from fem.solver import NewtonOptions, StepCutLimitError

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from skfem import Basis, ElementQuad2, ElementVector, FacetBasis
 
-from breakmat.linear import LinearElastic
+from breakmat.models.linear_elastic import LinearElastic
 from fem.boundary import Support, TractionPlaten
 from fem.forms import normal_pressure_load
 from fem.mesh import rectangle_mesh

@@ -8,7 +8,7 @@ import sys
 import numpy as np
 import pytest
 
-from breakmat.linear import LinearElastic, LinearElasticState
+from breakmat.models.linear_elastic import LinearElastic, LinearElasticState
 
 E, NU = 2.0e8, 0.25
 LAM = E * NU / ((1 + NU) * (1 - 2 * NU))
@@ -83,6 +83,6 @@ def test_bad_shapes():
 
 
 def test_breakmat_linear_imports_without_skfem():
-    code = "import sys; sys.modules['skfem'] = None; import breakmat.linear; print('ok')"
+    code = "import sys; sys.modules['skfem'] = None; import breakmat.models.linear_elastic; print('ok')"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "ok"

@@ -39,8 +39,8 @@ def test_quadratic_convergence_nonlinear_elastic(wall, control, t, caplog):
 
 @requires_shenliu
 def test_quadratic_convergence_shenliu_breaking_step():
-    from breakmat.material import ShenLiu2019
-    from breakmat.params import Parameters
+    from breakmat.models.shen_liu_2019.material import ShenLiu2019
+    from breakmat.models.shen_liu_2019.params import Parameters
 
     mat = ShenLiu2019(Parameters(E=100e9, nu=0.09, G_f=300.0, c_s=3.0, r_max=1.0e-3, e0=0.6))
     oed = Oedometer(

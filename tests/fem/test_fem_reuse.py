@@ -12,7 +12,7 @@ import pytest
 import scipy.sparse as sp
 from fem_helpers import CubicVolumetric, interrupt_after, requires_shenliu
 
-from breakmat.errors import BreakageError
+from breakmat.models.shen_liu_2019.errors import BreakageError
 from fem import config
 from fem.linalg import (
     ReusedFactorisation,

@@ -50,8 +50,8 @@ SOLVERS = [
 
 
 def run_shenliu(linear="superlu", assembly="fast"):
-    from breakmat.material import ShenLiu2019
-    from breakmat.params import Parameters
+    from breakmat.models.shen_liu_2019.material import ShenLiu2019
+    from breakmat.models.shen_liu_2019.params import Parameters
 
     mat = ShenLiu2019(Parameters(E=100e9, nu=0.09, G_f=300.0, c_s=3.0, r_max=1.0e-3, e0=0.6))
     oed = Oedometer(
@@ -75,8 +75,8 @@ def run_shenliu(linear="superlu", assembly="fast"):
 
 @pytest.fixture(scope="module")
 def reference():
-    if importlib.util.find_spec("breakmat.material") is None:
-        pytest.skip("breakmat.material (ShenLiu2019) is not there yet")
+    if importlib.util.find_spec("breakmat.models.shen_liu_2019.material") is None:
+        pytest.skip("breakmat.models.shen_liu_2019.material (ShenLiu2019) is not there yet")
     return run_shenliu("superlu", "fast")
 
 

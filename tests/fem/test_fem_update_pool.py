@@ -266,7 +266,7 @@ def test_a_script_without_a_main_guard_runs_once(tmp_path):
     script = tmp_path / "no_guard.py"
     script.write_text(
         "import numpy as np\n"
-        "from breakmat.linear import LinearElastic\n"
+        "from breakmat.models.linear_elastic import LinearElastic\n"
         "from fem.update_pool import UpdatePool\n"
         "print('top level ran', flush=True)\n"
         "mat = LinearElastic(80e6, 0.3)\n"
@@ -287,7 +287,7 @@ def test_a_killed_caller_leaves_no_files():
     """SIGKILL runs no finaliser: the files must already be gone from the file system."""
     script = (
         "import os, signal, numpy as np\n"
-        "from breakmat.linear import LinearElastic\n"
+        "from breakmat.models.linear_elastic import LinearElastic\n"
         "from fem.update_pool import UpdatePool\n"
         "mat = LinearElastic(80e6, 0.3)\n"
         "state = mat.initial_state((40, 4))\n"

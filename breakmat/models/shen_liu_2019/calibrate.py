@@ -23,14 +23,15 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ._validate import LAM_MIN_FLOOR, as_float_array, check_gradation, check_positive
+from ..._validate import as_float_array, check_positive
 from .breakage import breakage_q
 from .gradation import fit_sieve
 from .micro import eta, theta, theta_1
 from .params import YIELD_RULES, Parameters
+from .validate import LAM_MIN_FLOOR, check_gradation
 
 if TYPE_CHECKING:
-    from .io.pointconfig import CalibrateConfig
+    from ...io.pointconfig import CalibrateConfig
 
 
 def _check_e(e):

@@ -45,8 +45,9 @@ from functools import lru_cache
 
 import numpy as np
 
+from ..._validate import check_positive
 from ._derivs import check_order, finalize, from_log_coordinates
-from ._validate import check_gradation, check_positive
+from .validate import check_gradation
 
 #: Gauss-Legendre node counts used for the double integral, chosen from |ln lam_min|.
 _BUCKETS = (8, 12, 16, 20, 24, 28, 32, 40, 48, 56, 64, 80, 96, 128, 160, 192, 256)

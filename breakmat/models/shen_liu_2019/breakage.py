@@ -45,10 +45,11 @@ from functools import cached_property
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from ..._validate import as_float_array
 from ._derivs import check_order, finalize, from_log_coordinates
-from ._validate import as_float_array, check_gradation, check_lam_min
 from .gradation import specific_surface_LD
 from .micro import eta_LD, theta_1
+from .validate import check_gradation, check_lam_min
 
 #: Default lower bound of lam_min along a path (THEORY section 4).
 LAM_FLOOR = 1e-8

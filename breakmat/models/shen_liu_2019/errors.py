@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .contract import MaterialError
+from ...contract import MaterialError
 
 __all__ = ["BreakageError", "MaterialError"]
 

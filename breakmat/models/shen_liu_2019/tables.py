@@ -69,9 +69,9 @@ from functools import lru_cache
 import numpy as np
 
 from ._derivs import check_order, finalize, from_log_coordinates
-from ._validate import check_gradation
 from .gradation import specific_surface_LD
 from .micro import eta_LD
+from .validate import check_gradation
 
 #: Tabulated domain of lam_min and D.
 LAM_RANGE = (1e-8, 0.999)

@@ -35,14 +35,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..._validate import as_float_array
+from ...contract import get_layout
+from ...tensor import invariants
 from . import return_mapping as rm
-from ._validate import as_float_array, check_initial_gradation
 from .breakage import LAM_FLOOR, BreakagePath, breakage_path
-from .contract import get_layout
 from .elasticity import (
     HertzPotential,
     hertz_terms,
-    invariants,
     potential_cm,
     shear_ratio,
     yield_shear_term,
@@ -52,6 +52,7 @@ from .gradation import relative_breakage
 from .micro import theta_1
 from .params import Parameters
 from .state import BreakageState, flatten
+from .validate import check_initial_gradation
 from .yield_roots import (
     PathRoots,
 )

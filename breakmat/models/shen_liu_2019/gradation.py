@@ -63,16 +63,10 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import least_squares
 
+from ..._validate import as_float_array, check_closed_interval, check_positive
 from ._derivs import Derivatives, check_order, finalize, from_log_coordinates
 from ._special import moments, phis
-from ._validate import (
-    as_float_array,
-    check_closed_interval,
-    check_fractal_dim,
-    check_gradation,
-    check_lam_min,
-    check_positive,
-)
+from .validate import check_fractal_dim, check_gradation, check_lam_min
 
 
 def _log_E_derivs(a, L, order: int = 2):

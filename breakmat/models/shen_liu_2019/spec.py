@@ -15,10 +15,10 @@ The state is seated at p0 along the oedometric direction (sigma_h/sigma_v = k0 f
 
 from __future__ import annotations
 
-from .._validate import check_initial_gradation
-from ..io.toml import Section
-from ..material import ShenLiu2019
-from ..params import BREAKAGE_DRIVERS, Parameters
+from ...io.toml import Section
+from .material import ShenLiu2019
+from .params import BREAKAGE_DRIVERS, Parameters
+from .validate import check_initial_gradation
 
 #: The string-valued parameters and their choices.
 CHOICES = {"yield_rule": ("paper", "energy"), "breakage_driver": BREAKAGE_DRIVERS}

@@ -67,10 +67,11 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
-from ._validate import as_float_array, check_gradation
-from .contract import Layout
+from ..._validate import as_float_array
+from ...contract import Layout
 from .micro import eta as eta_fn
 from .micro import theta
+from .validate import check_gradation
 
 
 def hertz_h(x):
@@ -299,22 +300,6 @@ def shear_ratio(Z):
     with np.errstate(divide="ignore", invalid="ignore"):
         rho = np.where(Zv > 0, N / np.where(Zv > 0, Zv, 1.0), np.where(N > 0, np.inf, 0.0))
     return rho
-
-
-def invariants(stress):
-    """p = -tr(sigma)/3 and q = sqrt(3/2)|dev sigma| for tensor-shear stress vectors."""
-    p = -stress[..., :3].sum(-1) / 3.0
-    dev = stress[..., :3] + p[..., None]
-    j2 = 0.5 * (dev * dev).sum(-1) + (stress[..., 3:] ** 2).sum(-1)
-    return p, np.sqrt(3.0 * j2)
-
-
-def strain_invariants(strain):
-    """eps_v = -tr(eps) and eps_s = sqrt(2/3)|dev eps| for engineering-shear strain vectors."""
-    ev = -strain[..., :3].sum(-1)
-    dev = strain[..., :3] + ev[..., None] / 3.0
-    norm2 = (dev * dev).sum(-1) + 0.5 * (strain[..., 3:] ** 2).sum(-1)
-    return ev, np.sqrt(2.0 / 3.0 * norm2)
 
 
 def bulk_modulus(params, p, lam_min, D, e):

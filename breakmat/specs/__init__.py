@@ -1,2 +1,0 @@
-"""The config specs of the materials shipped with breakmat, one module each
-(:mod:`breakmat.registry`)."""
