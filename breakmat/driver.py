@@ -419,8 +419,11 @@ class _Recorder:
         f = mat.output_fields(st, sig)
         ev, es = strain_invariants(st.strain)
         p, q = invariants(sig)
-        if C is None:
-            K_tan = float(f.get("K", np.nan))
+        if C is None and "K" in f:  # the initial row: the material's own bulk modulus
+            K_tan = float(f["K"])
+        elif C is None:  # or the tangent of an update to the state's own strain
+            C = mat.update(st.strain, st)[1]
+            K_tan = float((1.0 - ev) * C[:3, :3].sum() / 9.0)
         else:
             K_tan = float((1.0 - ev) * C[:3, :3].sum() / 9.0)
         lat = [i for i in range(3) if i != lay.axial]

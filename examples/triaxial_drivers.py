@@ -49,7 +49,7 @@ EPS_A = 0.05  # axial strain of the shearing
 
 def run(breakage_driver: str, n_steps: int):
     """(table of the shearing, material) of the drained triaxial test with one driver."""
-    mat = AxialStrain(PARAMS.replace(breakage_driver=breakage_driver))
+    mat = AxialStrain(bm.ShenLiu2019(PARAMS.replace(breakage_driver=breakage_driver)))
     state = mat.initial_state((), *GRADATION, seating="isotropic")
     _, state = driver.isotropic(mat, state, p_max=SIGMA_C, n_steps=20)
     start = -float(state.strain[mat.layout.axial])

@@ -23,9 +23,18 @@ of a frictional wall). It follows the material's state: :meth:`BoundaryTerm.forc
 committed state and returns a trial state, which the solver commits with the material's after
 global convergence, and drops when it cuts the step.
 
+What a term reports
+    A term's :attr:`~BoundaryTerm.columns` (:class:`Column`) are columns of the problem's global
+    response: a sum of the reaction forces on some DOFs (the forces the supports, walls and
+    platens apply, :math:`f_{int}` less the given loads, :meth:`BoundaryTerm.load`), a weighted
+    displacement, or the control value. A term driven by the control value (a platen) names its
+    unit (:attr:`~BoundaryTerm.control_unit`); a contact term describes its nodes' state
+    (:meth:`~BoundaryTerm.contact`). The host reads these members of every term alike.
+
 Adding a boundary condition
     Write a class with the members of :class:`BoundaryTerm` in a new module (or here, for the
-    common ones) and pass it in the problem's ``terms``. The solver does not change.
+    common ones; :class:`TermDefaults` gives the members of a term without state, load, report
+    or contact) and pass it in the problem's ``terms``. The solver and the host do not change.
 
 The terms here (axisymmetric, DOFs of ``ElementVector``: component 1 is u_r, 2 is u_z)
     - :class:`Support`: u = 0 on a DOF set (the axis u_r = 0, a smooth base u_z = 0, a smooth
@@ -50,6 +59,8 @@ from scipy.sparse import coo_matrix
 __all__ = [
     "BoundaryForce",
     "BoundaryTerm",
+    "Column",
+    "TermDefaults",
     "CoulombFriction",
     "ForcePlaten",
     "FrictionState",
@@ -59,6 +70,58 @@ __all__ = [
 ]
 
 _NO_DOFS = np.zeros(0, dtype=np.int64)
+
+
+@dataclass(frozen=True)
+class Column:
+    """A column of the global response that a term reports (module docstring).
+
+    Its value at a committed solution is ``sign * (sum of x) / divide``, converted to a float,
+    with ``x`` by ``of``:
+
+    - ``"reaction"``: the reaction forces on ``dofs`` (N);
+    - ``"displacement"``: ``weights * u`` on ``dofs``, or ``weights @ u`` for a full-length
+      ``weights`` vector and no ``dofs`` (m);
+    - ``"control"``: ``scale * t``;
+    - ``"load"``: the term's given load :meth:`BoundaryTerm.load` at t, summed (N).
+
+    Attributes
+    ----------
+    name, unit : str
+        The column's name and unit; unit None is the unit of the control value.
+    """
+
+    name: str
+    unit: str | None
+    of: str
+    dofs: np.ndarray | None = None
+    weights: np.ndarray | None = None
+    sign: float = 1.0
+    scale: float = 1.0
+    divide: float = 1.0
+
+    def __post_init__(self):
+        if self.of not in ("reaction", "displacement", "control", "load"):
+            raise ValueError(f"Column.of must be reaction, displacement, control or load; got {self.of!r}")
+        if self.dofs is not None:
+            object.__setattr__(self, "dofs", np.unique(np.asarray(self.dofs, dtype=np.int64)))
+
+    def value(self, term, u: np.ndarray, t: float, reaction: np.ndarray) -> float:
+        """The column's value at the solution ``u``, the control value ``t`` and the reaction
+        forces ``reaction`` (N,) of ``term``."""
+        if self.of == "reaction":
+            x = float(reaction[self.dofs].sum())
+        elif self.of == "displacement":
+            if self.dofs is None:
+                x = float(self.weights @ u)
+            else:
+                x = float((u[self.dofs] if self.weights is None else self.weights * u[self.dofs]).sum())
+        elif self.of == "control":
+            x = self.scale * t
+        else:
+            x = float(term.load(t).sum())
+        x = self.sign * x + 0.0  # no negative zero in the tables
+        return x / self.divide if self.divide != 1.0 else x
 
 
 @runtime_checkable
@@ -72,10 +135,29 @@ class BoundaryTerm(Protocol):
     dofs : numpy.ndarray
         The DOFs whose displacement the term prescribes (empty for a pure force term). The terms
         of one problem prescribe disjoint DOF sets.
+    control_unit : str or None
+        The unit of the control value t when the term is driven by it (a platen: ``"Pa"`` for
+        a stress, ``"-"`` for an axial strain); None for a term that t does not drive.
+    columns : tuple of Column
+        The response columns the term reports (module docstring; empty for none).
     """
 
     name: str
     dofs: np.ndarray
+    control_unit: str | None
+    columns: tuple[Column, ...]
+
+    def load(self, t: float) -> np.ndarray | None:
+        """The part of the term's force that is a given load, a function of t alone (N,), N
+        (a pressure); None for none. The reactions are :math:`f_{int}` less these loads."""
+        ...
+
+    def contact(self, reaction: np.ndarray, state: Any) -> dict | None:
+        """The state of a contact term's nodes at a committed solution (``name``, ``mu``,
+        ``normal`` and ``tangential`` DOFs, ``slip`` (1 slip, 0 stick), the nodal forces
+        ``N`` and ``T``, N, and the tractions ``sigma_n`` and ``tau``, Pa); None for a term
+        that is not a contact."""
+        ...
 
     def prescribed(self, t: float) -> np.ndarray:
         """Displacements on :attr:`dofs` at the control value ``t``, m."""
@@ -117,10 +199,13 @@ class BoundaryForce(NamedTuple):
     state: Any = None
 
 
-class _Stateless:
-    """Defaults of a term without state, force or prescribed motion."""
+class TermDefaults:
+    """The members of a term without state, force, prescribed motion, load, report or contact
+    (subclasses set what they have)."""
 
     dofs = _NO_DOFS
+    control_unit: str | None = None
+    columns: tuple[Column, ...] = ()
 
     def prescribed(self, t: float) -> np.ndarray:
         return np.zeros(len(self.dofs))
@@ -128,29 +213,39 @@ class _Stateless:
     def initial_state(self):
         return None
 
+    def load(self, t: float):
+        return None
+
     def force(self, u, t, state, f_int, k):
         return BoundaryForce(state=state)
 
+    def contact(self, reaction, state):
+        return None
 
-class Support(_Stateless):
+
+class Support(TermDefaults):
     """u = 0 on the DOFs ``dofs`` (a support, a symmetry axis, a smooth or bonded wall)."""
 
-    def __init__(self, name: str, dofs):
+    def __init__(self, name: str, dofs, columns=()):
         self.name = name
         self.dofs = np.unique(np.asarray(dofs, dtype=np.int64))
+        self.columns = tuple(columns)
 
     def __repr__(self) -> str:
         return f"Support({self.name!r}, {len(self.dofs)} DOFs)"
 
 
-class RigidPlaten(_Stateless):
+class RigidPlaten(TermDefaults):
     """A rigid platen under displacement control: u = -t ``height`` on ``dofs`` (the vertical
     DOFs of the top), t the axial strain (compression positive)."""
 
-    def __init__(self, dofs, height: float, name: str = "platen"):
+    control_unit = "-"
+
+    def __init__(self, dofs, height: float, name: str = "platen", columns=()):
         self.name = name
         self.dofs = np.unique(np.asarray(dofs, dtype=np.int64))
         self.height = float(height)
+        self.columns = tuple(columns)
 
     def prescribed(self, t: float) -> np.ndarray:
         x = np.zeros(len(self.dofs))
@@ -161,16 +256,22 @@ class RigidPlaten(_Stateless):
         return f"RigidPlaten({len(self.dofs)} DOFs, height={self.height!r})"
 
 
-class TractionPlaten(_Stateless):
+class TractionPlaten(TermDefaults):
     """A flexible platen: the external force ``t * unit_force`` (``unit_force``, N, the load
     vector of a unit pressure; t the pressure, Pa)."""
 
-    def __init__(self, unit_force: np.ndarray, name: str = "platen"):
+    control_unit = "Pa"
+
+    def __init__(self, unit_force: np.ndarray, name: str = "platen", columns=()):
         self.name = name
         self.unit_force = np.asarray(unit_force, dtype=float)
+        self.columns = tuple(columns)
+
+    def load(self, t: float) -> np.ndarray:
+        return t * self.unit_force
 
     def force(self, u, t, state, f_int, k):
-        return BoundaryForce(f=t * self.unit_force, state=state)
+        return BoundaryForce(f=self.load(t), state=state)
 
     def __repr__(self) -> str:
         return f"TractionPlaten({self.name!r})"
@@ -181,7 +282,7 @@ def _rows(n: int, rows, cols, vals):
     return coo_matrix((vals, (rows, cols)), shape=(n, n)).tocsr()
 
 
-class ForcePlaten(_Stateless):
+class ForcePlaten(TermDefaults):
     r"""A rigid platen under force control: one settlement for all its DOFs, the platen force
     equal to the target.
 
@@ -197,8 +298,11 @@ class ForcePlaten(_Stateless):
     :meth:`BoundaryTerm.force`) only conditions the equations.
     """
 
-    def __init__(self, dofs, unit_force: np.ndarray, name: str = "platen"):
+    control_unit = "Pa"
+
+    def __init__(self, dofs, unit_force: np.ndarray, name: str = "platen", columns=()):
         self.name = name
+        self.columns = tuple(columns)
         self.top = np.unique(np.asarray(dofs, dtype=np.int64))
         if len(self.top) == 0:
             raise ValueError("a force-controlled platen needs at least one DOF")
@@ -245,7 +349,7 @@ class FrictionState:
     direction: np.ndarray = field(default_factory=lambda: np.array(0.0))
 
 
-class CoulombFriction(_Stateless):
+class CoulombFriction(TermDefaults):
     r"""Coulomb friction on a wall: stick or slip with :math:`|\tau| \le \mu\,t_n` at every node.
 
     The wall's normal DOFs (``normal``) are held by another term (a :class:`Support`, a platen),
@@ -272,8 +376,9 @@ class CoulombFriction(_Stateless):
     :math:`N_i \le 0`, the node is free (the smooth wall).
     """
 
-    def __init__(self, name, normal, tangential, outward: float, mu: float):
+    def __init__(self, name, normal, tangential, outward: float, mu: float, area=None, columns=()):
         self.name = name
+        self.columns = tuple(columns)
         self.normal = np.asarray(normal, dtype=np.int64)
         self.tangential = np.asarray(tangential, dtype=np.int64)
         if self.normal.shape != self.tangential.shape:
@@ -283,6 +388,9 @@ class CoulombFriction(_Stateless):
         if isinstance(mu, bool) or not isinstance(mu, (int, float)) or not mu >= 0:
             raise ValueError(f"the friction coefficient must be a number >= 0; got {mu!r}")
         self.outward, self.mu = float(outward), float(mu)
+        #: the consistent area of each node's wall (the load of a unit traction), m^2; None
+        #: reports no tractions
+        self.area = None if area is None else np.asarray(area, dtype=float)
 
     def initial_state(self) -> FrictionState:
         n = len(self.tangential)
@@ -322,6 +430,22 @@ class CoulombFriction(_Stateless):
             ut.copy(), slip.astype(np.int8), np.array(float(t)), np.array(direction)
         )
         return BoundaryForce(f, K, C, trial)
+
+    def contact(self, reaction, state: FrictionState) -> dict:
+        N = -self.outward * reaction[self.normal]
+        T = reaction[self.tangential]
+        area = self.area
+        return {
+            "name": self.name,
+            "mu": self.mu,
+            "normal": self.normal,
+            "tangential": self.tangential,
+            "slip": np.asarray(state.slip, dtype=np.int8),
+            "N": N,
+            "T": T,
+            "sigma_n": None if area is None else N / area,
+            "tau": None if area is None else T / area,
+        }
 
     def __repr__(self) -> str:
         return f"CoulombFriction({self.name!r}, {len(self.tangential)} nodes, mu={self.mu!r})"

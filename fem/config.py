@@ -1,7 +1,7 @@
 """Configuration of the oedometer problem: TOML schema, defaults and validation.
 
 A user file only needs the keys it changes: it is merged key by key into the embedded default
-(:data:`DEFAULT_TOML`), then every value is checked. An unknown section or key, a value of the
+(:func:`default_toml`), then every value is checked. An unknown section or key, a value of the
 wrong type or out of range raises :class:`ValueError` naming the key, e.g.
 ``mesh.nr must be an integer >= 1; got 0``. Two merge rules keep the defaults from leaking into
 a different setup:
@@ -62,13 +62,13 @@ Schema (SI units)::
     [output]    basename (file stem), vtu (bool: write the VTU/PVD series)
     [measured]  csv = "path/to/file.csv" (measurements to compare with; "" for none): columns
                 e and the vertical stress with its unit in the name, sigma_v_Pa, sigma_v_kPa
-                or sigma_v_MPa (see breakmat.app.oedometer_plots.read_measured); a relative
-                path is taken from the config file's folder by ``breakmat oedometer``;
+                or sigma_v_MPa (breakmat.io.csvdata.read_measured_csv); a relative path is
+                taken from the config file's folder by ``breakmat oedometer``;
                 gradation = [{sigma_v = ... (Pa), csv = "sieve.csv", unit = "percent" |
                 "fraction" (optional)}, ...] (or ``[[measured.gradation]]`` tables): measured
                 sieve curves after loading to sigma_v on the first loading branch, compared
-                with the specimen's volume-mean gradation
-                (breakmat.app.oedometer_plots.compare_gradations)
+                with the specimen's volume-mean gradation (only for a material with a
+                grain-size distribution, breakmat.registry.MaterialSpec.gradation)
 """
 
 from __future__ import annotations
@@ -78,7 +78,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from breakmat import registry
-from breakmat.io.pointconfig import SLAG_GRADATION_TOML, SLAG_MATERIAL_TOML
 from breakmat.io.toml import Section, loads, merge, read_config_text
 from breakmat.io.toml import to_toml as _to_toml
 
@@ -87,11 +86,12 @@ from .linalg import LINEAR_SOLVERS
 from .update_pool import check_processes
 from .walls import BASE_CONTACTS, PLATENS, TOP_CONTACTS, WALLS
 
-DEFAULT_TOML = f"""\
-# breakmat oedometer: the calibrated slag example of examples/hagerty_slag.py, SI units.
-# E and G_f come from K_B = 237 MPa and sigma_f = 18 MPa under that example's stated assumptions
-# (initial gradation lam_min = 0.25, D = 1.0, r_max = 0.85 mm, e0 = 0.8, K_B at sigma_v = 100 kPa);
-# a test keeps these numbers equal to the example's calibration.
+#: The sections of the default config other than the material's (:func:`default_toml` adds
+#: those of :data:`breakmat.registry.DEFAULT_MODEL`).
+PROBLEM_TOML = """\
+# breakmat oedometer: the default material (for shen_liu_2019 the calibrated slag: E and G_f
+# from K_B = 237 MPa and sigma_f = 18 MPa, initial gradation lam_min = 0.25, D = 1.0,
+# r_max = 0.85 mm, e0 = 0.8, K_B at sigma_v = 100 kPa), in a 25 x 20 mm ring; SI units.
 
 [geometry]
 radius = 0.025          # m, oedometer ring
@@ -112,11 +112,7 @@ platen_friction = 0.0
 base = "smooth"         # base-soil contact along r: "smooth" | "bonded" | "coulomb"
 base_friction = 0.0
 
-[material]
-model = "shen_liu_2019"
-{SLAG_MATERIAL_TOML}
-[gradation]
-{SLAG_GRADATION_TOML}
+{material}
 [loading]
 control = "pressure"    # "pressure" (flexible, Pa) | "force" (rigid, Pa) | "displacement" (strain)
 targets = [690e6, 1e6]  # load to 690 MPa, unload to 1 MPa
@@ -142,6 +138,13 @@ vtu = true
 csv = ""                # CSV of measured sigma_v and e to plot and compare with ("" : none)
 gradation = []          # measured sieve curves: [{{sigma_v = 138e6, csv = "sieve.csv"}}, ...]
 """
+
+
+def default_toml() -> str:
+    """The embedded default config: :data:`PROBLEM_TOML` with the default model's sections
+    (:attr:`breakmat.registry.MaterialSpec.default_config`; for the Shen-Liu model the
+    calibrated slag)."""
+    return PROBLEM_TOML.format(material=registry.get(registry.DEFAULT_MODEL).default_config)
 
 
 @dataclass(frozen=True)
@@ -189,16 +192,15 @@ class OedometerConfig:
         return from_dict(_merge(self.raw, sections))
 
 
-#: The section of the per-point initial fields in the default config: the default material's
-#: :attr:`~breakmat.registry.MaterialSpec.initial_section`.
-INITIAL_SECTION = registry.get(
-    loads(DEFAULT_TOML, "<default>")["material"]["model"]
-).initial_section
-
-
 def default_dict() -> dict:
     """The default configuration as a plain dict."""
-    return loads(DEFAULT_TOML, "<default>")
+    return loads(default_toml(), "<default>")
+
+
+def _initial_section() -> str | None:
+    """The section of the per-point initial fields in the default config: the default
+    material's :attr:`~breakmat.registry.MaterialSpec.initial_section`."""
+    return registry.get(registry.DEFAULT_MODEL).initial_section
 
 
 def load(source=None) -> OedometerConfig:
@@ -224,7 +226,7 @@ def _base_of(sec: str, base: dict, table: dict) -> dict:
     """The default table a user section is merged onto (module docstring, merge rules)."""
     if sec == "material" and table.get("model", base.get("model")) != base.get("model"):
         return {}
-    if sec == INITIAL_SECTION and "layers" in table:
+    if sec == _initial_section() and "layers" in table:
         both = sorted(set(table) - {"layers"})
         if both:
             raise ValueError(f"{sec}: give either layers or {'/'.join(both)}, not both")
@@ -233,7 +235,12 @@ def _base_of(sec: str, base: dict, table: dict) -> dict:
 
 
 def _merge(default: dict, user: dict) -> dict:
-    return merge(default, user, base_of=_base_of)
+    """``user`` laid over ``default`` (module docstring); the initial section of the user's
+    model is accepted even where the default has none."""
+    tables = [t.get("material") for t in (default, user)]
+    models = [t["model"] for t in tables if isinstance(t, dict) and "model" in t]
+    section = registry.get(models[-1] if models else registry.DEFAULT_MODEL).initial_section
+    return merge(default, user, optional=(section,) if section else (), base_of=_base_of)
 
 
 def from_dict(user: dict) -> OedometerConfig:
@@ -256,7 +263,7 @@ def from_dict(user: dict) -> OedometerConfig:
         **_loading(sec.pop("loading")),
         solver=_solver(sec.pop("solver")),
         **_output(sec.pop("output")),
-        **_measured(sec.pop("measured")),
+        **_measured(sec.pop("measured"), registry.get(model)),
         raw=raw,
     )
 
@@ -361,13 +368,18 @@ def _output(o: Section) -> dict:
     return {"basename": basename, "vtu": vtu}
 
 
-def _measured(ms: Section) -> dict:
+def _measured(ms: Section, spec) -> dict:
     measured_csv = ms.pop("csv")
     if not isinstance(measured_csv, str):
         raise ValueError(f"measured.csv must be a file path (a string); got {measured_csv!r}")
     if measured_csv and not measured_csv.lower().endswith(".csv"):
         raise ValueError(f"measured.csv must name a .csv file; got {measured_csv!r}")
     measured_gradations = _measured_gradations(ms.pop("gradation"))
+    if measured_gradations and spec.gradation is None:
+        raise ValueError(
+            f"measured.gradation does not apply to material.model = {spec.name!r}, which has "
+            "no grain-size distribution; remove it"
+        )
     ms.done()
     return {"measured_csv": measured_csv, "measured_gradations": measured_gradations}
 
@@ -397,10 +409,11 @@ def _material(raw: dict, sec: dict, height: float) -> tuple[str, dict, tuple]:
     spec = registry.get(model)
     material = spec.parameters(table, "material")
     name = spec.initial_section
-    if name != INITIAL_SECTION and INITIAL_SECTION in sec:
-        if raw[INITIAL_SECTION] != default_dict()[INITIAL_SECTION]:
-            raise ValueError(f"[{INITIAL_SECTION}] is not used by material.model = {model!r}")
-        del sec[INITIAL_SECTION], raw[INITIAL_SECTION]
+    default_section = _initial_section()
+    if name != default_section and default_section in sec:
+        if raw[default_section] != default_dict()[default_section]:
+            raise ValueError(f"[{default_section}] is not used by material.model = {model!r}")
+        del sec[default_section], raw[default_section]
     if name is None:
         return model, material, (Layer(height, {}),)
     table = dict(sec.pop(name).table)

@@ -19,13 +19,17 @@ Geometry and boundary conditions (r in [0, R], z in [0, H], tension positive)
     while the base and ring reactions converge (``tests/fem/test_fem_rough.py``).
 
 Global response per step (compression positive, full 360-degree specimen)
-    The columns of :data:`RESPONSE_UNITS`, in that order, with their units; the CSV names them
-    ``name [unit]``, e.g. ``sigma_v_platen [Pa]``.
+    The columns of :meth:`Oedometer.response_units`, in the order of :data:`RESPONSE_ORDER`,
+    with their units; the CSV names them ``name [unit]``, e.g. ``sigma_v_platen [Pa]``. The
+    boundary terms report most of them (:class:`fem.boundary.Column`, built in
+    :mod:`fem.walls`); the oedometer adds ``axial_strain``, ``sigma_v_mean`` and
+    ``lateral_ratio``.
 
     - ``step``: 0 is the seated initial state;
     - ``control``: the control value t of the step, the load of the programme: the platen
       stress (Pa) under pressure control, the axial strain (-) under displacement control, so
-      the CSV's column is ``control [Pa]`` or ``control [-]`` (:data:`CONTROL_UNITS`);
+      the CSV's column is ``control [Pa]`` or ``control [-]`` (the platen term's
+      :attr:`~fem.boundary.BoundaryTerm.control_unit`);
     - ``settlement``: platen displacement downwards, m (the area-weighted mean of -u_z on the
       top under pressure control, where the top need not stay flat);
     - ``axial_strain``: settlement / H;
@@ -45,8 +49,9 @@ Global response per step (compression positive, full 360-degree specimen)
 
     :func:`fem.run.run` adds the volume-weighted specimen means ``mean_<field>`` of the
     material's output fields (units: the material's ``output_units``) and the energy integrals
-    ``energy_<term>`` (J). A new column of :meth:`Oedometer.response` is one entry in
-    :data:`RESPONSE_UNITS` (its name and unit) and one in the dict the method returns.
+    ``energy_<term>`` (J). A new column is a :class:`fem.boundary.Column` of the term that
+    reports it (or, for one of the problem's own, an entry in :data:`OWN_UNITS` and in
+    :meth:`Oedometer.response`).
 
 The boundary's forces on the soil are the internal forces :math:`f_{int}` on the boundary DOFs
 (at convergence the residual there is zero or the DOF is held; either way :math:`f_{int}` is
@@ -61,43 +66,35 @@ from skfem import Basis, ElementQuad2, ElementVector, FacetBasis, LinearForm
 from breakmat import registry
 
 from . import config as _config
-from .boundary import CoulombFriction
 from .forms import TWO_PI, normal_pressure_load, volume_weights
 from .memory import keep_freed_memory
 from .mesh import cylinder_mesh, layer_index
 from .solver import Committed, NewtonOptions, NewtonSolver, Problem, StepReport
-from .walls import PLATENS, CellDofs, cell_terms, check_names
+from .walls import PLATENS, CellDofs, Contact, cell_terms, check_names
 
-#: The columns of the global response (module docstring), in CSV order, and their units. None:
-#: the unit of the control value, which depends on the control mode (:data:`CONTROL_UNITS`).
-RESPONSE_UNITS: dict[str, str | None] = {
-    "step": "-",
-    "control": None,
-    "settlement": "m",
-    "axial_strain": "-",
-    "F_platen": "N",
-    "F_base": "N",
-    "F_ring": "N",
-    "sigma_v_platen": "Pa",
-    "sigma_v_base": "Pa",
-    "sigma_h_ring": "Pa",
-    "tau_ring": "Pa",
-    "sigma_v_mean": "Pa",
-    "lateral_ratio": "-",
-    "newton_iterations": "-",
-    "cuts": "-",
-}
-RESPONSE_COLUMNS = tuple(RESPONSE_UNITS)
-#: ``[loading] control`` -> the unit of its control value t (a new platen of
-#: :data:`fem.walls.PLATENS` adds its unit here).
-CONTROL_UNITS = {"pressure": "Pa", "force": "Pa", "displacement": "-"}
-
-
-def response_units(control: str) -> dict[str, str]:
-    """:data:`RESPONSE_UNITS` with the unit of the control value of ``control``."""
-    if control not in CONTROL_UNITS:
-        raise ValueError(f"control {control!r} has no unit in fem.oedometer.CONTROL_UNITS")
-    return {k: CONTROL_UNITS[control] if u is None else u for k, u in RESPONSE_UNITS.items()}
+#: The columns of the oedometer's global response (module docstring) in CSV order: the step,
+#: the control value, the terms' columns in this order (a term's column that is not named here
+#: comes after them, in the order of the terms), the problem's own columns and the Newton
+#: statistics.
+RESPONSE_ORDER = (
+    "step",
+    "control",
+    "settlement",
+    "axial_strain",
+    "F_platen",
+    "F_base",
+    "F_ring",
+    "sigma_v_platen",
+    "sigma_v_base",
+    "sigma_h_ring",
+    "tau_ring",
+    "sigma_v_mean",
+    "lateral_ratio",
+)
+#: The columns the oedometer computes itself (the terms report the rest) and their units.
+OWN_UNITS = {"axial_strain": "-", "sigma_v_mean": "Pa", "lateral_ratio": "-"}
+#: The Newton statistics of each step, after every other column.
+STEP_UNITS = {"newton_iterations": "-", "cuts": "-"}
 
 
 @LinearForm
@@ -124,19 +121,19 @@ class Oedometer:
         Initial material state of leading shape ``(nelems, nqp)`` (see :attr:`points_shape`),
         or a callable ``state0(shape)`` that makes it, e.g. ``material.initial_state``. May
         also be set later as the attribute ``state0``.
-    wall : str
-        A key of :data:`fem.walls.WALLS`: ``"smooth"``, ``"rough"`` (bonded) or ``"coulomb"``.
+    wall : str or fem.walls.Contact
+        The ring: a key of :data:`fem.walls.WALLS` (``"smooth"``, ``"rough"`` (bonded) or
+        ``"coulomb"``), or a :class:`~fem.walls.Contact` of one with its friction coefficient.
     control : str
         A key of :data:`fem.walls.PLATENS`: ``"displacement"`` or ``"force"`` (a rigid platen)
         or ``"pressure"`` (a flexible platen).
     intorder : int
         Gauss integration order (4: 3 x 3 points).
     options : NewtonOptions, optional
-    wall_friction, platen_friction, base_friction : float
-        Coulomb coefficients (tan delta) of the ring, the platen and the base contact.
-    platen, base : str
-        Keys of :data:`fem.walls.TOP_CONTACTS` and :data:`fem.walls.BASE_CONTACTS`: ``"smooth"``
-        (the default), ``"bonded"`` or ``"coulomb"``.
+    platen, base : str or fem.walls.Contact
+        The platen-soil and base-soil contact: keys of :data:`fem.walls.TOP_CONTACTS` and
+        :data:`fem.walls.BASE_CONTACTS` (``"smooth"``, the default, ``"bonded"`` or
+        ``"coulomb"``), or :class:`~fem.walls.Contact`.
     """
 
     def __init__(
@@ -149,15 +146,14 @@ class Oedometer:
         intorder=4,
         options=None,
         *,
-        wall_friction=0.0,
         platen="smooth",
-        platen_friction=0.0,
         base="smooth",
-        base_friction=0.0,
     ):
+        wall, platen, base = (c if isinstance(c, Contact) else Contact(c) for c in (wall, platen, base))
         check_names(wall, control, platen, base)
         keep_freed_memory()  # before the first large arrays: the bases' and the assembler's
-        self.mesh, self.material, self.wall, self.control = mesh, material, wall, control
+        self.mesh, self.material, self.control = mesh, material, control
+        self.wall, self.platen, self.base = wall, platen, base
         self.radius = float(mesh.p[0].max())
         self.height = float(mesh.p[1].max())
         self.area = np.pi * self.radius**2
@@ -176,6 +172,11 @@ class Oedometer:
         corner_z = np.intersect1d(b.get_dofs("outer").all("u^2"), top_z)
         top_corner_z = corner_z[:0] if PLATENS[control].rigid else corner_z
         edge = np.concatenate([axis_r, ring_r])
+        # the consistent area of each boundary DOF (the load of a unit traction), m^2
+        self.facet_area = np.zeros(b.N)
+        for name in ("top", "bottom", "outer"):
+            fb = FacetBasis(mesh, b.elem, facets=mesh.boundaries[name], intorder=intorder)
+            self.facet_area = np.maximum(self.facet_area, _facet_area.assemble(fb))
         dofs = CellDofs(
             axis_r=axis_r,
             base_z=base_z,
@@ -185,20 +186,14 @@ class Oedometer:
             top_corner_z=top_corner_z,
             unit_pressure=self.unit_pressure,
             height=self.height,
+            area=self.area,
+            ring_area=self.ring_area,
+            top_mean=self.top_mean,
+            facet_area=self.facet_area,
             base_r=np.setdiff1d(b.get_dofs("bottom").all("u^1"), edge),
             top_r=np.setdiff1d(b.get_dofs("top").all("u^1"), edge),
         )
-        terms = cell_terms(
-            dofs,
-            wall,
-            control,
-            wall_friction=wall_friction,
-            platen=platen,
-            platen_friction=platen_friction,
-            base=base,
-            base_friction=base_friction,
-        )
-        self.wall_friction, self.platen, self.base = float(wall_friction), platen, base
+        terms = cell_terms(dofs, wall, control, platen, base)
         self.axis_r, self.base_z, self.ring_r, self.top_z, self.ring_z = (
             axis_r,
             base_z,
@@ -206,20 +201,9 @@ class Oedometer:
             top_z,
             ring_z,
         )
-        # the consistent area of each boundary DOF (the load of a unit traction), m^2
-        self.facet_area = np.zeros(b.N)
-        for name in ("top", "bottom", "outer"):
-            fb = FacetBasis(mesh, b.elem, facets=mesh.boundaries[name], intorder=intorder)
-            self.facet_area = np.maximum(self.facet_area, _facet_area.assemble(fb))
         self.problem = Problem(b, terms)
         self.weights = volume_weights(b)  # 2 pi r dx of the quadrature points, m^3
         self.z_points = np.asarray(b.global_coordinates()[1])  # their z, m
-        # the ring's u_z DOFs on which the wall acts (held, or frictional)
-        acted = [self.problem.fixed]
-        acted += [t.tangential for t in terms if isinstance(t, CoulombFriction)]
-        self.ring_wall = np.intersect1d(
-            np.concatenate([ring_z, top_corner_z]), np.concatenate(acted)
-        )
         self.solver = NewtonSolver(self.problem, material, options)
         self.state0 = state0(self.points_shape) if callable(state0) else state0
         self.config = None  # the OedometerConfig when built by :func:`build`
@@ -239,76 +223,64 @@ class Oedometer:
         if state0 is None:
             raise ValueError("no initial material state given")
         c = self.solver.initial(state0, 0.0)
-        if self.control != "displacement":
+        if PLATENS[self.control].seated:
             w = self.weights
             t0 = float(-np.sum(w * c.stress[..., 1]) / np.sum(w)) + 0.0
             c = Committed(t0, c.u, c.state, c.stress, c.tangent, c.f_int, c.boundary)
         return c
 
+    @property
+    def control_unit(self) -> str:
+        """The unit of the control value t: that of the term it drives (the platen)."""
+        units = [t.control_unit for t in self.problem.terms if t.control_unit is not None]
+        if len(units) != 1:
+            raise ValueError(f"the problem needs one term driven by the control; got {len(units)}")
+        return units[0]
+
+    def response_units(self) -> dict[str, str]:
+        """The columns of :meth:`response` and the step statistics, in CSV order, with their
+        units (module docstring)."""
+        control = self.control_unit
+        reported = {"control": control, **OWN_UNITS}
+        for term in self.problem.terms:
+            for col in term.columns:
+                reported[col.name] = control if col.unit is None else col.unit
+        order = {name: i for i, name in enumerate(RESPONSE_ORDER)}
+        names = sorted(reported, key=lambda k: order.get(k, len(order)))
+        return {"step": "-", **{k: reported[k] for k in names}, **STEP_UNITS}
+
+    def reaction(self, c: Committed) -> np.ndarray:
+        """The forces the boundary applies to the soil beyond the given loads, (N,), N: the
+        internal force less the terms' loads (:meth:`fem.boundary.BoundaryTerm.load`)."""
+        loads = [f for f in (t.load(c.t) for t in self.problem.terms) if f is not None]
+        return c.f_int - sum(loads) if loads else c.f_int
+
     def response(self, c: Committed) -> dict:
-        """Global response of a committed solution (see the module docstring)."""
-        f = c.f_int
-        if self.control == "pressure":
-            applied = c.t * self.unit_pressure  # the flexible platen's load
-            F_platen = -float(applied.sum()) + 0.0
-        else:
-            applied = 0.0
-            F_platen = -float(f[self.top_z].sum()) + 0.0
-        F_base = float(f[self.base_z].sum()) + 0.0
-        F_ring = float((f - applied)[self.ring_wall].sum()) + 0.0
-        if self.control == "displacement":
-            settlement = c.t * self.height
-            sigma_v = F_platen / self.area
-        elif self.control == "force":
-            settlement = -float(c.u[self.top_z[0]]) + 0.0
-            sigma_v = c.t
-        else:
-            settlement = -float(self.top_mean @ c.u) + 0.0
-            sigma_v = c.t
+        """Global response of a committed solution (see the module docstring): the terms'
+        columns and the oedometer's own."""
+        reaction = self.reaction(c)
+        out = {"control": c.t}
+        for term in self.problem.terms:
+            for col in term.columns:
+                out[col.name] = col.value(term, c.u, c.t, reaction)
         w = self.weights
         sigma_v_mean = float(-np.sum(w * c.stress[..., 1]) / np.sum(w))
-        sigma_h = -float(f[self.ring_r].sum()) / self.ring_area + 0.0
-        return {
-            "control": c.t,
-            "settlement": settlement,
-            "axial_strain": settlement / self.height,
-            "F_platen": F_platen,
-            "F_base": F_base,
-            "F_ring": F_ring,
-            "sigma_v_platen": sigma_v,
-            "sigma_v_base": F_base / self.area,
-            "sigma_h_ring": sigma_h,
-            "tau_ring": F_ring / self.ring_area,
-            "sigma_v_mean": sigma_v_mean + 0.0,
-            "lateral_ratio": sigma_h / sigma_v_mean if sigma_v_mean > 0 else 0.0,
-        }
+        out["axial_strain"] = out["settlement"] / self.height
+        out["sigma_v_mean"] = sigma_v_mean + 0.0
+        sigma_h = out["sigma_h_ring"]
+        out["lateral_ratio"] = sigma_h / sigma_v_mean if sigma_v_mean > 0 else 0.0
+        units = self.response_units()
+        return {k: out[k] for k in units if k in out}
 
     def wall_nodes(self, c: Committed) -> list[dict]:
-        """The Coulomb walls' nodes of a committed solution, one dict per frictional term:
-        ``name``, ``normal`` and ``tangential`` DOFs, ``slip`` (1 slip, 0 stick), the nodal
-        forces ``N`` (normal, compression positive) and ``T`` (the wall's tangential force on
-        the soil), N, and the tractions ``sigma_n`` and ``tau`` (the forces over the DOFs'
-        consistent areas), Pa."""
+        """The contact terms' nodes of a committed solution, one dict per contact term
+        (:meth:`fem.boundary.BoundaryTerm.contact`)."""
+        reaction = self.reaction(c)
         out = []
         for term, st in zip(self.problem.terms, c.boundary, strict=True):
-            if not isinstance(term, CoulombFriction):
-                continue
-            area = self.facet_area[term.tangential]
-            N = term.normal_force(c.f_int)
-            T = c.f_int[term.tangential]
-            out.append(
-                {
-                    "name": term.name,
-                    "mu": term.mu,
-                    "normal": term.normal,
-                    "tangential": term.tangential,
-                    "slip": np.asarray(st.slip, dtype=np.int8),
-                    "N": N,
-                    "T": T,
-                    "sigma_n": N / area,
-                    "tau": T / area,
-                }
-            )
+            nodes = term.contact(reaction, st)
+            if nodes is not None:
+                out.append(nodes)
         return out
 
     #: Units of :meth:`wall_point_data`'s arrays.
@@ -316,9 +288,9 @@ class Oedometer:
 
     def wall_point_data(self, c: Committed) -> dict:
         """Per mesh point (the VTU's points, DOFs 2i and 2i + 1) of a committed solution:
-        ``wall_slip`` (1 slip, 0 stick, -1 not on a Coulomb contact), ``wall_shear`` (the
-        wall's tangential traction on the soil, Pa) and ``wall_normal`` (the normal traction,
-        compression positive, Pa; both 0 off the contacts). Empty without a Coulomb contact."""
+        ``wall_slip`` (1 slip, 0 stick, -1 not on a contact), ``wall_shear`` (the wall's
+        tangential traction on the soil, Pa) and ``wall_normal`` (the normal traction,
+        compression positive, Pa; both 0 off the contacts). Empty without a contact term."""
         walls = self.wall_nodes(c)
         if not walls:
             return {}
@@ -426,15 +398,12 @@ def build(config=None) -> Oedometer:
         mesh,
         mat,
         None,
-        wall=cfg.wall,
+        wall=Contact(cfg.wall, cfg.wall_friction),
         control=cfg.control,
         intorder=cfg.intorder,
         options=NewtonOptions(**cfg.solver),
-        wall_friction=cfg.wall_friction,
-        platen=cfg.platen,
-        platen_friction=cfg.platen_friction,
-        base=cfg.base,
-        base_friction=cfg.base_friction,
+        platen=Contact(cfg.platen, cfg.platen_friction),
+        base=Contact(cfg.base, cfg.base_friction),
     )
     oed.state0 = init(mesh, oed.points_shape)
     oed.config = cfg
@@ -442,13 +411,12 @@ def build(config=None) -> Oedometer:
 
 
 __all__ = [
-    "CONTROL_UNITS",
-    "RESPONSE_COLUMNS",
-    "RESPONSE_UNITS",
+    "OWN_UNITS",
+    "RESPONSE_ORDER",
+    "STEP_UNITS",
     "Oedometer",
     "build",
     "layer_fields",
     "make_material",
     "programme",
-    "response_units",
 ]

@@ -2,7 +2,7 @@
 
 :func:`run` builds the problem of a configuration (:func:`fem.oedometer.build`), advances it
 through the steps of :func:`fem.oedometer.programme` and records every committed step: the
-global response table (:data:`fem.oedometer.RESPONSE_UNITS`, the volume means ``mean_<field>``
+global response table (:meth:`fem.oedometer.Oedometer.response_units`, the volume means ``mean_<field>``
 of the material's output fields and the energy integrals ``energy_<term>``), and in an output
 folder the CSV, the VTU/PVD series, the Newton log and a checkpoint, from which an interrupted
 run resumes.
@@ -31,7 +31,7 @@ from breakmat.io.runfolder import RunFolder
 from breakmat.io.stamp import leading_comments, stamp
 
 from . import config as _config
-from .oedometer import Oedometer, build, programme, response_units
+from .oedometer import Oedometer, build, programme
 from .output import (
     INT_COLUMNS,
     ResponseCSV,
@@ -120,7 +120,7 @@ def run(
     Parameters
     ----------
     config : path, TOML text, dict, OedometerConfig or None
-        None runs the embedded default (:data:`fem.config.DEFAULT_TOML`).
+        None runs the embedded default (:func:`fem.config.default_toml`).
     out_dir : path, optional
         Folder for ``<basename>.csv``, ``<basename>.pvd`` + ``<basename>_NNNN.vtu``, the
         residual histories ``<basename>_newton.txt`` and the merged ``<basename>.toml``;
@@ -222,7 +222,7 @@ class _Recorder:
             )
         # the one table of the columns and their units: the CSV's header, the VTU's field data
         self.units = {
-            **response_units(oed.control),
+            **oed.response_units(),
             **{f"mean_{k}": field_units[k] for k in fields0},
             **{f"energy_{k}": "J" for k in self.energies},
         }

@@ -194,6 +194,6 @@ def test_fe_command_rejects_bad_config_values(tmp_path_factory, capsys, data):
 def test_fe_command_rejects_unknown_keys(tmp_path_factory, capsys, section, key):
     from fem import config
 
-    known = config.DEFAULT_TOML
+    known = config.default_toml()
     assume(f"\n{key} =" not in known and f"\n{key} " not in known)
     fe_rejects(tmp_path_factory, capsys, f"[{section}]\n{key} = 1\n", key)

@@ -58,8 +58,9 @@ PACKAGES = ("breakmat", "fem")
 STDLIB = set(sys.stdlib_module_names)
 #: What the material library (breakmat outside its application layer) may import.
 LIBRARY_MAY_IMPORT = {"numpy", "scipy", "tomli"}
-#: The modules of breakmat that know the Shen-Liu model; fem reaches it only via the registry.
-SHEN_LIU = ("breakmat.models.shen_liu_2019",)
+#: The model packages: only the registry reaches them (by name, at run time), and the
+#: application layer and the tests may import them.
+MODELS = "breakmat.models"
 
 
 def _module_name(path: Path) -> str:
@@ -157,14 +158,58 @@ def test_library_imports_only_numpy_and_scipy():
             assert top in STDLIB or top in LIBRARY_MAY_IMPORT or top == "breakmat", (name, dep)
 
 
-def test_fem_names_no_shen_liu_module():
+def _is_model(name: str) -> bool:
+    return name == MODELS or name.startswith(MODELS + ".")
+
+
+def _closure(start: str, graph: dict, known: dict) -> set[str]:
+    """Every module of the project that ``start`` imports, directly or through others."""
+    seen, todo = set(), [start]
+    while todo:
+        for dep in graph.get(todo.pop(), ()):
+            if dep in known and dep not in seen:
+                seen.add(dep)
+                todo.append(dep)
+    return seen
+
+
+def test_host_io_and_core_import_no_model_even_transitively():
+    """fem/, breakmat/io/ and the core (contract, registry, driver, validation, tensor algebra)
+    name no model package, directly or through another module: they reach materials through
+    breakmat.registry and breakmat.contract only."""
+    known, graph = _graph()
+    checked = [
+        n for n in known if _top(n) == "fem" or (n.startswith("breakmat") and not _is_app(n))
+    ]
+    checked = [n for n in checked if not _is_model(n)]
+    assert "breakmat.registry" in checked and "fem.config" in checked and "breakmat.io.toml" in checked
+    for name in checked:
+        reached = sorted(m for m in _closure(name, graph, known) if _is_model(m))
+        assert reached == [], (name, reached)
+
+
+def test_importing_breakmat_loads_no_model():
+    """The registry's lazy import defers something: ``import breakmat`` and ``import fem``
+    load no model until one is asked for."""
+    code = (
+        "import sys, breakmat, fem, breakmat.registry, breakmat.driver\n"
+        "print(sorted(m for m in sys.modules if m.startswith('breakmat.models')))\n"
+        "breakmat.eta\n"
+        "print('breakmat.models.shen_liu_2019' in sys.modules)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split("\n")[:2] == ["[]", "True"]
+
+
+def test_fem_imports_no_app_module_and_not_the_package():
     """The FE host reaches materials through breakmat.registry and breakmat.contract only."""
     _, graph = _graph()
     for name, deps in graph.items():
         if _top(name) != "fem":
             continue
         for dep in deps:
-            assert not any(dep == m or dep.startswith(m + ".") for m in SHEN_LIU), (name, dep)
+            assert not _is_model(dep), (name, dep)
             assert not _is_app(dep), (name, dep)
-            if dep == "breakmat":  # the package itself re-exports the model
+            if dep == "breakmat":  # the package re-exports the model lazily
                 raise AssertionError(f"{name} imports the breakmat package; import a module")

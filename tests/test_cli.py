@@ -129,6 +129,7 @@ def test_calibrate_default_reproduces_the_measurements(tmp_path, capsys):
     printed = capsys.readouterr().out
     assert "[material]" in printed and "forward check" in printed
     block = tomllib.loads((out / "material.toml").read_text())
+    assert block["material"].pop("model") == "shen_liu_2019"
     P = bm.Parameters(**block["material"])
     lam, D = block["gradation"]["lam_min"], block["gradation"]["D"]
     assert (lam, D, P.r_max, P.e0) == (0.25, 1.0, 0.85e-3, 0.8)
@@ -175,7 +176,9 @@ def test_point_default_writes_csv_and_pngs(default_run):
     summary = json.loads((out / "point_summary.json").read_text())
     assert summary["kind"] == "oedometer" and summary["rows"] == 181
     # the same run directly with the driver (one call, all targets)
-    P = bm.Parameters(**tomllib.loads(pc.DEFAULT_POINT_TOML)["material"])
+    material = tomllib.loads(pc.default_point_toml())["material"]
+    assert material.pop("model") == "shen_liu_2019"
+    P = bm.Parameters(**material)
     mat = bm.ShenLiu2019(P)
     state = mat.initial_state((), 0.25, 1.0, seating="k0")
     ref, _ = driver.oedometer(mat, state, sigma_v=[690e6, 1e6, 690e6], n_steps=60)

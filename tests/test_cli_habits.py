@@ -200,5 +200,6 @@ def test_the_calibrated_material_file_is_an_fe_config_as_it_is(tmp_path, capsys)
     from breakmat.io.toml import read_toml
 
     calibrated = read_toml(material)[0]["material"]
+    assert calibrated.pop("model") == cfg.model
     for key, value in calibrated.items():
         assert cfg.material[key] == value, key

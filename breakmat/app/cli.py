@@ -204,7 +204,7 @@ FIT_BOUND_TOL = 1e-3
 
 def _check_fit_usable(fit, path: Path) -> None:
     """Refuse a fit whose parameters the other commands would reject (a run failure, 1)."""
-    from ..models.shen_liu_2019.spec import SANITY
+    from ..models.shen_liu_2019.keys import SANITY
     from ..models.shen_liu_2019.validate import check_initial_gradation
 
     g = fit.gradation
@@ -280,16 +280,23 @@ def _schema(start: str, end: str | None = None) -> str:
     return text if end is None else text.split(end)[0]
 
 
+def _calibration(model: str | None = None):
+    """The calibration capability of ``model`` (default: the registry's default model)."""
+    from .. import registry
+
+    name = registry.DEFAULT_MODEL if model is None else model
+    cal = registry.get(name).calibration
+    if cal is None:
+        raise UsageError(f"material.model = {name!r} has no calibration (breakmat calibrate)")
+    return cal
+
+
 def _calibrate_parser() -> argparse.ArgumentParser:
+    cal = _calibration()
     ap = _parser(
         "breakmat calibrate",
-        "Calibrate the grain Young's modulus E [Pa] from a bulk modulus K_B [Pa] measured at a\n"
-        "stated stress [Pa], eq. (34), and the fracture energy G_f [J/m^2] from a breakage\n"
-        "stress sigma_f [Pa], eq. (47); the void ratios at those stresses follow from (35).\n"
-        "Prints the [material] and [gradation] blocks of a run config. Without a config: the\n"
-        "paper's slag (K_B = 237 MPa at sigma_v = 100 kPa, sigma_f = 18 MPa mean stress).",
-        "config schema (SI units):\n"
-        + _schema("Calibration schema (:func:`load_calibrate`)::", "Sieve"),
+        cal.description,
+        "config schema (SI units):\n" + cal.schema,
     )
     ap.add_argument("config", nargs="?", help="TOML file (keys override the embedded default)")
     ap.add_argument(
@@ -304,19 +311,20 @@ def _calibrate_parser() -> argparse.ArgumentParser:
 
 
 def _calibrate(argv) -> int:
-    from ..io import pointconfig as pc
+    from .. import registry
+    from ..io.toml import read_toml
 
     args = _calibrate_parser().parse_args(argv)
     if args.print_default_config:
-        sys.stdout.write(pc.DEFAULT_CALIBRATE_TOML)
+        sys.stdout.write(_calibration().default_config)
         return 0
     out = _outdir(args.out) if args.out else None
-    from ..models.shen_liu_2019.calibrate import calibrate, material_toml
-
-    cfg = pc.load_calibrate(args.config)
-    cal = calibrate(cfg)
-    block = material_toml(cal)
-    lines = _calibration_report(cfg, cal) + ["", block.rstrip()]
+    user, _ = read_toml(args.config)
+    cal = _calibration(registry.model_of(user))
+    cfg = cal.load(args.config)
+    result = cal.run(cfg)
+    block = cal.material_toml(result)
+    lines = cal.report(cfg, result) + ["", block.rstrip()]
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
         path = out / "material.toml"
@@ -325,33 +333,10 @@ def _calibrate(argv) -> int:
             "`breakmat oedometer` config\n"
         )
         atomic_write_text(path, head + block)
-        lines.append(f"\nwrote {path}")
+        extras = cal.write_extras(cfg, result, out)
+        lines.append("\nwrote " + ", ".join(str(p) for p in [path, *extras]))
     print("\n".join(lines))
     return 0
-
-
-def _calibration_report(cfg, cal) -> list[str]:
-    """The lines on the calibrated E and G_f, with the forward check of (34) and (47)."""
-    from ..models.shen_liu_2019.breakage import breakage_stress
-    from ..models.shen_liu_2019.elasticity import bulk_modulus
-
-    P = cal.params
-    K_fwd = float(bulk_modulus(P, cal.p_K, cal.lam_min, cal.D, cal.e_K))
-    sf_fwd = float(breakage_stress(P, cal.lam_min, cal.D, cal.e_f))
-    lines = []
-    if cal.fit is not None:
-        lines.append(
-            f"gradation fitted to {cfg.sieve.path}: r_max = {P.r_max * 1e3:.6g} mm, "
-            f"lam_min = {cal.lam_min:.6g}, D = {cal.D:.6g} (rms {100 * cal.fit.rms:.3g} %)"
-        )
-    return lines + [
-        f"K_B = {cfg.K_B / 1e6:.6g} MPa at p = {cal.p_K / 1e3:.6g} kPa (e = {cal.e_K:.6f})"
-        f"  ->  E   = {P.E / 1e9:.6g} GPa",
-        f"sigma_f = {cal.p_f / 1e6:.6g} MPa mean stress (e = {cal.e_f:.6f})"
-        f"  ->  G_f = {P.G_f:.6g} J/m^2",
-        f"forward check: K_B(34) = {K_fwd / 1e6:.9g} MPa, sigma_f(47) = {sf_fwd / 1e6:.9g} MPa"
-        f" ({cal.sweeps} fixed-point sweeps for E and e_K)",
-    ]
 
 
 # ---------------------------------------------------------------------------------- point
@@ -376,7 +361,7 @@ def _point_parser() -> argparse.ArgumentParser:
         "q = M p, D against eps_a) and <stem>_energy.png instead; <stem>_summary.json and\n"
         "<stem>_config.toml (the merged config).",
         "config schema (SI units):\n"
-        + _schema("Point-run schema (:func:`load_point`)::", "Calibration schema"),
+        + _schema("Point-run schema (:func:`load_point`)::", "Sieve and measurement CSV"),
     )
     ap.add_argument("config", nargs="?", help="TOML file (keys override the embedded default)")
     ap.add_argument(
@@ -394,7 +379,7 @@ def _point(argv) -> int:
 
     args = _point_parser().parse_args(argv)
     if args.print_default_config:
-        sys.stdout.write(pc.DEFAULT_POINT_TOML)
+        sys.stdout.write(pc.default_point_toml())
         return 0
     out = _outdir(args.out)
     t0 = time.perf_counter()
@@ -435,8 +420,8 @@ def _run_point(cfg, progress: bool):
     import numpy as np
     from tqdm import tqdm
 
+    from ..contract import MaterialError
     from ..driver import DriverError
-    from ..models.shen_liu_2019.errors import BreakageError
     from . import point
 
     mat, state = point.build_material(cfg)
@@ -453,17 +438,17 @@ def _run_point(cfg, progress: bool):
         for seg in bar:
             table, state = seg(mat, state)
             tables.append(table)
-    except (DriverError, BreakageError) as exc:
+    except (DriverError, MaterialError) as exc:
         raise RunFailed(
             f"the run failed in path segment {len(tables) + 1}: {exc}; nothing written"
         ) from exc
     except ValueError as exc:
         raise ValueError(
             f"the run failed in path segment {len(tables) + 1} for [material] {cfg.material} and "
-            f"[gradation] lam_min = {cfg.lam_min!r}, D = {cfg.D!r}: {exc}"
+            f"[{cfg.spec.initial_section or 'material'}] {cfg.fields}: {exc}"
         ) from exc
     table = point.stitch(tables)
-    bad = np.flatnonzero(table["e"] <= 0)
+    bad = np.flatnonzero(table["e"] <= 0) if "e" in table else np.zeros(0, int)
     if bad.size:
         k = int(bad[0])
         raise RunFailed(
@@ -480,33 +465,44 @@ def _point_figures(cfg, table, levels, comparison) -> dict:
     from . import plots, point
 
     s = cfg.stress_name
+    curve = cfg.spec.gradation
     if cfg.shear:
         title = {
             "triaxial": f"drained triaxial compression, sigma_c = {cfg.pressure / 1e6:.4g} MPa",
             "undrained": f"undrained (constant volume) shear from p = {cfg.pressure / 1e6:.4g} MPa",
             "constant_p": f"shear at constant p = {cfg.pressure / 1e6:.4g} MPa",
         }[cfg.kind]
-        M = point.build_material(cfg)[0].params.M
+        M = cfg.spec.shear_strength(cfg.material)
         return {
-            "shear": plots.shear_figure(table, M, title, point.shear_start(table)),
+            "shear": plots.shear_figure(
+                table, M, title, point.shear_start(table), field=plots.shear_field(table, curve)
+            ),
             "energy": plots.energy_figure(table, "eps_a"),
         }
-    return {
+    figs = {
         "compression": plots.compression_figure(
             table, s, cfg.measured_curve, comparison.get("rms_e")
         ),
-        "gradation_state": plots.gradation_state_figure(table, s),
-        "gradation": plots.gradation_figure(
+    }
+    if curve is not None:
+        figs["gradation_state"] = plots.gradation_state_figure(table, s, curve)
+        figs["gradation"] = plots.gradation_figure(
             table,
             s,
+            curve,
+            cfg.material,
             levels,
-            point.state_at,
-            cfg.material["r_max"],
-            cfg.measured_gradations,
-            comparison.get("rms_passing_percent"),
-        ),
-        "energy": plots.energy_figure(table, s),
-    }
+            point.gradation_at(cfg, table, levels),
+            measured=cfg.measured_gradations,
+            predicted=point.gradation_at(cfg, table, [g.value for g in cfg.measured_gradations]),
+            rms=comparison.get("rms_passing_percent"),
+        )
+    figs["energy"] = plots.energy_figure(table, s)
+    return figs
+
+
+#: The columns of a point run's ``final`` summary (those the table has).
+FINAL_COLUMNS = ("sigma_v", "p", "e", "lam_min", "D")
 
 
 def _point_summary(cfg, table, levels, comparison, files) -> dict:
@@ -514,15 +510,18 @@ def _point_summary(cfg, table, levels, comparison, files) -> dict:
     from . import point
 
     s = cfg.stress_name
-    lam_l, D_l, e_l = point.state_at(table, s, levels)
+    names = ()
+    if cfg.spec.gradation is not None:
+        names = (*cfg.spec.gradation.fields, *(("e",) if "e" in table else ()))
+    logs = () if cfg.spec.gradation is None else cfg.spec.gradation.log_fields
+    at = point.state_at(table, s, levels, names, logs)
     return {
         "kind": cfg.kind,
         "rows": table.n_rows,
-        "final": {k: float(table[k][-1]) for k in ("sigma_v", "p", "e", "lam_min", "D")},
+        "final": {k: float(table[k][-1]) for k in FINAL_COLUMNS if k in table},
         "peak": {s: float(table[s].max())},
         "gradation_at": [
-            {s: float(v), "lam_min": float(a), "D": float(b), "e": float(c)}
-            for v, a, b, c in zip(levels, lam_l, D_l, e_l, strict=True)
+            {s: float(v), **{k: float(at[k][i]) for k in names}} for i, v in enumerate(levels)
         ],
         "energy_J_per_m3": {k: float(table[k][-1]) for k in (*table.cumulative, "stored")},
         "comparison": comparison,
@@ -533,11 +532,11 @@ def _point_summary(cfg, table, levels, comparison, files) -> dict:
 def _point_report(cfg, table, summary, comparison, files) -> list[str]:
     """The lines printed after a point run."""
     f = summary["final"]
-    lines = [
-        f"{cfg.kind} path, {table.n_rows} rows, {summary['seconds']:.1f} s",
-        f"final: sigma_v = {f['sigma_v'] / 1e6:.4g} MPa, p = {f['p'] / 1e6:.4g} MPa, "
-        f"e = {f['e']:.4f}, lam_min = {f['lam_min']:.4g}, D = {f['D']:.4f}",
-    ]
+    final = ", ".join(
+        f"{k} = {v / 1e6:.4g} MPa" if k in ("sigma_v", "p") else f"{k} = {_short(k, v)}"
+        for k, v in f.items()
+    )
+    lines = [f"{cfg.kind} path, {table.n_rows} rows, {summary['seconds']:.1f} s", f"final: {final}"]
     if "rms_e" in comparison:
         lines.append(
             f"measured compression curve: RMS error of e = {comparison['rms_e']:.4g} "
@@ -552,6 +551,11 @@ def _point_report(cfg, table, summary, comparison, files) -> list[str]:
         )
     lines.append("wrote " + ", ".join(str(p) for p in files.values()))
     return lines
+
+
+def _short(name: str, value: float) -> str:
+    """A final value as the point report prints it (e and D to 4 decimals)."""
+    return f"{value:.4f}" if name in ("e", "D") else f"{value:.4g}"
 
 
 # -------------------------------------------------------------------------------- figures
@@ -656,11 +660,11 @@ def _plot(argv) -> int:
         from . import plots
 
         table = read_columns(path)
-        figs = {
-            "compression": plots.compression_figure(table, args.stress),
-            "gradation_state": plots.gradation_state_figure(table, args.stress),
-            "energy": plots.energy_figure(table, args.stress),
-        }
+        figs = {"compression": plots.compression_figure(table, args.stress)}
+        curve = _gradation_of(table)
+        if curve is not None:
+            figs["gradation_state"] = plots.gradation_state_figure(table, args.stress, curve)
+        figs["energy"] = plots.energy_figure(table, args.stress)
         out.mkdir(parents=True, exist_ok=True)
         dpi = args.dpi or 130
         pngs = [plots.save(f, out / f"{path.stem}_{k}.png", dpi=dpi) for k, f in figs.items()]
@@ -671,6 +675,18 @@ def _plot(argv) -> int:
         )
     print(f"wrote {len(pngs)} figures: " + ", ".join(str(p) for p in pngs))
     return 0
+
+
+def _gradation_of(table):
+    """The grain-size capability (:class:`breakmat.registry.GradationCurve`) of the first
+    registered model whose gradation fields are all columns of ``table``, or None."""
+    from .. import registry
+
+    for name in registry.names():
+        curve = registry.get(name).gradation
+        if curve is not None and all(k in table for k in curve.fields):
+            return curve
+    return None
 
 
 def _csv_header(path: Path) -> list[str]:

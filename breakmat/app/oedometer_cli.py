@@ -22,6 +22,7 @@ import signal
 import sys
 from pathlib import Path
 
+from .. import registry
 from ..io.runfolder import RunFolder
 
 
@@ -143,7 +144,7 @@ def _sigterm_as_interrupt():
 def _print_default_config() -> int:
     from fem import config as _config
 
-    sys.stdout.write(_config.DEFAULT_TOML)
+    sys.stdout.write(_config.default_toml())
     return 0
 
 
@@ -181,7 +182,8 @@ def _read_measurements(cfg):
             f"measured.csv: material.model = {cfg.model!r} gives no void ratio to compare with"
         )
     sieves = _read_measured_gradations(cfg)
-    if sieves and not {"lam_min", "D"} <= set(offered):
+    curve = registry.get(cfg.model).gradation
+    if sieves and (curve is None or not set(curve.fields) <= set(offered)):
         raise ValueError(
             f"measured.gradation: material.model = {cfg.model!r} gives no gradation to compare with"
         )
@@ -261,7 +263,8 @@ def _compare(table, cfg, out: Path, measured, sieves, folder):
         print(f"{comparison.summary()}; per point in {path}")
     if sieves:
         try:
-            gradations = plots.compare_gradations(table, sieves, cfg.material["r_max"])
+            curve = registry.get(cfg.model).gradation
+            gradations = plots.compare_gradations(table, sieves, curve, cfg.material)
         except ValueError as exc:
             raise _Incomparable(exc) from exc
         for g in gradations:

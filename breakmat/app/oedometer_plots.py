@@ -33,10 +33,11 @@ Comparison with measurements (:func:`compare_measured`)
     in ``n_outside`` and left out.
 
 Measured gradations (:func:`compare_gradations`)
-    A sieve curve measured after loading to :math:`\sigma_v` is compared with the gradation
-    (2) of the specimen's volume means of lam_min and D (columns ``mean_lam_min``,
-    ``mean_D``), interpolated linearly in :math:`\log\sigma_v` (lam_min in log) on the first
-    loading branch: :math:`\mathrm{RMS} = \sqrt{\tfrac1n\sum_i 100^2(M_{pred}(d_i) - M_i)^2}`
+    A sieve curve measured after loading to :math:`\sigma_v` is compared with the gradation of
+    the specimen's volume means of the material's gradation fields
+    (:class:`breakmat.registry.GradationCurve`; for the Shen-Liu model the fractal gradation
+    (2) of ``mean_lam_min`` and ``mean_D``), interpolated linearly in :math:`\log\sigma_v`
+    (the fields over decades in log) on the first loading branch: :math:`\mathrm{RMS} = \sqrt{\tfrac1n\sum_i 100^2(M_{pred}(d_i) - M_i)^2}`
     in percent passing over the measured sieves. For a homogeneous specimen (smooth ring, one
     layer) this is the gradation of every point; for a non-homogeneous one the mean gradation
     stands in for the mixture of the points' gradations. The PNG
@@ -198,39 +199,45 @@ def compare_measured(table: dict, measured: Measured) -> Comparison:
 
 @dataclass(frozen=True)
 class GradationComparison:
-    """A measured sieve curve at ``sigma_v`` (Pa) and the predicted mean gradation there."""
+    """A measured sieve curve at ``sigma_v`` (Pa) and the predicted mean gradation there: the
+    volume means of the gradation's fields (``values``) of the material's
+    :class:`~breakmat.registry.GradationCurve` ``curve`` with ``parameters``."""
 
     sigma_v: float
     sieve: object  # breakmat.io.csvdata.SieveData: diameters (m), passing (fraction)
-    lam_min: float
-    D: float
-    r_max: float
+    values: dict
+    curve: object
+    parameters: dict
     rms_passing_percent: float
 
     def summary(self) -> str:
+        fields = ", ".join(f"{k} = {v:.4g}" for k, v in self.values.items())
         return (
             f"measured gradation at sigma_v = {self.sigma_v / 1e6:.4g} MPa "
-            f"({self.sieve.path.name}): predicted lam_min = {self.lam_min:.4g}, "
-            f"D = {self.D:.4f}; RMS error of passing = {self.rms_passing_percent:.4g} %"
+            f"({self.sieve.path.name}): predicted {fields}; RMS error of passing = "
+            f"{self.rms_passing_percent:.4g} %"
         )
 
 
-def compare_gradations(table: dict, measured, r_max: float) -> list[GradationComparison]:
-    """Predicted mean gradation at each measured ``(sigma_v, SieveData)`` (module docstring).
+def compare_gradations(table: dict, measured, curve, parameters) -> list[GradationComparison]:
+    """Predicted mean gradation at each measured ``(sigma_v, SieveData)`` (module docstring),
+    for a material with the grain-size capability ``curve``
+    (:class:`breakmat.registry.GradationCurve`) and ``parameters``.
 
     Raises ValueError naming the measurement whose stress lies outside the first loading
     branch of the prediction.
     """
-    from breakmat import Gradation
-
-    if "mean_D" not in table or "mean_lam_min" not in table:
-        raise ValueError("the material gives no gradation (mean_D): nothing to compare with")
+    names = [f"mean_{k}" for k in curve.fields]
+    if any(n not in table for n in names):
+        raise ValueError(f"the run has no gradation ({', '.join(names)}): nothing to compare with")
     s_p = np.asarray(table["sigma_v_platen"], dtype=float)
     keep = s_p > 0
     first = branches(s_p[keep]) == 0
     x = np.log(s_p[keep][first])
-    lam = np.log(np.asarray(table["mean_lam_min"], dtype=float)[keep][first])
-    D = np.asarray(table["mean_D"], dtype=float)[keep][first]
+    cols = {}
+    for k in curve.fields:
+        col = np.asarray(table[f"mean_{k}"], dtype=float)[keep][first]
+        cols[k] = np.log(col) if k in curve.log_fields else col
     out = []
     for i, (sv, sieve) in enumerate(measured):
         if not (x[0] <= np.log(sv) <= x[-1] + 1e-12):
@@ -238,12 +245,13 @@ def compare_gradations(table: dict, measured, r_max: float) -> list[GradationCom
                 f"measured.gradation[{i}].sigma_v = {sv!r} Pa lies outside the first loading "
                 f"branch of the prediction ({np.exp(x[0]):.4g} .. {np.exp(x[-1]):.4g} Pa)"
             )
-        la = float(np.exp(np.interp(np.log(sv), x, lam)))
-        d = float(np.interp(np.log(sv), x, D))
-        grad = Gradation(la, d, r_max)
-        diff = 100.0 * (grad.passing(sieve.diameters) - sieve.passing)
+        values = {}
+        for k, col in cols.items():
+            v = float(np.interp(np.log(sv), x, col))
+            values[k] = float(np.exp(v)) if k in curve.log_fields else v
+        diff = 100.0 * (curve.passing(parameters, values, sieve.diameters) - sieve.passing)
         rms = float(np.sqrt(np.mean(diff**2)))
-        out.append(GradationComparison(float(sv), sieve, la, d, float(r_max), rms))
+        out.append(GradationComparison(float(sv), sieve, values, curve, dict(parameters), rms))
     return out
 
 
@@ -362,18 +370,15 @@ def lateral_ratio_figure(table):
 
 
 def _draw_sieve_comparison(ax, g: GradationComparison, color: str):
-    """The predicted curve of ``g`` (eq. (2), up to 1.5 d_max) and its measured sieve points."""
-    from breakmat import Gradation
-
-    grad = Gradation(g.lam_min, g.D, g.r_max)
-    d = np.geomspace(grad.d_min, grad.d_max, 200)
+    """The predicted curve of ``g`` (up to 1.5 d_max, 100 % passing there) and its measured
+    sieve points."""
+    d, passing = g.curve.curve(g.parameters, g.values)
     ax.semilogx(
-        np.r_[d, 1.5 * grad.d_max] * 1e3,
-        100 * np.r_[grad.passing(d), 1.0],
+        np.r_[d, 1.5 * d[-1]] * 1e3,
+        100 * np.r_[passing, 1.0],
         "-",
         color=color,
-        label=rf"FE at $\sigma_v$ = {g.sigma_v / 1e6:.4g} MPa: "
-        rf"$\lambda_{{min}}$ = {g.lam_min:.3g}, D = {g.D:.3f}",
+        label=rf"FE at $\sigma_v$ = {g.sigma_v / 1e6:.4g} MPa: {g.curve.describe(g.values)}",
     )
     ax.semilogx(
         g.sieve.diameters * 1e3,

@@ -17,7 +17,6 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ..io.atomic import atomic_path  # noqa: E402
-from ..models.shen_liu_2019.gradation import Gradation  # noqa: E402
 from .point import loading_branch  # noqa: E402
 
 LABELS = {"sigma_v": r"vertical stress $\sigma_v$ (MPa)", "p": r"mean stress $p$ (MPa)"}
@@ -44,16 +43,18 @@ def _mm_axis(ax) -> None:
     ax.xaxis.set_minor_formatter(fmt)
 
 
-def _curve(grad: Gradation, n: int = 200):
-    x = np.geomspace(grad.lam_min, 1.0, n)
-    return 2e3 * grad.r_max * x, 100.0 * grad.mass_passing(x)
+def _curve(curve, parameters, values, n: int = 200):
+    """A gradation's curve (:class:`breakmat.registry.GradationCurve`) in mm and percent."""
+    d, passing = curve.curve(parameters, values, n)
+    return 1e3 * d, 100.0 * passing
 
 
 def sieve_fit_figure(diameters, passing, fit, title: str = ""):
     """Sieve data (diameters in m, passing as fraction) against the fitted eq. (2)."""
     g = fit.gradation
     fig, ax = plt.subplots(figsize=(6.4, 4.6))
-    d, M = _curve(g, 400)
+    x = np.geomspace(g.lam_min, 1.0, 400)
+    d, M = 2e3 * g.r_max * x, 100.0 * g.mass_passing(x)
     d = np.concatenate([[d[0] * 0.7], d, [d[-1] * 1.4]])
     M = np.concatenate([[0.0], M, [100.0]])
     ax.semilogx(
@@ -85,16 +86,22 @@ def sieve_fit_figure(diameters, passing, fit, title: str = ""):
 
 
 def compression_figure(table, stress: str, measured=None, rms_e=None):
-    """Void ratio against log stress, with measured points if given."""
+    """Void ratio against log stress, with measured points if given (the volumetric strain,
+    downwards, for a material without a void ratio)."""
     fig, ax = plt.subplots(figsize=(6.4, 4.6))
     s = table[stress] / 1e6
-    ax.semilogx(s, table["e"], "k-", lw=1.2, label="prediction")
-    ax.semilogx(s[0], table["e"][0], "ks", ms=4)
+    y = "e" if "e" in table else "eps_v"
+    ax.semilogx(s, table[y], "k-", lw=1.2, label="prediction")
+    ax.semilogx(s[0], table[y][0], "ks", ms=4)
     if measured is not None:
         lab = "measured" + (f" (RMS error of e {rms_e:.3g})" if rms_e is not None else "")
         ax.semilogx(measured.values / 1e6, measured.e, "o", color="C3", mfc="none", label=lab)
     ax.set_xlabel(LABELS[stress])
-    ax.set_ylabel("void ratio e")
+    if y == "e":
+        ax.set_ylabel("void ratio e")
+    else:
+        ax.set_ylabel(r"volumetric strain $\varepsilon_v$ (-, compression +)")
+        ax.invert_yaxis()
     ax.set_title("compression curve")
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(fontsize=8)
@@ -102,56 +109,62 @@ def compression_figure(table, stress: str, measured=None, rms_e=None):
     return fig
 
 
-def gradation_state_figure(table, stress: str):
-    """D and Lam against stress (log axes for stress and Lam)."""
+def gradation_state_figure(table, stress: str, curve):
+    """The gradation's fields (:class:`breakmat.registry.GradationCurve`; for the Shen-Liu model
+    D and Lam) against stress: the last field on the left axis, the first on the right (log
+    axes for the stress and for the fields that vary over decades)."""
     fig, ax = plt.subplots(figsize=(6.4, 4.6))
     k = loading_branch(table[stress])
     s = table[stress] / 1e6
-    ax.semilogx(s[1:k], table["D"][1:k], "C0-", label="D, first loading")
+    left, right = curve.fields[-1], curve.fields[0]
+    axes = {left: (ax, "C0"), right: (ax.twinx(), "C1")}
+    for name, (a, color) in axes.items():
+        draw = a.loglog if name in curve.log_fields else a.semilogx
+        sym = curve.symbols[name]
+        draw(s[1:k], table[name][1:k], f"{color}-", label=f"{sym}, first loading")
+        if k < s.size:
+            label = f"{sym}, unload/reload" if name == left else None
+            draw(s[k - 1 :], table[name][k - 1 :], f"{color}:", lw=1, label=label)
+        a.set_ylabel(curve.labels[name], color=color)
     ax.set_xlabel(LABELS[stress])
-    ax.set_ylabel("fractal dimension D", color="C0")
-    b = ax.twinx()
-    b.loglog(s[1:k], table["lam_min"][1:k], "C1-", label=r"$\Lambda$, first loading")
-    if k < s.size:
-        ax.semilogx(s[k - 1 :], table["D"][k - 1 :], "C0:", lw=1, label="D, unload/reload")
-        b.loglog(s[k - 1 :], table["lam_min"][k - 1 :], "C1:", lw=1)
-    b.set_ylabel(r"size ratio $\Lambda = r_{min}/r_{max}$", color="C1")
-    ax.set_ylim(0.0, 3.0)
+    lo, hi = curve.limits.get(left, (None, None))
+    ax.set_ylim(lo, hi)
     ax.set_title("gradation state")
     h1, l1 = ax.get_legend_handles_labels()
-    h2, l2 = b.get_legend_handles_labels()
+    h2, l2 = axes[right][0].get_legend_handles_labels()
     ax.legend(h1 + h2, l1 + l2, fontsize=8, loc="center left")
     ax.grid(True, which="both", alpha=0.3)
     fig.tight_layout()
     return fig
 
 
-def gradation_figure(table, stress: str, levels, state_at, r_max, measured=(), rms=None):
-    """Gradation curves at the stresses ``levels`` (Pa) of the first loading branch.
+def gradation_figure(
+    table, stress: str, curve, parameters, levels, at, measured=(), predicted=(), rms=None
+):
+    """Gradation curves (:class:`breakmat.registry.GradationCurve` ``curve`` of a material of
+    ``parameters``) at the stresses ``levels`` (Pa) of the first loading branch.
 
-    ``state_at(table, stress, values) -> (lam_min, D, e)`` interpolates the table;
-    ``measured`` are :class:`breakmat.io.pointconfig.MeasuredGradation`.
+    ``at`` are the gradation's fields at ``levels`` (:func:`breakmat.app.point.gradation_at`);
+    ``measured`` are :class:`breakmat.io.pointconfig.MeasuredGradation`, ``predicted`` the
+    fields at their stresses and ``rms`` their RMS errors (percent passing).
     """
     fig, ax = plt.subplots(figsize=(7.0, 5.0))
     cmap = plt.get_cmap("plasma")
-    g0 = Gradation(float(table["lam_min"][0]), float(table["D"][0]), r_max)
-    ax.semilogx(*_curve(g0), "k--", label="initial")
-    lam, D, _ = state_at(table, stress, levels)
+    first = {k: float(table[k][0]) for k in curve.fields}
+    ax.semilogx(*_curve(curve, parameters, first), "k--", label="initial")
     sym = r"\sigma_v" if stress == "sigma_v" else "p"
-    for j, (s, la, d) in enumerate(zip(levels, lam, D, strict=True)):
+    for j, (s, values) in enumerate(zip(levels, at, strict=True)):
         c = cmap(0.1 + 0.8 * (j + 1) / (len(levels) + 1))
         ax.semilogx(
-            *_curve(Gradation(float(la), float(d), r_max)),
+            *_curve(curve, parameters, values),
             color=c,
-            label=rf"${sym}$ = {s / 1e6:.4g} MPa: $\Lambda$={la:.3g}, D={d:.3f}",
+            label=rf"${sym}$ = {s / 1e6:.4g} MPa: {curve.describe(values)}",
         )
-    if len(measured):
-        lam_m, D_m, _ = state_at(table, stress, np.array([g.value for g in measured]))
-    for i, g in enumerate(measured):
+    for i, (g, values) in enumerate(zip(measured, predicted, strict=True)):
         err = f", RMS {rms[i]:.3g} %" if rms is not None else ""
         color = f"C{i % 10}"
         ax.semilogx(
-            *_curve(Gradation(float(lam_m[i]), float(D_m[i]), r_max)),
+            *_curve(curve, parameters, values),
             ":",
             color=color,
             lw=1.5,
@@ -213,10 +226,21 @@ def energy_figure(table, stress: str):
     return fig
 
 
-def shear_figure(table, M: float, title: str = "", start: int = 0, tables=None):
+def shear_field(table, curve) -> tuple[str, str]:
+    """The column of a shear figure's fourth panel and its label: the gradation's last field
+    (for the Shen-Liu model D) if the material has one, else the deviatoric strain."""
+    if curve is not None:
+        return curve.fields[-1], curve.labels[curve.fields[-1]]
+    return "eps_s", r"deviatoric strain $\varepsilon_s$ (-)"
+
+
+def shear_figure(
+    table, M, title: str = "", start: int = 0, tables=None, field=("D", "fractal dimension D")
+):
     """A 2 x 2 panel of a shear path: q against the axial strain, the volumetric strain against
     the axial strain, the stress path in p-q with the cone q = M p (and q = -M p if the path
-    goes into extension), and D against the axial strain. Here q = sigma_v - sigma_h, signed
+    goes into extension; none if ``M`` is None), and the column ``field`` = (name, label; for
+    the Shen-Liu model D) against the axial strain. Here q = sigma_v - sigma_h, signed
     (negative in extension; the table's ``q`` column is the invariant, its absolute value). The strains (percent, compression positive) are measured from row ``start`` (the
     start of shearing); ``tables`` (a dict label -> (table, start)) draws several runs
     side by side instead of ``table``."""
@@ -234,15 +258,16 @@ def shear_figure(table, M: float, title: str = "", start: int = 0, tables=None):
         av.plot(ea, ev, **style)
         apq.plot(p, q, **style)
         apq.plot(p[0], q[0], "o", color=c[0], ms=4)
-        aD.plot(ea, t["D"][k:], **style)
+        aD.plot(ea, t[field[0]][k:], **style)
         p_max, q_max = max(p_max, float(p.max())), max(q_max, float(np.abs(q).max()))
-    pl = np.array([0.0, 1.1 * max(p_max, q_max / M)])
-    apq.plot(pl, M * pl, "k--", lw=1, label=rf"cone $q = Mp$, M = {M:.3g}")
-    if any(float((t["sigma_v"][k:] - t["sigma_h"][k:]).min()) < 0 for t, k in runs.values()):
-        apq.plot(pl, -M * pl, "k--", lw=1)
+    if M is not None:
+        pl = np.array([0.0, 1.1 * max(p_max, q_max / M)])
+        apq.plot(pl, M * pl, "k--", lw=1, label=rf"cone $q = Mp$, M = {M:.3g}")
+        if any(float((t["sigma_v"][k:] - t["sigma_h"][k:]).min()) < 0 for t, k in runs.values()):
+            apq.plot(pl, -M * pl, "k--", lw=1)
     aq.set_ylabel(r"$q = \sigma_v - \sigma_h$ (MPa)")
     av.set_ylabel(r"volumetric strain $\varepsilon_v$ (%, compression +)")
-    aD.set_ylabel("fractal dimension D")
+    aD.set_ylabel(field[1])
     for a in (aq, av, aD):
         a.set_xlabel(r"axial strain $\varepsilon_a$ since the start of shearing (%)")
     apq.set_xlabel(r"mean stress $p$ (MPa)")

@@ -23,23 +23,28 @@ import numpy as np
 
 from .. import driver
 from ..driver import Table
-from ..models.shen_liu_2019.gradation import Gradation
-from ..models.shen_liu_2019.material import ShenLiu2019
-from ..models.shen_liu_2019.params import Parameters
 
 if TYPE_CHECKING:
     from ..io.pointconfig import PointConfig
 
 
-class AxialStrain(ShenLiu2019):
-    """:class:`~breakmat.material.ShenLiu2019` with one more output field, ``eps_a``: the axial
-    compressive strain ``-eps_zz`` (the total strain since the seating state)."""
+class AxialStrain:
+    """A material with one more output field, ``eps_a``: the axial compressive strain
+    ``-eps_zz`` of the state (the total strain since the seating state). Every other member is
+    the wrapped material's."""
 
-    output_units = {**ShenLiu2019.output_units, "eps_a": "-"}
+    def __init__(self, material):
+        self._material = material
+        self.output_units = {**material.output_units, "eps_a": "-"}
+
+    def __getattr__(self, name):
+        if name == "_material":  # not set yet (e.g. while unpickling)
+            raise AttributeError(name)
+        return getattr(self._material, name)
 
     def output_fields(self, state, stress=None) -> dict:
-        f = super().output_fields(state, stress)
-        f["eps_a"] = -np.asarray(state.strain, dtype=float)[..., self.layout.axial]
+        f = self._material.output_fields(state, stress)
+        f["eps_a"] = -np.asarray(state.strain, dtype=float)[..., self._material.layout.axial]
         return f
 
 
@@ -49,13 +54,17 @@ def shear_start(table) -> int:
 
 
 def build_material(cfg: PointConfig):
-    """(material, initial state) of a point config (:class:`AxialStrain` for the shear kinds)."""
-    mat = (AxialStrain if cfg.shear else ShenLiu2019)(Parameters(**cfg.material))
+    """(material, initial state) of a point config, through the material's spec
+    (:class:`AxialStrain` around it for the shear kinds)."""
+    spec = cfg.spec
+    mat = spec.build(cfg.material, "axisymmetric")
+    fields = {k: np.asarray(v, dtype=float) for k, v in cfg.fields.items()}
     try:
-        state = mat.initial_state((), cfg.lam_min, cfg.D, seating=cfg.seating)
+        state = spec.initial_state(mat, cfg.material, (), fields, seating=cfg.seating)
     except (ValueError, RuntimeError) as exc:
-        raise ValueError(f"gradation (lam_min = {cfg.lam_min!r}, D = {cfg.D!r}): {exc}") from exc
-    return mat, state
+        where = spec.initial_section or "material"
+        raise ValueError(f"[{where}] {cfg.fields}: {exc}") from exc
+    return (AxialStrain(mat) if cfg.shear else mat), state
 
 
 def segments(cfg: PointConfig) -> list:
@@ -151,18 +160,31 @@ def loading_branch(stress) -> int:
     return int(down[0]) + 1 if down.size else s.size
 
 
-def state_at(table, stress_name: str, values):
-    """(lam_min, D, e) interpolated in log stress on the first loading branch, at ``values``.
+def state_at(table, stress_name: str, values, names, log_names=()) -> dict:
+    """The columns ``names`` interpolated in log stress on the first loading branch, at
+    ``values``; those of ``log_names`` in log (e.g. a size ratio over decades).
 
     Below the first row the first row is used (the seating state, before any breakage).
     """
     k = loading_branch(table[stress_name])
     s = np.log(np.maximum(table[stress_name][:k], 1e-300))
     x = np.log(np.asarray(values, dtype=float))
-    lam = np.exp(np.interp(x, s, np.log(table["lam_min"][:k])))
-    D = np.interp(x, s, table["D"][:k])
-    e = np.interp(x, s, table["e"][:k])
-    return lam, D, e
+    out = {}
+    for name in names:
+        col = np.asarray(table[name][:k], dtype=float)
+        if name in log_names:
+            out[name] = np.exp(np.interp(x, s, np.log(col)))
+        else:
+            out[name] = np.interp(x, s, col)
+    return out
+
+
+def gradation_at(cfg: PointConfig, table, values) -> list[dict]:
+    """The gradation fields (:attr:`breakmat.registry.GradationCurve.fields`) of the first
+    loading branch at the stresses ``values``, one dict per value."""
+    g = cfg.spec.gradation
+    at = state_at(table, cfg.stress_name, values, g.fields, g.log_fields)
+    return [{k: float(at[k][i]) for k in g.fields} for i in range(len(np.atleast_1d(values)))]
 
 
 def compare(cfg: PointConfig, table) -> dict:
@@ -178,6 +200,11 @@ def compare(cfg: PointConfig, table) -> dict:
     """
     out = {}
     c = cfg.measured_curve
+    if c is not None and "e" not in table:
+        raise ValueError(
+            f"measured.csv (a compression curve e(stress)) needs the void ratio e, which "
+            f"material.model = {cfg.model!r} does not output"
+        )
     if c is not None:
         k = loading_branch(table[c.stress])
         top = float(table[c.stress][k - 1])
@@ -187,7 +214,7 @@ def compare(cfg: PointConfig, table) -> dict:
                     f"{str(c.path)!r} line {line}, column {c.column!r}: {v!r} Pa lies above the "
                     f"first loading peak of the prediction ({c.stress} = {top!r} Pa)"
                 )
-        _, _, e_pred = state_at(table, c.stress, c.values)
+        e_pred = state_at(table, c.stress, c.values, ("e",))["e"]
         out["rms_e"] = float(np.sqrt(np.mean((e_pred - c.e) ** 2)))
         out["e_points"] = int(c.e.size)
     rms = []
@@ -199,9 +226,11 @@ def compare(cfg: PointConfig, table) -> dict:
                 f"measured.gradation[{i}].{g.stress} = {g.value!r} Pa lies above the first "
                 f"loading peak of the prediction ({top!r} Pa)"
             )
-        lam, D, _ = state_at(table, g.stress, [g.value])
-        grad = Gradation(float(lam[0]), float(D[0]), cfg.material["r_max"])
-        diff = 100.0 * (grad.passing(g.sieve.diameters) - g.sieve.passing)
+        curve = cfg.spec.gradation
+        at = state_at(table, g.stress, [g.value], curve.fields, curve.log_fields)
+        values = {k: float(v[0]) for k, v in at.items()}
+        passing = curve.passing(cfg.material, values, g.sieve.diameters)
+        diff = 100.0 * (passing - g.sieve.passing)
         rms.append(float(np.sqrt(np.mean(diff**2))))
     if cfg.measured_gradations:
         out["rms_passing_percent"] = rms
@@ -210,8 +239,9 @@ def compare(cfg: PointConfig, table) -> dict:
 
 def gradation_levels(cfg: PointConfig, table) -> np.ndarray:
     """Stresses (Pa) of the gradation curves: ``output.gradation_at`` or 6 log-spaced values from
-    1/20 of the first loading peak to the peak; none for the shear kinds (strain targets)."""
-    if cfg.shear:
+    1/20 of the first loading peak to the peak; none for the shear kinds (strain targets) and
+    for a material without a grain-size distribution."""
+    if cfg.shear or cfg.spec.gradation is None:
         return np.array([])
     s = table[cfg.stress_name]
     top = float(s[loading_branch(s) - 1])

@@ -26,9 +26,11 @@ key, e.g. ``"material.G_f"``, ``"gradation.D"``, ``"mesh.nr"`` or ``"loading.tar
 
 Output in the study folder
     - ``summary.csv``: one row per run, in run order: ``run``, the parameters (dotted keys),
-      ``sigma_f_Pa`` (the breakage stress (47), :func:`breakmat.breakage_stress` with the run's
-      parameters and initial gradation at e = e0; the smallest over the layers of an FE run),
-      ``D_final`` and ``e_final`` (at the last step; specimen means for FE runs),
+      the material's summary figures (:meth:`breakmat.registry.MaterialSpec.summary`; for the
+      Shen-Liu model ``sigma_f_Pa``, the breakage stress (47) of the run's parameters and
+      initial gradation at e = e0, the smallest over the layers of an FE run; NaN for a model
+      without it), ``D_final`` and ``e_final`` (the output fields D and e at the last step,
+      specimen means for FE runs; NaN for a material without them),
       ``sigma_v_final_Pa``, ``time_s`` (wall time of the run) and ``status`` (``ok`` or the
       error). It is rewritten atomically after every completed run, so an interrupted study
       keeps what it finished.
@@ -288,18 +290,28 @@ def _load_point_base(base: dict):
 
 
 def _allowed_keys(kind: str) -> dict:
+    """The config keys a sample may set: the default config's, every registered model's
+    parameters, and the initial sections of every model (with ``layers`` for FE runs)."""
+    from .. import registry
+
     if kind == "point":
         from ..io.pointconfig import default_point_dict
 
-        return {sec: tuple(table) for sec, table in default_point_dict().items()}
-    from fem import config as _config
+        allowed = {sec: tuple(table) for sec, table in default_point_dict().items()}
+    else:
+        from fem import config as _config
 
-    from .. import registry
-
-    allowed = {sec: tuple(table) for sec, table in _config.default_dict().items()}
+        allowed = {sec: tuple(table) for sec, table in _config.default_dict().items()}
     model_keys = {k for name in registry.names() for k in registry.get(name).parameter_names}
     allowed["material"] = tuple(set(allowed["material"]) | model_keys)
-    allowed["gradation"] = allowed["gradation"] + ("layers",)
+    for name in registry.names():
+        spec = registry.get(name)
+        section = spec.initial_section
+        if section is None:
+            continue
+        keys = tuple(registry.loads_default(spec).get(section, {}))
+        keys += ("layers",) if kind != "point" else ()
+        allowed[section] = tuple(dict.fromkeys(allowed.get(section, ()) + keys))
     return allowed
 
 
@@ -316,11 +328,21 @@ def _apply(base: dict, overrides: dict) -> dict:
     return out
 
 
-def _breakage_stress(material: dict, gradations) -> float:
-    from breakmat import Parameters, breakage_stress
+def _summary(model: str, material: dict, fields: list) -> dict:
+    """The spec's scalar figures of a run's material (e.g. ``sigma_f_Pa``)."""
+    from .. import registry
 
-    params = Parameters(**material)
-    return float(min(breakage_stress(params, lam, D, params.e0) for lam, D in gradations))
+    return registry.get(model).summary(material, fields)
+
+
+def _final(table, prefix: str = "") -> dict:
+    """``D_final`` and ``e_final``: the last values of the columns ``D`` and ``e`` (with
+    ``prefix``, e.g. the FE means ``mean_D``); NaN for a material without them."""
+    nan = float("nan")
+    return {
+        f"{k}_final": float(table[prefix + k][-1]) if prefix + k in table else nan
+        for k in ("D", "e")
+    }
 
 
 def _point_run(base: dict, overrides: dict):
@@ -330,16 +352,14 @@ def _point_run(base: dict, overrides: dict):
     from . import point
 
     cfg = load_point(_apply(base, overrides))
-    row = {"sigma_f_Pa": _breakage_stress(cfg.material, [(cfg.lam_min, cfg.D)])}
+    row = _summary(cfg.model, cfg.material, [cfg.fields])
     mat, state = point.build_material(cfg)
     tables = []
     for seg in point.segments(cfg):
         table, state = seg(mat, state)
         tables.append(table)
     table = point.stitch(tables)
-    row.update(
-        D_final=table["D"][-1], e_final=table["e"][-1], sigma_v_final_Pa=table["sigma_v"][-1]
-    )
+    row.update(_final(table), sigma_v_final_Pa=table["sigma_v"][-1])
     return row, table
 
 
@@ -347,22 +367,13 @@ def _oedometer_run(base: dict, overrides: dict):
     from fem import config as _config
     from fem.run import run
 
-    cfg = _config.load(_apply(base, overrides))
-    row = {}
-    if cfg.model == "shen_liu_2019":
-        row["sigma_f_Pa"] = _breakage_stress(
-            cfg.material, [(layer.fields["lam_min"], layer.fields["D"]) for layer in cfg.layers]
-        )
     from ..driver import Table
 
+    cfg = _config.load(_apply(base, overrides))
+    row = _summary(cfg.model, cfg.material, [layer.fields for layer in cfg.layers])
     res = run(cfg, None, progress=False)
     t = res.table
-    nan = float("nan")
-    row.update(
-        D_final=t["mean_D"][-1] if "mean_D" in t else nan,
-        e_final=t["mean_e"][-1] if "mean_e" in t else nan,
-        sigma_v_final_Pa=t["sigma_v_platen"][-1],
-    )
+    row.update(_final(t, "mean_"), sigma_v_final_Pa=t["sigma_v_platen"][-1])
     return row, Table(t, res.units, cumulative=())
 
 
@@ -392,9 +403,10 @@ def run_one(kind: str, base: dict, overrides: dict, threads: int | None = None):
         row["status"] = _error_text(exc)
         try:  # the breakage stress may still be known (e.g. a failed step)
             if kind == "point":
-                cfg = _apply(base, overrides)
-                g = cfg["gradation"]
-                row["sigma_f_Pa"] = _breakage_stress(cfg["material"], [(g["lam_min"], g["D"])])
+                from ..io.pointconfig import load_point
+
+                cfg = load_point(_apply(base, overrides))
+                row.update(_summary(cfg.model, cfg.material, [cfg.fields]))
         except Exception:
             pass
     row["time_s"] = time.perf_counter() - start

@@ -26,8 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-#: Largest stress (Pa) accepted as a measurement (or a config's target): 10 GPa.
-MAX_STRESS = 1e10
+from .toml import MAX_STRESS
 
 DIAMETER_NAMES = ("d", "d_mm", "diameter", "diameter_mm", "size", "size_mm", "sieve_mm")
 PERCENT_NAMES = (

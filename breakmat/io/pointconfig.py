@@ -1,24 +1,24 @@
-r"""TOML schemas of ``breakmat point`` and ``breakmat calibrate``: :func:`load_point`, :func:`load_calibrate`.
+r"""The TOML schema of ``breakmat point``: :func:`load_point`, for any registered material.
 
 numpy and :mod:`tomllib` only (no plotting). Every bad input raises :class:`ValueError`
 naming the key, or the file, line and column, e.g. ``path.targets[1] must be > 0 (Pa, compression
 positive); got -5.0``.
 
 A user file only needs the keys it changes: each section is merged key by key into the embedded
-default (:data:`DEFAULT_POINT_TOML`, :data:`DEFAULT_CALIBRATE_TOML`); unknown sections and keys
-are errors. When the user's ``path.kind`` differs from the default's, only the user's ``[path]``
-keys are used. SI units in every TOML file (m, Pa, J/m^2); relative file names are relative to
-the folder of the config file.
+default (:func:`default_point_toml`: the default material's sections, then :data:`PATH_TOML`);
+unknown sections and keys are errors. When the user's ``path.kind`` differs from the default's,
+only the user's ``[path]`` keys are used; when the user's ``[material] model`` differs from the
+default's, only the user's material sections are used. SI units in every TOML file (m, Pa,
+J/m^2); relative file names are relative to the folder of the config file.
 
 Point-run schema (:func:`load_point`)::
 
-    [material]   E (Pa), nu, G_f (J/m^2), c_s, r_max (m), e0, k0, yield_rule, p0 (Pa),
-                 friction_angle (degrees, the cone q <= M p), breakage_driver = "p" | "energy":
-                 the fields of breakmat.Parameters
-                 (each also within a sanity range, breakmat.specs.shen_liu_2019.SANITY,
-                 e.g. E in [1e3, 1e15] Pa)
-    [gradation]  lam_min in (1e-8, 0.97], D in [0, 3]: the initial gradation (the breakage
-                 path of a near-uniform gradation, lam_min > 0.97, cannot always be tabulated)
+    [material]   model = a name of breakmat.registry (default "shen_liu_2019"); the other
+                 keys are the model's own, checked by its spec (for shen_liu_2019: E (Pa), nu,
+                 G_f (J/m^2), c_s, r_max (m), e0, k0, yield_rule, p0 (Pa), friction_angle
+                 (degrees, the cone q <= M p), breakage_driver = "p" | "energy")
+    [<initial>]  the material's initial fields, in the section its spec names (for
+                 shen_liu_2019 [gradation]: lam_min in (1e-8, 0.97], D in [0, 3])
     [path]       kind = "oedometer" | "k0" | "isotropic" | "mixed" | "triaxial" | "undrained"
                         | "constant_p"
                  oedometer, k0, isotropic:
@@ -51,75 +51,48 @@ Point-run schema (:func:`load_point`)::
                  the shear kinds, which need it; else k0)
     [output]     basename (file stem), dpi (int in [50, 600]),
                  gradation_at = [...] stresses (Pa) of the gradation curves, on the first loading
-                 branch (default: 6 values, log-spaced from 1/20 of its top to its top)
+                 branch (default: 6 values, log-spaced from 1/20 of its top to its top; only for
+                 a material with a grain-size distribution, MaterialSpec.gradation)
     [measured]   optional: csv = "file.csv" with a stress column named sigma_v_<unit> or p_<unit>
                  (unit Pa, kPa, MPa or GPa; "sigma_v [Pa]" also works, so a point CSV is
                  accepted) and a column e;
                  [[measured.gradation]] sigma_v = ... (or p = ...), Pa; csv = "sieve.csv";
-                 unit = "percent" | "fraction" (optional, see breakmat fit --help)
+                 unit = "percent" | "fraction" (optional, see breakmat fit --help), for a
+                 material with a grain-size distribution
 
-Calibration schema (:func:`load_calibrate`)::
-
-    [gradation]  lam_min, D, r_max (m)      or
-                 sieve_csv = "sieve.csv" (fitted with breakmat.fit_sieve), unit (optional),
-                 r_max (optional, m: fixed instead of fitted)
-    [material]   nu, c_s, e0, k0, p0 (Pa), yield_rule: fixed, not calibrated
-    [measured]   K_B (Pa) measured at K_B_stress (Pa), K_B_stress_kind = "sigma_v" | "p";
-                 sigma_f (Pa), sigma_f_kind = "mean" | "vertical"
-
-Sieve and measurement CSV files (``[measured]``, ``gradation.sieve_csv``) are read by
-:mod:`breakmat.io.csvdata`; the ``[material]`` and ``[gradation]`` keys are those of
-:mod:`breakmat.io.shen_liu`.
+Sieve and measurement CSV files (``[measured]``) are read by :mod:`breakmat.io.csvdata`; the
+material's sections by its spec (:mod:`breakmat.registry`).
 """
 
 from __future__ import annotations
 
-import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from ..models.shen_liu_2019.spec import SPEC, gradation_values, parameter_values
-from .csvdata import MAX_STRESS, MeasuredCurve, SieveData, read_measured_csv, read_sieve_csv
-from .toml import Section, check_number, is_number, loads, merge, read_toml
+from .. import registry
+from .csvdata import MeasuredCurve, SieveData, read_measured_csv, read_sieve_csv
+from .toml import (
+    MAX_STRESS,
+    Section,
+    check_number,
+    check_stress,
+    config_file,
+    loads,
+    merge,
+    read_toml,
+)
 
 #: Largest number of steps per segment.
 MAX_STEPS = 10000
 
-#: The [material] keys of the calibrated Black Beauty slag (``breakmat calibrate`` on the
-#: assumptions of examples/hagerty_slag.py), shared by the defaults of ``breakmat point`` and
-#: ``breakmat oedometer`` (fem.config); tests/fem/test_fem_default.py ties them to the example.
-SLAG_MATERIAL_TOML = """\
-E = 94.79e9             # Pa, grain Young's modulus (calibrated; paper: about 100 GPa)
-nu = 0.09               # grain Poisson's ratio
-G_f = 77.91             # J/m^2, fracture energy (calibrated; paper: about 300 J/m^2)
-c_s = 3.0               # packing coefficient
-r_max = 0.85e-3         # m, largest grain RADIUS
-e0 = 0.8                # void ratio at the seating pressure
-k0 = 0.4                # lateral stress ratio
-yield_rule = "paper"    # "paper" | "energy"
-p0 = 1e3                # Pa, seating mean stress
-"""
-
-#: The [gradation] keys of the slag's assumed initial gradation (a 12/40 mesh grit).
-SLAG_GRADATION_TOML = """\
-lam_min = 0.25          # r_min / r_max
-D = 1.0                 # fractal dimension
-"""
-
-DEFAULT_POINT_TOML = f"""\
-# breakmat point: a material-point oedometer path of the calibrated slag (SI units).
-# [material] is the output of `breakmat calibrate` (K_B = 237 MPa, sigma_f = 18 MPa under the
-# assumptions of examples/hagerty_slag.py), as in the default of `breakmat oedometer`.
-
-[material]
-{SLAG_MATERIAL_TOML}
-[gradation]
-{SLAG_GRADATION_TOML}
+#: The point-run sections of the default config, after the material's.
+PATH_TOML = """\
 [path]
-kind = "oedometer"      # "oedometer" | "k0" | "isotropic" | "mixed"
+kind = "oedometer"      # "oedometer" | "k0" | "isotropic" | "mixed" | "triaxial" | "undrained"
+                        # | "constant_p" (see breakmat point --help)
 targets = [690e6, 1e6, 690e6]   # Pa, sigma_v (p for isotropic): load, unload, reload
 n_steps = 60            # steps per target
 spacing = "log"         # "log" | "linear"
@@ -136,55 +109,24 @@ dpi = 130
 # csv = "sieve_138MPa.csv"
 """
 
-DEFAULT_CALIBRATE_TOML = """\
-# breakmat calibrate: Black Beauty slag (Hagerty et al. 1993), the paper's section 4.3, under
-# the assumptions of examples/hagerty_slag.py (SI units).
 
-[gradation]
-lam_min = 0.25          # r_min / r_max (a 12/40 mesh grit: d = 0.425-1.70 mm)
-D = 1.0                 # fractal dimension
-r_max = 0.85e-3         # m, largest grain RADIUS
-# or: sieve_csv = "sieve.csv" (fitted), unit = "percent", r_max = ... (optional, fixed)
+def default_point_toml(model: str = registry.DEFAULT_MODEL) -> str:
+    """The embedded default point config of ``model`` (its spec's default sections, then
+    :data:`PATH_TOML`)."""
+    return (
+        "# breakmat point: a material-point oedometer path (SI units).\n"
+        "# [material] and its initial section are the model's default; for shen_liu_2019 the\n"
+        "# output of `breakmat calibrate` (the calibrated slag, as in `breakmat oedometer`).\n\n"
+        + registry.get(model).default_config
+        + "\n"
+        + PATH_TOML
+    )
 
-[material]              # fixed, not calibrated
-nu = 0.09
-c_s = 3.0
-e0 = 0.8                # void ratio at the seating pressure p0
-k0 = 0.4
-p0 = 1e3                # Pa
-yield_rule = "paper"
-
-[measured]
-K_B = 237e6             # Pa, bulk modulus ...
-K_B_stress = 100e3      # Pa, ... measured at this stress
-K_B_stress_kind = "sigma_v"   # "sigma_v" (p = (1 + 2 k0) sigma_v / 3) | "p"
-sigma_f = 18e6          # Pa, breakage stress of eq. (47)
-sigma_f_kind = "mean"   # "mean" | "vertical"
-"""
 
 KINDS = ("oedometer", "k0", "isotropic", "mixed", "triaxial", "undrained", "constant_p")
 
 #: The shear kinds: strain targets after an isotropic compression (see the module docstring).
 SHEAR_KINDS = ("triaxial", "undrained", "constant_p")
-
-
-# --------------------------------------------------------------------------------- values
-
-
-def _stress(v, name) -> float:
-    if is_number(v) and math.isfinite(v) and v <= 0:
-        raise ValueError(f"{name} must be > 0 (Pa, compression positive; no tension); got {v!r}")
-    return check_number(v, name, 0.0, MAX_STRESS)
-
-
-def _file(base: Path, value, name) -> Path:
-    if not isinstance(value, str) or not value.strip():
-        raise ValueError(f"{name} must be a file name (string); got {value!r}")
-    path = Path(value)
-    path = path if path.is_absolute() else base / path
-    if not path.is_file():
-        raise ValueError(f"{name}: file {str(path)!r} does not exist")
-    return path
 
 
 # --------------------------------------------------------------------------------- point runs
@@ -201,9 +143,9 @@ class MeasuredGradation:
 class PointConfig:
     """A validated point-run configuration (schema in the module docstring)."""
 
-    material: dict
-    lam_min: float
-    D: float
+    model: str
+    material: dict  # the model's validated parameters
+    fields: dict  # the initial fields of the point, by the spec's names
     kind: str
     targets: tuple  # Pa, compression positive; strains (-) for SHEAR_KINDS; () for mixed
     n_steps: int
@@ -221,6 +163,11 @@ class PointConfig:
     raw: dict = field(repr=False)
 
     @property
+    def spec(self) -> registry.MaterialSpec:
+        """The material's spec (:func:`breakmat.registry.get`)."""
+        return registry.get(self.model)
+
+    @property
     def stress_name(self) -> str:
         """The stress the plots and comparisons use: ``p`` for isotropic and the shear kinds,
         else ``sigma_v``."""
@@ -232,8 +179,8 @@ class PointConfig:
         return self.kind in SHEAR_KINDS
 
 
-def default_point_dict() -> dict:
-    return loads(DEFAULT_POINT_TOML, "<default>")
+def default_point_dict(model: str = registry.DEFAULT_MODEL) -> dict:
+    return loads(default_point_toml(model), "<default>")
 
 
 def _new_path_kind(name: str, base: dict, table: dict) -> dict:
@@ -246,15 +193,27 @@ def _new_path_kind(name: str, base: dict, table: dict) -> dict:
 def load_point(source=None) -> PointConfig:
     """Validated point-run config from a TOML path, a dict or None (the embedded default)."""
     user, base = read_toml(source)
-    raw = merge(default_point_dict(), user, optional=("measured",), base_of=_new_path_kind)
+    model = registry.model_of(user)
+    spec = registry.get(model)
+    default = default_point_dict()
+    if model != registry.DEFAULT_MODEL:  # another model: only the user's material sections
+        default["material"] = {}
+        default.pop(registry.get(registry.DEFAULT_MODEL).initial_section, None)
+    optional = ("measured", spec.initial_section or "measured")
+    raw = merge(default, user, optional=optional, base_of=_new_path_kind)
     sec = {name: Section(name, table) for name, table in raw.items()}
-    material = SPEC.parameters(sec.pop("material").table, "material")
-    lam, D = gradation_values(sec["gradation"])
-    sec["gradation"].done()
-    path = _path(sec["path"], material)
+    table = dict(sec.pop("material").table)
+    table.pop("model", None)
+    material = spec.parameters(table, "material")
+    fields = {}
+    if spec.initial_section is not None:
+        if spec.initial_section not in sec:
+            raise ValueError(f"[{spec.initial_section}] is required for material.model = {model!r}")
+        fields = spec.initial_fields(sec.pop(spec.initial_section).table, spec.initial_section)
+    path = _path(sec.pop("path"), spec)
     shear = path["kind"] in SHEAR_KINDS
     stress_name = "p" if path["kind"] == "isotropic" or shear else "sigma_v"
-    basename, dpi, gat = _output(sec["output"], path, stress_name)
+    basename, dpi, gat = _output(sec.pop("output"), path, stress_name, spec)
     curve, grads = None, ()
     if "measured" in sec and shear:
         raise ValueError(
@@ -262,11 +221,13 @@ def load_point(source=None) -> PointConfig:
             f"apply to path.kind = {path['kind']!r}; remove it"
         )
     if "measured" in sec:
-        curve, grads = _measured(sec["measured"], base, stress_name)
+        curve, grads = _measured(sec.pop("measured"), base, stress_name, spec)
+    for name in sec:
+        raise ValueError(f"unknown config section [{name}] for material.model = {model!r}")
     return PointConfig(
+        model=model,
         material=material,
-        lam_min=lam,
-        D=D,
+        fields=fields,
         **path,
         basename=basename,
         dpi=dpi,
@@ -277,7 +238,7 @@ def load_point(source=None) -> PointConfig:
     )
 
 
-def _path(p: Section, material: dict) -> dict:
+def _path(p: Section, spec) -> dict:
     """The PointConfig fields of ``[path]``: kind, targets or control and values, steps ..."""
     kind = p.choice("kind", KINDS)
     n_steps = p.integer("n_steps", 1, MAX_STEPS)
@@ -292,7 +253,7 @@ def _path(p: Section, material: dict) -> dict:
             )
             for i, v in enumerate(_list(p.pop("targets"), "path.targets"))
         )
-        pressure = _stress(p.pop(name), f"path.{name}")
+        pressure = check_stress(p.pop(name), f"path.{name}")
     elif kind == "mixed":
         control = p.string("control")
         if len(control) != 4 or set(control) - {"e", "s"}:
@@ -302,20 +263,25 @@ def _path(p: Section, material: dict) -> dict:
         values = _mixed_values(p.pop("values"), control)
     else:
         targets = tuple(
-            _stress(v, f"path.targets[{i}]")
+            check_stress(v, f"path.targets[{i}]")
             for i, v in enumerate(_list(p.pop("targets"), "path.targets"))
         )
         spacing = p.choice("spacing", ("log", "linear"), required=False) or "log"
         if kind == "k0":
             k0 = p.number("k0", 0.0, 1.0, required=False)
-            k0 = material.get("k0", 0.4) if k0 is None else k0
-    seating = p.choice("seating", ("k0", "isotropic"), required=False)
+
+    seating = p.choice("seating", spec.seatings, required=False)
     if kind in SHEAR_KINDS and seating == "k0":
         raise ValueError(
             f"path.seating = 'k0' does not apply to path.kind = {kind!r}: the shear paths start "
             "from an isotropic seating and an isotropic compression (use 'isotropic' or omit it)"
         )
     seating = seating or ("isotropic" if kind in ("isotropic", *SHEAR_KINDS) else "k0")
+    if seating not in spec.seatings:
+        raise ValueError(
+            f"path.kind = {kind!r} needs the seating {seating!r}, which the material "
+            f"{spec.name!r} does not have (it has {list(spec.seatings)})"
+        )
     p.done()
     return dict(
         kind=kind,
@@ -330,7 +296,7 @@ def _path(p: Section, material: dict) -> dict:
     )
 
 
-def _output(o: Section, path: dict, stress_name: str) -> tuple:
+def _output(o: Section, path: dict, stress_name: str, spec) -> tuple:
     """(basename, dpi, gradation_at) of ``[output]``; gradation_at on the first loading."""
     basename = o.pop("basename", "point", required=False)
     if not isinstance(basename, str) or not re.fullmatch(r"[A-Za-z0-9_.-]+", basename):
@@ -345,8 +311,13 @@ def _output(o: Section, path: dict, stress_name: str) -> tuple:
             f"output.gradation_at (stresses on a first loading) does not apply to path.kind = "
             f"{path['kind']!r}, whose targets are strains; remove it"
         )
+    if gat is not None and spec.gradation is None:
+        raise ValueError(
+            f"output.gradation_at does not apply to material.model = {spec.name!r}, which has "
+            "no grain-size distribution; remove it"
+        )
     if gat is not None:
-        gat = tuple(_stress(v, f"output.gradation_at[{i}]") for i, v in enumerate(gat))
+        gat = tuple(check_stress(v, f"output.gradation_at[{i}]") for i, v in enumerate(gat))
     o.done()
     stress_targets = path["kind"] not in ("mixed", *SHEAR_KINDS)
     top = _first_peak(path["targets"]) if stress_targets else None
@@ -397,12 +368,17 @@ def _mixed_values(v, control) -> np.ndarray:
     return out
 
 
-def _measured(m: Section, base: Path, stress_name: str):
+def _measured(m: Section, base: Path, stress_name: str, spec):
     curve = None
     if m.has("csv"):
-        curve = read_measured_csv(_file(base, m.pop("csv"), "measured.csv"), prefer=stress_name)
+        curve = read_measured_csv(config_file(base, m.pop("csv"), "measured.csv"), prefer=stress_name)
     grads = []
     items = m.pop("gradation", [], required=False)
+    if items and spec.gradation is None:
+        raise ValueError(
+            f"measured.gradation does not apply to material.model = {spec.name!r}, which has "
+            "no grain-size distribution; remove it"
+        )
     if not isinstance(items, list) or not all(isinstance(x, dict) for x in items):
         raise ValueError(f"measured.gradation must be a list of tables; got {items!r}")
     for i, item in enumerate(items):
@@ -410,8 +386,8 @@ def _measured(m: Section, base: Path, stress_name: str):
         keys = [k for k in ("sigma_v", "p") if g.has(k)]
         if len(keys) != 1:
             raise ValueError(f"measured.gradation[{i}] needs exactly one of sigma_v or p (Pa)")
-        value = _stress(g.pop(keys[0]), f"measured.gradation[{i}].{keys[0]}")
-        path = _file(base, g.pop("csv"), f"measured.gradation[{i}].csv")
+        value = check_stress(g.pop(keys[0]), f"measured.gradation[{i}].{keys[0]}")
+        path = config_file(base, g.pop("csv"), f"measured.gradation[{i}].csv")
         unit = g.choice("unit", ("percent", "fraction"), required=False)
         g.done()
         grads.append(MeasuredGradation(keys[0], value, read_sieve_csv(path, unit)))
@@ -421,108 +397,3 @@ def _measured(m: Section, base: Path, stress_name: str):
     return curve, tuple(grads)
 
 
-# --------------------------------------------------------------------------------- calibration
-
-
-@dataclass(frozen=True)
-class CalibrateConfig:
-    """A validated calibration configuration (schema in the module docstring)."""
-
-    lam_min: float | None
-    D: float | None
-    r_max: float | None  # m; None: fitted from the sieve file
-    sieve: SieveData | None
-    fixed: dict  # nu, c_s, e0, k0, p0, yield_rule
-    K_B: float
-    K_B_stress: float
-    K_B_stress_kind: str
-    sigma_f: float
-    sigma_f_kind: str
-    raw: dict = field(repr=False)
-
-
-def default_calibrate_dict() -> dict:
-    return loads(DEFAULT_CALIBRATE_TOML, "<default>")
-
-
-#: The ``[material]`` keys of a calibration: fixed, not calibrated.
-FIXED_KEYS = ("nu", "c_s", "e0", "k0", "p0", "yield_rule")
-
-
-def load_calibrate(source=None) -> CalibrateConfig:
-    """Validated calibration config from a TOML path, a dict or None (the embedded default)."""
-    user, base = read_toml(source)
-    default = default_calibrate_dict()
-    user_grad = user.get("gradation")
-    if isinstance(user_grad, dict) and "sieve_csv" in user_grad:
-        default["gradation"] = {}  # fitted: the default lam_min, D and r_max do not apply
-    raw = merge(default, user)
-    sec = {name: Section(name, table) for name, table in raw.items()}
-    lam, D, r_max, sieve = _calibration_gradation(sec["gradation"], base)
-    fixed = _fixed_material(sec["material"], r_max)
-    measured = _calibration_measured(sec["measured"], fixed)
-    return CalibrateConfig(
-        lam_min=lam, D=D, r_max=r_max, sieve=sieve, fixed=fixed, **measured, raw=raw
-    )
-
-
-def _calibration_gradation(g: Section, base: Path) -> tuple:
-    """(lam_min, D, r_max, sieve data) of ``[gradation]``: given, or a sieve file to fit."""
-    sieve, lam, D = None, None, None
-    if g.has("sieve_csv"):
-        both = sorted({"lam_min", "D"} & set(g.table))
-        if both:
-            raise ValueError(f"gradation: give either sieve_csv or {'/'.join(both)}, not both")
-        path = _file(base, g.pop("sieve_csv"), "gradation.sieve_csv")
-        unit = g.choice("unit", ("percent", "fraction"), required=False)
-        sieve = read_sieve_csv(path, unit)
-        r_max = g.number("r_max", 0.0, 1.0, required=False)
-    else:
-        lam, D = gradation_values(g)
-        r_max = g.number("r_max", 0.0, 1.0)
-    g.done()
-    return lam, D, r_max, sieve
-
-
-def _fixed_material(mat: Section, r_max) -> dict:
-    """The fixed parameters of ``[material]`` (:data:`FIXED_KEYS`), all required."""
-    from ..models.shen_liu_2019.params import Parameters
-
-    fixed = parameter_values(mat, FIXED_KEYS)
-    for key in FIXED_KEYS:
-        if key not in fixed:
-            raise ValueError(f"material.{key} is required")
-    try:
-        Parameters(E=1e9, G_f=1.0, r_max=r_max or 1e-3, **fixed)
-    except ValueError as exc:
-        raise ValueError(f"material.{exc}") from exc
-    return fixed
-
-
-def _calibration_measured(m: Section, fixed: dict) -> dict:
-    """The CalibrateConfig fields of ``[measured]``: K_B, sigma_f and the stresses' kinds."""
-    K_B = m.number("K_B", 0.0, MAX_STRESS)
-    K_B_stress = _stress(m.pop("K_B_stress"), "measured.K_B_stress")
-    K_B_kind = m.choice("K_B_stress_kind", ("sigma_v", "p"))
-    sigma_f = _stress(m.pop("sigma_f"), "measured.sigma_f")
-    sf_kind = m.choice("sigma_f_kind", ("mean", "vertical"))
-    m.done()
-    p_K = K_B_stress * ((1 + 2 * fixed["k0"]) / 3 if K_B_kind == "sigma_v" else 1.0)
-    p_f = sigma_f * ((1 + 2 * fixed["k0"]) / 3 if sf_kind == "vertical" else 1.0)
-    if not p_K > fixed["p0"]:
-        raise ValueError(
-            f"measured.K_B_stress gives a mean stress {p_K!r} Pa, not above the seating "
-            f"material.p0 = {fixed['p0']!r} Pa"
-        )
-    if not p_f > p_K:
-        raise ValueError(
-            f"measured.sigma_f (mean {p_f!r} Pa) must exceed the stress of the K_B measurement "
-            f"(mean {p_K!r} Pa): K_B is an elastic modulus"
-        )
-    return dict(
-        K_B=K_B,
-        K_B_stress=K_B_stress,
-        K_B_stress_kind=K_B_kind,
-        sigma_f=sigma_f,
-        sigma_f_kind=sf_kind,
-    )

@@ -100,6 +100,29 @@ def check_number(v, name, lo=None, hi=None, lo_closed=False, hi_closed=True) -> 
     return float(v)
 
 
+#: The largest stress a config may give, Pa (a load beyond it is a unit mistake).
+MAX_STRESS = 1e10
+
+
+def check_stress(v, name) -> float:
+    """A compressive stress of a config, Pa: a finite number in (0, :data:`MAX_STRESS`]."""
+    if is_number(v) and math.isfinite(v) and v <= 0:
+        raise ValueError(f"{name} must be > 0 (Pa, compression positive; no tension); got {v!r}")
+    return check_number(v, name, 0.0, MAX_STRESS)
+
+
+def config_file(base: Path, value, name) -> Path:
+    """The existing file a config key ``name`` names; a relative path is taken from ``base``
+    (the config file's folder)."""
+    if not isinstance(value, str) or not value.strip():
+        raise ValueError(f"{name} must be a file name (string); got {value!r}")
+    path = Path(value)
+    path = path if path.is_absolute() else base / path
+    if not path.is_file():
+        raise ValueError(f"{name}: file {str(path)!r} does not exist")
+    return path
+
+
 class Section:
     """Pops and checks the keys of one table; :meth:`done` rejects what is left.
 

@@ -189,6 +189,16 @@ class LinearElasticSpec:
     name = "linear_elastic"
     parameter_names = ("E", "nu", "p0")
     initial_section = None
+    default_config = """\
+[material]
+model = "linear_elastic"
+E = 80e6                # Pa, Young's modulus
+nu = 0.3                # Poisson's ratio
+p0 = 1e3                # Pa, seating mean stress (an oedometric state)
+"""
+    seatings = ("k0", "isotropic")
+    gradation = None
+    calibration = None
 
     def parameters(self, table, where: str = "material") -> dict:
         sec = Section(where, table)
@@ -211,13 +221,24 @@ class LinearElasticSpec:
     def build(self, parameters, layout: str = "axisymmetric") -> LinearElastic:
         return LinearElastic(parameters["E"], parameters["nu"], layout=layout)
 
-    def initial_state(self, material: LinearElastic, parameters, shape, fields):
-        k0 = material.k0
-        s_zz = -3 * parameters.get("p0", 0.0) / (1 + 2 * k0)
+    def initial_state(self, material: LinearElastic, parameters, shape, fields, seating="k0"):
+        """The state at the seating mean stress p0: oedometric (sigma_h = K0 sigma_v) or
+        isotropic."""
+        if seating not in self.seatings:
+            raise ValueError(f"seating must be one of {list(self.seatings)}; got {seating!r}")
+        p0 = parameters.get("p0", 0.0)
+        k0 = material.k0 if seating == "k0" else 1.0
+        s_zz = -3 * p0 / (1 + 2 * k0)
         seat = np.zeros(material.ncomp)
         seat[:3] = k0 * s_zz
         seat[material.layout.axial] = s_zz
         return material.initial_state(shape, stress=seat)
+
+    def shear_strength(self, parameters) -> None:
+        return None
+
+    def summary(self, parameters, fields) -> dict:
+        return {}
 
 
 SPEC = LinearElasticSpec()

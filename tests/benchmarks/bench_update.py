@@ -4,7 +4,7 @@ Not collected by pytest (``tests/benchmarks`` is ignored). Run:
 
     .venv/bin/python tests/benchmarks/bench_update.py [n] [--repeat=R] [--profile] [--against=REV,...]
 
-The material is the calibrated slag of the FE default (fem.config.DEFAULT_TOML; lam_min = 0.25,
+The material is the calibrated slag of the FE default (fem.config.default_toml(); lam_min = 0.25,
 D = 1.0). A single material point is loaded oedometrically into breakage (a hardening branch, on
 the yield surface) and copied to all n points. Two steps are then timed, alternately, best of
 ``repeat`` (default 5; alternating keeps the ratio honest on a machine shared with other jobs):

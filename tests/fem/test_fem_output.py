@@ -9,7 +9,7 @@ import meshio
 import numpy as np
 import pytest
 
-from fem.oedometer import RESPONSE_COLUMNS, response_units
+from fem.oedometer import RESPONSE_ORDER, STEP_UNITS
 from fem.output import read_pvd
 from fem.run import run
 
@@ -41,8 +41,8 @@ def test_files_read_back(tmp_path):
     assert len(rows) == nsteps + 1  # step 0 is the seated state, then one row per step
     # then the volume integrals of the energy audit: a linear material has work and stored only
     energy = ["energy_work [J]", "energy_stored [J]"]
-    units = response_units("pressure")
-    response = [f"{k} [{units[k]}]" for k in RESPONSE_COLUMNS]
+    units = res.units
+    response = [f"{k} [{units[k]}]" for k in (*RESPONSE_ORDER, *STEP_UNITS)]
     assert list(rows[0]) == response + ["mean_p [Pa]", "mean_q [Pa]", "mean_K [Pa]"] + energy
     assert list(rows[0])[:5] == [
         "step [-]",

@@ -92,17 +92,20 @@ def test_the_control_column_says_its_unit_in_each_mode(tmp_path):
     np.testing.assert_array_equal(stress.table["control"], stress.table["sigma_v_platen"])
 
 
-def test_one_declaration_names_the_unit_of_every_response_column():
-    """A column of Oedometer.response() without an entry in RESPONSE_UNITS fails here, and so
-    does a platen without the unit of its control value."""
-    assert oedo.RESPONSE_COLUMNS == tuple(oedo.RESPONSE_UNITS)
-    assert set(PLATENS) <= set(oedo.CONTROL_UNITS)
-    oed = oedo.build(LINEAR)
-    from_response = set(oed.response(oed.initial()))
-    assert from_response | {"step", "newton_iterations", "cuts"} == set(oedo.RESPONSE_UNITS)
-    for control in PLATENS:
-        units = oedo.response_units(control)
-        assert all(isinstance(u, str) and u for u in units.values()), units
+@pytest.mark.parametrize("wall", ["smooth", "rough", "coulomb"])
+@pytest.mark.parametrize("control", sorted(PLATENS))
+def test_one_declaration_names_the_unit_of_every_response_column(control, wall):
+    """A column of Oedometer.response() without a unit in response_units() fails here, and so
+    does a platen without the unit of its control value, in every control mode and wall."""
+    target = 0.01 if control == "displacement" else 1e5
+    loading = {"control": control, "targets": [target], "steps": 1, "spacing": "linear"}
+    oed = oedo.build({**LINEAR, "boundary": {"wall": wall}, "loading": loading})
+    units = oed.response_units()
+    assert list(units)[:2] == ["step", "control"]
+    assert list(oed.response(oed.initial())) + ["newton_iterations", "cuts"] == list(units)[1:]
+    assert all(isinstance(u, str) and u for u in units.values()), units
+    assert units["control"] == ("-" if control == "displacement" else "Pa")
+    assert list(units)[1:13] == list(oedo.RESPONSE_ORDER)[1:]  # every oedometer column
 
 
 # ------------------------------------------------------------------ the VTU: load, step, units

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from fem_helpers import requires_shenliu
 
+from breakmat import registry
 from breakmat.app import oedometer_plots as plots
 from breakmat.app.oedometer_cli import main as cli_main
 from breakmat.io.atomic import atomic_path
@@ -227,11 +228,12 @@ def test_cli_measured_gradation_equals_the_material_point_path(tmp_path, capsys)
     assert (tmp_path / "o2" / "oedometer_sieve_curves.png").read_bytes()[:8] == PNG
     # the same comparison through the API, and a stress beyond the first loading peak
     sieve = read_sieve_csv(tmp_path / "sieve.csv")
-    (c,) = plots.compare_gradations(fe, [(138e6, sieve)], cfg.material["r_max"])
-    assert c.lam_min == pytest.approx(lam, rel=1e-8)
-    assert c.D == pytest.approx(D, rel=1e-8)
+    curve = registry.get(cfg.model).gradation
+    (c,) = plots.compare_gradations(fe, [(138e6, sieve)], curve, cfg.material)
+    assert c.values["lam_min"] == pytest.approx(lam, rel=1e-8)
+    assert c.values["D"] == pytest.approx(D, rel=1e-8)
     with pytest.raises(ValueError, match=r"measured.gradation\[0\].sigma_v"):
-        plots.compare_gradations(fe, [(200e6, sieve)], cfg.material["r_max"])
+        plots.compare_gradations(fe, [(200e6, sieve)], curve, cfg.material)
 
 
 @pytest.mark.parametrize(

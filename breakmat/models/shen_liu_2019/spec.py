@@ -1,69 +1,76 @@
-"""Config spec of :class:`breakmat.material.ShenLiu2019` (``model = "shen_liu_2019"``).
+"""Config spec of :class:`~breakmat.models.shen_liu_2019.material.ShenLiu2019`
+(``model = "shen_liu_2019"``), with its capabilities (:mod:`breakmat.registry`).
 
 The one place that reads the model's config tables, for the FE and the point configs alike.
 
 ``[material]``
     E, nu, G_f, c_s, r_max, e0 (required), k0, yield_rule, p0, friction_angle (degrees),
     breakage_driver (optional): the fields of
-    :class:`breakmat.params.Parameters` (SI units), checked there, and each also within the
-    range of :data:`SANITY` outside which runs are meaningless.
+    :class:`~breakmat.models.shen_liu_2019.params.Parameters` (SI units), checked there, and
+    each also within the range of :data:`~breakmat.models.shen_liu_2019.keys.SANITY` outside
+    which runs are meaningless.
 ``[gradation]`` (the initial fields)
-    The initial gradation lam_min and D (:func:`breakmat._validate.check_initial_gradation`).
+    The initial gradation lam_min and D
+    (:func:`~breakmat.models.shen_liu_2019.validate.check_initial_gradation`).
 
-The state is seated at p0 along the oedometric direction (sigma_h/sigma_v = k0 from the start).
+The default config (:attr:`ShenLiu2019Spec.default_config`) is the calibrated Black Beauty slag
+of ``slag.toml`` beside this module. The state is seated at p0 along the oedometric direction
+(sigma_h/sigma_v = k0 from the start), or isotropically.
+
+Capabilities: :data:`GRADATION` (the fractal gradation (2) of a point, for sieve curves) and
+the calibration of :mod:`~breakmat.models.shen_liu_2019.calibrate_config`.
 """
 
 from __future__ import annotations
 
+from importlib import resources
+
+import numpy as np
+
 from ...io.toml import Section
+from .calibrate_config import CALIBRATION
+from .gradation import Gradation
+from .keys import OPTIONAL, REQUIRED, gradation_values, parameter_values
 from .material import ShenLiu2019
-from .params import BREAKAGE_DRIVERS, Parameters
-from .validate import check_initial_gradation
-
-#: The string-valued parameters and their choices.
-CHOICES = {"yield_rule": ("paper", "energy"), "breakage_driver": BREAKAGE_DRIVERS}
-REQUIRED = ("E", "nu", "G_f", "c_s", "r_max", "e0")
-OPTIONAL = ("k0", "yield_rule", "p0", "friction_angle", "breakage_driver")
-#: Ranges of the material parameters outside which runs are meaningless (lo, hi, unit).
-SANITY = {
-    "E": (1e3, 1e15, "Pa"),
-    "G_f": (1e-6, 1e9, "J/m^2"),
-    "r_max": (1e-9, 100.0, "m"),
-    "c_s": (1e-3, 1e3, "-"),
-    "e0": (1e-6, 100.0, "-"),
-    "p0": (1e-3, 1e8, "Pa"),
-}
+from .params import Parameters
 
 
-def parameter_values(sec: Section, keys=REQUIRED + OPTIONAL) -> dict:
-    """The values of ``keys`` present in ``sec`` (other keys are errors), each of the right
-    type and within :data:`SANITY`; not checked together (a calibration fixes a subset)."""
-    out = {}
-    for key in keys:
-        if key in sec.table:
-            out[key] = sec.choice(key, CHOICES[key]) if key in CHOICES else sec.number(key)
-    sec.done()
-    for key, (lo, hi, unit) in SANITY.items():
-        if key in out and not lo <= out[key] <= hi:
-            raise ValueError(
-                f"{sec.name}.{key} must lie in [{lo:g}, {hi:g}] ({unit}; the range in which "
-                f"breakmat runs are meaningful); got {out[key]!r}"
-            )
-    return out
+class FractalGradation:
+    """The :class:`~breakmat.registry.GradationCurve` of the model: the fractal mass passing
+    (2) of ``(lam_min, D)`` with the parameter ``r_max``."""
+
+    fields = ("lam_min", "D")
+    labels = {"lam_min": r"size ratio $\Lambda = r_{min}/r_{max}$", "D": "fractal dimension D"}
+    symbols = {"lam_min": r"$\Lambda$", "D": "D"}
+    log_fields = ("lam_min",)
+    limits = {"D": (0.0, 3.0)}
+
+    def _gradation(self, parameters, values) -> Gradation:
+        return Gradation(float(values["lam_min"]), float(values["D"]), parameters["r_max"])
+
+    def curve(self, parameters, values, n: int = 200):
+        g = self._gradation(parameters, values)
+        x = np.geomspace(g.lam_min, 1.0, n)
+        return 2.0 * g.r_max * x, g.mass_passing(x)
+
+    def passing(self, parameters, values, diameters):
+        return self._gradation(parameters, values).passing(diameters)
+
+    def describe(self, values) -> str:
+        return rf"$\Lambda$={values['lam_min']:.3g}, D={values['D']:.3f}"
 
 
-def gradation_values(sec: Section) -> tuple[float, float]:
-    """``(lam_min, D)`` popped from ``sec``: finite numbers within the limits of an initial
-    gradation (the section may hold other keys)."""
-    lam, D = sec.number("lam_min"), sec.number("D")
-    check_initial_gradation(lam, D, prefix=f"{sec.name}.")
-    return lam, D
+GRADATION = FractalGradation()
 
 
 class ShenLiu2019Spec:
     name = "shen_liu_2019"
     parameter_names = REQUIRED + OPTIONAL
     initial_section = "gradation"
+    default_config = (resources.files(__package__) / "slag.toml").read_text(encoding="utf-8")
+    seatings = ("k0", "isotropic")
+    gradation = GRADATION
+    calibration = CALIBRATION
 
     def parameters(self, table, where: str = "material") -> dict:
         sec = Section(where, table)
@@ -86,8 +93,19 @@ class ShenLiu2019Spec:
     def build(self, parameters, layout: str = "axisymmetric") -> ShenLiu2019:
         return ShenLiu2019(Parameters(**parameters), layout=layout)
 
-    def initial_state(self, material: ShenLiu2019, parameters, shape, fields):
-        return material.initial_state(shape, fields["lam_min"], fields["D"], seating="k0")
+    def initial_state(self, material: ShenLiu2019, parameters, shape, fields, seating="k0"):
+        return material.initial_state(shape, fields["lam_min"], fields["D"], seating=seating)
+
+    def shear_strength(self, parameters) -> float:
+        return Parameters(**parameters).M
+
+    def summary(self, parameters, fields) -> dict:
+        """``sigma_f_Pa``: the smallest breakage stress (47) of the layers' gradations at e0."""
+        from .breakage import breakage_stress
+
+        P = Parameters(**parameters)
+        sf = min(float(breakage_stress(P, f["lam_min"], f["D"], P.e0)) for f in fields)
+        return {"sigma_f_Pa": sf}
 
 
 SPEC = ShenLiu2019Spec()
