@@ -1,10 +1,11 @@
-r"""The direct back ends of the Newton corrections' linear solves, and the failure they raise.
+r"""The direct back ends of the Newton corrections' linear solves.
 
-Each has ``name``, ``solve(A, b, atol)`` (to round-off, ``atol`` ignored) and ``reset()``; those
-with ``factorize(A) -> (b -> x)`` and a refactorisation rule ``refactor`` can be kept as the
+Each is a :class:`fem.linear.LinearSolver` (``solve(A, b, atol)`` to round-off, ``atol``
+ignored); those that are also :class:`fem.linear.DirectSolver` (``factorize(A) ->``
+:class:`~fem.linear.Factorisation` and a refactorisation rule ``refactor``) can be kept as the
 preconditioner of GMRES (:class:`fem.linalg.ReusedFactorisation`): scipy's SuperLU on a
-fill-reducing ordering kept per pattern (:class:`_SuperLU`), MKL PARDISO (:class:`_Pardiso`),
-MUMPS (:class:`_Mumps`); UMFPACK (:class:`_Umfpack`) solves afresh. :mod:`fem.linalg` names them
+fill-reducing ordering kept per pattern (:class:`SuperLU`), MKL PARDISO (:class:`Pardiso`),
+MUMPS (:class:`Mumps`); UMFPACK (:class:`Umfpack`) solves afresh. :mod:`fem.linalg` names them
 (``LINEAR_SOLVERS``) and holds the iterative layer.
 """
 
@@ -19,22 +20,14 @@ import numpy as np
 from scipy.sparse import csc_matrix, csr_matrix
 from scipy.sparse.linalg import splu
 
-from fem.ordering import SymmetricPermutation, fill_ordering
-from fem.sparsity import _Pattern
+from .linear import Factorisation, LinearSolverDefaults, NewtonFailure
+from .ordering import SymmetricPermutation, fill_ordering
+from .sparsity import PatternTracker
 
-__all__ = ["NewtonFailure"]
-
-
-class NewtonFailure(RuntimeError):
-    """One Newton attempt failed (no convergence, or a linear solve failed): the step is cut.
-    ``residuals`` holds the attempt's residual history (N)."""
-
-    def __init__(self, message: str, residuals=()):
-        super().__init__(message)
-        self.residuals = list(residuals)
+__all__ = ["Mumps", "Pardiso", "SuperLU", "Umfpack"]
 
 
-class _SuperLU:
+class SuperLU(LinearSolverDefaults):
     r"""scipy's SuperLU on the matrix ordered once per sparsity pattern.
 
     scipy does not expose SuperLU's symbolic factorisation, but the costly part of it, the
@@ -62,7 +55,7 @@ class _SuperLU:
             )
         self.ordering = ordering
         self.ordering_seconds = 0.0  # wall time spent ordering (once per pattern)
-        self._pattern = _Pattern()
+        self._pattern = PatternTracker()
         self._perm = None
 
     def _permutation(self, A: csr_matrix) -> SymmetricPermutation:
@@ -72,8 +65,8 @@ class _SuperLU:
             self.ordering_seconds += time.perf_counter() - t0
         return self._perm
 
-    def factorize(self, A: csr_matrix):
-        r"""A function ``b -> x`` that solves :math:`A\,x = b` with a new factorisation of ``A``."""
+    def factorize(self, A: csr_matrix) -> Factorisation:
+        r"""A new factorisation of ``A``: its solve of :math:`A\,x = b` to round-off."""
         A = csr_matrix(A)
         if not A.has_sorted_indices:
             A.sort_indices()
@@ -81,7 +74,11 @@ class _SuperLU:
             if self.ordering == "superlu":
                 At = csc_matrix((A.data, A.indices, A.indptr), shape=A.shape[::-1])
                 lu = splu(At, permc_spec="MMD_AT_PLUS_A")
-                return lambda b: lu.solve(b, trans="T")
+
+                def transposed(b):
+                    return lu.solve(b, trans="T")
+
+                return Factorisation(transposed, transposed)
             P = self._permutation(A)
             lu = splu(P.matrix(A), permc_spec="NATURAL")
         except RuntimeError as exc:  # "Factor is exactly singular"
@@ -93,16 +90,16 @@ class _SuperLU:
             x[p] = lu.solve(b[p])
             return x
 
-        return solve
+        return Factorisation(solve, solve)
 
     def solve(self, A: csr_matrix, b: np.ndarray, atol: float) -> np.ndarray:
-        return self.factorize(A)(b)
+        return self.factorize(A).solve(b)
 
     def reset(self):
         """The numerical factorisation is not kept; the ordering is."""
 
 
-class _Pardiso:
+class Pardiso(LinearSolverDefaults):
     r"""MKL PARDISO (real non-symmetric, ``mtype = 11``), the MKL that pypardiso loads.
 
     Phase 11 (METIS nested-dissection ordering, ``iparm(2) = 2``, and symbolic factorisation)
@@ -198,7 +195,7 @@ class _Pardiso:
             (35, 1),
         ):
             self.iparm[i - 1] = v  # iparm(i), one-based as in MKL's manual
-        self._pattern = _Pattern()
+        self._pattern = PatternTracker()
         self._release = None
         self.ordering_seconds = 0.0  # wall time of phase 11 (once per pattern)
         self.refine_rtol = 1e-12
@@ -219,9 +216,9 @@ class _Pardiso:
             A = csr_matrix((np.ascontiguousarray(A.data, np.float64), A.indices, A.indptr), A.shape)
         return A
 
-    def factorize(self, A: csr_matrix):
-        r"""A function ``b -> x`` that solves :math:`A\,x = b` with a new numerical factorisation
-        of ``A`` (the symbolic one is redone only when the pattern changed)."""
+    def factorize(self, A: csr_matrix) -> Factorisation:
+        r"""A new numerical factorisation of ``A`` (the symbolic one is redone only when the
+        pattern changed): its solve, refined where needed, and its plain substitution."""
         A = self._csr(A)
         dummy = np.zeros(A.shape[0])
         if self._pattern.changed(A):
@@ -247,8 +244,7 @@ class _Pardiso:
                     self.iparm[7] = 0
             return x
 
-        solve.precondition = substitute
-        return solve
+        return Factorisation(solve, substitute)
 
     @property
     def perturbed_pivots(self) -> int:
@@ -256,7 +252,7 @@ class _Pardiso:
         return int(self.iparm[13])
 
     def solve(self, A, b, atol):
-        return self.factorize(A)(b)
+        return self.factorize(A).solve(b)
 
     def reset(self):
         """The numerical factorisation is overwritten by the next one; the analysis is kept."""
@@ -321,7 +317,7 @@ def _pardiso_free(pardiso, pt, iparm, n: int) -> None:
     _pardiso_call(pardiso, pt, iparm, -1, empty, np.zeros(n))
 
 
-class _Mumps:
+class Mumps(LinearSolverDefaults):
     """MUMPS (sequential, METIS ordering) through python-mumps.
 
     The analysis (ordering and symbolic factorisation) runs once per sparsity pattern; every
@@ -330,7 +326,7 @@ class _Mumps:
     """
 
     name = "mumps"
-    refactor = _SuperLU.refactor  # not measured apart: SuperLU's rule
+    refactor = SuperLU.refactor  # not measured apart: SuperLU's rule
 
     def __init__(self):
         try:
@@ -343,12 +339,12 @@ class _Mumps:
             ) from exc
         self._mumps = mumps
         self._ctx = mumps.Context()
-        self._pattern = _Pattern()
+        self._pattern = PatternTracker()
         self.ordering_seconds = 0.0  # wall time of the analyses (once per pattern)
 
-    def factorize(self, A: csr_matrix):
-        r"""A function ``b -> x`` that solves :math:`A\,x = b` with a new numerical factorisation
-        of ``A`` (the analysis is redone only when the pattern changed)."""
+    def factorize(self, A: csr_matrix) -> Factorisation:
+        r"""A new numerical factorisation of ``A`` (the analysis is redone only when the
+        pattern changed)."""
         try:
             if self._pattern.changed(A):
                 t0 = time.perf_counter()
@@ -357,16 +353,16 @@ class _Mumps:
             self._ctx.factor(A, ordering="metis", reuse_analysis=True)
         except self._mumps.MUMPSError as exc:
             raise NewtonFailure(f"MUMPS factorisation failed: {exc}") from exc
-        return self._ctx.solve
+        return Factorisation(self._ctx.solve, self._ctx.solve)
 
     def solve(self, A, b, atol):
-        return self.factorize(A)(b)
+        return self.factorize(A).solve(b)
 
     def reset(self):
         """The numerical factorisation is overwritten by the next one; the analysis is kept."""
 
 
-class _Umfpack:
+class Umfpack(LinearSolverDefaults):
     """UMFPACK (SuiteSparse) through scikit-umfpack."""
 
     name = "umfpack"
@@ -392,6 +388,3 @@ class _Umfpack:
                 return self._umfpack.spsolve(A.tocsc(), b)
             except (RuntimeError, Warning) as exc:
                 raise NewtonFailure(f"UMFPACK failed: {exc}") from exc
-
-    def reset(self):
-        """Nothing is kept between solves."""

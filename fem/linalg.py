@@ -47,12 +47,13 @@ import numpy as np
 from scipy.linalg import solve_triangular
 from scipy.sparse import csr_matrix
 
-from fem.direct import NewtonFailure, _Mumps, _Pardiso, _SuperLU, _Umfpack
-from fem.sparsity import Condensation
+from .direct import Mumps, Pardiso, SuperLU, Umfpack
+from .linear import DirectSolver, LinearSolverDefaults, NewtonFailure
+from .sparsity import Condensation
 
 __all__ = [
+    "AMG",
     "LINEAR_SOLVERS",
-    "NewtonFailure",
     "ReusedFactorisation",
     "auto_linear_solver",
     "available_linear_solvers",
@@ -62,7 +63,7 @@ __all__ = [
 ]
 
 
-class _AMG:
+class AMG(LinearSolverDefaults):
     r"""Krylov solver preconditioned by pyamg's smoothed aggregation (one V-cycle).
 
     The near-null space given to the aggregation is the two translations (u_r, u_z) restricted
@@ -76,6 +77,7 @@ class _AMG:
 
     name = "amg"
     tolerance_factor = 1.0
+    uses_near_null = True
 
     def __init__(self, maxiter: int = 500):
         try:
@@ -132,6 +134,10 @@ class _AMG:
                 f"iterations (residual {res:.3e}, info {info})"
             )
         return x
+
+    def set_near_null(self, B: np.ndarray) -> None:
+        """The aggregation's near-null space: the rigid modes on the free DOFs."""
+        self.near_null = np.ascontiguousarray(B)
 
     def reset(self):
         """Nothing is kept between solves (the hierarchy is rebuilt for every tangent)."""
@@ -225,7 +231,7 @@ def fgmres(A, b: np.ndarray, precondition, atol: float, maxiter: int = 40, work=
     return x, its, res
 
 
-class ReusedFactorisation:
+class ReusedFactorisation(LinearSolverDefaults):
     r"""A kept factorisation of an earlier tangent as the preconditioner of GMRES on the exact
     current one (the ``"<direct>-reuse"`` and ``"<direct>-reuse-run"`` back ends of
     :data:`LINEAR_SOLVERS`).
@@ -303,6 +309,8 @@ class ReusedFactorisation:
         refactor_budget: int | None = None,
         min_rtol: float = 1e-12,
     ):
+        if not isinstance(direct, DirectSolver):
+            raise TypeError(f"{direct!r} is not a fem.linear.DirectSolver (it cannot factorise)")
         self.direct = direct
         self.across_steps = across_steps
         self.name = f"{direct.name}-reuse" + ("-run" if across_steps else "")
@@ -377,7 +385,7 @@ class ReusedFactorisation:
         if self._factor is not None:
             t0 = time.perf_counter()
             tol = max(atol, self.min_rtol * float(np.linalg.norm(b)))
-            precondition = getattr(self._factor, "precondition", self._factor)
+            precondition = self._factor.precondition
             shape = (2 * self.max_iter + 1, b.size)
             if self._work is None or self._work.shape != shape:
                 self._work = np.empty(shape)
@@ -396,7 +404,7 @@ class ReusedFactorisation:
                 return x
         t0 = time.perf_counter()
         self._factorize(A)
-        x = self._factor(b)
+        x = self._factor.solve(b)
         self._t_factor = time.perf_counter() - t0
         self.seconds["factorise"] += self._t_factor
         self.iterations.append(0)
@@ -410,10 +418,10 @@ class ReusedFactorisation:
         self.factorisations += 1
 
 
-REFACTOR_BUDGET = _SuperLU.refactor[1]
+REFACTOR_BUDGET = SuperLU.refactor[1]
 """GMRES iterations after which ``superlu-reuse-run`` refactorises (see
 :class:`ReusedFactorisation`); every direct back end has its own ``refactor`` rule
-(``_Pardiso.refactor``: 12), and a ``*-reuse`` one refactorises at every step instead."""
+(``Pardiso.refactor``: 12), and a ``*-reuse`` one refactorises at every step instead."""
 
 
 def _reused(direct, across_steps=False):
@@ -446,17 +454,17 @@ def _auto():
 
 LINEAR_SOLVERS = {
     "auto": _auto,
-    "superlu-reuse-run": _reused(_SuperLU, across_steps=True),
-    "superlu-reuse": _reused(_SuperLU),
-    "superlu": _SuperLU,
-    "pardiso-reuse": _reused(_Pardiso),
-    "pardiso-reuse-run": _reused(_Pardiso, across_steps=True),
-    "pardiso": _Pardiso,
-    "mumps-reuse": _reused(_Mumps),
-    "mumps-reuse-run": _reused(_Mumps, across_steps=True),
-    "mumps": _Mumps,
-    "umfpack": _Umfpack,
-    "amg": _AMG,
+    "superlu-reuse-run": _reused(SuperLU, across_steps=True),
+    "superlu-reuse": _reused(SuperLU),
+    "superlu": SuperLU,
+    "pardiso-reuse": _reused(Pardiso),
+    "pardiso-reuse-run": _reused(Pardiso, across_steps=True),
+    "pardiso": Pardiso,
+    "mumps-reuse": _reused(Mumps),
+    "mumps-reuse-run": _reused(Mumps, across_steps=True),
+    "mumps": Mumps,
+    "umfpack": Umfpack,
+    "amg": AMG,
 }
 """Linear solvers by ``[solver] linear`` name (a factory each); the first, ``"auto"``, is the
 default: it resolves to a back end of :data:`AUTO_ORDER`, whose ``name`` the solver carries
@@ -502,13 +510,13 @@ def solve_condensed(
     :math:`= a` and the solver's ``tolerance_factor`` :math:`c` (default 1); a direct one
     solves to round-off.
     """
-    solver = _SuperLU() if solver is None else solver
+    solver = SuperLU() if solver is None else solver
     condensation = Condensation(free, fixed, K.shape[0]) if condensation is None else condensation
     K_ff, K_fc = condensation.split(K)
     du = np.zeros(K.shape[0])
     du[fixed] = du_fixed
     b = r[free] - K_fc @ du_fixed
-    c = getattr(solver, "tolerance_factor", 1.0)
+    c = solver.tolerance_factor
     atol = c * max(eta * min(float(np.linalg.norm(b)), scale), floor)
     du[free] = solver.solve(K_ff, b, atol)
     if not np.all(np.isfinite(du)):

@@ -282,9 +282,9 @@ class _Recorder:
         cfg, files = self.cfg, self.files
         ck = _read_resume(files, cfg)
         c, start = _restore(ck, self.oed, self.t_values)
-        restore = getattr(self.oed.solver.linear, "restore", None)
-        if restore is not None:  # the kept factorisation of a "*-reuse-run" back end
-            restore({k[len("linear.") :]: v for k, v in ck.items() if k.startswith("linear.")})
+        # e.g. the kept factorisation of a "*-reuse-run" back end
+        kept = {k[len("linear.") :]: v for k, v in ck.items() if k.startswith("linear.")}
+        self.oed.solver.linear.restore(kept)
         self.digests = json.loads(str(ck["digests"])) if "digests" in ck else {}
         header = csv_header(self.columns, self.units)
         _check_csv_header(files["csv"], header)
@@ -362,7 +362,7 @@ class _Recorder:
             self.csv.append(row)
             self.digests["csv"] = text_digest(self.csv.data_text())  # not the stamps
         if self.checkpoint:
-            kept = getattr(self.oed.solver.linear, "kept", dict)()
+            kept = self.oed.solver.linear.kept()
             write_checkpoint(
                 self.files["checkpoint"],
                 step,

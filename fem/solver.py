@@ -90,14 +90,8 @@ from breakmat.contract import MaterialError
 from .assembly import ASSEMBLY, make_assembler
 from .blas_threads import one_blas_thread
 from .boundary import BoundaryTerm
-from .linalg import (
-    DEFAULT_LINEAR_SOLVER,
-    LINEAR_SOLVERS,
-    NewtonFailure,
-    ReusedFactorisation,
-    linear_solver,
-    solve_condensed,
-)
+from .linalg import DEFAULT_LINEAR_SOLVER, LINEAR_SOLVERS, linear_solver, solve_condensed
+from .linear import NewtonFailure
 from .memory import keep_freed_memory
 from .sparsity import Condensation, KeptPattern
 from .update_pool import UpdatePool, check_processes
@@ -389,11 +383,11 @@ class NewtonSolver:
         self.options = NewtonOptions() if options is None else options
         self.assembler = make_assembler(problem.basis, self.options.assembly)
         self.linear = linear_solver(self.options.linear)
-        if self.options.linear == "amg":
+        if self.linear.uses_near_null:
             B = np.zeros((problem.basis.N, 2))
             B[0::2, 0] = 1.0  # ElementVector numbers the components of a node one after the other
             B[1::2, 1] = 1.0
-            self.linear.near_null = np.ascontiguousarray(B[problem.free])
+            self.linear.set_near_null(B[problem.free])
         self.condensation = Condensation(problem.free, problem.fixed, problem.basis.N)
         self.pattern = KeptPattern()
         self.points = UpdatePool(material, self.options.processes)
@@ -475,8 +469,7 @@ class NewtonSolver:
     def _attempt(self, committed: Committed, t: float, log: AttemptLog):
         """The body of :meth:`solve_step`."""
         p, opt = self.problem, self.options
-        if isinstance(self.linear, ReusedFactorisation):
-            self.linear.new_step()  # "*-reuse": factorise the predictor's tangent afresh
+        self.linear.new_step()  # e.g. "*-reuse": factorise the predictor's tangent afresh
         t0 = time.perf_counter()
         K0 = self.assembler.stiffness(committed.tangent)
         self.timings["assembly"] += time.perf_counter() - t0

@@ -2,7 +2,7 @@ r"""The sparsity pattern of the Newton matrices, and the work that depends only 
 
 The pattern of the free-DOF tangent is fixed for a run: :class:`KeptPattern` keeps one for the
 material stiffness plus the boundary terms' entries, :class:`Condensation` splits a matrix of it
-on the free and fixed DOFs with index maps computed once, and :class:`_Pattern` tells a linear
+on the free and fixed DOFs with index maps computed once, and :class:`PatternTracker` tells a linear
 solver when its symbolic work (an ordering, an analysis) must be redone.
 """
 
@@ -166,7 +166,7 @@ def _same_pattern(indptr: np.ndarray, indices: np.ndarray, A) -> bool:
     )
 
 
-class _Pattern:
+class PatternTracker:
     """The sparsity pattern a symbolic analysis was done for; ``changed(A)`` compares cheaply
     (the condensed matrices of one run share their index arrays, :class:`Condensation`)."""
 

@@ -24,9 +24,9 @@ from _timing import best
 
 from breakmat.models.linear_elastic import LinearElastic
 from fem.assembly import FastAssembler, SkfemAssembler
+from fem.direct import SuperLU
 from fem.linalg import (
     ReusedFactorisation,
-    _SuperLU,
     available_linear_solvers,
     linear_solver,
     solve_condensed,
@@ -126,7 +126,7 @@ def main(n=50):
     lstate = lin.initial_state(shape)
     _, Dl, _ = lin.update(eps, lstate)
     t_Kl, Kl = best(lambda: fast.stiffness(Dl))
-    superlu = _SuperLU()  # its kept ordering is computed at the first call, not timed in best
+    superlu = SuperLU()  # its kept ordering is computed at the first call, not timed in best
     t_sl, _ = best(lambda: solve_condensed(Kl, r, prob.free, prob.fixed, zero, superlu, cond))
     linear = t_Kl + t_sl
 

@@ -79,9 +79,9 @@ from pathlib import Path
 import numpy as np
 
 from fem import config
+from fem.direct import SuperLU
 from fem.linalg import (
     ReusedFactorisation,
-    _SuperLU,
     auto_linear_solver,
     available_linear_solvers,
 )
@@ -421,12 +421,12 @@ def newton_solver(oed, base, name: str) -> NewtonSolver:
     if ordering:
         lin = s.linear
         direct = lin.direct if isinstance(lin, ReusedFactorisation) else lin
-        if not isinstance(direct, _SuperLU):
+        if not isinstance(direct, SuperLU):
             raise SystemExit(f"--linear {name}: an @ordering applies to SuperLU back ends only")
         if isinstance(lin, ReusedFactorisation):
-            lin.direct = _SuperLU(ordering)
+            lin.direct = SuperLU(ordering)
         else:
-            s.linear = _SuperLU(ordering)
+            s.linear = SuperLU(ordering)
     return s
 
 

@@ -7,7 +7,8 @@ from scipy.sparse.linalg import splu, spsolve
 
 import fem.direct as direct
 from fem import ordering
-from fem.linalg import ReusedFactorisation, _SuperLU
+from fem.direct import SuperLU
+from fem.linalg import ReusedFactorisation
 from fem.ordering import SymmetricPermutation, fill_ordering, have_metis, supervariables
 
 METHODS = ["mmd"] + (["metis"] if have_metis() else [])
@@ -100,7 +101,7 @@ def test_symmetric_permutation_is_p_a_pt():
 def test_superlu_on_the_kept_ordering_solves_to_round_off(method):
     A = grid_elasticity_like(12, seed=5)
     b = np.random.default_rng(6).standard_normal(A.shape[0])
-    x = _SuperLU(method).solve(A, b, 0.0)
+    x = SuperLU(method).solve(A, b, 0.0)
     ref = spsolve(A.tocsc(), b)
     np.testing.assert_allclose(x, ref, rtol=0, atol=1e-12 * np.abs(ref).max())
 
@@ -115,7 +116,7 @@ def test_the_ordering_is_computed_once_per_pattern(monkeypatch):
 
     monkeypatch.setattr(direct, "fill_ordering", counting)
     A = grid_elasticity_like(8, seed=7)
-    lin = ReusedFactorisation(_SuperLU())
+    lin = ReusedFactorisation(SuperLU())
     b = np.ones(A.shape[0])
     for k in range(3):
         A2 = A.copy()
@@ -132,7 +133,7 @@ def test_the_ordering_is_computed_once_per_pattern(monkeypatch):
 
 def test_bad_ordering_names_are_refused():
     with pytest.raises(ValueError, match="SuperLU ordering must be .*; got 'amd'"):
-        _SuperLU("amd")
+        SuperLU("amd")
     with pytest.raises(ValueError, match="ordering method must be .*; got 'nd'"):
         fill_ordering(sp.eye(3, format="csr"), "nd")
     with pytest.raises(ValueError, match=r"square matrix; got shape \(2, 3\)"):

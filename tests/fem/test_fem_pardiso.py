@@ -1,4 +1,4 @@
-"""MKL PARDISO as called by :class:`fem.linalg._Pardiso`, and the ``"auto"`` default.
+"""MKL PARDISO as called by :class:`fem.linalg.Pardiso`, and the ``"auto"`` default.
 
 The substitution GMRES applies (``precondition``) is not refined; the direct solve refines
 when its residual asks for it; factorisations are bitwise reproducible (a resumed
@@ -54,7 +54,7 @@ def test_the_direct_solve_refines_where_the_substitution_is_inaccurate():
     solve = lin.factorize(A)
     assert _relres(A, solve.precondition(b), b) > 1e-8  # the substitution alone
     assert lin.perturbed_pivots == 0  # and PARDISO did not say so
-    x = solve(b)
+    x = solve.solve(b)
     assert _relres(A, x, b) < 1e-13
     # the same system through scipy's SuperLU (partial pivoting), independently
     ref = sp.linalg.spsolve(A.tocsc(), b)
@@ -73,7 +73,7 @@ def test_the_substitution_is_unrefined_and_accurate_on_a_well_conditioned_matrix
     x = solve.precondition(b)
     assert lin.iparm[6] == 0  # iparm(7): refinement steps done
     assert _relres(A, x, b) < 1e-13
-    np.testing.assert_array_equal(solve(b), x)  # the residual check keeps it
+    np.testing.assert_array_equal(solve.solve(b), x)  # the residual check keeps it
 
 
 @needs_pardiso

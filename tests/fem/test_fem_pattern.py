@@ -99,7 +99,7 @@ def test_a_frictional_ring_keeps_one_pattern_for_the_run(monkeypatch, linear):
 
     counts = {"build": 0, "order": 0}
     build, order = linalg.Condensation._build, direct.fill_ordering
-    call = direct._Pardiso._call
+    call = direct.Pardiso._call
 
     def counting_build(self, K):
         counts["build"] += 1
@@ -115,7 +115,7 @@ def test_a_frictional_ring_keeps_one_pattern_for_the_run(monkeypatch, linear):
 
     monkeypatch.setattr(linalg.Condensation, "_build", counting_build)
     monkeypatch.setattr(direct, "fill_ordering", counting_order)
-    monkeypatch.setattr(direct._Pardiso, "_call", counting_call)
+    monkeypatch.setattr(direct.Pardiso, "_call", counting_call)
     cfg = {
         "mesh": {"nr": 6, "nz": 6},
         "boundary": {"wall": "coulomb", "wall_friction": 0.2},

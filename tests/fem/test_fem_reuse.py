@@ -14,9 +14,9 @@ from fem_helpers import CubicVolumetric, interrupt_after, requires_shenliu
 
 from breakmat.models.shen_liu_2019.errors import BreakageError
 from fem import config
+from fem.direct import SuperLU
 from fem.linalg import (
     ReusedFactorisation,
-    _SuperLU,
     auto_linear_solver,
     available_linear_solvers,
     fgmres,
@@ -195,7 +195,7 @@ def _drifting(n=400, seed=0):
 def test_fgmres_reaches_the_true_residual():
     A0, A = _drifting()
     b = np.random.default_rng(1).standard_normal(A0.shape[0])
-    M = _SuperLU().factorize(A0)
+    M = SuperLU().factorize(A0).precondition
     x, its, res = fgmres(A(0.3), b, M, 1e-10 * np.linalg.norm(b))
     assert 1 < its < 40
     assert res == pytest.approx(np.linalg.norm(b - A(0.3) @ x), rel=1e-12)
@@ -210,7 +210,7 @@ def test_fgmres_with_a_kept_workspace_is_the_same_solve():
     fresh memory bit for bit, restarts included; a wrong array is refused by name."""
     A0, A = _drifting()
     b = np.random.default_rng(1).standard_normal(A0.shape[0])
-    M = _SuperLU().factorize(A0)
+    M = SuperLU().factorize(A0).precondition
     work = np.full((2 * 40 + 1, b.size), np.nan)
     for s, maxiter in ((0.3, 40), (0.6, 40), (3.0, 40)):
         ref = fgmres(A(s), b, M, 1e-10 * np.linalg.norm(b), maxiter)
@@ -224,7 +224,7 @@ def test_fgmres_with_a_kept_workspace_is_the_same_solve():
 def test_reuse_refactorises_when_gmres_slows_down():
     A0, A = _drifting()
     b = np.random.default_rng(2).standard_normal(A0.shape[0])
-    lin = ReusedFactorisation(_SuperLU(), max_iter=8, refactor_iterations=4, refactor_time=np.inf)
+    lin = ReusedFactorisation(SuperLU(), max_iter=8, refactor_iterations=4, refactor_time=np.inf)
     drifts = (0.0, 1e-3, 1e-2, 1.1e-2, 3.0, 3.001)
     for s in drifts:
         x = lin.solve(A(s), b, 1e-10 * np.linalg.norm(b))
@@ -248,7 +248,7 @@ def test_reuse_refactorises_when_the_iteration_budget_is_spent():
     the last factorisation past B factorises; the kept checkpoint arrays carry the count."""
     A0, A = _drifting()
     b = np.random.default_rng(3).standard_normal(A0.shape[0])
-    lin = ReusedFactorisation(_SuperLU(), across_steps=True, refactor_budget=6)
+    lin = ReusedFactorisation(SuperLU(), across_steps=True, refactor_budget=6)
     drifts = [0.0] + [1e-3 * k for k in range(1, 11)]
     for s in drifts:
         lin.solve(A(s), b, 1e-10 * np.linalg.norm(b))
@@ -272,7 +272,7 @@ def test_a_due_refactorisation_waits_for_the_first_corrector():
     tol = 1e-10 * np.linalg.norm(b)
 
     def back_end():
-        return ReusedFactorisation(_SuperLU(), across_steps=True, refactor_iterations=2)
+        return ReusedFactorisation(SuperLU(), across_steps=True, refactor_iterations=2)
 
     lin = back_end()
     lin.new_step()
@@ -305,7 +305,7 @@ def test_a_due_refactorisation_survives_a_quick_predictor():
     A0, A = _drifting()
     b = np.random.default_rng(5).standard_normal(A0.shape[0])
     tol = 1e-10 * np.linalg.norm(b)
-    lin = ReusedFactorisation(_SuperLU(), across_steps=True, refactor_iterations=2)
+    lin = ReusedFactorisation(SuperLU(), across_steps=True, refactor_iterations=2)
     lin.solve(A(0.0), b, tol)
     lin.solve(A(2e-2), b, tol)  # slow: due
     lin.new_step()
