@@ -34,14 +34,12 @@ The driver needs nothing of a material beyond :class:`breakmat.contract.Material
 
 from __future__ import annotations
 
-import csv
-
 import numpy as np
 
 from ._validate import as_float_array
 from .contract import MaterialError
-from .io.atomic import atomic_path
-from .io.stamp import comment_line, stamp
+from .io.stamp import stamp
+from .io.table import write_table
 from .tensor import invariants, strain_invariants
 
 #: Units of the driver's own columns; the material's columns carry the units of its
@@ -82,16 +80,11 @@ class Table(dict):
     def to_csv(self, path, comments=None) -> None:
         """Write the table as CSV: the ``comments`` (lines of text, each written as ``# text``;
         by default the provenance stamp :func:`breakmat.io.stamp.stamp`, ``()`` for none), a
-        header line ``name [unit]``, then the rows; atomic (no partial file)."""
-        names = list(self)
-        if comments is None:
-            comments = [stamp()]
-        with atomic_path(path, durable=False) as tmp, open(tmp, "w", newline="") as f:
-            f.writelines(comment_line(c) for c in comments)
-            w = csv.writer(f, lineterminator="\n")
-            w.writerow([f"{n} [{self.units.get(n, '-')}]" for n in names])
-            for row in zip(*(self[n] for n in names), strict=True):
-                w.writerow([f"{v + 0.0:.10g}" for v in row])
+        header line ``name [unit]``, then the rows to 10 significant digits; atomic (no partial
+        file; :func:`breakmat.io.table.write_table`)."""
+        units = {n: self.units.get(n, "-") for n in self}
+        comments = [stamp()] if comments is None else comments
+        write_table(path, self, units, comments, digits=10, durable=False)
 
     @property
     def n_rows(self) -> int:

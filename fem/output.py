@@ -38,9 +38,7 @@ Time in the PVD collection
 
 from __future__ import annotations
 
-import csv
 import hashlib
-import io
 import json
 import zipfile
 from pathlib import Path
@@ -51,7 +49,7 @@ import numpy as np
 from skfem import Basis, ElementQuad2
 
 from breakmat.io.atomic import atomic_path, atomic_write_text
-from breakmat.io.stamp import comment_line, leading_comments
+from breakmat.io.table import TableFile, read_table, write_table
 
 from .forms import volume_weights
 
@@ -227,105 +225,24 @@ def read_vtu_info(path) -> dict:
     return out
 
 
-class ResponseCSV:
-    """CSV of the global response, one row per step, rewritten atomically after each row.
-
-    The file starts with the ``comments`` (lines of text, each written as ``# text``: the
-    provenance stamps, :mod:`breakmat.io.stamp`), then the header ``name [unit]`` of the
-    ``columns`` (``units``: column -> unit), then the rows. ``rows`` continues an existing
-    file (a resumed run): rows of already formatted strings, as :func:`read_csv_rows` returns
-    them. :meth:`data_text` (the header and the rows, not the comments) is what a checkpoint's
-    digest covers, so a resumed run may add its stamp.
-    """
-
-    def __init__(self, path, columns, units, rows=(), comments=()):
-        self.path = Path(path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self.columns = list(columns)
-        self.header = csv_header(self.columns, units)
-        self._lines = [comment_line(c) for c in comments]
-        self._n_comments = len(self._lines)
-        self._lines += [_csv_line(self.header)] + [_csv_line(r) for r in rows]
-        atomic_write_text(self.path, "".join(self._lines))
-
-    def append(self, row: dict):
-        self._lines.append(_csv_line([_fmt(row[c]) for c in self.columns]))
-        atomic_write_text(self.path, "".join(self._lines))
-
-    def text(self) -> str:
-        """The file's text as written."""
-        return "".join(self._lines)
-
-    def data_text(self) -> str:
-        """The file's text after its comment lines: the header and the rows."""
-        return "".join(self._lines[self._n_comments :])
+#: The response CSV (one row per step, rewritten atomically after each), the one table file
+#: of breakmat (:class:`breakmat.io.table.TableFile`).
+ResponseCSV = TableFile
 
 
 def write_table_csv(path, table: dict, units: dict, comments=()) -> Path:
     """A table (column -> values of equal length) as a CSV with ``name [unit]`` headers and
-    the ``comments`` first (atomic, like :class:`ResponseCSV`)."""
-    columns = list(table)
-    rows = [[_fmt(v) for v in values] for values in zip(*table.values(), strict=True)]
-    return ResponseCSV(path, columns, units, rows, comments).path
-
-
-def csv_header(columns, units) -> list[str]:
-    """The header cells ``name [unit]`` of ``columns``; ValueError names a column without a
-    unit."""
-    missing = [c for c in columns if c not in units]
-    if missing:
-        raise ValueError(f"CSV columns without a unit: {missing}")
-    return [f"{c} [{units[c]}]" for c in columns]
-
-
-def column_name(cell: str) -> str:
-    """The name of a header cell ``name [unit]`` (the cell itself when it has no unit)."""
-    return cell.split(" [", 1)[0].strip()
-
-
-def _csv_line(values) -> str:
-    buf = io.StringIO()
-    csv.writer(buf, lineterminator="\n").writerow(values)
-    return buf.getvalue()
-
-
-def read_csv_comments(path) -> list[str]:
-    """The text of the leading comment lines of a CSV (without ``# `` and the newline)."""
-    with open(path, encoding="utf-8", newline="") as fh:
-        lines = fh.read().splitlines()
-    return [line[1:].strip() for line in lines[: leading_comments(lines)]]
-
-
-def read_csv_rows(path) -> tuple[list[str], list[list[str]]]:
-    """Header and rows (lists of strings) of a CSV file, after its leading comment lines
-    (``#``); ``ValueError`` when empty."""
-    with open(path, encoding="utf-8", newline="") as fh:
-        lines = fh.read().splitlines(keepends=True)
-    data = list(csv.reader(lines[leading_comments(lines) :]))
-    if not data:
-        raise ValueError(f"{path}: empty CSV file")
-    return data[0], [r for r in data[1:] if r]
+    the ``comments`` first (atomic; :func:`breakmat.io.table.write_table`)."""
+    return write_table(path, table, units, comments)
 
 
 INT_COLUMNS = ("step", "newton_iterations", "cuts")
 
 
 def read_response_csv(path) -> dict[str, np.ndarray]:
-    """Columns of a response CSV written by :class:`ResponseCSV`, by name (the header's
-    ``name [unit]`` gives ``name``; the step counters as integers)."""
-    header, rows = read_csv_rows(path)
-    names = [column_name(h) for h in header]
-    cols = list(zip(*rows, strict=True)) if rows else [()] * len(header)
-    return {
-        name: np.array(col, dtype=int if name in INT_COLUMNS else float)
-        for name, col in zip(names, cols, strict=True)
-    }
-
-
-def _fmt(v) -> str:
-    if isinstance(v, (int, np.integer)):
-        return str(int(v))
-    return repr(float(v))
+    """Columns of a response CSV by name (the header's ``name [unit]`` gives ``name``; the step
+    counters as integers; :func:`breakmat.io.table.read_table`)."""
+    return read_table(path, "response CSV").columns(integers=INT_COLUMNS)
 
 
 def read_pvd(path) -> list[tuple[float, Path]]:

@@ -29,6 +29,7 @@ import numpy as np
 from breakmat.io.atomic import atomic_write_text
 from breakmat.io.runfolder import RunFolder
 from breakmat.io.stamp import leading_comments, stamp
+from breakmat.io.table import header_cells, read_table
 
 from . import config as _config
 from .oedometer import Oedometer, build, programme
@@ -37,12 +38,9 @@ from .output import (
     ResponseCSV,
     VTKSeries,
     cell_fields,
-    csv_header,
     file_digest,
     nodal_displacement,
     read_checkpoint,
-    read_csv_comments,
-    read_csv_rows,
     read_pvd,
     text_digest,
     write_checkpoint,
@@ -286,7 +284,7 @@ class _Recorder:
         kept = {k[len("linear.") :]: v for k, v in ck.items() if k.startswith("linear.")}
         self.oed.solver.linear.restore(kept)
         self.digests = json.loads(str(ck["digests"])) if "digests" in ck else {}
-        header = csv_header(self.columns, self.units)
+        header = header_cells(self.columns, self.units)
         _check_csv_header(files["csv"], header)
         _verify_csv(files["csv"], start, self.digests.get("csv"))
         old, rows = _committed_rows(files["csv"], self.columns, start)
@@ -303,7 +301,7 @@ class _Recorder:
             )
         # every file checked: the files are cut back to the checkpoint's step; the interrupted
         # run's stamp stays first in the CSV, this run's follows it
-        comments = [*read_csv_comments(files["csv"]), f"resumed: {stamp(self.command_line)}"]
+        comments = [*read_table(files["csv"]).comments, f"resumed: {stamp(self.command_line)}"]
         self.csv = ResponseCSV(files["csv"], self.columns, self.units, rows, comments)
         _cut_newton_log(files["newton_log"], start)
         return c, start
@@ -568,7 +566,7 @@ def _check_csv_header(path: Path, header: list[str]) -> None:
     if not path.is_file():
         raise ValueError(f"cannot resume: {str(path)!r} is missing")
     try:
-        there = read_csv_rows(path)[0]
+        there = read_table(path).header
     except (ValueError, UnicodeDecodeError) as exc:
         raise ValueError(
             f"cannot resume: {str(path)!r} cannot be read ({exc}); start the run anew with "
@@ -591,7 +589,8 @@ def _check_csv_header(path: Path, header: list[str]) -> None:
 def _committed_rows(path, columns, last_step: int):
     """Table columns and raw rows of the CSV up to ``last_step`` (its header checked by
     :func:`_check_csv_header`)."""
-    header, rows = read_csv_rows(path)
+    t = read_table(path)
+    header, rows = t.header, t.rows
     for i, r in enumerate(rows, start=2):
         if len(r) != len(header):
             raise ValueError(

@@ -19,13 +19,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from .figkit import subplots
+
 
 def _figure(ncols=1, figsize=(5.5, 4.0)):
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=figsize, layout="constrained")
-    axes = [fig.add_subplot(1, ncols, i + 1) for i in range(ncols)]
-    return fig, axes
+    fig, axes = subplots(1, ncols, figsize=figsize, layout="constrained", squeeze=False)
+    return fig, list(axes[0])
 
 
 def _col(table, name):

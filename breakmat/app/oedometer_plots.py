@@ -48,16 +48,15 @@ Only matplotlib's object API is used (no pyplot, no global backend state).
 
 from __future__ import annotations
 
-import csv
-import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from ..io.atomic import atomic_path, atomic_write_text
-from ..io.csvdata import read_columns
+from ..io.atomic import atomic_write_text
+from ..io.csvdata import read_columns, read_measured_csv
+from .figkit import figure, save, subplots
 
 SIGMA_UNITS = {"Pa": 1.0, "kPa": 1e3, "MPa": 1e6, "GPa": 1e9}
 _SIGMA_RE = re.compile(r"^sigma_v[ _]*[\[(]?(Pa|kPa|MPa|GPa)[\])]?$")
@@ -97,51 +96,21 @@ class Comparison:
 
 
 def read_measured(path) -> Measured:
-    """Read a CSV of measurements: a void ratio column ``e`` and a vertical stress column whose
-    name states the unit: ``sigma_v_Pa``, ``sigma_v_kPa``, ``sigma_v_MPa``, ``sigma_v_GPa``
-    (also ``sigma_v [MPa]`` or ``sigma_v (MPa)``). Lines starting with ``#`` are comments;
-    other columns are ignored. Raises ``ValueError`` naming the file, column and row."""
+    """Read a CSV of measurements (:func:`breakmat.io.csvdata.read_measured_csv`): a void ratio
+    column ``e`` and a vertical stress column whose name states the unit: ``sigma_v_Pa``,
+    ``sigma_v_kPa``, ``sigma_v_MPa``, ``sigma_v_GPa`` (also ``sigma_v [MPa]`` or ``sigma_v
+    (MPa)``). Lines starting with ``#`` are comments; other columns are ignored. Raises
+    ``ValueError`` naming the file, line and column."""
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"measured CSV {str(path)!r} does not exist")
-    with open(path, newline="") as fh:
-        lines = [ln for ln in fh if ln.strip() and not ln.lstrip().startswith("#")]
-    rows = list(csv.reader(lines))
-    if len(rows) < 2:
-        raise ValueError(f"measured CSV {str(path)!r} needs a header line and at least one row")
-    header = [h.strip() for h in rows[0]]
-    sig = [(i, _SIGMA_RE.match(h)) for i, h in enumerate(header)]
-    sig = [(i, m.group(1)) for i, m in sig if m]
-    ecol = [i for i, h in enumerate(header) if _E_RE.match(h)]
-    if len(sig) != 1:
+    curve = read_measured_csv(path, prefer="sigma_v")
+    if curve.stress != "sigma_v":
         raise ValueError(
-            f"measured CSV {str(path)!r} needs exactly one vertical stress column named with its "
-            f"unit (sigma_v_Pa, sigma_v_kPa or sigma_v_MPa); header is {header}"
+            f"measured CSV {str(path)!r} needs a vertical stress column named with its unit "
+            f"(sigma_v_Pa, sigma_v_kPa or sigma_v_MPa), not {curve.column!r}"
         )
-    if len(ecol) != 1:
-        raise ValueError(
-            f"measured CSV {str(path)!r} needs exactly one void ratio column 'e'; header is "
-            f"{header}"
-        )
-    (i_s, unit), i_e = sig[0], ecol[0]
-    s, e = [], []
-    for n, row in enumerate(rows[1:], start=2):
-        try:
-            sv, ev = float(row[i_s]), float(row[i_e])
-        except (IndexError, ValueError) as exc:
-            raise ValueError(f"measured CSV {str(path)!r}, data row {n - 1}: {exc}") from exc
-        if not (math.isfinite(sv) and sv > 0):
-            raise ValueError(
-                f"measured CSV {str(path)!r}, data row {n - 1}: {header[i_s]} must be > 0; "
-                f"got {row[i_s]!r}"
-            )
-        if not (math.isfinite(ev) and ev > 0):
-            raise ValueError(
-                f"measured CSV {str(path)!r}, data row {n - 1}: e must be > 0; got {row[i_e]!r}"
-            )
-        s.append(sv * SIGMA_UNITS[unit])
-        e.append(ev)
-    return Measured(np.array(s), np.array(e), path)
+    return Measured(curve.values, curve.e, path)
 
 
 def branches(sigma) -> np.ndarray:
@@ -273,21 +242,8 @@ def write_comparison_csv(comparison: Comparison, path) -> Path:
     return atomic_write_text(path, "".join(lines))
 
 
-def _blank(figsize):
-    from matplotlib.figure import Figure
-
-    return Figure(figsize=figsize, layout="constrained")
-
-
 def _figure(figsize=(5.5, 4.0)):
-    fig = _blank(figsize)
-    return fig, fig.add_subplot()
-
-
-def _save(fig, path: Path, dpi: int) -> Path:
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp, format="png", dpi=dpi)
-    return path
+    return subplots(figsize=figsize, layout="constrained")
 
 
 def _logx(sigma):
@@ -332,7 +288,7 @@ def e_log_sigma_figure(table, comparison: Comparison | None = None):
 def gradation_figure(table):
     """``mean_D`` (top) and ``mean_lam_min`` (bottom, log) against log vertical stress."""
     pos, s_mpa = _logx(table["sigma_v_platen"])
-    fig = _blank((5.5, 5.5))
+    fig = figure((5.5, 5.5), layout="constrained")
     ax1, ax2 = fig.subplots(2, 1, sharex=True)
     ax1.semilogx(s_mpa[pos], np.asarray(table["mean_D"])[pos], "o-", ms=3)
     ax1.set_ylabel("fractal dimension D (-)")
@@ -475,6 +431,6 @@ def response_figures(
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     return [
-        _save(fig, out / f"{basename}_{name}.png", dpi)
+        save(fig, out / f"{basename}_{name}.png", dpi)
         for name, fig in _figures(table, comparison, gradations, depth)
     ]

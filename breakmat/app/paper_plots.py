@@ -10,23 +10,13 @@ import numpy as np
 
 import breakmat as bm
 
+from .figkit import colours, save, subplots
 from .paper_data import GRADATION, PA, PARAMS, SAMPLE_GRADATIONS
 
 
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    return plt
-
-
 def _save(fig, path, dpi) -> None:
-    """Lay ``fig`` out, write it to ``path`` and close it."""
-    fig.tight_layout()
-    fig.savefig(path, dpi=dpi)
-    _pyplot().close(fig)
+    """Lay ``fig`` out and write it to ``path`` (:func:`breakmat.app.figkit.save`)."""
+    save(fig, path, dpi, tight=True)
 
 
 def _assumption_text(params=PARAMS, gradation=GRADATION):
@@ -39,8 +29,7 @@ def _assumption_text(params=PARAMS, gradation=GRADATION):
 
 
 def plot_fig2(d2, d6, path, dpi):
-    plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    fig, ax = subplots(figsize=(6.4, 4.8))
     for (*_, label), K, s in zip(SAMPLE_GRADATIONS, d2["K"], d2["slope"], strict=True):
         ax.loglog(d2["p"] / PA, K / PA, label=f"(34), {label}; slope {s:.4f}")
     t = d6["table"]
@@ -67,8 +56,7 @@ def plot_fig2(d2, d6, path, dpi):
 
 
 def plot_fig3(d3, path, dpi):
-    plt = _pyplot()
-    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.6))
+    fig, (a, b) = subplots(1, 2, figsize=(11, 4.6))
     m = a.pcolormesh(
         d3["lam"],
         d3["D"],
@@ -116,8 +104,7 @@ def _lognorm(z):
 
 
 def plot_fig4(d4, path, dpi):
-    plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    fig, ax = subplots(figsize=(6.4, 4.8))
     for (*_, label), sf, s in zip(SAMPLE_GRADATIONS, d4["sigma_f"], d4["slope"], strict=True):
         ax.loglog(d4["r_max"] * 1e3, sf / 1e6, label=f"{label}; slope {s:.4f}")
     x0 = 0.2
@@ -142,8 +129,7 @@ def plot_fig4(d4, path, dpi):
 
 
 def plot_fig5(d5, path, dpi):
-    plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(6.4, 4.8))
+    fig, ax = subplots(figsize=(6.4, 4.8))
     for lam, s in d5["curves"].items():
         (line,) = ax.semilogy(d5["D"], s, label=rf"$\Lambda$={lam:g}")
         du = d5["D_ultimate"][lam]
@@ -168,11 +154,10 @@ def plot_fig5(d5, path, dpi):
 
 
 def plot_fig6(d6, path, dpi):
-    plt = _pyplot()
     r_max = PARAMS.r_max
-    fig, ax = plt.subplots(figsize=(7.2, 5.2))
+    fig, ax = subplots(figsize=(7.2, 5.2))
     lam0, D0 = GRADATION
-    cmap = plt.get_cmap("plasma")
+    cmap = colours("plasma")
     curves = [(0.0, lam0, D0)] + list(zip(d6["levels"], d6["lam_min"], d6["D"], strict=True))
     for j, (sv, lam, D) in enumerate(curves):
         x = np.geomspace(lam, 1.0, 200)
@@ -208,9 +193,8 @@ def plot_fig6(d6, path, dpi):
 
 
 def plot_fig7(d7, path, dpi):
-    plt = _pyplot()
     t = d7["table"]
-    fig, (a, b) = plt.subplots(
+    fig, (a, b) = subplots(
         2, 1, figsize=(6.8, 6.6), sharex=True, gridspec_kw={"height_ratios": [3, 2]}
     )
     colors = {"elastic": "#cfe8ff", "breakage": "#ffd9c2", "pseudo-elastic": "#d8f0d0"}

@@ -1,46 +1,30 @@
 """Figures of the ``breakmat`` command (matplotlib, Agg backend): sieve fits and point runs.
 
 Every function returns a :class:`matplotlib.figure.Figure`; :func:`save` writes it atomically
-(temporary file, then :func:`os.replace`), so a failed run leaves no partial PNG. Stresses are
+(:mod:`breakmat.app.figkit`), so a failed run leaves no partial PNG. Stresses are
 plotted in MPa, diameters in mm, passing in percent, energies in kJ/m^3. The paper's figures
 are :mod:`breakmat.app.figures`.
 """
 
 from __future__ import annotations
 
-from pathlib import Path
+import numpy as np
 
-import matplotlib
+from .figkit import colours, mm_axis, save, subplots
+from .point import loading_branch
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-
-from ..io.atomic import atomic_path  # noqa: E402
-from .point import loading_branch  # noqa: E402
+__all__ = [
+    "compression_figure",
+    "energy_figure",
+    "gradation_figure",
+    "gradation_state_figure",
+    "save",
+    "shear_field",
+    "shear_figure",
+    "sieve_fit_figure",
+]
 
 LABELS = {"sigma_v": r"vertical stress $\sigma_v$ (MPa)", "p": r"mean stress $p$ (MPa)"}
-
-
-def save(fig, path, dpi: int = 130) -> Path:
-    """Write ``fig`` as PNG to ``path`` atomically and close it."""
-    path = Path(path)
-    try:
-        with atomic_path(path, durable=False) as tmp:
-            fig.savefig(tmp, dpi=dpi, format="png")
-    finally:
-        plt.close(fig)
-    return path
-
-
-def _mm_axis(ax) -> None:
-    """Plain numbers (0.1, 0.2, 1, 2) on a log diameter axis."""
-    from matplotlib.ticker import FuncFormatter, LogLocator
-
-    fmt = FuncFormatter(lambda x, _: f"{x:g}")
-    ax.xaxis.set_major_formatter(fmt)
-    ax.xaxis.set_minor_locator(LogLocator(subs=(2.0, 3.0, 5.0)))
-    ax.xaxis.set_minor_formatter(fmt)
 
 
 def _curve(curve, parameters, values, n: int = 200):
@@ -52,7 +36,7 @@ def _curve(curve, parameters, values, n: int = 200):
 def sieve_fit_figure(diameters, passing, fit, title: str = ""):
     """Sieve data (diameters in m, passing as fraction) against the fitted eq. (2)."""
     g = fit.gradation
-    fig, ax = plt.subplots(figsize=(6.4, 4.6))
+    fig, ax = subplots(figsize=(6.4, 4.6))
     x = np.geomspace(g.lam_min, 1.0, 400)
     d, M = 2e3 * g.r_max * x, 100.0 * g.mass_passing(x)
     d = np.concatenate([[d[0] * 0.7], d, [d[-1] * 1.4]])
@@ -75,7 +59,7 @@ def sieve_fit_figure(diameters, passing, fit, title: str = ""):
         label=f"sieve data (rms residual {100 * fit.rms:.3g} %)",
     )
     ax.set_xlabel("particle diameter d (mm)")
-    _mm_axis(ax)
+    mm_axis(ax)
     ax.set_ylabel("mass passing (%)")
     ax.set_ylim(-2, 102)
     ax.set_title(title or "sieve fit, Shen & Liu (2019) eq. (2)")
@@ -88,7 +72,7 @@ def sieve_fit_figure(diameters, passing, fit, title: str = ""):
 def compression_figure(table, stress: str, measured=None, rms_e=None):
     """Void ratio against log stress, with measured points if given (the volumetric strain,
     downwards, for a material without a void ratio)."""
-    fig, ax = plt.subplots(figsize=(6.4, 4.6))
+    fig, ax = subplots(figsize=(6.4, 4.6))
     s = table[stress] / 1e6
     y = "e" if "e" in table else "eps_v"
     ax.semilogx(s, table[y], "k-", lw=1.2, label="prediction")
@@ -113,7 +97,7 @@ def gradation_state_figure(table, stress: str, curve):
     """The gradation's fields (:class:`breakmat.registry.GradationCurve`; for the Shen-Liu model
     D and Lam) against stress: the last field on the left axis, the first on the right (log
     axes for the stress and for the fields that vary over decades)."""
-    fig, ax = plt.subplots(figsize=(6.4, 4.6))
+    fig, ax = subplots(figsize=(6.4, 4.6))
     k = loading_branch(table[stress])
     s = table[stress] / 1e6
     left, right = curve.fields[-1], curve.fields[0]
@@ -148,8 +132,8 @@ def gradation_figure(
     ``measured`` are :class:`breakmat.io.pointconfig.MeasuredGradation`, ``predicted`` the
     fields at their stresses and ``rms`` their RMS errors (percent passing).
     """
-    fig, ax = plt.subplots(figsize=(7.0, 5.0))
-    cmap = plt.get_cmap("plasma")
+    fig, ax = subplots(figsize=(7.0, 5.0))
+    cmap = colours("plasma")
     first = {k: float(table[k][0]) for k in curve.fields}
     ax.semilogx(*_curve(curve, parameters, first), "k--", label="initial")
     sym = r"\sigma_v" if stress == "sigma_v" else "p"
@@ -180,7 +164,7 @@ def gradation_figure(
         )
     ax.set_ylim(0, 100)
     ax.set_xlabel("particle diameter d (mm)")
-    _mm_axis(ax)
+    mm_axis(ax)
     ax.set_ylabel("mass passing (%)")
     ax.set_title("gradation on the first loading")
     ax.grid(True, which="both", alpha=0.3)
@@ -193,7 +177,7 @@ def energy_figure(table, stress: str):
     """The energy audit (THEORY 8, kJ/m^3) against the step number: the Hertz work and the strain
     work, the stored energy, the released energy, the shear dissipation and the surface energy
     (the columns of the driver table that it has)."""
-    fig, ax = plt.subplots(figsize=(6.4, 4.6))
+    fig, ax = subplots(figsize=(6.4, 4.6))
     step = table["step"]
     for name, style in (
         ("work_H", "k-"),
@@ -245,7 +229,7 @@ def shear_figure(
     start of shearing); ``tables`` (a dict label -> (table, start)) draws several runs
     side by side instead of ``table``."""
     runs = tables if tables is not None else {None: (table, start)}
-    fig, axs = plt.subplots(2, 2, figsize=(9.6, 7.6))
+    fig, axs = subplots(2, 2, figsize=(9.6, 7.6))
     (aq, av), (apq, aD) = axs
     p_max, q_max = 0.0, 0.0
     for j, (label, (t, k)) in enumerate(runs.items()):

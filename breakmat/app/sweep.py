@@ -54,10 +54,7 @@ from __future__ import annotations
 
 import argparse
 import copy
-import csv
-import io
 import itertools
-import json
 import logging
 import math
 import os
@@ -68,8 +65,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..io.atomic import atomic_write_text
-from ..io.stamp import comment_line
+from ..io.table import TableFile, read_table, write_table
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -593,46 +589,21 @@ def _collect(results, samples, out: Path, columns, progress: bool, stamp: str) -
     return [rows[k] for k in sorted(rows)]
 
 
-def _cell(v) -> str:
-    if isinstance(v, str):
-        return v
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if _is_int(v) or isinstance(v, np.integer):
-        return str(int(v))
-    if isinstance(v, (float, np.floating)):
-        return repr(float(v))
-    return json.dumps(v)
-
-
 def _write_summary(path, columns, rows, stamp: str):
-    buf = io.StringIO()
-    buf.write(comment_line(stamp))
-    w = csv.writer(buf)
-    w.writerow(columns)
-    for r in rows:
-        w.writerow([_cell(r.get(c, "")) for c in columns])
-    atomic_write_text(path, buf.getvalue(), durable=False)
+    """``summary.csv``: plain column names (its parameters are config keys of any unit)."""
+    TableFile(path, columns, None, comments=[stamp], durable=False).extend(rows, missing="")
 
 
 def _write_table(path, table, stamp: str):
     if hasattr(table, "to_csv"):  # a driver Table: the header names the units
         table.to_csv(path, comments=[stamp])
         return
-    names = list(table)
-    buf = io.StringIO()
-    buf.write(comment_line(stamp))
-    w = csv.writer(buf)
-    w.writerow(names)
-    for row in zip(*(np.asarray(table[n]).tolist() for n in names), strict=True):
-        w.writerow([_cell(v) for v in row])
-    atomic_write_text(path, buf.getvalue(), durable=False)
+    write_table(path, table, None, [stamp], durable=False)
 
 
 def read_summary(path) -> list[dict]:
     """Rows of a ``summary.csv`` as dicts of strings (its comment lines skipped)."""
-    with open(path, newline="") as fh:
-        return list(csv.DictReader(line for line in fh if not line.startswith("#")))
+    return read_table(path, "sweep summary").records()
 
 
 def build_parser(prog: str = "breakmat sweep") -> argparse.ArgumentParser:

@@ -18,7 +18,6 @@ Measured compression curves (:func:`read_measured_csv`)
 
 from __future__ import annotations
 
-import csv
 import math
 import re
 from dataclasses import dataclass
@@ -26,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .table import read_table
 from .toml import MAX_STRESS
 
 DIAMETER_NAMES = ("d", "d_mm", "diameter", "diameter_mm", "size", "size_mm", "sieve_mm")
@@ -47,48 +47,25 @@ STRESS_UNITS = {"pa": 1.0, "kpa": 1e3, "mpa": 1e6, "gpa": 1e9}
 
 
 def _read_rows(path: Path, what: str):
-    """(header, [(line number, cells), ...]) of a CSV file; comments and blank lines skipped."""
-    try:
-        text = Path(path).read_text(encoding="utf-8-sig")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ValueError(f"{what} {str(path)!r} cannot be read: {exc}") from exc
-    rows = []
-    for num, line in enumerate(text.splitlines(), start=1):
-        if line.lstrip().startswith("#"):  # a comment (a provenance stamp) is not parsed
-            continue
-        cells = [c.strip() for c in next(csv.reader([line]), [])]
-        if not any(cells):
-            continue
-        rows.append((num, cells))
-    if not rows:
-        raise ValueError(f"{what} {str(path)!r} is empty (no header line)")
-    (_, header), body = rows[0], rows[1:]
-    if not body:
-        raise ValueError(f"{what} {str(path)!r} has a header but no data rows")
-    return [h.strip() for h in header], body
+    """(header, [(line number, cells), ...]) of a CSV file with at least one data row
+    (:func:`breakmat.io.table.read_table`: comments and blank lines skipped)."""
+    t = read_table(path, what, rows_required=True)
+    return t.header, list(zip(t.lines, t.rows, strict=True))
 
 
 def read_table_csv(path, what: str = "results file") -> tuple[list[str], list[list[float]]]:
     """(header, rows of numbers) of a numeric CSV such as a driver table; a ValueError names
     the file, line and column of a cell that is not a number, or a row of the wrong length."""
-    header, body = _read_rows(Path(path), what)
-    rows = []
-    for num, cells in body:
-        if len(cells) != len(header):
-            raise ValueError(
-                f"{what} {str(path)!r} line {num}: {len(cells)} cells, not {len(header)}"
-            )
-        rows.append([_cell(path, num, cells, i, header[i]) for i in range(len(header))])
-    return header, rows
+    t = read_table(path, what, rows_required=True)
+    cols = t.columns()
+    return t.header, np.array(list(cols.values())).T.tolist()
 
 
 def read_columns(path, what: str = "results file") -> dict[str, np.ndarray]:
     """The columns of a results CSV (a driver table or an FE response) by name, as float
     arrays; a ``name [unit]`` header gives the name ``name``. The leading comment lines (the
     provenance stamps, :mod:`breakmat.io.stamp`) and blank lines are skipped."""
-    header, rows = read_table_csv(path, what)
-    cols = np.array(rows, dtype=float).T
-    return {h.split(" [")[0]: c for h, c in zip(header, cols, strict=True)}
+    return read_table(path, what, rows_required=True).columns()
 
 
 def _column(header, names, path, what, kind) -> int | None:

@@ -54,11 +54,12 @@ def test_read_measured_units_and_comments(tmp_path):
 @pytest.mark.parametrize(
     "text, match",
     [
-        ("sigma_v,e\n1,0.5\n", "named with its unit"),
-        ("sigma_v_MPa,void\n1,0.5\n", "void ratio column 'e'"),
-        ("sigma_v_MPa,e\n-1,0.5\n", r"data row 1: sigma_v_MPa must be > 0"),
-        ("sigma_v_MPa,e\n1,0.5\n2,x\n", "data row 2"),
-        ("sigma_v_MPa,e\n", "at least one row"),
+        ("sigma_v,e\n1,0.5\n", "no stress column.*the unit is part of the name"),
+        ("p_MPa,e\n1,0.5\n", "needs a vertical stress column named with its unit"),
+        ("sigma_v_MPa,void\n1,0.5\n", "no void-ratio column 'e'"),
+        ("sigma_v_MPa,e\n-1,0.5\n", r"line 2, column 'sigma_v_MPa': stress must lie in \(0"),
+        ("sigma_v_MPa,e\n1,0.5\n2,x\n", "line 3, column 'e': 'x' is not a number"),
+        ("sigma_v_MPa,e\n", "has a header but no data rows"),
     ],
 )
 def test_read_measured_rejects_bad_files(tmp_path, text, match):
