@@ -58,12 +58,6 @@ def tangent_stiffness(u, v, w):
 
 
 @LinearForm
-def traction_load(v, w):
-    """Work of a traction ``t`` (2, nfacets, nqp) in Pa (r and z components)."""
-    return (w.t[0] * v[0] + w.t[1] * v[1]) * (TWO_PI * np.asarray(w.x)[0])
-
-
-@LinearForm
 def normal_pressure_load(v, w):
     """Work of a pressure ``p`` (Pa, compression positive: traction -p n) on a boundary."""
     return -w.p * (w.n[0] * v[0] + w.n[1] * v[1]) * (TWO_PI * np.asarray(w.x)[0])
@@ -87,3 +81,21 @@ def assemble_stiffness(basis, tangent: np.ndarray):
 def volume_weights(basis) -> np.ndarray:
     """Volume 2 pi r dx of each quadrature point, shape (nelems, nqp), m^3."""
     return TWO_PI * basis.global_coordinates()[0] * basis.dx
+
+
+@LinearForm
+def _facet_area(v, w):
+    return (v[0] + v[1]) * (TWO_PI * np.asarray(w.x)[0])
+
+
+def facet_areas(basis, boundaries, intorder: int) -> np.ndarray:
+    """The consistent area of each DOF on the named ``boundaries`` (the load of a unit
+    traction along the DOF's component), (N,), m^2: the largest over the boundaries a DOF is
+    on (a corner's, of the two it joins)."""
+    from skfem import FacetBasis
+
+    out = np.zeros(basis.N)
+    for name in boundaries:
+        fb = FacetBasis(basis.mesh, basis.elem, facets=basis.mesh.boundaries[name], intorder=intorder)
+        out = np.maximum(out, _facet_area.assemble(fb))
+    return out

@@ -13,7 +13,7 @@ Boundaries (``mesh.boundaries``)
 from __future__ import annotations
 
 import numpy as np
-from skfem import MeshQuad
+from skfem import ElementQuad2, ElementTriP2, MeshQuad, MeshTri
 
 
 def _check_count(n, name: str) -> int:
@@ -115,3 +115,13 @@ def layer_index(mesh: MeshQuad, z_tops) -> np.ndarray:
             f"the last layer top {z_tops[-1]!r} m must reach the mesh top {mesh.p[1].max()!r} m"
         )
     return np.searchsorted(z_tops, zc, side="right").clip(max=len(z_tops) - 1)
+
+
+def element_of(mesh):
+    """The scalar element of the host's quadratic fields on ``mesh``: biquadratic
+    (``ElementQuad2``) on quadrilaterals, quadratic (``ElementTriP2``) on triangles."""
+    if isinstance(mesh, MeshQuad):
+        return ElementQuad2()
+    if isinstance(mesh, MeshTri):
+        return ElementTriP2()
+    raise ValueError(f"a mesh of quadrilaterals or triangles is needed; got {type(mesh).__name__}")

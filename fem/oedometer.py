@@ -61,15 +61,16 @@ what the wall, the base or the platen applies).
 from __future__ import annotations
 
 import numpy as np
-from skfem import Basis, ElementQuad2, ElementVector, FacetBasis, LinearForm
+from skfem import FacetBasis, LinearForm
 
 from breakmat import registry
 
 from . import config as _config
-from .forms import TWO_PI, normal_pressure_load, volume_weights
+from .bvp import STEP_UNITS, BoundaryValueProblem, vector_basis
+from .forms import TWO_PI, facet_areas, normal_pressure_load
 from .memory import keep_freed_memory
 from .mesh import cylinder_mesh, layer_index
-from .solver import Committed, NewtonOptions, NewtonSolver, Problem, StepReport
+from .solver import Committed, NewtonOptions
 from .walls import PLATENS, CellDofs, Contact, cell_terms, check_names
 
 #: The columns of the oedometer's global response (module docstring) in CSV order: the step,
@@ -93,21 +94,12 @@ RESPONSE_ORDER = (
 )
 #: The columns the oedometer computes itself (the terms report the rest) and their units.
 OWN_UNITS = {"axial_strain": "-", "sigma_v_mean": "Pa", "lateral_ratio": "-"}
-#: The Newton statistics of each step, after every other column.
-STEP_UNITS = {"newton_iterations": "-", "cuts": "-"}
-
-
 @LinearForm
 def _vertical_mean(v, w):
     return v[1] * (TWO_PI * np.asarray(w.x)[0])
 
 
-@LinearForm
-def _facet_area(v, w):
-    return (v[0] + v[1]) * (TWO_PI * np.asarray(w.x)[0])
-
-
-class Oedometer:
+class Oedometer(BoundaryValueProblem):
     """Boundary-value problem of the oedometer on a given mesh.
 
     Parameters
@@ -136,6 +128,9 @@ class Oedometer:
         ``"coulomb"``), or :class:`~fem.walls.Contact`.
     """
 
+    RESPONSE_ORDER = RESPONSE_ORDER
+    OWN_UNITS = OWN_UNITS
+
     def __init__(
         self,
         mesh,
@@ -152,14 +147,13 @@ class Oedometer:
         wall, platen, base = (c if isinstance(c, Contact) else Contact(c) for c in (wall, platen, base))
         check_names(wall, control, platen, base)
         keep_freed_memory()  # before the first large arrays: the bases' and the assembler's
-        self.mesh, self.material, self.control = mesh, material, control
+        self.control = control
         self.wall, self.platen, self.base = wall, platen, base
         self.radius = float(mesh.p[0].max())
-        self.height = float(mesh.p[1].max())
+        height = float(mesh.p[1].max())
         self.area = np.pi * self.radius**2
-        self.ring_area = TWO_PI * self.radius * self.height
-        self.basis = Basis(mesh, ElementVector(ElementQuad2()), intorder=intorder)
-        b = self.basis
+        self.ring_area = TWO_PI * self.radius * height
+        b = vector_basis(mesh, intorder)
         top_fb = FacetBasis(mesh, b.elem, facets=mesh.boundaries["top"], intorder=intorder)
         self.unit_pressure = normal_pressure_load.assemble(top_fb, p=1.0)
         self.top_mean = _vertical_mean.assemble(top_fb) / self.area
@@ -172,11 +166,7 @@ class Oedometer:
         corner_z = np.intersect1d(b.get_dofs("outer").all("u^2"), top_z)
         top_corner_z = corner_z[:0] if PLATENS[control].rigid else corner_z
         edge = np.concatenate([axis_r, ring_r])
-        # the consistent area of each boundary DOF (the load of a unit traction), m^2
-        self.facet_area = np.zeros(b.N)
-        for name in ("top", "bottom", "outer"):
-            fb = FacetBasis(mesh, b.elem, facets=mesh.boundaries[name], intorder=intorder)
-            self.facet_area = np.maximum(self.facet_area, _facet_area.assemble(fb))
+        self.facet_area = facet_areas(b, ("top", "bottom", "outer"), intorder)
         dofs = CellDofs(
             axis_r=axis_r,
             base_z=base_z,
@@ -185,7 +175,7 @@ class Oedometer:
             top_z=top_z,
             top_corner_z=top_corner_z,
             unit_pressure=self.unit_pressure,
-            height=self.height,
+            height=height,
             area=self.area,
             ring_area=self.ring_area,
             top_mean=self.top_mean,
@@ -193,7 +183,6 @@ class Oedometer:
             base_r=np.setdiff1d(b.get_dofs("bottom").all("u^1"), edge),
             top_r=np.setdiff1d(b.get_dofs("top").all("u^1"), edge),
         )
-        terms = cell_terms(dofs, wall, control, platen, base)
         self.axis_r, self.base_z, self.ring_r, self.top_z, self.ring_z = (
             axis_r,
             base_z,
@@ -201,138 +190,34 @@ class Oedometer:
             top_z,
             ring_z,
         )
-        self.problem = Problem(b, terms)
-        self.weights = volume_weights(b)  # 2 pi r dx of the quadrature points, m^3
-        self.z_points = np.asarray(b.global_coordinates()[1])  # their z, m
-        self.solver = NewtonSolver(self.problem, material, options)
-        self.state0 = state0(self.points_shape) if callable(state0) else state0
-        self.config = None  # the OedometerConfig when built by :func:`build`
+        terms = cell_terms(dofs, wall, control, platen, base)
+        super().__init__(b, material, terms, state0, options)
 
-    @property
-    def points_shape(self) -> tuple[int, int]:
-        """Leading shape (nelems, nqp) of the material state."""
-        return self.problem.points_shape
+    def initial_control(self, c: Committed) -> float:
+        """Under pressure and force control the initial control value is the vertical stress
+        of the seating state (the volume average of -sigma_zz), so the platen load balances
+        it; under displacement control 0."""
+        return self.stress_mean(c, 1) if PLATENS[self.control].seated else 0.0
 
-    def initial(self, state0=None) -> Committed:
-        """The seated initial solution (u = 0) and its control value.
+    def programme(self, t0: float) -> np.ndarray:
+        """The control values of the config's loading programme (:func:`programme`)."""
+        cfg = self.config
+        return programme(t0, cfg.targets, cfg.steps, cfg.spacing)
 
-        Under pressure and force control the initial control value is the vertical stress of
-        the seating state (the volume average of -sigma_zz), so the platen load balances it.
-        """
-        state0 = self.state0 if state0 is None else state0
-        if state0 is None:
-            raise ValueError("no initial material state given")
-        c = self.solver.initial(state0, 0.0)
-        if PLATENS[self.control].seated:
-            w = self.weights
-            t0 = float(-np.sum(w * c.stress[..., 1]) / np.sum(w)) + 0.0
-            c = Committed(t0, c.u, c.state, c.stress, c.tangent, c.f_int, c.boundary)
-        return c
+    def own_response(self, c: Committed, reported: dict) -> dict:
+        """``axial_strain`` (settlement / H), ``sigma_v_mean`` (the volume mean of
+        -sigma_zz) and ``lateral_ratio`` (``sigma_h_ring`` over it)."""
+        sigma_v_mean = self.stress_mean(c, 1)
+        sigma_h = reported["sigma_h_ring"]
+        return {
+            "axial_strain": reported["settlement"] / self.height,
+            "sigma_v_mean": sigma_v_mean,
+            "lateral_ratio": sigma_h / sigma_v_mean if sigma_v_mean > 0 else 0.0,
+        }
 
-    @property
-    def control_unit(self) -> str:
-        """The unit of the control value t: that of the term it drives (the platen)."""
-        units = [t.control_unit for t in self.problem.terms if t.control_unit is not None]
-        if len(units) != 1:
-            raise ValueError(f"the problem needs one term driven by the control; got {len(units)}")
-        return units[0]
-
-    def response_units(self) -> dict[str, str]:
-        """The columns of :meth:`response` and the step statistics, in CSV order, with their
-        units (module docstring)."""
-        control = self.control_unit
-        reported = {"control": control, **OWN_UNITS}
-        for term in self.problem.terms:
-            for col in term.columns:
-                reported[col.name] = control if col.unit is None else col.unit
-        order = {name: i for i, name in enumerate(RESPONSE_ORDER)}
-        names = sorted(reported, key=lambda k: order.get(k, len(order)))
-        return {"step": "-", **{k: reported[k] for k in names}, **STEP_UNITS}
-
-    def reaction(self, c: Committed) -> np.ndarray:
-        """The forces the boundary applies to the soil beyond the given loads, (N,), N: the
-        internal force less the terms' loads (:meth:`fem.boundary.BoundaryTerm.load`)."""
-        loads = [f for f in (t.load(c.t) for t in self.problem.terms) if f is not None]
-        return c.f_int - sum(loads) if loads else c.f_int
-
-    def response(self, c: Committed) -> dict:
-        """Global response of a committed solution (see the module docstring): the terms'
-        columns and the oedometer's own."""
-        reaction = self.reaction(c)
-        out = {"control": c.t}
-        for term in self.problem.terms:
-            for col in term.columns:
-                out[col.name] = col.value(term, c.u, c.t, reaction)
-        w = self.weights
-        sigma_v_mean = float(-np.sum(w * c.stress[..., 1]) / np.sum(w))
-        out["axial_strain"] = out["settlement"] / self.height
-        out["sigma_v_mean"] = sigma_v_mean + 0.0
-        sigma_h = out["sigma_h_ring"]
-        out["lateral_ratio"] = sigma_h / sigma_v_mean if sigma_v_mean > 0 else 0.0
-        units = self.response_units()
-        return {k: out[k] for k in units if k in out}
-
-    def wall_nodes(self, c: Committed) -> list[dict]:
-        """The contact terms' nodes of a committed solution, one dict per contact term
-        (:meth:`fem.boundary.BoundaryTerm.contact`)."""
-        reaction = self.reaction(c)
-        out = []
-        for term, st in zip(self.problem.terms, c.boundary, strict=True):
-            nodes = term.contact(reaction, st)
-            if nodes is not None:
-                out.append(nodes)
-        return out
-
-    #: Units of :meth:`wall_point_data`'s arrays.
-    WALL_UNITS = {"wall_slip": "-", "wall_shear": "Pa", "wall_normal": "Pa"}
-
-    def wall_point_data(self, c: Committed) -> dict:
-        """Per mesh point (the VTU's points, DOFs 2i and 2i + 1) of a committed solution:
-        ``wall_slip`` (1 slip, 0 stick, -1 not on a contact), ``wall_shear`` (the wall's
-        tangential traction on the soil, Pa) and ``wall_normal`` (the normal traction,
-        compression positive, Pa; both 0 off the contacts). Empty without a contact term."""
-        walls = self.wall_nodes(c)
-        if not walls:
-            return {}
-        n = self.basis.N // 2
-        out = {"wall_slip": np.full(n, -1.0), "wall_shear": np.zeros(n), "wall_normal": np.zeros(n)}
-        for w in walls:
-            at = w["tangential"] // 2
-            out["wall_slip"][at] = w["slip"]
-            out["wall_shear"][at] = w["tau"]
-            out["wall_normal"][at] = w["sigma_n"]
-        return out
-
-    def depth_units(self) -> dict:
-        """Units of :meth:`depth_profile`'s columns."""
-        return {"z": "m", "sigma_v": "Pa", **dict(self.material.output_units)}
-
-    def depth_profile(self, c: Committed, nbins: int | None = None) -> dict:
-        """Horizontal-slab means of a committed solution against depth.
-
-        The quadrature points are binned by z into ``nbins`` slabs of equal height (default:
-        the mesh's element rows, ``config.nz``, or 10); each column is the volume mean
-        (weights 2 pi r dx) over a slab: ``z`` (the slab's centre, m), ``sigma_v`` (-sigma_zz,
-        Pa, compression positive) and every output field of the material.
-        """
-        if nbins is None:
-            nbins = self.config.nz if self.config is not None else 10
-        k = np.clip((self.z_points / self.height * nbins).astype(int), 0, nbins - 1).ravel()
-        wv = self.weights.ravel()
-        vol = np.bincount(k, wv, minlength=nbins)
-        fields = {"sigma_v": -c.stress[..., 1], **self.fields(c)}
-        out = {"z": (np.arange(nbins) + 0.5) * self.height / nbins}
-        for name, v in fields.items():
-            out[name] = np.bincount(k, wv * np.asarray(v, dtype=float).ravel(), nbins) / vol
-        return out
-
-    def fields(self, c: Committed) -> dict:
-        """Material output fields at the quadrature points, each (nelems, nqp)."""
-        return dict(self.material.output_fields(c.state, c.stress))
-
-    def advance(self, c: Committed, t: float) -> tuple[Committed, StepReport]:
-        """Take ``c`` to control value ``t`` (Newton with step cutting)."""
-        return self.solver.advance(c, t)
+    def depth_slabs(self) -> int:
+        """The mesh's element rows (``config.nz``), or 10."""
+        return self.config.nz if self.config is not None else 10
 
 
 def programme(t0: float, targets, steps, spacing: str = "linear") -> np.ndarray:

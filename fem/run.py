@@ -32,7 +32,7 @@ from breakmat.io.stamp import leading_comments, stamp
 from breakmat.io.table import header_cells, read_table
 
 from . import config as _config
-from .oedometer import Oedometer, build, programme
+from .oedometer import Oedometer, build
 from .output import (
     INT_COLUMNS,
     ResponseCSV,
@@ -172,7 +172,7 @@ def run(
         raise ValueError("checkpoint needs an output folder (out_dir)")
     oed = build(cfg)
     c = oed.initial()
-    t_values = programme(c.t, cfg.targets, cfg.steps, cfg.spacing)
+    t_values = oed.programme(c.t)
     with contextlib.ExitStack() as stack:
         if out_dir is not None and folder is None:
             folder = stack.enter_context(
