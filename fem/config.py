@@ -73,18 +73,23 @@ Schema (SI units)::
 
 from __future__ import annotations
 
-import re
 from dataclasses import dataclass
-from pathlib import Path
 
 from breakmat import registry
-from breakmat.io.toml import Section, loads, merge, read_config_text
-from breakmat.io.toml import to_toml as _to_toml
+from breakmat.io.toml import Section, loads
 
-from .assembly import ASSEMBLY
-from .linalg import LINEAR_SOLVERS
-from .update_pool import check_processes
+from .sections import (
+    material_section,
+    measured_section,
+    merge_config,
+    output_section,
+    read_source,
+    solver_section,
+    to_toml,
+)
 from .walls import BASE_CONTACTS, PLATENS, TOP_CONTACTS, WALLS
+
+__all__ = ["OedometerConfig", "default_dict", "default_toml", "from_dict", "load", "to_toml"]
 
 #: The sections of the default config other than the material's (:func:`default_toml` adds
 #: those of :data:`breakmat.registry.DEFAULT_MODEL`).
@@ -92,6 +97,9 @@ PROBLEM_TOML = """\
 # breakmat oedometer: the default material (for shen_liu_2019 the calibrated slag: E and G_f
 # from K_B = 237 MPa and sigma_f = 18 MPa, initial gradation lam_min = 0.25, D = 1.0,
 # r_max = 0.85 mm, e0 = 0.8, K_B at sigma_v = 100 kPa), in a 25 x 20 mm ring; SI units.
+
+[problem]
+kind = "oedometer"
 
 [geometry]
 radius = 0.025          # m, oedometer ring
@@ -148,15 +156,6 @@ def default_toml() -> str:
 
 
 @dataclass(frozen=True)
-class Layer:
-    """One layer of the specimen: the elements with centroid z below ``z_top`` (m) start from
-    the material's initial ``fields`` (for the Shen-Liu model the gradation lam_min, D)."""
-
-    z_top: float
-    fields: dict
-
-
-@dataclass(frozen=True)
 class OedometerConfig:
     """A validated oedometer configuration (see the module docstring for the schema)."""
 
@@ -186,10 +185,11 @@ class OedometerConfig:
     raw: dict
     measured_csv: str = ""
     measured_gradations: tuple = ()  # ((sigma_v in Pa, csv path, unit or None), ...)
+    kind: str = "oedometer"
 
     def replace(self, **sections) -> OedometerConfig:
         """A new validated config with some sections changed, e.g. ``mesh={"nr": 4}``."""
-        return from_dict(_merge(self.raw, sections))
+        return from_dict(merge_config(self.raw, sections))
 
 
 def default_dict() -> dict:
@@ -197,62 +197,24 @@ def default_dict() -> dict:
     return loads(default_toml(), "<default>")
 
 
-def _initial_section() -> str | None:
-    """The section of the per-point initial fields in the default config: the default
-    material's :attr:`~breakmat.registry.MaterialSpec.initial_section`."""
-    return registry.get(registry.DEFAULT_MODEL).initial_section
-
-
 def load(source=None) -> OedometerConfig:
     """Validated config from a TOML file path, a TOML string, a dict, or None (the default)."""
-    if source is None:
-        return from_dict({})
     if isinstance(source, OedometerConfig):
         return source
-    if isinstance(source, dict):
-        return from_dict(source)
-    if isinstance(source, Path) or (isinstance(source, str) and "\n" not in source):
-        path = Path(source)
-        text = read_config_text(path)
-        where = str(path)
-    elif isinstance(source, str):
-        text, where = source, "<string>"
-    else:
-        raise ValueError(f"config must be a path, TOML text, dict or None; got {type(source)}")
-    return from_dict(loads(text, where))
-
-
-def _base_of(sec: str, base: dict, table: dict) -> dict:
-    """The default table a user section is merged onto (module docstring, merge rules)."""
-    if sec == "material" and table.get("model", base.get("model")) != base.get("model"):
-        return {}
-    if sec == _initial_section() and "layers" in table:
-        both = sorted(set(table) - {"layers"})
-        if both:
-            raise ValueError(f"{sec}: give either layers or {'/'.join(both)}, not both")
-        return {}
-    return base
-
-
-def _merge(default: dict, user: dict) -> dict:
-    """``user`` laid over ``default`` (module docstring); the initial section of the user's
-    model is accepted even where the default has none."""
-    tables = [t.get("material") for t in (default, user)]
-    models = [t["model"] for t in tables if isinstance(t, dict) and "model" in t]
-    section = registry.get(models[-1] if models else registry.DEFAULT_MODEL).initial_section
-    return merge(default, user, optional=(section,) if section else (), base_of=_base_of)
+    return from_dict(read_source(source))
 
 
 def from_dict(user: dict) -> OedometerConfig:
     """Merge ``user`` into the defaults and validate every key."""
     if not isinstance(user, dict):
         raise ValueError(f"config must be a table; got {user!r}")
-    raw = _merge(default_dict(), user)
+    raw = merge_config(default_dict(), user)
     sec = {name: Section(name, table) for name, table in raw.items()}
+    kind = sec.pop("problem").choice("kind", ("oedometer",))
     geometry = _geometry(sec.pop("geometry"))
     mesh = _mesh(sec.pop("mesh"))
     boundary = _boundary(sec.pop("boundary"))
-    model, material, layers = _material(raw, sec, geometry["height"])
+    model, material, layers = material_section(raw, sec, geometry["height"], default_dict())
     return OedometerConfig(
         **geometry,
         **mesh,
@@ -261,10 +223,11 @@ def from_dict(user: dict) -> OedometerConfig:
         material=material,
         layers=layers,
         **_loading(sec.pop("loading")),
-        solver=_solver(sec.pop("solver")),
-        **_output(sec.pop("output")),
-        **_measured(sec.pop("measured"), registry.get(model)),
+        solver=solver_section(sec.pop("solver")),
+        **output_section(sec.pop("output")),
+        **measured_section(sec.pop("measured"), registry.get(model)),
         raw=raw,
+        kind=kind,
     )
 
 
@@ -336,120 +299,3 @@ def _loading(ld: Section) -> dict:
     }
 
 
-def _solver(s: Section) -> dict:
-    solver = {
-        "rtol": s.number("rtol", lo=0.0, lo_closed=True),
-        "atol": s.number("atol", lo=0.0, lo_closed=True),
-        "max_iter": s.integer("max_iter", 1),
-        "max_cuts": s.integer("max_cuts", 0),
-        "max_stall": s.integer("max_stall", 1),
-        "line_search": s.integer("line_search", 0),
-        "linear": s.choice("linear", tuple(LINEAR_SOLVERS)),
-        "assembly": s.choice("assembly", ASSEMBLY),
-        "processes": check_processes(s.pop("processes"), "solver.processes"),
-    }
-    s.done()
-    if solver["rtol"] == 0 and solver["atol"] == 0:
-        raise ValueError("solver.rtol and solver.atol cannot both be 0")
-    return solver
-
-
-def _output(o: Section) -> dict:
-    basename = o.pop("basename")
-    if not isinstance(basename, str) or not re.fullmatch(r"[A-Za-z0-9_.-]+", basename):
-        raise ValueError(
-            f"output.basename must be a file stem of letters, digits, '_', '.', '-'; "
-            f"got {basename!r}"
-        )
-    vtu = o.pop("vtu")
-    if not isinstance(vtu, bool):
-        raise ValueError(f"output.vtu must be true or false; got {vtu!r}")
-    o.done()
-    return {"basename": basename, "vtu": vtu}
-
-
-def _measured(ms: Section, spec) -> dict:
-    measured_csv = ms.pop("csv")
-    if not isinstance(measured_csv, str):
-        raise ValueError(f"measured.csv must be a file path (a string); got {measured_csv!r}")
-    if measured_csv and not measured_csv.lower().endswith(".csv"):
-        raise ValueError(f"measured.csv must name a .csv file; got {measured_csv!r}")
-    measured_gradations = _measured_gradations(ms.pop("gradation"))
-    if measured_gradations and spec.gradation is None:
-        raise ValueError(
-            f"measured.gradation does not apply to material.model = {spec.name!r}, which has "
-            "no grain-size distribution; remove it"
-        )
-    ms.done()
-    return {"measured_csv": measured_csv, "measured_gradations": measured_gradations}
-
-
-def _measured_gradations(items) -> tuple:
-    """``measured.gradation``: a list of {sigma_v (Pa, > 0), csv (a .csv path), unit}."""
-    if not isinstance(items, list) or not all(isinstance(x, dict) for x in items):
-        raise ValueError(f"measured.gradation must be a list of tables; got {items!r}")
-    out = []
-    for i, item in enumerate(items):
-        g = Section(f"measured.gradation[{i}]", dict(item))
-        sv = g.number("sigma_v", lo=0.0)
-        path = g.pop("csv")
-        if not isinstance(path, str) or not path.lower().endswith(".csv"):
-            raise ValueError(f"measured.gradation[{i}].csv must name a .csv file; got {path!r}")
-        unit = g.choice("unit", ("percent", "fraction")) if "unit" in item else None
-        g.done()
-        out.append((sv, path, unit))
-    return tuple(out)
-
-
-def _material(raw: dict, sec: dict, height: float) -> tuple[str, dict, tuple]:
-    """``(model, parameters, layers)``: the ``[material]`` table and the material's initial
-    section, validated by the material's own spec (:mod:`breakmat.registry`)."""
-    table = sec.pop("material").table
-    model = table.pop("model", None)
-    spec = registry.get(model)
-    material = spec.parameters(table, "material")
-    name = spec.initial_section
-    default_section = _initial_section()
-    if name != default_section and default_section in sec:
-        if raw[default_section] != default_dict()[default_section]:
-            raise ValueError(f"[{default_section}] is not used by material.model = {model!r}")
-        del sec[default_section], raw[default_section]
-    if name is None:
-        return model, material, (Layer(height, {}),)
-    table = dict(sec.pop(name).table)
-    if "layers" in table:
-        layers = _layers(spec, name, table.pop("layers"), height)
-        Section(name, table).done()
-    else:
-        layers = (Layer(height, spec.initial_fields(table, name)),)
-    return model, material, layers
-
-
-def _layers(spec, name: str, value, height: float) -> tuple:
-    where = f"{name}.layers"
-    if not isinstance(value, list) or not value:
-        raise ValueError(f"{where} must be a non-empty list of tables; got {value!r}")
-    layers = []
-    for i, t in enumerate(value):
-        if not isinstance(t, dict):
-            raise ValueError(f"{where}[{i}] must be a table; got {t!r}")
-        s = Section(f"{where}[{i}]", t)
-        z = s.number("z_top", lo=0.0)
-        fields = spec.initial_fields(s.table, f"{where}[{i}]")
-        if layers and z <= layers[-1].z_top:
-            raise ValueError(
-                f"{where}[{i}].z_top must exceed the layer below's "
-                f"({layers[-1].z_top!r} m); got {z!r}"
-            )
-        layers.append(Layer(z, fields))
-    if layers[-1].z_top < height:
-        raise ValueError(
-            f"{where}[{len(layers) - 1}].z_top must reach geometry.height = "
-            f"{height!r} m; got {layers[-1].z_top!r}"
-        )
-    return tuple(layers)
-
-
-def to_toml(raw: dict) -> str:
-    """The merged raw config as TOML text (for the record next to the output)."""
-    return _to_toml(raw, inline_tables=True)

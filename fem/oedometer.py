@@ -63,13 +63,12 @@ from __future__ import annotations
 import numpy as np
 from skfem import FacetBasis, LinearForm
 
-from breakmat import registry
-
 from . import config as _config
 from .bvp import STEP_UNITS, BoundaryValueProblem, vector_basis
 from .forms import TWO_PI, facet_areas, normal_pressure_load
+from .materials import layer_fields, make_material
 from .memory import keep_freed_memory
-from .mesh import cylinder_mesh, layer_index
+from .mesh import cylinder_mesh
 from .solver import Committed, NewtonOptions
 from .walls import PLATENS, CellDofs, Contact, cell_terms, check_names
 
@@ -244,32 +243,6 @@ def programme(t0: float, targets, steps, spacing: str = "linear") -> np.ndarray:
         values.extend(seg)
         start = float(end)
     return np.array(values)
-
-
-def make_material(cfg):
-    """Material and initial state (leading shape (nelems, nqp)) for a config and a mesh.
-
-    Returns ``(material, init)`` with ``init(mesh, shape) -> state``: each point starts from
-    the initial fields of its layer (:func:`layer_fields`), seated by the material's spec.
-    """
-    spec = registry.get(cfg.model)
-    mat = spec.build(cfg.material, layout="axisymmetric")
-
-    def init(mesh, shape):
-        return spec.initial_state(mat, cfg.material, shape, layer_fields(cfg, mesh, shape))
-
-    return mat, init
-
-
-def layer_fields(cfg, mesh, shape) -> dict[str, np.ndarray]:
-    """Per-point initial fields of the layers (e.g. lam_min and D), each of ``shape`` =
-    (nelems, nqp)."""
-    idx = layer_index(mesh, [layer.z_top for layer in cfg.layers])
-    out = {}
-    for name in cfg.layers[0].fields:
-        v = np.array([layer.fields[name] for layer in cfg.layers])[idx]
-        out[name] = np.broadcast_to(v[:, None], shape).copy()
-    return out
 
 
 def build(config=None) -> Oedometer:

@@ -31,8 +31,8 @@ from breakmat.io.runfolder import RunFolder
 from breakmat.io.stamp import leading_comments, stamp
 from breakmat.io.table import header_cells, read_table
 
-from . import config as _config
-from .oedometer import Oedometer, build
+from . import problems
+from .oedometer import Oedometer
 from .output import (
     INT_COLUMNS,
     ResponseCSV,
@@ -46,6 +46,7 @@ from .output import (
     write_checkpoint,
     write_table_csv,
 )
+from .sections import to_toml
 from .solver import Committed, StepReport
 
 __all__ = ["OedometerResult", "run"]
@@ -164,13 +165,13 @@ def run(
     breakmat.io.runfolder.FolderInUse
         Another run writes into ``out_dir``.
     """
-    cfg = _config.load(config)
+    cfg = problems.load(config)
     if resume and out_dir is None:
         raise ValueError("resume needs the output folder of the interrupted run (out_dir)")
     checkpoint = checkpoint or resume
     if checkpoint and out_dir is None:
         raise ValueError("checkpoint needs an output folder (out_dir)")
-    oed = build(cfg)
+    oed = problems.build(cfg)
     c = oed.initial()
     t_values = oed.programme(c.t)
     with contextlib.ExitStack() as stack:
@@ -237,7 +238,7 @@ class _Recorder:
         self.files: dict = {}
         self.csv = self.series = None
         self.checkpoint = False
-        self.config_toml = _config.to_toml(self.cfg.raw)
+        self.config_toml = to_toml(self.cfg.raw)
         self.w = oed.weights
 
     def open(self, out: Path, checkpoint: bool, resume: bool, c: Committed):
@@ -436,7 +437,7 @@ def _read_resume(files: dict, cfg) -> dict:
             f"cannot resume: {str(files['config'])!r} (the config of the interrupted run) is "
             "missing"
         )
-    saved = _config.load(files["config"])
+    saved = problems.load(files["config"])
     diff = _config_difference(saved.raw, cfg.raw)
     if diff:
         raise ValueError(

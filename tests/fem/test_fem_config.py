@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from fem import config
+from fem.sections import Layer
 from fem.mesh import cylinder_mesh, layer_index
 from fem.oedometer import layer_fields, programme
 
@@ -25,7 +26,7 @@ def test_default_config():
         "yield_rule": "paper",
         "p0": 1e3,
     }
-    assert cfg.layers == (config.Layer(0.020, {"lam_min": 0.25, "D": 1.0}),)
+    assert cfg.layers == (Layer(0.020, {"lam_min": 0.25, "D": 1.0}),)
     assert cfg.control == "pressure" and cfg.targets == (690e6, 1e6)
     assert cfg.wall == "smooth"
 

@@ -1,0 +1,189 @@
+"""The config sections every FE problem shares (:mod:`fem.config` for the oedometer,
+:mod:`fem.triaxial`, :mod:`fem.footing`): reading a config, the merge rules of the material's
+sections, ``[material]`` and its initial fields (uniform or by layers), ``[solver]``,
+``[output]`` and ``[measured]``; each raises :class:`ValueError` naming the key.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+from breakmat import registry
+from breakmat.io.toml import Section, loads, merge, read_config_text
+from breakmat.io.toml import to_toml as _to_toml
+
+from .assembly import ASSEMBLY
+from .linalg import LINEAR_SOLVERS
+from .update_pool import check_processes
+
+
+def read_source(source) -> dict:
+    """The tables of a config given as a TOML file path, TOML text, a dict, or None (``{}``)."""
+    if source is None:
+        return {}
+    if isinstance(source, dict):
+        return source
+    if isinstance(source, Path) or (isinstance(source, str) and "\n" not in source):
+        path = Path(source)
+        return loads(read_config_text(path), str(path))
+    if isinstance(source, str):
+        return loads(source, "<string>")
+    raise ValueError(f"config must be a path, TOML text, dict or None; got {type(source)}")
+
+
+@dataclass(frozen=True)
+class Layer:
+    """One layer of the specimen: the elements with centroid z below ``z_top`` (m) start from
+    the material's initial ``fields`` (for the Shen-Liu model the gradation lam_min, D)."""
+
+    z_top: float
+    fields: dict
+
+
+def _initial_section() -> str | None:
+    """The section of the per-point initial fields in the default config: the default
+    material's :attr:`~breakmat.registry.MaterialSpec.initial_section`."""
+    return registry.get(registry.DEFAULT_MODEL).initial_section
+
+
+def _base_of(sec: str, base: dict, table: dict) -> dict:
+    """The default table a user section is merged onto (module docstring, merge rules)."""
+    if sec == "material" and table.get("model", base.get("model")) != base.get("model"):
+        return {}
+    if sec == _initial_section() and "layers" in table:
+        both = sorted(set(table) - {"layers"})
+        if both:
+            raise ValueError(f"{sec}: give either layers or {'/'.join(both)}, not both")
+        return {}
+    return base
+
+
+def merge_config(default: dict, user: dict) -> dict:
+    """``user`` laid over ``default`` (module docstring); the initial section of the user's
+    model is accepted even where the default has none."""
+    tables = [t.get("material") for t in (default, user)]
+    models = [t["model"] for t in tables if isinstance(t, dict) and "model" in t]
+    section = registry.get(models[-1] if models else registry.DEFAULT_MODEL).initial_section
+    return merge(default, user, optional=(section,) if section else (), base_of=_base_of)
+
+
+def solver_section(s: Section) -> dict:
+    solver = {
+        "rtol": s.number("rtol", lo=0.0, lo_closed=True),
+        "atol": s.number("atol", lo=0.0, lo_closed=True),
+        "max_iter": s.integer("max_iter", 1),
+        "max_cuts": s.integer("max_cuts", 0),
+        "max_stall": s.integer("max_stall", 1),
+        "line_search": s.integer("line_search", 0),
+        "linear": s.choice("linear", tuple(LINEAR_SOLVERS)),
+        "assembly": s.choice("assembly", ASSEMBLY),
+        "processes": check_processes(s.pop("processes"), "solver.processes"),
+    }
+    s.done()
+    if solver["rtol"] == 0 and solver["atol"] == 0:
+        raise ValueError("solver.rtol and solver.atol cannot both be 0")
+    return solver
+
+
+def output_section(o: Section) -> dict:
+    basename = o.pop("basename")
+    if not isinstance(basename, str) or not re.fullmatch(r"[A-Za-z0-9_.-]+", basename):
+        raise ValueError(
+            f"output.basename must be a file stem of letters, digits, '_', '.', '-'; "
+            f"got {basename!r}"
+        )
+    vtu = o.pop("vtu")
+    if not isinstance(vtu, bool):
+        raise ValueError(f"output.vtu must be true or false; got {vtu!r}")
+    o.done()
+    return {"basename": basename, "vtu": vtu}
+
+
+def measured_section(ms: Section, spec) -> dict:
+    measured_csv = ms.pop("csv")
+    if not isinstance(measured_csv, str):
+        raise ValueError(f"measured.csv must be a file path (a string); got {measured_csv!r}")
+    if measured_csv and not measured_csv.lower().endswith(".csv"):
+        raise ValueError(f"measured.csv must name a .csv file; got {measured_csv!r}")
+    measured_gradations = _measured_gradations(ms.pop("gradation"))
+    if measured_gradations and spec.gradation is None:
+        raise ValueError(
+            f"measured.gradation does not apply to material.model = {spec.name!r}, which has "
+            "no grain-size distribution; remove it"
+        )
+    ms.done()
+    return {"measured_csv": measured_csv, "measured_gradations": measured_gradations}
+
+
+def _measured_gradations(items) -> tuple:
+    """``measured.gradation``: a list of {sigma_v (Pa, > 0), csv (a .csv path), unit}."""
+    if not isinstance(items, list) or not all(isinstance(x, dict) for x in items):
+        raise ValueError(f"measured.gradation must be a list of tables; got {items!r}")
+    out = []
+    for i, item in enumerate(items):
+        g = Section(f"measured.gradation[{i}]", dict(item))
+        sv = g.number("sigma_v", lo=0.0)
+        path = g.pop("csv")
+        if not isinstance(path, str) or not path.lower().endswith(".csv"):
+            raise ValueError(f"measured.gradation[{i}].csv must name a .csv file; got {path!r}")
+        unit = g.choice("unit", ("percent", "fraction")) if "unit" in item else None
+        g.done()
+        out.append((sv, path, unit))
+    return tuple(out)
+
+
+def material_section(raw: dict, sec: dict, height: float, default: dict) -> tuple[str, dict, tuple]:
+    """``(model, parameters, layers)``: the ``[material]`` table and the material's initial
+    section, validated by the material's own spec (:mod:`breakmat.registry`); ``default`` is
+    the problem's default config (its initial section is dropped for a model without it)."""
+    table = sec.pop("material").table
+    model = table.pop("model", None)
+    spec = registry.get(model)
+    material = spec.parameters(table, "material")
+    name = spec.initial_section
+    default_section = _initial_section()
+    if name != default_section and default_section in sec:
+        if raw[default_section] != default[default_section]:
+            raise ValueError(f"[{default_section}] is not used by material.model = {model!r}")
+        del sec[default_section], raw[default_section]
+    if name is None:
+        return model, material, (Layer(height, {}),)
+    table = dict(sec.pop(name).table)
+    if "layers" in table:
+        layers = layers_section(spec, name, table.pop("layers"), height)
+        Section(name, table).done()
+    else:
+        layers = (Layer(height, spec.initial_fields(table, name)),)
+    return model, material, layers
+
+
+def layers_section(spec, name: str, value, height: float) -> tuple:
+    where = f"{name}.layers"
+    if not isinstance(value, list) or not value:
+        raise ValueError(f"{where} must be a non-empty list of tables; got {value!r}")
+    layers = []
+    for i, t in enumerate(value):
+        if not isinstance(t, dict):
+            raise ValueError(f"{where}[{i}] must be a table; got {t!r}")
+        s = Section(f"{where}[{i}]", t)
+        z = s.number("z_top", lo=0.0)
+        fields = spec.initial_fields(s.table, f"{where}[{i}]")
+        if layers and z <= layers[-1].z_top:
+            raise ValueError(
+                f"{where}[{i}].z_top must exceed the layer below's "
+                f"({layers[-1].z_top!r} m); got {z!r}"
+            )
+        layers.append(Layer(z, fields))
+    if layers[-1].z_top < height:
+        raise ValueError(
+            f"{where}[{len(layers) - 1}].z_top must reach geometry.height = "
+            f"{height!r} m; got {layers[-1].z_top!r}"
+        )
+    return tuple(layers)
+
+
+def to_toml(raw: dict) -> str:
+    """The merged raw config as TOML text (for the record next to the output)."""
+    return _to_toml(raw, inline_tables=True)
