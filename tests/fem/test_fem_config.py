@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from fem import config
-from fem.sections import Layer
 from fem.mesh import cylinder_mesh, layer_index
 from fem.oedometer import layer_fields, programme
+from fem.sections import Layer
 
 
 def test_default_config():
