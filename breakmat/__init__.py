@@ -11,7 +11,7 @@ Symbols of the paper and their names in the code
     :math:`\eta(\Lambda, D)` (29)  :func:`eta`
     :math:`C(\lambda)` (22)        :func:`coordination_number`
     :math:`S = s/r_{max}` (33)     :func:`specific_surface` (1/m)
-    :math:`\Omega` (15)-(16)       :func:`hertz_omega` (corrected, see :mod:`breakmat.micro`)
+    :math:`\Omega` (15)-(16)       :func:`hertz_omega` (corrected, THEORY 2)
     :math:`\Theta(e)` (28)         :func:`theta`, :func:`theta_1`
     :math:`K_B` (34)               :func:`bulk_modulus`
     :math:`\sigma_f` (47)          :func:`breakage_stress`

@@ -26,7 +26,7 @@ modulus ``K_tan``, and the energies per unit volume (J/m^3):
 - ``stored``: the material's stored energy (:meth:`~breakmat.contract.Material.stored_energy`);
 - one cumulative column per name of :attr:`~breakmat.contract.Material.energy_terms`, the sums
   of :meth:`~breakmat.contract.Material.energy_increments` over the steps (for
-  :class:`~breakmat.material.ShenLiu2019` the audit of THEORY 8: ``work_H``, ``released``,
+  :class:`~breakmat.ShenLiu2019` the audit of THEORY 8: ``work_H``, ``released``,
   ``dissipated_shear`` and ``surface``).
 
 The driver needs nothing of a material beyond :class:`breakmat.contract.Material`.

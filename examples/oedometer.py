@@ -23,8 +23,11 @@ Equations
     :math:`\partial\sigma/\partial\varepsilon` (quadratic convergence),
     :math:`u_r = 0` on the axis and on the ring (smooth: :math:`u_z` free), :math:`u_z = 0` at
     the base. The stress comes from the Hertz strain and the gradation (Lam, D) walks along its
-    breakage path where the yield (41) is reached (:mod:`breakmat.models.shen_liu_2019.material`). Each converged step
-    is committed and written (VTU + PVD, CSV) before the next begins.
+    breakage path where the yield (41) is reached (:mod:`breakmat.models.shen_liu_2019.material`).
+    Each converged step is committed and written (VTU + PVD, CSV) before the next begins. The run
+    is made inside :func:`fem.tuning.process_tuning`, with the process settings that
+    ``breakmat oedometer`` applies (the allocator keeps the memory it frees, MKL's threads sleep
+    between calls): the same answer, in less time.
 
 What to look at
     ``oedometer_e_logp.png`` (void ratio against log vertical stress: the elastic, breakage and
@@ -41,6 +44,7 @@ import sys
 from pathlib import Path
 
 from fem.run import run
+from fem.tuning import process_tuning
 
 COARSE = {"mesh": {"nr": 2, "nz": 2}, "loading": {"steps": [12, 4]}}
 
@@ -52,7 +56,8 @@ def main(outdir, coarse: bool = False, progress: bool = True, **sections):
     """
     config = {**(COARSE if coarse else {}), **sections}
     outdir = Path(outdir)
-    result = run(config, outdir, progress=progress)
+    with process_tuning():
+        result = run(config, outdir, progress=progress)
     plot(result, outdir / "oedometer_e_logp.png")
     print(f"wrote {result.files['csv']} and {result.files.get('pvd', '(no VTU)')}")
     print(result.summary())

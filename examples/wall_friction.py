@@ -31,8 +31,8 @@ What to look at
 Run time
     ``python examples/wall_friction.py OUTDIR``: a 12 x 16 mesh, 40 + 20 steps per ring,
     about 1-2 min in all on this machine; ``main(outdir, coarse=True)`` (the default 8 x 6 mesh,
-    16 + 8 steps, what the tests run) about 10 s. The README's ``docs/wall_friction.png`` is
-    this figure (``main(OUTDIR)``, dpi 100).
+    16 + 8 steps, what the tests run) about 10 s. ``docs/wall_friction.png`` (in
+    ``docs/wall_friction.md``) is this figure (``main(OUTDIR)``, dpi 100).
 """
 
 from __future__ import annotations
@@ -46,6 +46,7 @@ from breakmat.app import friction_plots as fp
 from breakmat.app import plots
 from fem.oedometer import build, programme
 from fem.solver import StepCutLimitError
+from fem.tuning import process_tuning
 
 RINGS = {
     "smooth": {"wall": "smooth"},
@@ -103,7 +104,8 @@ def main(outdir, coarse: bool = False, dpi: int = 100) -> dict:
     outdir.mkdir(parents=True, exist_ok=True)
     mesh = {"nr": 8, "nz": 6} if coarse else {"nr": 12, "nz": 16}
     steps = (16, 8) if coarse else (40, 20)
-    runs = {label: run_ring(b, mesh, steps) for label, b in RINGS.items()}
+    with process_tuning():  # the process settings of `breakmat oedometer` (fem.tuning)
+        runs = {label: run_ring(b, mesh, steps) for label, b in RINGS.items()}
     oed = runs["smooth"]["oed"]
     H, R = oed.height, oed.radius
     e0 = oed.config.material["e0"]

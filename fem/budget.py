@@ -1,10 +1,11 @@
 """What a run will need, estimated before it starts: DOFs, memory and disk.
 
 The figures are linear fits to runs of the default problem on this project's benchmark
-machine (``docs/performance.md``, section fem): resident memory about 110 MB plus 13 kB per DOF
-(the assembler's operators, the sparse tangent and its factorisation, the material state, the
-freed memory a run keeps for reuse (:mod:`fem.memory`) and the material update's worker
-process (:mod:`fem.update_pool`), summed over the processes), and
+machine (``docs/performance.md``, "fem.budget: the size estimate of a run"): resident memory
+about 110 MB plus 13 kB per DOF (the assembler's operators, the sparse tangent and its
+factorisation, the material state, the freed memory a run keeps for reuse inside
+:func:`fem.tuning.process_tuning`, as ``breakmat oedometer`` runs, and the material update's
+worker process (:mod:`fem.update_pool`), summed over the processes), and
 one VTU file about 120 bytes per element plus 4 kB, and the checkpoint (one file, replaced after
 every step; the command line always keeps it) about 590 bytes per DOF (the solution, the
 material state and tangents at the Gauss points, and the matrix whose factorisation the linear
@@ -27,12 +28,12 @@ __all__ = ["MAX_STEPS", "Budget", "check", "estimate"]
 MAX_STEPS = 10000
 #: The share of the machine's physical memory a run may be estimated to need.
 MEMORY_SHARE = 0.8
-_BASE_MEMORY = 110e6  # bytes; fit to 9,882 and 80,802 DOFs (235 MB; 1,008 + 151 MB)
+_BASE_MEMORY = 110e6  # bytes; the fit: docs/performance.md (module docstring)
 _MEMORY_PER_DOF = 13e3
 _VTU_PER_ELEMENT = 120.0
 _VTU_BASE = 12e3  # the field data (the response row, units and conventions) included
 _CSV_PER_STEP = 600.0
-_CHECKPOINT_PER_DOF = 590.0  # fit to the default problem on 20 x 20 and 60 x 60 element meshes
+_CHECKPOINT_PER_DOF = 590.0  # bytes per DOF, a fit as above
 
 
 @dataclass(frozen=True)

@@ -23,7 +23,7 @@ Schema (SI units)::
                 base_friction (>= 0; only with "coulomb")
     [material]  model = a name of breakmat.registry, whose spec checks the other keys:
                 "shen_liu_2019" with E, nu, G_f, c_s, r_max, e0, k0, yield_rule, p0
-                (see breakmat.params.Parameters), or model = "linear_elastic" with E, nu and
+                (see breakmat.Parameters), or model = "linear_elastic" with E, nu and
                 p0 (seating mean stress, Pa, >= 0, applied as an oedometric K0 state with
                 K0 = nu/(1-nu))
     [gradation] the initial fields of the material (its spec's initial_section; for

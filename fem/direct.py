@@ -51,9 +51,10 @@ class _SuperLU:
 
     name = "superlu"
     refactor = (15, 24)
-    """``(refactor_iterations, refactor_budget)`` of :class:`~fem.linalg.ReusedFactorisation` for this back
-    end (see :data:`~fem.linalg.REFACTOR_BUDGET`): one factorisation costs about 17 GMRES iterations at 80k
-    DOFs (0.49 s against 29 ms per iteration) and 22 at 200k."""
+    """``(refactor_iterations, refactor_budget)`` of :class:`~fem.linalg.ReusedFactorisation`
+    for this back end (see :data:`~fem.linalg.REFACTOR_BUDGET`): the budget is about what one
+    SuperLU factorisation costs in GMRES iterations on the FE default's meshes
+    (``docs/performance.md``, "fem.direct: the figures behind its settings")."""
 
     def __init__(self, ordering: str = "auto"):
         if ordering not in ("auto", "metis", "mmd", "superlu"):
@@ -113,67 +114,53 @@ class _Pardiso:
     are computed in phase 11 from the values of the first matrix, so a resumed run, which
     analyses the checkpoint's kept tangent instead, would factorise differently; without them
     phase 11 depends on the pattern alone. The numerical factorisation is PARDISO's two-level
-    algorithm (``iparm(24) = 1``, which needs the nested dissection ordering): on a tangent of
-    the 80k Coulomb ring, in reproducible mode (below), its substitution takes 17-18 ms against
-    34-38 ms for the classic algorithm (``iparm(24) = 0``), its factorisation 0.20 against
-    0.21 s, with the same residual. The "improved" two-level algorithm (``iparm(24) = 10``) is
-    not used: on matrices of 25 to 900 unknowns its substitution left residuals from
-    :math:`0.4\,\|b\|` to overflow, and PARDISO reported no error. The tangents here have a
-    positive definite symmetric part, so elimination in the ordering's sequence needs no
-    pivoting (on the 80k Coulomb tangents: the same 13.4 million entries in the factors, the
-    substitution's residual :math:`3.7\cdot10^{-15}\,\|b\|`). PARDISO is called here
-    directly rather than through ``pypardiso.PyPardisoSolver._call_pardiso``, for two settings
-    pypardiso does not make:
+    algorithm (``iparm(24) = 1``, which needs the nested dissection ordering): on the FE
+    tangents its substitution is about twice as fast as the classic algorithm's
+    (``iparm(24) = 0``), its factorisation as fast, with the same residual. The "improved"
+    two-level algorithm (``iparm(24) = 10``) is not used: on small matrices its substitution
+    can leave residuals of the order of :math:`\|b\|` or overflow, and PARDISO reports no
+    error. The tangents here have a positive definite symmetric part, so elimination in the
+    ordering's sequence needs no pivoting. PARDISO is called here directly rather than through
+    ``pypardiso.PyPardisoSolver._call_pardiso``, for two settings pypardiso does not make:
 
     - zero-based indexing (``iparm(35) = 1``): the CSR arrays are passed as they are, where
-      pypardiso copies both index arrays, shifted by one, at every call (2.5 million entries
-      at 80k DOFs);
+      pypardiso copies both index arrays, shifted by one, at every call;
     - iterative refinement only where it is needed. PARDISO's defaults, which pypardiso
       takes, refine twice at every solve (``iparm(8) = 2``): three substitutions and two
-      products with :math:`A`, 41-54 ms against 10-13 ms for one substitution at 80k DOFs.
-      The preconditioner of GMRES, which iterates on the exact tangent, needs none
-      (``solve.precondition``: one forward and backward substitution, ``iparm(8) = 0``); the
-      direct solve (``solve``) checks the residual of the substitution and refines twice when
-      it exceeds ``refine_rtol`` :math:`\|b\|` (``1e-12``). Static pivoting can lose accuracy
-      without perturbing a pivot: on a test matrix with a pivot of :math:`5\cdot10^{-14}` of
-      its row the substitution left :math:`3.5\cdot10^{-5}\,\|b\|` with ``iparm(14) = 0``,
-      the refinement :math:`8\cdot10^{-15}\,\|b\|`; on the tangents of the Coulomb ring the
-      substitution alone leaves :math:`4\cdot10^{-15}\,\|b\|`.
+      products with :math:`A`. The preconditioner of GMRES, which iterates on the exact
+      tangent, needs none (``solve.precondition``: one forward and backward substitution,
+      ``iparm(8) = 0``); the direct solve (``solve``) checks the residual of the substitution
+      and refines twice when it exceeds ``refine_rtol`` :math:`\|b\|` (``1e-12``): static
+      pivoting can lose accuracy without perturbing a pivot (a pivot tiny against its row).
 
-    Reproducibility: on two threads, MKL's factorisation and substitution change in the last
-    bits from call to call (on a 22,500-unknown test matrix, 1 to 5 of 6 refactorisations and
-    up to 8 of 15 substitutions of one right-hand side differed), which would make a run, and
-    a resumed run, differ in the last bits from the same run repeated. So the first instance
-    switches MKL to conditional numerical reproducibility (``MKL_CBWR_AUTO``), unless the
-    environment chose a mode (``MKL_CBWR``) or ``BREAKMAT_MKL_REPRODUCIBLE=0`` trades it for
-    speed; ``reproducible`` says whether it is on. With the two-level algorithm it costs little:
-    at 80k DOFs 0.13-0.17 s per factorisation either way, and 11.6-14.8 against 11.8-13.1 ms
-    per substitution (the classic algorithm: 28-31 against 11-14 ms).
+    Reproducibility: on more than one thread MKL's factorisation and substitution change in
+    the last bits from call to call, which would make a run, and a resumed run, differ in the
+    last bits from the same run repeated. So the first instance switches MKL to conditional
+    numerical reproducibility (``MKL_CBWR_AUTO``), unless the environment chose a mode
+    (``MKL_CBWR``) or ``BREAKMAT_MKL_REPRODUCIBLE=0`` trades it for speed; ``reproducible``
+    says whether it is on. It is the one process-wide setting a library object makes: MKL
+    offers it only for the whole process and only before its first computation, and the
+    answer's bits depend on it (:mod:`fem.tuning`: why it is not process tuning). With the
+    two-level algorithm it costs little.
 
-    MKL threads: ``MKL_NUM_THREADS`` (default: all cores); they sleep as soon as a call ends
-    (``KMP_BLOCKTIME=0`` unless set: Intel OpenMP's 200 ms of spinning took the core that the
-    material update's worker needs next, 53-55 against 34-50 ms per update at 20k DOFs on the
-    Coulomb ring, three rounds each). The factorisation's memory is
-    released (phase -1) when the solver is garbage-collected. ``ordering_seconds`` is the wall
-    time spent in phase 11.
+    MKL threads: ``MKL_NUM_THREADS`` (default: all cores). Inside
+    :func:`fem.tuning.process_tuning` (``breakmat oedometer``) they sleep as soon as a call ends
+    (``KMP_BLOCKTIME=0``). The factorisation's memory is released (phase -1) when the solver is
+    garbage-collected. ``ordering_seconds`` is the wall time spent in phase 11. The figures
+    behind these settings: ``docs/performance.md``, "fem.direct: the figures behind its
+    settings".
     """
 
     name = "pardiso"
     refactor = (4, 12)
-    """``(refactor_iterations, refactor_budget)`` of :class:`~fem.linalg.ReusedFactorisation`: MKL's
-    factorisation on two threads, with its solve, costs about 8 GMRES iterations at 80k DOFs
-    (164 against 22 ms per iteration) and 9 at 200k (485 against 50 ms), so a kept one is
-    replaced sooner than SuperLU's. Replayed on the recorded Newton matrices of the Coulomb ring
-    with these costs, (4, 12) is the best rule on the grid (iterations 2-15, budgets 4-32 or
-    none) at 80k DOFs (29 matrices: 95 ms per solve; SuperLU's (15, 24) 120, a fresh
-    factorisation of every tangent 164) and within 4 % of it at 200k (30 matrices: 279 ms
-    against 269 for (6, 24); (15, 24) 311, fresh 485)."""
+    """``(refactor_iterations, refactor_budget)`` of :class:`~fem.linalg.ReusedFactorisation`:
+    MKL's factorisation costs fewer GMRES iterations than SuperLU's, so a kept one is replaced
+    sooner. On a grid (iterations 2-15, budgets 4-32 or none) replayed on recorded Newton
+    matrices of the Coulomb ring the rule is the best at 80k DOFs and within a few percent of
+    the best at 200k (``docs/performance.md``, "fem.direct: the figures behind its
+    settings")."""
 
     def __init__(self):
-        # MKL's OpenMP threads sleep as soon as a call ends (Intel OpenMP's default is to spin
-        # for 200 ms, on the core the update's worker process and the assembly's second thread
-        # need next); read when Intel OpenMP starts, i.e. at the first PARDISO call
-        os.environ.setdefault("KMP_BLOCKTIME", "0")
         try:
             from pypardiso import PyPardisoSolver
         except ImportError as exc:

@@ -272,11 +272,9 @@ class ReusedFactorisation:
     A refactorisation due by the last two rules waits for the next solve that is not a step's
     predictor (the first solve after :meth:`new_step`): the predictor's tangent is that of the
     last converged iterate, which the step's corrections leave behind, so a factorisation there
-    preconditions the rest of the step badly. On the recorded Newton matrices of the Coulomb
-    ring at 80k DOFs (three breaking steps) the predictor's tangent was within 3e-6 of the last
-    step's converged one and 43 % away from the first corrector's, which is within 4 % of the
-    step's later ones; factorised at a predictor, the step's corrections took 7-8 GMRES
-    iterations each, factorised at its first corrector 4-5.
+    preconditions the rest of the step badly: the first corrector's tangent is far from the
+    predictor's and close to the step's later ones (``docs/performance.md``, "fem.linalg and
+    fem.ordering: the figures behind their choices").
 
     ``factorisations`` counts the factorisations; ``iterations`` holds the GMRES iterations
     of every solve (0: a direct solve after a new factorisation); ``seconds`` the wall time

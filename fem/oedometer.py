@@ -63,7 +63,6 @@ from breakmat import registry
 from . import config as _config
 from .boundary import CoulombFriction
 from .forms import TWO_PI, normal_pressure_load, volume_weights
-from .memory import keep_freed_memory
 from .mesh import cylinder_mesh, layer_index
 from .solver import Committed, NewtonOptions, NewtonSolver, Problem, StepReport
 from .walls import PLATENS, CellDofs, cell_terms, check_names
@@ -156,7 +155,6 @@ class Oedometer:
         base_friction=0.0,
     ):
         check_names(wall, control, platen, base)
-        keep_freed_memory()  # before the first large arrays: the bases' and the assembler's
         self.mesh, self.material, self.wall, self.control = mesh, material, wall, control
         self.radius = float(mesh.p[0].max())
         self.height = float(mesh.p[1].max())

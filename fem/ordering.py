@@ -132,7 +132,8 @@ class SymmetricPermutation:
     ``A.data``); :meth:`data` is then one gather. ``perm`` is the ordering ``p``
     (:math:`B_{ij} = A_{p_i p_j}`): :math:`A x = b` is :math:`B\,(x_p) = b_p`. CSC, the
     storage SuperLU factorises: a CSR matrix read as CSC is the transpose, whose triangular
-    solves (``trans="T"``) were 1.2x slower than those of the matrix itself.
+    solves (``trans="T"``) are slower than those of the matrix itself (``docs/performance.md``,
+    "fem.linalg and fem.ordering: the figures behind their choices").
     """
 
     def __init__(self, A: csr_matrix, perm: np.ndarray):

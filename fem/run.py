@@ -563,8 +563,8 @@ def _verify_files(paths, digests: dict, last_step: int) -> None:
 
 
 def _check_csv_header(path: Path, header: list[str]) -> None:
-    """The CSV's header is ``header``; a CSV of an older breakmat (names without units) or of
-    other columns is refused, saying to rerun."""
+    """The CSV's header is ``header``; a CSV whose header has no units (``sigma_v_platen_Pa``,
+    the format before ``name [unit]``) or other columns is refused, saying to rerun."""
     if not path.is_file():
         raise ValueError(f"cannot resume: {str(path)!r} is missing")
     try:

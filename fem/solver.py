@@ -57,13 +57,12 @@ Line search (``NewtonOptions.line_search``)
     passes at :math:`\alpha = 1`, so the line search changes nothing there. It is there for
     materials with a kink: the shear cone of the Shen-Liu material (a radial return, THEORY 6)
     gives a piecewise smooth response with a non-symmetric tangent, and a point on the cone at
-    the start of a step may unload elastically or keep sliding. On a rough ring in unloading
-    full Newton steps then cycled with period 2 between the two branches at some Gauss points
-    (default mesh, 97 -> 70 MPa: residuals 1.60e4, 3.85e3, 1.65e4, 3.72e3, ... N; 25 x 25 mesh
-    at 110 MPa: 1.1e3, 22, 1.2e3, 27, ... N); the cycle does not shrink with the increment (the
-    kink is at the committed state), so step cutting could not end it
-    (``tests/fem/test_fem_rough.py``). Each trial costs a material update and an internal
-    force, no linear solve; :attr:`AttemptLog.backtracks` counts the halvings.
+    the start of a step may unload elastically or keep sliding. Full Newton steps can then cycle
+    with period 2 between the two branches at some Gauss points (a rough ring in unloading,
+    ``tests/fem/test_fem_rough.py``; the residuals of such cycles: ``docs/performance.md``,
+    "The bonded (rough) ring"), a cycle that does not shrink with the increment (the kink is at
+    the committed state), so step cutting cannot end it. Each trial costs a material update and
+    an internal force, no linear solve; :attr:`AttemptLog.backtracks` counts the halvings.
 
 Commit, revert and step cutting
     After convergence :math:`S_{n+1} = S_k` is
@@ -88,7 +87,6 @@ import numpy as np
 from breakmat.contract import MaterialError
 
 from .assembly import ASSEMBLY, make_assembler
-from .blas_threads import one_blas_thread
 from .boundary import BoundaryTerm
 from .linalg import (
     DEFAULT_LINEAR_SOLVER,
@@ -98,8 +96,8 @@ from .linalg import (
     linear_solver,
     solve_condensed,
 )
-from .memory import keep_freed_memory
 from .sparsity import Condensation, KeptPattern
+from .tuning import one_blas_thread
 from .update_pool import UpdatePool, check_processes
 
 logger = logging.getLogger(__name__)
@@ -168,8 +166,8 @@ class NewtonOptions:
     forcing : float
         Largest relative residual :math:`\eta_{max}` an iterative linear solve may leave, before
         the back end's factor (1 for ``"amg"``, 0.01 for ``"*-reuse"``; see the module
-        docstring); direct solvers ignore it. With 0.1 the inexact
-        early corrections of a large breaking step stalled where exact Newton converged
+        docstring); direct solvers ignore it. With 0.1 the inexact early corrections of a
+        large breaking step stall where exact Newton converges
         (``tests/fem/test_fem_solvers.py``); 1e-3 follows exact Newton.
     """
 
@@ -383,7 +381,6 @@ class NewtonSolver:
     """Newton solver for :class:`Problem` with a material obeying the breakmat contract."""
 
     def __init__(self, problem: Problem, material, options: NewtonOptions | None = None):
-        keep_freed_memory()  # every iteration reallocates the same large arrays (fem.memory)
         self.problem = problem
         self.material = material
         self.options = NewtonOptions() if options is None else options
@@ -467,7 +464,7 @@ class NewtonSolver:
 
         Returns the new :class:`Committed`; raises :class:`NewtonFailure` or
         :class:`~breakmat.contract.MaterialError`. ``committed`` is never modified. numpy's
-        OpenBLAS computes on one thread meanwhile (:func:`fem.blas_threads.one_blas_thread`).
+        OpenBLAS computes on one thread meanwhile (:func:`fem.tuning.one_blas_thread`).
         """
         with one_blas_thread():
             return self._attempt(committed, t, AttemptLog(committed.t, t) if log is None else log)

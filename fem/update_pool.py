@@ -19,9 +19,8 @@ Balance
     and the next call cuts the elements in proportion to each process's elements per second,
     a mean in which each call weighs as much as all earlier ones together
     (:attr:`UpdatePool.shares`). In the FE run a worker finishes later than its share of the
-    points suggests (on the 200k-DOF Coulomb ring the caller waited 66 ms per call for it with
-    equal chunks, against 0-30 ms for the same update outside the run). The cuts change where
-    the work runs, never the result.
+    points suggests (``docs/performance.md``, "fem.update_pool: the figures behind its
+    choices"). The cuts change where the work runs, never the result.
 
 Transport
     The inputs (the chunk's strain and the state's array fields) and the outputs (stress,
@@ -29,19 +28,19 @@ Transport
     (a RAM file system; the system's temporary directory where it does not exist), one input and
     one output file per worker, removed from the file system as soon as both processes have
     mapped them (so a process killed without :meth:`UpdatePool.close` leaves none), written and
-    read in place: one copy each way instead of a pickle
-    through a pipe (8-10 ms for the 45,000 points of half an 80k-DOF mesh). Only the layout (names,
-    dtypes, shapes, offsets) and the state's non-array fields go through the pipe.
+    read in place: one copy each way instead of a pickle through a pipe. Only the layout
+    (names, dtypes, shapes, offsets) and the state's non-array fields go through the pipe.
 
 Contract
     The state must be a dataclass (:class:`~breakmat.contract.MaterialState`) whose array fields
     all have the leading point shape; the other fields pass whole. A state of another kind, a
     chunk of fewer than ``min_points`` points, or ``processes == 1`` takes the plain serial call.
     The workers' copy of the material is the caller's: its pickle is compared at every split
-    call (0.14 ms for the ShenLiu2019 material of the FE default) and sent again when it changed,
-    e.g. after :meth:`~breakmat.material.ShenLiu2019.initial_state` registered a breakage path
-    for a new initial gradation. An update must not change its material (the contract's
-    update is a function of ``strain`` and ``state``): what a worker's copy learns stays there.
+    call (a small cost beside the update) and sent again when it changed, e.g. after
+    :meth:`~breakmat.models.shen_liu_2019.material.ShenLiu2019.initial_state` registered a
+    breakage path for a new initial gradation. An update must not change its material (the
+    contract's update is a function of ``strain`` and ``state``): what a worker's copy learns
+    stays there.
 
 Errors
     A :class:`~breakmat.contract.MaterialError` in any chunk is raised as one
@@ -80,8 +79,8 @@ import numpy as np
 
 from breakmat.contract import MaterialError
 
+from . import tuning
 from .assembly import default_threads
-from .memory import keep_freed_memory
 
 __all__ = ["MIN_POINTS", "UpdatePool", "check_processes"]
 
@@ -193,12 +192,14 @@ def _outputs(stress, tangent, new_state) -> tuple[dict, dict]:
     }, other
 
 
-def _serve(inbox, outbox) -> None:
+def _serve(inbox, outbox, tuned: bool = False) -> None:
     """A worker's loop: update the chunk described by each message until ``None``. Ctrl-C
     reaches the whole process group; the worker ignores it and leaves the interrupt to the
-    caller, which stops it."""
+    caller, which stops it. ``tuned``: the caller was inside :func:`fem.tuning.process_tuning`
+    when it started the worker, which then keeps the memory it frees for its whole life."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    keep_freed_memory()  # each call reallocates the same outputs (fem.memory)
+    if tuned:
+        tuning.keep_freed_memory()  # each call reallocates the same outputs
     maps: dict = {}
     material = None
 
@@ -271,10 +272,10 @@ _BOOT = (
     "from multiprocessing.connection import Connection\n"
     "inbox = Connection(int(sys.argv[1]), writable=False)\n"
     "outbox = Connection(int(sys.argv[2]), readable=False)\n"
-    "sys.path[:] = inbox.recv()\n"
+    "sys.path[:], tuned = inbox.recv()\n"
     "from fem.update_pool import _serve\n"
     "outbox.send(('ready',))\n"
-    "_serve(inbox, outbox)\n"
+    "_serve(inbox, outbox, tuned)\n"
 )
 
 
@@ -297,7 +298,7 @@ class _Worker:
         os.close(from_child)
         self._out = Connection(from_parent, readable=False)
         self._in = Connection(to_parent, writable=False)
-        self._out.send(list(sys.path))
+        self._out.send((list(sys.path), tuning.active()))
 
     def send(self, msg) -> None:
         self._out.send(msg)

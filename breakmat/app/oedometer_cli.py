@@ -10,7 +10,8 @@ config the measured void ratios are drawn over the prediction, the RMS error of 
 and the per-point comparison is written to ``<basename>_vs_measured.csv``. Measured sieve curves
 (``[measured] gradation``) are compared with the predicted mean gradation at their stresses
 (:func:`breakmat.app.oedometer_plots.compare_gradations`), printed and drawn in
-``<basename>_sieve_curves.png``.
+``<basename>_sieve_curves.png``. The run, its comparisons and its figures run inside
+:func:`fem.tuning.process_tuning`, the process settings the FE host is tuned for.
 """
 
 from __future__ import annotations
@@ -323,7 +324,10 @@ def main(argv=None, prog: str = "breakmat oedometer") -> int:
     except ValueError as exc:
         return _bad_input(exc)
     print(f"run: {size.summary()}")
+    from fem.tuning import process_tuning
+
     with contextlib.ExitStack() as stack:
+        stack.enter_context(process_tuning())  # the process settings of an FE run (fem.tuning)
         try:
             folder = stack.enter_context(
                 RunFolder(out, prog, overwrite=args.overwrite, resume=args.resume)

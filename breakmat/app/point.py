@@ -32,7 +32,7 @@ if TYPE_CHECKING:
 
 
 class AxialStrain(ShenLiu2019):
-    """:class:`~breakmat.material.ShenLiu2019` with one more output field, ``eps_a``: the axial
+    """:class:`~breakmat.ShenLiu2019` with one more output field, ``eps_a``: the axial
     compressive strain ``-eps_zz`` (the total strain since the seating state)."""
 
     output_units = {**ShenLiu2019.output_units, "eps_a": "-"}

@@ -346,6 +346,7 @@ def _point_run(base: dict, overrides: dict):
 def _oedometer_run(base: dict, overrides: dict):
     from fem import config as _config
     from fem.run import run
+    from fem.tuning import process_tuning
 
     cfg = _config.load(_apply(base, overrides))
     row = {}
@@ -355,7 +356,8 @@ def _oedometer_run(base: dict, overrides: dict):
         )
     from ..driver import Table
 
-    res = run(cfg, None, progress=False)
+    with process_tuning():  # the process settings of an FE run, as `breakmat oedometer`'s
+        res = run(cfg, None, progress=False)
     t = res.table
     nan = float("nan")
     row.update(

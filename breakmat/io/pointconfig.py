@@ -15,7 +15,7 @@ Point-run schema (:func:`load_point`)::
     [material]   E (Pa), nu, G_f (J/m^2), c_s, r_max (m), e0, k0, yield_rule, p0 (Pa),
                  friction_angle (degrees, the cone q <= M p), breakage_driver = "p" | "energy":
                  the fields of breakmat.Parameters
-                 (each also within a sanity range, breakmat.specs.shen_liu_2019.SANITY,
+                 (each also within a sanity range, breakmat.models.shen_liu_2019.spec.SANITY,
                  e.g. E in [1e3, 1e15] Pa)
     [gradation]  lam_min in (1e-8, 0.97], D in [0, 3]: the initial gradation (the breakage
                  path of a near-uniform gradation, lam_min > 0.97, cannot always be tabulated)
@@ -69,7 +69,7 @@ Calibration schema (:func:`load_calibrate`)::
 
 Sieve and measurement CSV files (``[measured]``, ``gradation.sieve_csv``) are read by
 :mod:`breakmat.io.csvdata`; the ``[material]`` and ``[gradation]`` keys are those of
-:mod:`breakmat.io.shen_liu`.
+:mod:`breakmat.models.shen_liu_2019.spec`.
 """
 
 from __future__ import annotations

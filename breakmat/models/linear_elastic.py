@@ -1,6 +1,6 @@
 r"""Isotropic linear elasticity under the breakmat material contract.
 
-A stand-in for :class:`breakmat.material.ShenLiu2019` with the same interface, used to test the
+A stand-in for :class:`breakmat.ShenLiu2019` with the same interface, used to test the
 finite-element host (``fem``) against closed-form solutions.
 
 Layout ``"axisymmetric"``

@@ -11,7 +11,8 @@ fast assembly (:class:`fem.assembly.FastAssembler`) and with scikit-fem's forms
 its GMRES solve of the next, slightly different tangent with the factorisation of this one, for
 the next Newton residual and for a random right-hand side to 1e-10 relative); then the same
 assembly + solve with the linear-elastic stand-in. Prints the pieces and the ratio. The scaling
-with the mesh size is ``bench_fem_scaling.py``.
+with the mesh size is ``bench_fem_scaling.py``. It runs inside :func:`fem.tuning.process_tuning`,
+as ``breakmat oedometer`` does.
 """
 
 from __future__ import annotations
@@ -155,4 +156,7 @@ def main(n=50):
 
 
 if __name__ == "__main__":
-    main(int(sys.argv[1]) if len(sys.argv) > 1 else 50)
+    from fem.tuning import process_tuning
+
+    with process_tuning():  # the process settings of `breakmat oedometer`
+        main(int(sys.argv[1]) if len(sys.argv) > 1 else 50)

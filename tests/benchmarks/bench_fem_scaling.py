@@ -45,8 +45,10 @@ the row) and the calling process's page faults per iteration (memory taken from 
 zeroed page by page). This machine's speed changes by more than the differences measured
 here, so two runs' rows compare only beside their references. The
 material update runs on ``[solver] processes`` processes (:mod:`fem.update_pool`), and numpy's
-OpenBLAS on one thread during the Newton steps, as in any FE run (:mod:`fem.blas_threads`; the
-benchmark does not set ``OPENBLAS_NUM_THREADS``). The Newton
+OpenBLAS on one thread during the Newton steps, as in any FE run (:func:`fem.tuning.one_blas_thread`;
+the benchmark does not set ``OPENBLAS_NUM_THREADS``). The whole benchmark runs inside
+:func:`fem.tuning.process_tuning`, as ``breakmat oedometer`` does, so that it measures what a
+user of the command gets. The Newton
 tolerance is ``--rtol`` (default 1e-8, not the config's 1e-10), with ``--max-iter`` 60 and ``--max-stall`` 10, and the rough wall is seated at ``--rough-p0`` =
 100 kPa instead of the config's 1 kPa: with a rough wall a few points at the top of the ring
 go into tension, and seated at 1 kPa the 5k-DOF case needs 11.3 iterations per step and a cut
@@ -480,4 +482,7 @@ def best_of_rounds(rows) -> list[dict]:
 
 
 if __name__ == "__main__":
-    main()
+    from fem.tuning import process_tuning
+
+    with process_tuning():  # the process settings of `breakmat oedometer`
+        main()

@@ -1,5 +1,6 @@
-"""fem.blas_threads: during a Newton step every OpenBLAS of the process computes on one thread,
-before and after it on as many as the caller had set; MKL's threads (PARDISO's) are left alone.
+"""fem.tuning.one_blas_thread: during a Newton step every OpenBLAS of the process computes on one
+thread, before and after it on as many as the caller had set (with or without
+fem.tuning.process_tuning: the limit is the solver's); MKL's threads (PARDISO's) are left alone.
 The thread counts are OpenBLAS's own (``openblas_get_num_threads``, through threadpoolctl)."""
 
 from __future__ import annotations
@@ -9,8 +10,8 @@ import pytest
 from threadpoolctl import ThreadpoolController
 
 from fem import config
-from fem.blas_threads import ENV
 from fem.oedometer import build
+from fem.tuning import BLAS_ENV as ENV
 
 
 def _counts(controller: ThreadpoolController) -> dict:

@@ -3,7 +3,7 @@ r"""Gradation algebra of Shen & Liu (2019), eqs. (2), (4) and (33); sieve fit; r
 A gradation is the truncated fractal distribution of particle radii r in
 [r_min, r_max] with size ratio :math:`\Lambda = r_{min}/r_{max}` and fractal dimension D.
 With :math:`\lambda = r/r_{max}`, :math:`L = \ln\Lambda` and
-:math:`E(a) = (1-\Lambda^a)/a` (see :mod:`breakmat._special`):
+:math:`E(a) = (1-\Lambda^a)/a` (see :mod:`._special`):
 
 - mass passing (2):  :math:`M(\lambda) = (\lambda^{3-D}-\Lambda^{3-D})/(1-\Lambda^{3-D})
   = 1 - E_{3-D}(\ln\lambda)/E_{3-D}(L)`;
@@ -24,7 +24,7 @@ Sizes at the API boundary
 Closed-form areas
     With :math:`u = \ln(d/d_{max})` and :math:`a = 3-D`, (2) reads
     :math:`1-M(u) = E(a,u)/E(a,L)` on [L, 0]. Writing :math:`\varphi_k(c) = \int_0^1 y^k e^{cy}dy`
-    (:func:`breakmat._special.phi`), the areas in the log-size plane that the breakage indices
+    (:func:`._special.phi`), the areas in the log-size plane that the breakage indices
     need are
 
     .. math:: \int_L^0 M\,du = (-L)\,\frac{\varphi_1(aL)}{\varphi_0(aL)},\qquad

@@ -2,12 +2,12 @@ r"""The Shen & Liu (2019) hyperelastic-breakage material point (THEORY sections 
 
 Contract: ``update(strain, state) -> (stress, tangent, new_state)``, vectorised over leading axes,
 never mutating its inputs. ``strain`` is the total strain at the end of the step; the state holds
-what is needed from the start of the step. Layouts are documented in :mod:`breakmat.elasticity`.
+what is needed from the start of the step. Layouts are documented in :mod:`.elasticity`.
 
 Step integration and consistent tangent
     The return mapping (the three parts of a step: elastic trial and onset, crushing jump,
     hardening; and the exact derivative of that algorithm) is written out, with its equations,
-    in :mod:`breakmat.return_mapping`, whose functions :meth:`ShenLiu2019.update` runs block by
+    in :mod:`.return_mapping`, whose functions :meth:`ShenLiu2019.update` runs block by
     block.
 
 No tension
@@ -23,11 +23,11 @@ Implementation
     memory is bounded by the block, not by the call; the outputs are allocated once. Inside a block
     vectors are component-major, ``(ncomp, m)``, so every operation runs over contiguous rows. The
     path quantities come from the power form of the Hermite pieces
-    (:attr:`breakmat.breakage.BreakagePath.cubics`, equal to :meth:`~breakmat.breakage.BreakagePath.at`
+    (:attr:`.breakage.BreakagePath.cubics`, equal to :meth:`~.breakage.BreakagePath.at`
     up to rounding). Only the points that break go through steps 1-3, as index subsets (views where
     a whole block breaks). A start within ``yield_tol`` of the yield surface (a point committed
     after breaking) has onset alpha = 0 without iterating. The roots of steps 1-3 (onset, crushing
-    jump, landing point) come from :mod:`breakmat.yield_roots`. No Python loop runs over points.
+    jump, landing point) come from :mod:`.yield_roots`. No Python loop runs over points.
     Throughput figures: ``tests/benchmarks/bench_update.py`` and ``docs/performance.md``.
 """
 
@@ -66,7 +66,7 @@ class ShenLiu2019:
     params : Parameters
         Material parameters (SI units).
     layout : {"axisymmetric", "3d"}
-        Component layout of strain and stress (see :mod:`breakmat.elasticity`).
+        Component layout of strain and stress (see :mod:`.elasticity`).
     lam_floor : float
         Lower bound of lam_min; the path saturates there.
     root_tol : float
@@ -312,7 +312,7 @@ class ShenLiu2019:
         ``inputs`` are (strain, strain_n, Z_n, t_n, saturated_n, lam_min_n, D_n) of the block's
         points, ``out`` the arrays that receive (stress, tangent, Z, t, saturated, lam_min, D
         and the step's released, shear and surface energies,
-        :func:`breakmat.return_mapping.step_energies`);
+        :func:`.return_mapping.step_energies`);
         ``base`` maps block-local indices to flat indices of the call (an offset or an index
         array), ``shape`` is the call's leading shape; points whose return mapping does not
         converge are appended to ``failed`` as (flat indices, largest residual).
@@ -353,13 +353,13 @@ class ShenLiu2019:
 
     def _G(self, r2, derivative=True, value=True):
         """G(rho^2) and dG/d(rho^2) of the yield of this material: its breakage driver and
-        cone (:func:`breakmat.elasticity.yield_shear_term`; None for the one not asked for)."""
+        cone (:func:`.elasticity.yield_shear_term`; None for the one not asked for)."""
         return yield_shear_term(
             r2, self.law.b, self.breakage_driver, self.r2_max, derivative, value
         )
 
     def _path_roots(self, path: BreakagePath) -> PathRoots:
-        """The root tables of ``path`` (:class:`breakmat.yield_roots.PathRoots`), built once."""
+        """The root tables of ``path`` (:class:`.yield_roots.PathRoots`), built once."""
         roots = self._roots.get(id(path))
         if roots is None:
             roots = self._roots[id(path)] = PathRoots(path)
@@ -367,7 +367,7 @@ class ShenLiu2019:
 
     def relative_breakage(self, state: BreakageState):
         """Einav's (D_u = 2.6) and Hardin's (0.074 mm cutoff) relative breakage against the initial
-        gradation, per point (:func:`breakmat.gradation.relative_breakage`; Hardin's is 0 for
+        gradation, per point (:func:`.gradation.relative_breakage`; Hardin's is 0 for
         grains below the cutoff)."""
         r = self.params.r_max
         cutoff = 0.074e-3 if 2 * r > 0.074e-3 else None
@@ -418,7 +418,7 @@ class ShenLiu2019:
         breakage against the ultimate fractal gradation (D_u = 2.6) from the initial gradation,
         B_r_hardin Hardin's. ``stability`` is rho / rho_0 = (|dev Z| / Z_v) / rho_0: the
         potential is convex (positive second-order work) for rho < rho_0, where p > 0
-        (:mod:`breakmat.elasticity`); separated points (Z_v <= 0, zero stress and stiffness)
+        (:mod:`.elasticity`); separated points (Z_v <= 0, zero stress and stiffness)
         give 0, so that the field and its volume mean stay finite (p = 0 marks them).
         """
         sig = self.stress(state) if stress is None else np.asarray(stress)
@@ -460,7 +460,7 @@ class ShenLiu2019:
 
         On the isotropic axis :math:`U = \Theta_0\eta p^{5/3}`: the paper's (27) with
         :math:`\Theta_0` for :math:`\Theta(e)`, the form whose work conjugate is the Hertz
-        strain H (module docstring, Energy audit). ``stress`` is not needed (U is a function of
+        strain H (THEORY 8). ``stress`` is not needed (U is a function of
         the state); it is accepted for the contract.
         """
         eta, _ = self._path_values(state)
@@ -468,7 +468,7 @@ class ShenLiu2019:
 
     def energy_increments(self, state0: BreakageState, state1: BreakageState) -> dict:
         r"""The energy terms of THEORY 8 from ``state0`` to ``state1`` (a later state of the same
-        points), J/m^3, per name of :attr:`energy_terms` (module docstring, Energy audit):
+        points), J/m^3, per name of :attr:`energy_terms` (THEORY 8):
 
         - ``work_H``: the Hertz work :math:`\tfrac12(\sigma_0+\sigma_1)\cdot(H_1-H_0)`
           (trapezoidal in the stress over the interval);

@@ -198,7 +198,7 @@ def eta(lam_min, D, order: int = 0):
         derivatives of the quadrature rule.
 
     Accuracy is better than 1e-12 relative for 1e-8 <= lam_min <= 0.999 and 0 <= D <= 3. For
-    many points in that range, :func:`breakmat.tables.eta` interpolates it from a table.
+    many points in that range, :func:`.tables.eta` interpolates it from a table.
     """
     order = check_order(order)
     lam, d = check_gradation(lam_min, D)

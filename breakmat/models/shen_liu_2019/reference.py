@@ -1,9 +1,9 @@
 r"""Stress-controlled reference solution for isotropic compression (THEORY sections 3 and 4).
 
 This module integrates the paper's equations directly, with the mean stress p as the control
-variable, independently of the strain-driven return mapping of :mod:`breakmat.material`. It only
-shares the breakage path table (:func:`breakmat.breakage.breakage_path`, which supplies eta, Q
-and their exact derivatives along the path) and :func:`breakmat.micro.theta_1`.
+variable, independently of the strain-driven return mapping of :mod:`.material`. It only
+shares the breakage path table (:func:`.breakage.breakage_path`, which supplies eta, Q
+and their exact derivatives along the path) and :func:`.micro.theta_1`.
 
 State and kinematics
     The state is :math:`(p, \varepsilon_v, t)`: mean stress, volumetric strain

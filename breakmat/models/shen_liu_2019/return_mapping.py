@@ -1,23 +1,23 @@
-r"""The return mapping of :class:`breakmat.material.ShenLiu2019`: one step of a block of points.
+r"""The return mapping of :class:`.material.ShenLiu2019`: one step of a block of points.
 
 The functions here take the material as their first argument, ``mat`` (its parameters, its
 potential law, its yield shear term ``mat._G`` and its root tables ``mat._path_roots``), and
 work on component-major vectors, ``(ncomp, m)``; :meth:`ShenLiu2019._block
-<breakmat.material.ShenLiu2019>` calls them in order (:func:`trial`, :func:`breaking`,
+<.material.ShenLiu2019>` calls them in order (:func:`trial`, :func:`breaking`,
 :func:`dZ`, :func:`cone_return`, then the stress and tangent, :func:`step_energies`). Notation
-and layouts: :mod:`breakmat.material`, :mod:`breakmat.elasticity`.
+and layouts: :mod:`.material`, :mod:`.elasticity`.
 
 Step integration (gradation update)
     With the Hertz strain :math:`H(\varepsilon)` (THEORY 3) the normalised elastic strain evolves as
     :math:`dZ = dH/\eta(\Gamma)`; t is the arc length along the breakage path through the initial
-    gradation (:class:`breakmat.breakage.BreakagePath`). With
+    gradation (:class:`.breakage.BreakagePath`). With
     :math:`(1+e) = (1+e_0)(1-\varepsilon_v)` and :math:`p(Z) = AZ_v^{3/2}g(\rho)` from the
     potential of THEORY 3 the yield (41) reads
 
     .. math:: \phi = \ln Q(t) + \tfrac53\ln(1+e) + \tfrac52\ln Z_v + G(\rho^2) - C,
 
     :math:`C = \ln(cG_f/(\Theta_1 r_{max})) + \tfrac52\ln(\tfrac52\Theta_0)`, :math:`G` the shear
-    term of :func:`breakmat.elasticity.yield_shear_term` (0 at :math:`\rho = 0`, so that
+    term of :func:`.elasticity.yield_shear_term` (0 at :math:`\rho = 0`, so that
     isotropic results are those of the paper's law; 0 to rounding on the oedometric ray for the
     ``"p"`` driver).
 
@@ -30,7 +30,7 @@ Step integration (gradation update)
        :math:`Z^* = Z_n + (H(\varepsilon^*)-H_n)/\eta_n`. Along the step
        :math:`\mathrm{dev}Z(\alpha) = P + \beta(\varepsilon_v(\alpha))(Q_0 + \alpha Q_1)`, so
        :math:`\rho^2(\alpha)` comes from six inner products per point
-       (:func:`breakmat.yield_roots.onset_fraction`).
+       (:func:`.yield_roots.onset_fraction`).
     2. At the constant onset stress the gradation moves forward to the first t where :math:`\phi`
        crosses down through 0, i.e. where Q is back at :math:`Q(t_n)`: at once on a hardening
        stretch, by a crushing jump across a softening one (the paper's "breakage at constant stress
@@ -73,7 +73,7 @@ Consistent tangent
     gradients have a deviatoric part under shear. The tangent is
     :math:`d\sigma/d\varepsilon = C' (A I + \sum_k a_k\otimes b_k) = A C' + \sum_k (C'a_k)
     \otimes b_k`, :math:`C' = \partial_Z\sigma\,R'` with :math:`\partial_Z\sigma` the Hessian of
-    the potential (:func:`breakmat.elasticity.potential_cm`) and R' the derivative of the cone
+    the potential (:func:`.elasticity.potential_cm`) and R' the derivative of the cone
     return (identity where it is not active): the exact derivative of the algorithm above (the
     path quantities are the C1 Hermite interpolants of the path table). Finite differences
     check it on every branch (``tests/test_material.py``, ``tests/test_shear.py``).
@@ -134,7 +134,7 @@ class _Trial:
 
     ``E``, ``En``, ``Zn``: strain at the end and at the start and Z at the start, (ncomp, m).
     ``ev``, ``ev_n``: volumetric strain; ``h``, ``hp``, ``beta``, ``dbeta`` the Hertz terms at
-    ``ev`` (:func:`~breakmat.elasticity.hertz_terms`), ``h_n``, ``hp_n``, ``beta_n``,
+    ``ev`` (:func:`~.elasticity.hertz_terms`), ``h_n``, ``hp_n``, ``beta_n``,
     ``dbeta_n`` at ``ev_n``; ``dh`` = h - h_n; ``H`` = beta E and ``Hn`` = beta_n En, the Hertz
     strains (ncomp, m). ``Zv_n``: Z_v at the start. ``C`` (a float) and ``c0`` =
     C - (5/3) ln(1+e) at the end: phi = ln Q + (5/2) ln Z_v + G(rho^2) - c0. ``i_n``, ``u_n``,
@@ -292,17 +292,17 @@ def gradation_into(path: BreakagePath, lam_o, D_o, t_o, t_n, lam_n, D_n, i_new) 
 
 def psi(mat, Z, zv_r2=None):
     """Psi(Z) of component-major ``Z`` (ncomp, k); 0 where Z_v <= 0. ``zv_r2``:
-    :func:`~breakmat.elasticity.zv_rho2` of ``Z`` if the caller has it."""
+    :func:`~.elasticity.zv_rho2` of ``Z`` if the caller has it."""
     Zv, r2, pos = zv_rho2(Z) if zv_r2 is None else zv_r2
     b = mat.law.b
     return mat.law.A * np.where(pos, Zv, 0.0) ** 2.5 * (1.0 + 2.0 * b * r2 + b * r2 * r2)
 
 
 def step_energies(mat, path, tr: _Trial, brk, Ztr, Z, sig, ret, t_n, moved, zr, out):
-    """The step's released energy, shear dissipation and surface energy per point (module
-    docstring, Energy audit) into the three arrays ``out``; ``moved`` are the points whose
+    """The step's released energy, shear dissipation and surface energy per point (THEORY 8)
+    into the three arrays ``out``; ``moved`` are the points whose
     path coordinate moved (:func:`gradation_into`), ``zr`` is
-    :func:`~breakmat.elasticity.zv_rho2` of ``Z``."""
+    :func:`~.elasticity.zv_rho2` of ``Z``."""
     rel_o, shear_o, surf_o = out
     m = t_n.size
     if moved.size < m:
@@ -334,7 +334,7 @@ def step_energies(mat, path, tr: _Trial, brk, Ztr, Z, sig, ret, t_n, moved, zr, 
 def yield_gradient(mat, Z, zv_r2=None):
     """d/dZ of (5/2) ln Z_v + G(rho^2) (the Z part of phi), (ncomp, m): -(5/2) m/Z_v +
     G'(rho^2)(2/Z_v^2)(dev Z + rho^2 Z_v m); G' = 0 beyond the cone. ``zv_r2``: Z_v and
-    rho^2 of ``Z`` (:func:`~breakmat.elasticity.zv_rho2`) if the caller has them."""
+    rho^2 of ``Z`` (:func:`~.elasticity.zv_rho2`) if the caller has them."""
     Zv, r2 = zv_rho2(Z)[:2] if zv_r2 is None else zv_r2
     _, dG = mat._G(r2, value=False)
     iz = 1.0 / Zv
@@ -401,7 +401,7 @@ def cone_return(mat, Z, zv_r2=None):
     rho > rho_M (and Z_v > 0). Returns Z, the returned points, dZ/dZ_trial there,
     (ncomp, ncomp, k): m (x) m/3 + s P_dev - (s/Z_v) delta (x) (m + d/(rho^2 Z_v)),
     s = rho_M/rho, delta = dev Z (engineering shear), d its tensor components, and
-    :func:`~breakmat.elasticity.zv_rho2` of the returned Z. ``zv_r2``: that of ``Z`` if
+    :func:`~.elasticity.zv_rho2` of the returned Z. ``zv_r2``: that of ``Z`` if
     the caller has it."""
     Zv, r2, pos = zr = zv_rho2(Z) if zv_r2 is None else zv_r2
     ret = np.flatnonzero(pos & (r2 > mat.r2_max))
@@ -681,7 +681,7 @@ def hardening(mat, path, tr: _Trial, a, ia, ons: _Onset, land, t_o, sat_o, b, wh
 
 
 def walk(mat, path: BreakagePath, points, where, t0, eta0, Zv_n, dh, c0, phi0, start0, shear):
-    """:meth:`breakmat.yield_roots.PathRoots.walk` on the block's ``points`` with this
+    """:meth:`.yield_roots.PathRoots.walk` on the block's ``points`` with this
     material's tolerances and yield shear term (its root tables are built once per path);
     records the points that do not converge (:func:`check`)."""
     roots = mat._path_roots(path)

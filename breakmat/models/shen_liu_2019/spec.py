@@ -1,11 +1,11 @@
-"""Config spec of :class:`breakmat.material.ShenLiu2019` (``model = "shen_liu_2019"``).
+"""Config spec of :class:`.material.ShenLiu2019` (``model = "shen_liu_2019"``).
 
 The one place that reads the model's config tables, for the FE and the point configs alike.
 
 ``[material]``
     E, nu, G_f, c_s, r_max, e0 (required), k0, yield_rule, p0, friction_angle (degrees),
     breakage_driver (optional): the fields of
-    :class:`breakmat.params.Parameters` (SI units), checked there, and each also within the
+    :class:`.params.Parameters` (SI units), checked there, and each also within the
     range of :data:`SANITY` outside which runs are meaningless.
 ``[gradation]`` (the initial fields)
     The initial gradation lam_min and D (:func:`breakmat._validate.check_initial_gradation`).

@@ -32,7 +32,7 @@ class BreakageState:
         The gradation is ultimate (Q <= 0): no stress breaks it.
     released, dissipated_shear, surface : (...) arrays, J/m^3
         Totals since the initial state (0 there), in the units of the Hertz work (THEORY 8;
-        :meth:`breakmat.material.ShenLiu2019.energy_increments`): the elastic energy released
+        :meth:`.material.ShenLiu2019.energy_increments`): the elastic energy released
         by breakage :math:`\Phi_b`, the dissipation of the shear cone's return :math:`\Phi_s`
         and the surface energy of the yield's :math:`cG_f\,dS` term. The update adds what its
         step did; it reads nothing else of them.

@@ -1,6 +1,6 @@
 r"""Tabulated gradation function eta (29) and breakage factor Q: a fast path for many points.
 
-This module interpolates the direct quadrature (:func:`breakmat.micro.eta_LD`, behind
+This module interpolates the direct quadrature (:func:`.micro.eta_LD`, behind
 :func:`breakmat.eta`, which stays the reference) by piecewise Chebyshev polynomials in
 :math:`(L, D)`, :math:`L = \ln\Lambda`, over the domain :math:`10^{-8} \le \Lambda \le 0.999`,
 :math:`0 \le D \le 3` (``LAM_RANGE``, ``D_RANGE``). :func:`eta` is the table-backed
@@ -9,7 +9,7 @@ quadrature.
 
 What is tabulated
     With :math:`s` the dimensionless specific surface (33) (closed form,
-    :func:`breakmat.gradation.specific_surface_LD`) split Q into its two terms,
+    :func:`.gradation.specific_surface_LD`) split Q into its two terms,
 
     .. math:: Q = Q_\Lambda + Q_D,\qquad Q_\Lambda = -\frac{\eta_L}{s_L} > 0,\qquad
               Q_D = -\frac{\eta_D}{s_D},
@@ -233,7 +233,7 @@ class EtaTable:
         return res[0]
 
     def eta_LD(self, L, D, order: int = 0):
-        """Like :func:`breakmat.micro.eta_LD`: (eta, eta_L, eta_D[, eta_LL, eta_LD, eta_DD])."""
+        """Like :func:`.micro.eta_LD`: (eta, eta_L, eta_D[, eta_LL, eta_LD, eta_DD])."""
         L = np.asarray(L, dtype=float).ravel()
         D = np.asarray(D, dtype=float).ravel()
         if order == 0:
@@ -254,7 +254,7 @@ class EtaTable:
         return eta, eL, eD, eLL, eLD, eDD
 
     def q_LD(self, L, D, order: int = 0):
-        """Like :func:`breakmat.breakage.q_LD`: (Q,) or (Q, Q_L, Q_D)."""
+        """Like :func:`.breakage.q_LD`: (Q,) or (Q, Q_L, Q_D)."""
         L = np.asarray(L, dtype=float).ravel()
         D = np.asarray(D, dtype=float).ravel()
         if order == 0:

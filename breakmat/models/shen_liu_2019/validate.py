@@ -32,7 +32,7 @@ def check_gradation(lam_min, D) -> tuple[np.ndarray, np.ndarray]:
 
 #: The initial gradation a material state may start from: lam_min in (LAM_MIN_FLOOR,
 #: LAM_MIN_CEILING], D in [0, 3]. The floor is the breakage path's saturation bound
-#: (:data:`breakmat.breakage.LAM_FLOOR`); above the ceiling the breakage path of a near-uniform
+#: (:data:`.breakage.LAM_FLOOR`); above the ceiling the breakage path of a near-uniform
 #: gradation cannot always be tabulated. Every entry point (the material, the point and FE
 #: configs) checks the initial gradation with :func:`check_initial_gradation`.
 LAM_MIN_FLOOR = 1e-8

@@ -1,7 +1,7 @@
-r"""Roots of the yield function for the return mapping of :mod:`breakmat.material`.
+r"""Roots of the yield function for the return mapping of :mod:`.material`.
 
 Two roots are needed per breaking point (steps 1-3 of the step integration in
-:mod:`breakmat.material`), both of the yield (41) written in logarithms.
+:mod:`.material`), both of the yield (41) written in logarithms.
 
 Onset along the strain step (:func:`onset_fraction`)
     With the volumetric strain linear in :math:`\alpha\in[0,1]`,
@@ -36,7 +36,7 @@ Method (vectorised over points; no Python loop over points)
       still walking, to the first node where :math:`\phi \le 0`; this brackets the root in one
       Hermite piece of the path table.
     * Solve: each point's piece is gathered once (power form,
-      :attr:`breakmat.breakage.BreakagePath.cubics`) and a safeguarded Newton iteration with a
+      :attr:`.breakage.BreakagePath.cubics`) and a safeguarded Newton iteration with a
       bisection fallback (:func:`bracketed_root`) runs on the shrinking set of unconverged
       points. It stops at :math:`|\phi| \le` ``yield_tol``, at a correction below ``root_tol``,
       or when the next correction predicted from the last two (quadratic convergence,
