@@ -172,7 +172,7 @@ def mixed(
     Returns
     -------
     Table
-        See :func:`breakmat.driver.table`.
+        See :class:`breakmat.driver.Table`.
     """
     control = np.array(list(control))
     nc = state.strain.shape[-1]

@@ -221,7 +221,7 @@ def load(source=None) -> OedometerConfig:
 
 
 def _base_of(sec: str, base: dict, table: dict) -> dict:
-    """The default table a user section is merged onto (module docstring, merge rules)."""
+    """The default table a user section is merged onto (the module docstring's merge rules)."""
     if sec == "material" and table.get("model", base.get("model")) != base.get("model"):
         return {}
     if sec == INITIAL_SECTION and "layers" in table:

@@ -8,7 +8,7 @@ The one place that reads the model's config tables, for the FE and the point con
     :class:`.params.Parameters` (SI units), checked there, and each also within the
     range of :data:`SANITY` outside which runs are meaningless.
 ``[gradation]`` (the initial fields)
-    The initial gradation lam_min and D (:func:`breakmat._validate.check_initial_gradation`).
+    The initial gradation lam_min and D (:func:`.validate.check_initial_gradation`).
 
 The state is seated at p0 along the oedometric direction (sigma_h/sigma_v = k0 from the start).
 """
