@@ -27,8 +27,8 @@ What to look at
 
 Run time
     ``python examples/triaxial_drivers.py OUTDIR``: 100 shear steps per driver, about 3 s;
-    ``main(outdir, coarse=True)`` (30 steps, what the tests run) about 1 s. The README's
-    ``docs/triaxial.png`` is this figure (``main(OUTDIR)``, dpi 100).
+    ``main(outdir, coarse=True)`` (30 steps, what the tests run) about 1 s.
+    ``docs/triaxial.png`` (in ``docs/shear_paths.md``) is this figure (``main(OUTDIR)``, dpi 100).
 """
 
 from __future__ import annotations

@@ -63,7 +63,10 @@ def _tracked(*patterns) -> list[Path]:
 
 
 def _sources() -> list[Path]:
-    return _tracked("breakmat/*.py", "fem/*.py", "examples/*.py", "tests/*.py")
+    """The Python files to scan; not this one, whose docstrings hold examples of references."""
+    here = Path(__file__).resolve()
+    files = _tracked("breakmat/*.py", "fem/*.py", "examples/*.py", "tests/*.py")
+    return [p for p in files if p.resolve() != here]
 
 
 def _pages() -> list[Path]:

@@ -54,7 +54,7 @@ tolerance is ``--rtol`` (default 1e-8, not the config's 1e-10), with ``--max-ite
 go into tension, and seated at 1 kPa the 5k-DOF case needs 11.3 iterations per step and a cut
 (3.67 and none at 100 kPa). From 20k DOFs on the rough pre-load (three large geometric steps)
 stalls at the ring's top corner, where the perfectly plastic cone localises the sliding in the
-outer element column and the soil separates from the bonded ring (README, the rough ring):
+outer element column and the soil separates from the bonded ring (``docs/performance.md``, "The bonded (rough) ring"):
 after ``--preload-cuts`` = 1 cut (8 for a Coulomb ring, whose active set forms in the
 pre-load's large first steps) the case is reported once, with the default solver's cost per
 iteration of the iterations that ran (before breakage, cuts and refactorisations included)

@@ -116,7 +116,7 @@ def test_first_order_in_mu_is_minus_2_K0_H_over_R():
 def test_janssen_at_mu_02():
     """Janssen's exp(-2 mu K H/R), with K the FE's lateral ratio, is within 1.5 % of the FE's
     F_base/F_platen at the peak: the FE's vertical stress is not uniform across a slice and the
-    lateral ratio varies along the ring (the comparison is reported in the README)."""
+    lateral ratio varies along the ring (the comparison is reported in docs/wall_friction.md)."""
     mu = 0.2
     _, _, rows, _ = _run({"wall": "coulomb", "wall_friction": mu}, "force", (690e6,), (8,))
     r = rows[-1]
