@@ -2,18 +2,10 @@
 
 from __future__ import annotations
 
-import importlib.util
-
 import numpy as np
 import pytest
 
 from breakmat.models.linear_elastic import LinearElastic
-
-HAVE_SHENLIU = importlib.util.find_spec("breakmat.models.shen_liu_2019.material") is not None
-
-requires_shenliu = pytest.mark.skipif(
-    not HAVE_SHENLIU, reason="breakmat.models.shen_liu_2019.material (ShenLiu2019) is not there yet"
-)
 
 # grain-free stand-in moduli: a soil-like linear material
 E_LIN, NU_LIN = 80e6, 0.3

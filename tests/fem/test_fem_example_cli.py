@@ -7,7 +7,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from fem_helpers import requires_shenliu
 
 from breakmat.app.oedometer_cli import main as cli_main
 
@@ -21,7 +20,6 @@ def _load_example():
     return mod
 
 
-@requires_shenliu
 def test_example_coarse(tmp_path, capsys):
     ex = _load_example()
     res = ex.main(tmp_path, coarse=True, progress=False)
@@ -79,7 +77,6 @@ def test_cli_bad_config_and_default_dump(tmp_path, capsys):
 
 
 @pytest.mark.slow
-@requires_shenliu
 def test_default_run_through_cli(tmp_path, capsys):
     assert cli_main(["--out", str(tmp_path), "--no-progress"]) == 0
     assert "peak sigma_v 690 MPa" in capsys.readouterr().out

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from fem_helpers import interrupt_after, requires_shenliu
+from fem_helpers import interrupt_after
 
 from fem.oedometer import build, programme
 from fem.run import run
@@ -39,7 +39,6 @@ def _ratio(rows):
     return np.array([r["F_base"] / r["F_platen"] for r in rows])
 
 
-@requires_shenliu
 @pytest.mark.parametrize("control", ["force", "pressure", "displacement"])
 def test_mu_zero_is_the_smooth_ring(control):
     targets = (0.05, 0.01) if control == "displacement" else (690e6, 1e6)
@@ -53,7 +52,6 @@ def test_mu_zero_is_the_smooth_ring(control):
         np.testing.assert_allclose(b.stress, a.stress, rtol=1e-10, atol=1e-10 * 690e6)
 
 
-@requires_shenliu
 @pytest.mark.parametrize("control", ["force", "pressure", "displacement"])
 def test_platen_force_is_base_force_plus_ring_friction(control):
     targets = (0.05, 0.04) if control == "displacement" else (690e6, 1e6)
@@ -66,7 +64,6 @@ def test_platen_force_is_base_force_plus_ring_friction(control):
     assert 0.05 < peak["F_ring"] / peak["F_platen"] < 0.5  # the ring carries a part
 
 
-@requires_shenliu
 def test_coulomb_law_holds_at_every_wall_node():
     mu = 0.25
     # a small first unloading increment: part of the ring sticks, the rest slides back up
@@ -89,7 +86,6 @@ def test_coulomb_law_holds_at_every_wall_node():
     assert seen["stick"] > 0 and seen["slip"] > 0  # unloading sticks, loading slips
 
 
-@requires_shenliu
 def test_first_order_in_mu_is_minus_2_K0_H_over_R():
     """THEORY section 9: at mu -> 0 the stress is uniform, so F_ring = mu K0 sigma_v 2 pi R H
     and d(F_base/F_platen)/d mu = -2 K0 H / R. The FE ring leaves its two corner nodes to the
@@ -112,7 +108,6 @@ def test_first_order_in_mu_is_minus_2_K0_H_over_R():
     assert slope == pytest.approx(-2 * K0 * H / R, rel=1e-2)
 
 
-@requires_shenliu
 def test_janssen_at_mu_02():
     """Janssen's exp(-2 mu K H/R), with K the FE's lateral ratio, is within 1.5 % of the FE's
     F_base/F_platen at the peak: the FE's vertical stress is not uniform across a slice and the
@@ -126,7 +121,6 @@ def test_janssen_at_mu_02():
     assert ratio < 1 - 0.5 * 2 * mu * K0 * H / R  # friction does take a part of the load
 
 
-@requires_shenliu
 @pytest.mark.slow
 def test_base_to_platen_ratio_converges_under_refinement():
     ratios = []
@@ -144,7 +138,6 @@ def test_base_to_platen_ratio_converges_under_refinement():
     assert d2 < 0.01
 
 
-@requires_shenliu
 def test_large_mu_is_the_bonded_ring():
     targets, steps = (50e6,), (4,)
     _, b_states, b_rows, _ = _run({"wall": "rough"}, "force", targets, steps)
@@ -167,7 +160,6 @@ def test_large_mu_is_the_bonded_ring():
     assert ratios[0] > ratios[1] > ratios[2] > _ratio(b_rows)[-1]
 
 
-@requires_shenliu
 def test_force_platen_settles_uniformly_and_carries_the_target():
     oed, states, rows, _ = _run({"wall": "coulomb", "wall_friction": 0.3}, "force", (100e6,), (4,))
     c = states[-1]
@@ -177,7 +169,6 @@ def test_force_platen_settles_uniformly_and_carries_the_target():
     assert rows[-1]["sigma_v_platen"] == 100e6
 
 
-@requires_shenliu
 @pytest.mark.parametrize("side", ["platen", "base"])
 def test_frictional_platen_and_base_contacts(side):
     targets, steps = (100e6,), (4,)
@@ -219,7 +210,6 @@ def test_bad_friction_input_names_the_key(boundary, match):
         build(user)
 
 
-@requires_shenliu
 def test_resume_of_a_coulomb_ring_equals_the_uninterrupted_run(tmp_path):
     cfg = {
         "boundary": {"wall": "coulomb", "wall_friction": 0.2},
@@ -246,7 +236,6 @@ def test_resume_of_a_coulomb_ring_equals_the_uninterrupted_run(tmp_path):
     assert data(out / "oedometer.csv") == data(tmp_path / "ref" / "oedometer.csv")
 
 
-@requires_shenliu
 def test_outputs_of_a_coulomb_run(tmp_path):
     """VTU: stick/slip and the wall tractions per wall point; one depth-profile CSV per step
     whose slab means add up to the specimen means; the friction PNGs from the run's CSV."""
@@ -286,7 +275,6 @@ def test_outputs_of_a_coulomb_run(tmp_path):
     assert {"oedometer_forces.png", "oedometer_apparent.png", "oedometer_depth_D.png"} <= names
 
 
-@requires_shenliu
 def test_reused_factorisation_gives_the_fresh_factorisations_answer():
     """Issue 13's check on the Coulomb ring: GMRES preconditioned by a kept factorisation
     converges to the solution of fresh SuperLU factorisations (to 1e-9), through the reversal."""

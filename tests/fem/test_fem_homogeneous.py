@@ -10,12 +10,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from fem_helpers import requires_shenliu
 
 from fem.mesh import cylinder_mesh
 from fem.oedometer import Oedometer, programme
-
-pytestmark = requires_shenliu
 
 LAM0, D0 = 0.05, 1.5
 # load into breakage, unload, reload past the previous maximum

@@ -7,11 +7,8 @@ strain and breakage. The layers are given by element centroid height.
 from __future__ import annotations
 
 import numpy as np
-from fem_helpers import requires_shenliu
 
 from fem.run import run
-
-pytestmark = requires_shenliu
 
 
 def test_two_layers_break_differently():

@@ -6,7 +6,7 @@ import logging
 
 import numpy as np
 import pytest
-from fem_helpers import CubicVolumetric, quadratic_order, requires_shenliu
+from fem_helpers import CubicVolumetric, quadratic_order
 
 from fem.mesh import cylinder_mesh
 from fem.oedometer import Oedometer, programme
@@ -37,7 +37,6 @@ def test_quadratic_convergence_nonlinear_elastic(wall, control, t, caplog):
     assert np.all(C[-3:] < 5 * C[-3])
 
 
-@requires_shenliu
 def test_quadratic_convergence_shenliu_breaking_step():
     from breakmat.models.shen_liu_2019.material import ShenLiu2019
     from breakmat.models.shen_liu_2019.params import Parameters

@@ -6,7 +6,6 @@ import re
 
 import numpy as np
 import pytest
-from fem_helpers import requires_shenliu
 
 from breakmat.app import oedometer_plots as plots
 from breakmat.app.oedometer_cli import main as cli_main
@@ -165,7 +164,6 @@ def test_cli_missing_measured_file_fails_before_the_run(tmp_path, capsys):
     assert not (tmp_path / "o").exists()
 
 
-@requires_shenliu
 def test_cli_slag_with_measurements(tmp_path, capsys):
     (tmp_path / "meas.csv").write_text("sigma_v_MPa,e\n1,0.79\n100,0.70\n600,0.60\n10,0.72\n")
     cfg = tmp_path / "slag.toml"
@@ -182,7 +180,6 @@ def test_cli_slag_with_measurements(tmp_path, capsys):
     assert (out / "oedometer_e_log_sigma.png").read_bytes()[:8] == PNG
 
 
-@requires_shenliu
 def test_cli_measured_gradation_equals_the_material_point_path(tmp_path, capsys):
     """A sieve curve 'measured' from the material-point driver's gradation at 138 MPa.
 

@@ -12,7 +12,7 @@ import time
 import meshio
 import numpy as np
 import pytest
-from fem_helpers import installed, interrupt_after, requires_shenliu
+from fem_helpers import installed, interrupt_after
 
 from breakmat.app.oedometer_cli import main as cli_main
 from breakmat.io.stamp import leading_comments
@@ -52,7 +52,6 @@ def _assert_readable(out, basename, n_rows):
     assert not list(out.glob(".*.tmp"))  # no temporary files left behind
 
 
-@requires_shenliu
 @pytest.mark.parametrize("k", [0, 4])
 def test_interrupt_then_resume_equals_uninterrupted(tmp_path, k):
     ref = run(SLAG, tmp_path / "ref", progress=False)
@@ -164,7 +163,6 @@ def test_cli_resume_without_config_file(tmp_path, capsys):
     assert "nothing left to run" in capsys.readouterr().out
 
 
-@requires_shenliu
 def test_killed_subprocess_resumes(tmp_path):
     """SIGKILL a real `breakmat oedometer` run mid-way; the files stay readable and it
     resumes."""
@@ -208,7 +206,6 @@ def test_killed_subprocess_resumes(tmp_path):
         np.testing.assert_allclose(got[key], col, rtol=1e-12, err_msg=key)
 
 
-@requires_shenliu
 @pytest.mark.parametrize(
     "linear",
     [

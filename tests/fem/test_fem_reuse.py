@@ -10,7 +10,7 @@ import sys
 import numpy as np
 import pytest
 import scipy.sparse as sp
-from fem_helpers import CubicVolumetric, interrupt_after, requires_shenliu
+from fem_helpers import CubicVolumetric, interrupt_after
 
 from breakmat.models.shen_liu_2019.errors import BreakageError
 from fem import config
@@ -77,7 +77,6 @@ def assert_same_newton(reports, ref_reports, oed):
             assert ra[-1] <= tol and rb[-1] <= tol
 
 
-@requires_shenliu
 @pytest.mark.parametrize("wall", ["smooth", "rough"])
 @pytest.mark.parametrize("linear", REUSE)
 def test_reuse_equals_fresh_factorisations(linear, wall):
@@ -160,7 +159,6 @@ def test_reuse_across_step_cuts(linear):
 SLAG = {"mesh": {"nr": 3, "nz": 2}, "loading": {"steps": [8, 3]}}
 
 
-@requires_shenliu
 def test_resume_is_answer_neutral_across_back_ends(tmp_path):
     """Interrupted under SuperLU, resumed under every installed reuse back end (a fresh
     factorisation at the first solve), the run ends where the uninterrupted one does."""

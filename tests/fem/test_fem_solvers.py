@@ -10,11 +10,9 @@ correction differ by far less than that correction).
 
 from __future__ import annotations
 
-import importlib.util
-
 import numpy as np
 import pytest
-from fem_helpers import CubicVolumetric, requires_shenliu
+from fem_helpers import CubicVolumetric
 
 from fem import config
 from fem.linalg import (
@@ -75,8 +73,6 @@ def run_shenliu(linear="superlu", assembly="fast"):
 
 @pytest.fixture(scope="module")
 def reference():
-    if importlib.util.find_spec("breakmat.models.shen_liu_2019.material") is None:
-        pytest.skip("breakmat.models.shen_liu_2019.material (ShenLiu2019) is not there yet")
     return run_shenliu("superlu", "fast")
 
 
@@ -95,7 +91,6 @@ def assert_same(rows, c, ref_rows, ref_c):
     np.testing.assert_allclose(c.state.D, ref_c.state.D, rtol=RTOL)
 
 
-@requires_shenliu
 @pytest.mark.parametrize("linear", SOLVERS)
 def test_same_response_with_every_linear_solver(linear, reference):
     ref_rows, ref_c, ref_iters, _ = reference
@@ -107,7 +102,6 @@ def test_same_response_with_every_linear_solver(linear, reference):
     assert all(i <= j + 1 for i, j in zip(iters, ref_iters, strict=True))
 
 
-@requires_shenliu
 def test_same_response_with_skfem_assembly(reference):
     ref_rows, ref_c, ref_iters, _ = reference
     rows, c, iters, _ = run_shenliu("superlu", "skfem")

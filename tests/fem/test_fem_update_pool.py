@@ -10,7 +10,7 @@ import sys
 
 import numpy as np
 import pytest
-from fem_helpers import BrittleLinear, SlowerElsewhere, linear, requires_shenliu
+from fem_helpers import BrittleLinear, SlowerElsewhere, linear
 
 from breakmat.contract import MaterialError
 from fem import config
@@ -61,7 +61,6 @@ def _assert_same(a, b):
         assert np.array_equal(getattr(na, f.name), getattr(nb, f.name)), f.name
 
 
-@requires_shenliu
 @pytest.mark.parametrize("processes", [2, 3])
 def test_split_update_is_the_serial_one_bit_for_bit(processes):
     mat = _shenliu()
@@ -94,7 +93,6 @@ def test_linear_material_and_small_updates():
     small.close()
 
 
-@requires_shenliu
 def test_a_material_changed_after_the_start_reaches_the_workers():
     """A new initial gradation registers a breakage path in the material after the workers
     got their copy; the next split update must know it."""
@@ -227,7 +225,6 @@ def test_bad_processes_name_the_value(bad):
         config.load({"solver": {"processes": bad}})
 
 
-@requires_shenliu
 def test_an_oedometer_on_two_processes_is_the_serial_run_bit_for_bit():
     """Newton on a breaking oedometer: the same iterates, the same answer."""
     user = {
