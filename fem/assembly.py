@@ -17,8 +17,8 @@ Two assembly paths give the same vectors and matrices (to round-off, ~1e-15 rela
             K_e = \sum_q B_q^T \mathbb{D}_q B_q\,w_q,
 
   scattered by the element DOF map into a global CSR matrix of fixed sparsity (``K.data`` by
-  ``numpy.bincount`` over the precomputed COO -> CSR index). It is the default; its speed
-  against the forms is measured in ``tests/benchmarks/bench_fem.py`` (``docs/performance.md``).
+  ``numpy.bincount`` over the precomputed COO -> CSR index). It is the default;
+  ``tests/benchmarks/bench_fem.py`` times it against the forms (``docs/performance.md``).
 """
 
 from __future__ import annotations
