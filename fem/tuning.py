@@ -71,7 +71,14 @@ import threading
 
 import numpy as np
 
-__all__ = ["BLAS_ENV", "MEMORY_ENV", "active", "one_blas_thread", "process_tuning"]
+__all__ = [
+    "BLAS_ENV",
+    "MEMORY_ENV",
+    "active",
+    "keep_freed_memory",
+    "one_blas_thread",
+    "process_tuning",
+]
 
 MEMORY_ENV = "BREAKMAT_KEEP_MEMORY"
 """Set to ``0`` to leave the process's allocator and numpy's huge-page advice as they are."""
@@ -108,7 +115,8 @@ def _mallopt(settings) -> bool:
 
 def keep_freed_memory() -> tuple[dict, list]:
     """Apply the memory settings (module docstring) unless ``BREAKMAT_KEEP_MEMORY=0``:
-    ``(what was set, undo callables)``."""
+    ``(what was set, undo callables)``. :func:`process_tuning` calls it and undoes it on exit;
+    a worker process of :mod:`fem.update_pool` started inside it calls it for its whole life."""
     done, undo = {}, []
     if os.environ.get(MEMORY_ENV, "").strip() == "0":
         return done, undo

@@ -6,15 +6,19 @@ per process: those checks run in a fresh interpreter."""
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import platform
 import subprocess
 import sys
 
+import numpy as np
 import pytest
+from fem_helpers import linear
 
 from fem import tuning
+from fem.update_pool import UpdatePool
 
 GLIBC = platform.system() == "Linux" and platform.libc_ver()[0] == "glibc"
 
@@ -115,8 +119,6 @@ def test_a_freed_block_larger_than_2_gib_stays_mapped():
 
 
 def _hugepage():
-    import numpy as np
-
     return bool(np._core.multiarray._get_madvise_hugepage())
 
 
@@ -209,3 +211,42 @@ def test_a_sweeps_fe_run_runs_inside_the_tuning(monkeypatch):
     assert row["status"] == "ok" and table is not None
     assert [s["active"] for s in seen] == [True] and seen[0]["kmp"] == "0"
     assert not tuning.active() and "KMP_BLOCKTIME" not in os.environ
+
+
+class HugePageProbe:
+    """The linear material whose stress carries, in its rr component, 1 where the process that
+    updated the point has numpy's huge-page advice on, else 0."""
+
+    def __init__(self):
+        self.lin = linear()
+        self.layout = self.lin.layout
+
+    def initial_state(self, shape):
+        return self.lin.initial_state(shape)
+
+    def update(self, strain, state):
+        sig, C, new = self.lin.update(strain, state)
+        sig = sig.copy()
+        sig[..., 0] = float(_hugepage())
+        return sig, C, new
+
+
+@pytest.mark.parametrize("inside", [True, False])
+def test_the_update_pools_workers_follow_the_caller(inside, monkeypatch):
+    """A pool started inside the context tunes its worker's memory; one started outside leaves
+    the worker as a fresh interpreter is."""
+    monkeypatch.delenv(tuning.MEMORY_ENV, raising=False)
+    probe = "import numpy as np; print(int(np._core.multiarray._get_madvise_hugepage()))"
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True)
+    fresh = out.stdout.strip() == "1"
+    mat = HugePageProbe()
+    state = mat.initial_state((40, 4))
+    strain = np.zeros((40, 4, 4))
+    with tuning.process_tuning() if inside else contextlib.nullcontext():
+        caller = _hugepage()
+        with UpdatePool(mat, 2, min_points=1) as pool:
+            stress = pool.update(strain, state)[0]
+            assert pool.running
+    worker_part, caller_part = stress[0, :, 0], stress[-1, :, 0]  # the last chunk is the caller's
+    assert set(caller_part.tolist()) == {float(caller)}
+    assert set(worker_part.tolist()) == {0.0 if inside else float(fresh)}
