@@ -7,8 +7,10 @@ solves), :mod:`fem.boundary` (supports, walls and platens as boundary terms), :m
 cutting), :mod:`fem.config` (TOML schema), :mod:`fem.output` (VTU/PVD/CSV, checkpoints),
 :mod:`fem.oedometer` (the oedometer problem) and :mod:`fem.run` (a test run, step by step, with
 its files and resume). The ``breakmat oedometer`` command and its figures are in the
-application layer (:mod:`breakmat.app.oedometer_cli`, :mod:`breakmat.app.oedometer_plots`).
-See ``docs/architecture.md``.
+application layer (:mod:`breakmat.app.oedometer_cli`, :mod:`breakmat.app.oedometer_plots`);
+the process settings that command runs with are :func:`fem.tuning.process_tuning`, which a
+script enters the same way (no constructor here changes the process). See
+``docs/architecture.md``.
 """
 
 from .oedometer import Oedometer
