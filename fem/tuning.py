@@ -51,9 +51,8 @@ Two settings are not process tuning, and stay with the code whose answer they fi
   bitwise split assume. It is scoped: the previous thread count is back when the step returns
   or raises, so it does not change the process. It also keeps OpenBLAS's spinning threads off
   the cores the update's worker and the assembly need.
-- MKL's conditional numerical reproducibility, which the PARDISO back end asks for
-  (:class:`fem.direct._Pardiso`; ``MKL_CBWR`` or ``BREAKMAT_MKL_REPRODUCIBLE=0`` decide
-  otherwise): without it MKL's factorisation on two threads changes in the last bits from call
+- MKL's conditional numerical reproducibility, which the PARDISO back end of :mod:`fem.direct`
+  asks for (``MKL_CBWR`` or ``BREAKMAT_MKL_REPRODUCIBLE=0`` decide otherwise): without it MKL's factorisation on two threads changes in the last bits from call
   to call, and a resumed run would not be the uninterrupted one. MKL offers it only for the
   whole process and only before its first computation, so it cannot be scoped; it is set when a
   caller asks for a PARDISO back end, never by the import of a module.

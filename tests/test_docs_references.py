@@ -56,10 +56,17 @@ _MD_PATH = re.compile(r"`((?:breakmat|fem|tests|examples|docs|\.ci)/[\w./-]*\.(?
 
 
 def _tracked(*patterns) -> list[Path]:
-    out = subprocess.run(
-        ["git", "ls-files", *patterns], cwd=ROOT, capture_output=True, text=True, check=True
-    ).stdout.split()
-    return [ROOT / p for p in out if (ROOT / p).is_file()]
+    """The files of ``patterns`` (``dir/*.ext``, recursive) that git tracks; outside a git
+    checkout (an unpacked archive) every such file."""
+    run = subprocess.run(["git", "ls-files", *patterns], cwd=ROOT, capture_output=True, text=True)
+    if run.returncode == 0:
+        return [ROOT / p for p in run.stdout.split() if (ROOT / p).is_file()]
+    out = []
+    for pattern in patterns:
+        folder, _, name = pattern.rpartition("/")
+        found = (ROOT / folder).rglob(name) if folder else ROOT.glob(name)
+        out += sorted(p for p in found if "__pycache__" not in p.parts)
+    return out
 
 
 def _sources() -> list[Path]:
