@@ -5,7 +5,7 @@ control value; what :func:`fem.run.run` runs, step by step.
 problem (:class:`fem.solver.NewtonSolver`), the seated initial solution, the global response
 (the columns the boundary terms report, :class:`fem.boundary.Column`, then the problem's own),
 the contact state of its walls, the material's fields and their means over horizontal slabs.
-A problem (:mod:`fem.oedometer`, :mod:`fem.triaxial`, :mod:`fem.footing`, :mod:`fem.meshed`)
+A problem (:mod:`fem.oedometer`, :mod:`fem.triaxial`, :mod:`fem.footing`)
 builds its mesh, basis and terms and says three things of its own:
 
 - :attr:`~BoundaryValueProblem.RESPONSE_ORDER`: the order of the response's columns (a term's
@@ -26,7 +26,6 @@ import numpy as np
 from skfem import Basis, ElementVector
 
 from .forms import volume_weights
-from .memory import keep_freed_memory
 from .mesh import element_of
 from .solver import Committed, NewtonSolver, Problem, StepReport
 
@@ -66,7 +65,6 @@ class BoundaryValueProblem:
     WALL_UNITS = {"wall_slip": "-", "wall_shear": "Pa", "wall_normal": "Pa"}
 
     def __init__(self, basis, material, terms, state0=None, options=None):
-        keep_freed_memory()  # before the first large arrays: the assembler's
         self.basis, self.mesh, self.material = basis, basis.mesh, material
         self.problem = Problem(basis, tuple(terms))
         self.weights = volume_weights(basis)  # 2 pi r dx of the quadrature points, m^3

@@ -140,7 +140,7 @@ def default_dict() -> dict:
 
 @dataclass(frozen=True)
 class FootingConfig:
-    """A validated footing config (module docstring, :data:`PROBLEM_TOML`)."""
+    """A validated footing config (the module docstring and :data:`PROBLEM_TOML`)."""
 
     kind: str
     footing_radius: float

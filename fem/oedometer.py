@@ -67,7 +67,6 @@ from . import config as _config
 from .bvp import STEP_UNITS, BoundaryValueProblem, vector_basis
 from .forms import TWO_PI, facet_areas, normal_pressure_load
 from .materials import layer_fields, make_material
-from .memory import keep_freed_memory
 from .mesh import cylinder_mesh
 from .solver import Committed, NewtonOptions
 from .walls import PLATENS, CellDofs, Contact, cell_terms, check_names
@@ -145,7 +144,6 @@ class Oedometer(BoundaryValueProblem):
     ):
         wall, platen, base = (c if isinstance(c, Contact) else Contact(c) for c in (wall, platen, base))
         check_names(wall, control, platen, base)
-        keep_freed_memory()  # before the first large arrays: the bases' and the assembler's
         self.control = control
         self.wall, self.platen, self.base = wall, platen, base
         self.radius = float(mesh.p[0].max())

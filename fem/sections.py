@@ -49,7 +49,9 @@ def _initial_section() -> str | None:
 
 
 def _base_of(sec: str, base: dict, table: dict) -> dict:
-    """The default table a user section is merged onto (module docstring, merge rules)."""
+    """The default table a user section is merged onto: nothing of the default's
+    ``[material]`` when the user names another model, nothing of its initial section when the
+    user gives ``layers`` (with ``layers``, the section's other keys are an error)."""
     if sec == "material" and table.get("model", base.get("model")) != base.get("model"):
         return {}
     if sec == _initial_section() and "layers" in table:

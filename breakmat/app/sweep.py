@@ -362,12 +362,14 @@ def _point_run(base: dict, overrides: dict):
 def _oedometer_run(base: dict, overrides: dict):
     from fem import config as _config
     from fem.run import run
+    from fem.tuning import process_tuning
 
     from ..driver import Table
 
     cfg = _config.load(_apply(base, overrides))
     row = _summary(cfg.model, cfg.material, [layer.fields for layer in cfg.layers])
-    res = run(cfg, None, progress=False)
+    with process_tuning():  # the process settings of an FE run, as `breakmat oedometer`'s
+        res = run(cfg, None, progress=False)
     t = res.table
     row.update(_final(t, "mean_"), sigma_v_final_Pa=t["sigma_v_platen"][-1])
     return row, Table(t, res.units, cumulative=())

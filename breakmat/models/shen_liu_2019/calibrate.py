@@ -10,7 +10,7 @@ G_f from a measured breakage stress, inverting (47):
 :math:`G_f = \Theta_1 r_{max} Q\,((1+e)\sigma_f)^{5/3}/c`.
 
 :func:`calibrate` does both for a calibration config (``breakmat calibrate``,
-:func:`breakmat.io.pointconfig.load_calibrate`): E and the void ratio at the K_B stress depend on
+:func:`~breakmat.models.shen_liu_2019.calibrate_config.load_calibrate`): E and the void ratio at the K_B stress depend on
 each other through Theta(e), so it iterates; :func:`material_toml` writes the result as the
 ``[material]`` and ``[gradation]`` blocks of a run config.
 """
@@ -19,7 +19,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -29,9 +28,6 @@ from .gradation import fit_sieve
 from .micro import eta, theta, theta_1
 from .params import YIELD_RULES, Parameters
 from .validate import LAM_MIN_FLOOR, check_gradation
-
-if TYPE_CHECKING:
-    from ...io.pointconfig import CalibrateConfig
 
 
 def _check_e(e):
@@ -98,8 +94,9 @@ class Calibration:
     fit: object  # breakmat.SieveFit or None
 
 
-def calibrate(cfg: CalibrateConfig, tol: float = 1e-14, max_sweeps: int = 50) -> Calibration:
-    """E from K_B (34) and G_f from sigma_f (47), with the void ratios from (35).
+def calibrate(cfg, tol: float = 1e-14, max_sweeps: int = 50) -> Calibration:
+    """E from K_B (34) and G_f from sigma_f (47), with the void ratios from (35), for a
+    :class:`~breakmat.models.shen_liu_2019.calibrate_config.CalibrateConfig` ``cfg``.
 
     E and e_K depend on each other through Theta(e): a fixed-point iteration (a few sweeps).
     Raises ValueError if it does not converge or the gradation is ultimate.

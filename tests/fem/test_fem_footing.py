@@ -1,0 +1,63 @@
+"""The FE footing (fem.footing): on a linear-elastic layer the settlement of a smooth rigid
+punch approaches Boussinesq's half-space solution s = P (1 - nu^2) / (2 a E) as the layer
+grows and the mesh is refined; statics hold at every step; the default crushable layer breaks
+under the footing."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from fem import problems
+from fem.run import run
+
+E, NU, A = 50e6, 0.3, 0.1
+
+
+def _elastic(size: float, nr_footing: int, nr: int, nz: int, grading: float = 1.2):
+    cfg = problems.load(
+        {
+            "problem": {"kind": "footing"},
+            "material": {"model": "linear_elastic", "E": E, "nu": NU, "p0": 0.0},
+            "geometry": {"footing_radius": A, "layer_radius": size * A, "layer_depth": size * A},
+            "mesh": {"nr_footing": nr_footing, "nr": nr, "nz": nz, "grading": grading},
+            "loading": {"control": "force", "targets": [1e5], "steps": [1]},
+            "output": {"vtu": False},
+            "solver": {"processes": 1},
+        }
+    )
+    t = run(cfg, None, progress=False).table
+    P, s = t["F_footing"][-1], t["settlement"][-1]
+    return s / (P * (1 - NU**2) / (2 * A * E)), t
+
+
+def test_the_rigid_punch_on_a_large_layer():
+    """A layer of 100 a: within 2 % of the half-space (the layer's bonded base and smooth far
+    side stiffen it by about 1.3 %); refining the mesh changes it by less than 0.3 %."""
+    coarse, t = _elastic(100, 8, 30, 34)
+    fine, _ = _elastic(100, 12, 48, 52, grading=1.12)
+    assert 0.98 < fine < 1.0 and 0.98 < coarse < 1.0
+    assert abs(fine - coarse) < 3e-3
+    # the finite layer is stiffer, less so as it grows
+    small, _ = _elastic(10, 8, 16, 20)
+    assert small < coarse
+    # statics: the footing's and the surcharge's forces reach the base
+    np.testing.assert_allclose(t["F_footing"] + t["F_surcharge"], t["F_base"], rtol=1e-9, atol=1e-6)
+
+
+@pytest.mark.slow
+def test_the_default_crushable_layer_breaks_under_the_footing():
+    cfg = problems.load(
+        {
+            "problem": {"kind": "footing"},
+            "loading": {"targets": [0.01, 0.009], "steps": [10, 2]},
+            "mesh": {"nr_footing": 6, "nr": 10, "nz": 12},
+            "output": {"vtu": False},
+        }
+    )
+    res = run(cfg, None, progress=False)
+    t = res.table
+    assert np.all(np.diff(t["bearing"][:11]) > 0) and t["bearing"][-1] < t["bearing"][10]
+    np.testing.assert_allclose(t["F_footing"] + t["F_surcharge"], t["F_base"], rtol=1e-8)
+    D = np.asarray(res.final.state.D)
+    assert D.max() > 1.5 and np.median(D) == pytest.approx(1.0, abs=1e-6)  # a zone
