@@ -63,13 +63,13 @@ def _size(n: float) -> str:
 
 
 def estimate(cfg, checkpoint: bool = False) -> Budget:
-    """The :class:`Budget` of a validated :class:`fem.config.OedometerConfig`; ``checkpoint``:
-    the run keeps a checkpoint (its disk counted once)."""
-    elements = cfg.nr * cfg.nz
-    dofs = 2 * (2 * cfg.nr + 1) * (2 * cfg.nz + 1)  # quadratic quadrilaterals, 2 components
+    """The :class:`Budget` of a validated problem config (its ``elements``, ``dofs``,
+    ``total_steps``, ``intorder`` and ``vtu``); ``checkpoint``: the run keeps a checkpoint
+    (its disk counted once)."""
+    elements, dofs = cfg.elements, cfg.dofs
     per_direction = cfg.intorder // 2 + 1  # Gauss points of order intorder
     points = elements * per_direction**2
-    steps = int(sum(cfg.steps))
+    steps = cfg.total_steps
     vtu = (_VTU_BASE + _VTU_PER_ELEMENT * elements) if cfg.vtu else 0.0
     disk = (steps + 1) * (vtu + _CSV_PER_STEP) + (_CHECKPOINT_PER_DOF * dofs if checkpoint else 0)
     return Budget(dofs, points, elements, steps, _BASE_MEMORY + _MEMORY_PER_DOF * dofs, disk)

@@ -105,6 +105,13 @@ class BoundaryValueProblem:
         """Take ``c`` to control value ``t`` (Newton with step cutting)."""
         return self.solver.advance(c, t)
 
+    def summary(self, table: dict) -> str:
+        """One line on a run's table: its steps, Newton iterations and cuts."""
+        return (
+            f"{len(table['step']) - 1} steps, {int(np.sum(table['newton_iterations']))} Newton "
+            f"iterations, {int(np.sum(table['cuts']))} cuts"
+        )
+
     # ------------------------------------------------------------------ the response
 
     @property

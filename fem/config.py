@@ -187,6 +187,21 @@ class OedometerConfig:
     measured_gradations: tuple = ()  # ((sigma_v in Pa, csv path, unit or None), ...)
     kind: str = "oedometer"
 
+    @property
+    def elements(self) -> int:
+        """The number of elements of the problem's mesh."""
+        return self.nr * self.nz
+
+    @property
+    def dofs(self) -> int:
+        """The number of DOFs: quadratic quadrilaterals, two components."""
+        return 2 * (2 * self.nr + 1) * (2 * self.nz + 1)
+
+    @property
+    def total_steps(self) -> int:
+        """The steps of the programme."""
+        return int(sum(self.steps))
+
     def replace(self, **sections) -> OedometerConfig:
         """A new validated config with some sections changed, e.g. ``mesh={"nr": 4}``."""
         return from_dict(merge_config(self.raw, sections))

@@ -167,6 +167,21 @@ class FootingConfig:
     measured_csv: str = ""
     measured_gradations: tuple = ()
 
+    @property
+    def elements(self) -> int:
+        """The number of elements of the problem's mesh."""
+        return (self.nr_footing + self.nr) * self.nz
+
+    @property
+    def dofs(self) -> int:
+        """The number of DOFs: quadratic quadrilaterals, two components."""
+        return 2 * (2 * (self.nr_footing + self.nr) + 1) * (2 * self.nz + 1)
+
+    @property
+    def total_steps(self) -> int:
+        """The steps of the programme."""
+        return int(sum(self.steps))
+
     def replace(self, **sections) -> FootingConfig:
         return from_dict(merge_config(self.raw, sections))
 
@@ -385,6 +400,14 @@ class Footing(BoundaryValueProblem):
 
     def depth_slabs(self) -> int:
         return self.cfg.nz
+
+    def summary(self, table: dict) -> str:
+        """The steps, iterations and cuts, and the peak bearing stress."""
+        i = int(np.argmax(table["bearing"]))
+        return (
+            f"{super().summary(table)}; peak bearing stress {table['bearing'][i] / 1e6:.4g} "
+            f"MPa at settlement {table['settlement'][i]:.4g} m (s/a = {table['s_over_a'][i]:.4g})"
+        )
 
 
 def build(config=None) -> Footing:

@@ -212,6 +212,15 @@ class Oedometer(BoundaryValueProblem):
             "lateral_ratio": sigma_h / sigma_v_mean if sigma_v_mean > 0 else 0.0,
         }
 
+    def summary(self, table: dict) -> str:
+        """The steps, iterations and cuts, the peak platen stress and the axial strains."""
+        i = int(np.argmax(table["sigma_v_platen"]))
+        return (
+            f"{super().summary(table)}; peak sigma_v {table['sigma_v_platen'][i] / 1e6:.4g} "
+            f"MPa at axial strain {table['axial_strain'][i]:.4g}, final axial strain "
+            f"{table['axial_strain'][-1]:.4g}"
+        )
+
     def depth_slabs(self) -> int:
         """The mesh's element rows (``config.nz``), or 10."""
         return self.config.nz if self.config is not None else 10

@@ -86,14 +86,8 @@ class OedometerResult:
     units: dict = field(default_factory=dict)
 
     def summary(self) -> str:
-        t = self.table
-        i = int(np.argmax(t["sigma_v_platen"]))
-        return (
-            f"{len(t['step']) - 1} steps, {int(np.sum(t['newton_iterations']))} Newton "
-            f"iterations, {int(np.sum(t['cuts']))} cuts; peak sigma_v "
-            f"{t['sigma_v_platen'][i] / 1e6:.4g} MPa at axial strain "
-            f"{t['axial_strain'][i]:.4g}, final axial strain {t['axial_strain'][-1]:.4g}"
-        )
+        """One line on the run (the problem's :meth:`~fem.bvp.BoundaryValueProblem.summary`)."""
+        return self.oedometer.summary(self.table)
 
 
 def _attempt_line(step: int, a) -> str:

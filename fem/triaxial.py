@@ -184,6 +184,21 @@ class TriaxialConfig:
     measured_csv: str = ""
     measured_gradations: tuple = ()
 
+    @property
+    def elements(self) -> int:
+        """The number of elements of the problem's mesh."""
+        return self.nr * self.nz
+
+    @property
+    def dofs(self) -> int:
+        """The number of DOFs: quadratic quadrilaterals, two components."""
+        return 2 * (2 * self.nr + 1) * (2 * self.nz + 1)
+
+    @property
+    def total_steps(self) -> int:
+        """The steps of the programme."""
+        return self.consolidation_steps + int(sum(self.steps))
+
     def replace(self, **sections) -> TriaxialConfig:
         """A new validated config with some sections changed."""
         return from_dict(merge_config(self.raw, sections))
@@ -405,6 +420,15 @@ class Triaxial(BoundaryValueProblem):
             "q_mean": s_zz - s_rr,
             "bulge": float(c.u[self.side_r[mid]]) / cfg.radius + 0.0,
         }
+
+    def summary(self, table: dict) -> str:
+        """The steps, iterations and cuts, and the peak deviator stress."""
+        i = int(np.argmax(table["q"]))
+        return (
+            f"{super().summary(table)}; peak q {table['q'][i] / 1e6:.4g} MPa at axial strain "
+            f"{table['eps_a'][i]:.4g} (p = {table['p'][i] / 1e6:.4g} MPa), final volumetric "
+            f"strain {table['eps_v'][-1]:.4g}"
+        )
 
     def depth_units(self) -> dict:
         return {**super().depth_units(), "u_r_face": "m"}

@@ -58,7 +58,7 @@ def test_breakmat_help_subprocess_lists_subcommands():
     exe = Path(sys.executable).parent / "breakmat"
     out = subprocess.run([str(exe), "--help"], capture_output=True, text=True, timeout=60)
     assert out.returncode == 0, out.stderr
-    for cmd in ("fit", "calibrate", "point", "oedometer", "sweep", "figures"):
+    for cmd in ("fit", "calibrate", "point", "oedometer", "triaxial", "footing", "solve", "sweep", "figures"):
         assert f"  {cmd} " in out.stdout
 
 
@@ -76,7 +76,10 @@ def test_subcommand_help_lists_options_with_units(cmd, units, capsys):
     text = capsys.readouterr().out
     for u in units:
         assert u in text, (cmd, u)
-    assert set(COMMANDS) == {"fit", "calibrate", "point", "oedometer", "sweep", "figures", "plot"}
+    assert set(COMMANDS) == {
+        "fit", "calibrate", "point", "oedometer", "triaxial", "footing", "solve", "sweep",
+        "figures", "plot",
+    }
 
 
 def test_unknown_command_is_an_error(capsys):

@@ -42,6 +42,9 @@ COMMANDS = {
     "calibrate": "E from a bulk modulus K_B, G_f from a breakage stress sigma_f (TOML block)",
     "point": "material-point path: oedometer, K0, isotropic, mixed or shear (CSV, PNGs, JSON)",
     "oedometer": "axisymmetric FE oedometer with scikit-fem (VTU/PVD, CSV)",
+    "triaxial": "axisymmetric FE triaxial test: consolidation, then axial compression",
+    "footing": "axisymmetric FE rigid footing (pile tip) on a layer: load-settlement, breakage",
+    "solve": "any FE problem of a config, by its [problem] kind",
     "sweep": "parameter sweep of point or FE oedometer runs (breakmat.app.sweep)",
     "figures": "the paper's Figs. 2-7 recomputed (PNGs)",
     "plot": "re-draw the figures of a point or FE run from its CSV (PNGs)",
@@ -597,6 +600,20 @@ def _oedometer(argv) -> int:
     return fem_main(argv, prog="breakmat oedometer")
 
 
+def _fe_command(kind: str | None):
+    """The handler of an FE command (:func:`breakmat.app.oedometer_cli.main`)."""
+    name = kind or "solve"
+
+    def handler(argv) -> int:
+        try:
+            from breakmat.app.oedometer_cli import main as fem_main
+        except ImportError as exc:
+            return _fail(f"the FE host (package fem, needs scikit-fem) cannot be imported: {exc}")
+        return fem_main(argv, prog=f"breakmat {name}", kind=kind)
+
+    return handler
+
+
 def _sweep(argv) -> int:
     try:
         from . import sweep
@@ -703,6 +720,9 @@ HANDLERS = {
     "calibrate": _calibrate,
     "point": _point,
     "oedometer": _oedometer,
+    "triaxial": _fe_command("triaxial"),
+    "footing": _fe_command("footing"),
+    "solve": _fe_command(None),
     "sweep": _sweep,
     "figures": _figures,
     "plot": _plot,

@@ -1,6 +1,8 @@
-"""The ``breakmat oedometer [config.toml] --out DIR [--resume]`` command.
+"""The FE commands: ``breakmat oedometer|triaxial|footing [config.toml] --out DIR [--resume]``
+and ``breakmat solve config.toml`` (any problem, by its ``[problem] kind``).
 
-The ``breakmat`` command (:mod:`breakmat.app.cli`) hooks it in with :func:`main`.
+The ``breakmat`` command (:mod:`breakmat.app.cli`) hooks them in with :func:`main` (``kind``:
+the problem of the command, None for ``solve``).
 
 Besides the files of :func:`fem.run.run` (CSV, VTU/PVD, Newton log, merged TOML) the command
 keeps a checkpoint ``<basename>_checkpoint.npz`` after every step, so that an interrupted run
@@ -26,14 +28,26 @@ from pathlib import Path
 from .. import registry
 from ..io.runfolder import RunFolder
 
+#: What each problem's command runs, for its --help.
+DESCRIPTIONS = {
+    "oedometer": "Axisymmetric FE oedometer test (scikit-fem host of the breakmat material).",
+    "triaxial": "Axisymmetric FE triaxial test: isotropic consolidation to the cell pressure, "
+    "then axial compression by a rigid top platen (strain or deviator control; smooth, bonded "
+    "or Coulomb ends). Outputs q, p, eps_a, eps_v, the barrelling and the breakage.",
+    "footing": "Axisymmetric FE rigid footing (or pile tip) on a layer under an overburden: the "
+    "load-settlement curve, the bearing stress and the breakage zone under the footing.",
+    None: "Any FE problem of breakmat, by the config's [problem] kind (oedometer, triaxial, "
+    "footing).",
+}
 
-def build_parser(prog: str = "breakmat oedometer") -> argparse.ArgumentParser:
+
+def build_parser(prog: str = "breakmat oedometer", kind: str | None = "oedometer"):
     from fem.linalg import LINEAR_SOLVERS, auto_linear_solver, available_linear_solvers
 
     ap = argparse.ArgumentParser(
         prog=prog,
-        description="Axisymmetric FE oedometer test (scikit-fem host of the breakmat material). "
-        "SI units throughout: lengths in m, stresses in Pa (see --print-default-config).",
+        description=DESCRIPTIONS[kind]
+        + " SI units throughout: lengths in m, stresses in Pa (see --print-default-config).",
     )
     ap.add_argument(
         "config",
@@ -41,7 +55,8 @@ def build_parser(prog: str = "breakmat oedometer") -> argparse.ArgumentParser:
         help="TOML file (keys override the embedded default); with --resume and no file, the "
         "run's own merged TOML in --out is used",
     )
-    ap.add_argument("--out", default="oedometer_out", help="output folder (default: %(default)s)")
+    default_out = f"{kind or 'solve'}_out"
+    ap.add_argument("--out", default=default_out, help="output folder (default: %(default)s)")
     ap.add_argument(
         "--resume",
         action="store_true",
@@ -142,10 +157,10 @@ def _sigterm_as_interrupt():
         signal.signal(signal.SIGTERM, old)
 
 
-def _print_default_config() -> int:
-    from fem import config as _config
+def _print_default_config(kind: str | None) -> int:
+    from fem import problems
 
-    sys.stdout.write(_config.default_toml())
+    sys.stdout.write(problems.default_toml(kind or problems.DEFAULT_KIND))
     return 0
 
 
@@ -155,15 +170,30 @@ def _log_newton_history():
     logging.getLogger("fem").setLevel(logging.INFO)
 
 
-def _load_config(args, out: Path):
+def _load_config(args, out: Path, kind: str | None):
     """The run's config: the given file, or with ``--resume`` and no file the merged TOML in
-    ``out``; ``[measured]`` paths made absolute, ``--linear`` applied."""
-    from fem import config as _config
+    ``out``; ``[measured]`` paths made absolute, ``--linear`` applied. A config of another
+    problem than the command's ``kind`` is refused by name."""
+    from fem import problems
+    from fem.sections import read_source
 
     path = Path(args.config) if args.config else None
     if path is None and args.resume:
         path = _resume_config(out)
-    cfg = _with_measured_path(_config.load(path), path)
+    user = read_source(path)
+    named = problems.kind_of(user) if "problem" in user else None
+    if kind is not None and named is not None and named != kind:
+        raise ValueError(
+            f"{str(path)!r} is a config of problem.kind = {named!r}; run it with "
+            f"`breakmat {named}` or `breakmat solve`"
+        )
+    if kind is None and named is None:
+        raise ValueError(
+            f"{str(path)!r} names no problem: add [problem] kind = one of {list(problems.PROBLEMS)}"
+        )
+    if kind is not None and named is None:
+        user = {**user, "problem": {"kind": kind}}
+    cfg = _with_measured_path(problems.load(user), path)
     if args.linear is not None:
         cfg = cfg.replace(solver={"linear": args.linear})
     return cfg
@@ -273,9 +303,18 @@ def _compare(table, cfg, out: Path, measured, sieves, folder):
     return comparison, gradations
 
 
-def _write_figures(table, out: Path, basename: str, comparison, gradations, folder):
+def _write_figures(result, out: Path, basename: str, comparison, gradations, folder):
+    if result.config.kind != "oedometer":
+        from .problem_plots import problem_figures
+
+        pngs = problem_figures(result.config.kind, result, out, basename)
+        for p in pngs:
+            folder.add(p)
+        print(f"wrote {len(pngs)} figures: " + ", ".join(p.name for p in pngs))
+        return
     from . import oedometer_plots as plots
 
+    table = result.table
     depth = plots.depth_reader(out / f"{basename}.csv", basename)
     pngs = plots.response_figures(
         table, out, basename, comparison, gradations=gradations, depth=depth
@@ -289,8 +328,8 @@ def _write_provenance(folder, cfg, prog: str, command_line) -> None:
     """``<basename>_provenance.json``: versions, git revision, command line, date, the
     merged config of this run and the linear solver it uses (``linear_solver``: what
     ``"auto"`` stands for here), after those of the run it resumes."""
-    from fem import config as _config
     from fem.linalg import auto_linear_solver
+    from fem.sections import to_toml
 
     from ..io.atomic import atomic_write_text
     from .provenance import provenance_json
@@ -299,23 +338,25 @@ def _write_provenance(folder, cfg, prog: str, command_line) -> None:
     earlier = path.read_text(encoding="utf-8") if path.is_file() else None
     linear = cfg.raw["solver"]["linear"]
     used = {"linear_solver": auto_linear_solver() if linear == "auto" else linear}
-    text = provenance_json(prog, _config.to_toml(cfg.raw), command_line, earlier, used)
+    text = provenance_json(prog, to_toml(cfg.raw), command_line, earlier, used)
     atomic_write_text(path, text)
 
 
-def main(argv=None, prog: str = "breakmat oedometer") -> int:
-    """Run the command; returns the exit status (0 success, 1 failed run, 2 bad input,
-    130 interrupted)."""
-    args = build_parser(prog).parse_args(argv)
+def main(argv=None, prog: str = "breakmat oedometer", kind: str | None = "oedometer") -> int:
+    """Run the command of the problem ``kind`` (None: any, by the config); returns the exit
+    status (0 success, 1 failed run, 2 bad input, 130 interrupted)."""
+    args = build_parser(prog, kind).parse_args(argv)
     if args.print_default_config:
-        return _print_default_config()
+        return _print_default_config(kind)
+    if kind is None and args.config is None and not args.resume:
+        return _bad_input(ValueError(f"{prog} needs a config file (its [problem] kind says which)"))
     if args.verbose:
         _log_newton_history()
     from fem.solver import StepCutLimitError
 
     out = Path(args.out)
     try:
-        cfg = _load_config(args, out)
+        cfg = _load_config(args, out, kind)
         measured, sieves = _read_measurements(cfg)
     except (ValueError, KeyboardInterrupt) as exc:
         return _run_failed(exc, out, args, prog)
@@ -349,6 +390,6 @@ def main(argv=None, prog: str = "breakmat oedometer") -> int:
         except _Incomparable as exc:
             return _bad_input(exc)
         if not args.no_plots:
-            _write_figures(result.table, out, cfg.basename, comparison, gradations, folder)
+            _write_figures(result, out, cfg.basename, comparison, gradations, folder)
     print(result.summary())
     return 0
