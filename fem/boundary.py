@@ -60,6 +60,7 @@ __all__ = [
     "BoundaryForce",
     "BoundaryTerm",
     "Column",
+    "CornerShares",
     "TermDefaults",
     "CoulombFriction",
     "ForcePlaten",
@@ -83,7 +84,12 @@ class Column:
     - ``"displacement"``: ``weights * u`` on ``dofs``, or ``weights @ u`` for a full-length
       ``weights`` vector and no ``dofs`` (m);
     - ``"control"``: ``scale * t``;
-    - ``"load"``: the term's given load :meth:`BoundaryTerm.load` at t, summed (N).
+    - ``"load"``: the term's given load :meth:`BoundaryTerm.load` at t, summed (N);
+    - ``"force"``: the term's own force on ``dofs`` at the committed solution (N: a wall's
+      friction, which the reactions leave out).
+
+    ``own_dofs`` adds the term's own force on those DOFs to a ``"reaction"`` column (a bonded
+    wall's reactions and its corners' shares).
 
     Attributes
     ----------
@@ -99,18 +105,27 @@ class Column:
     sign: float = 1.0
     scale: float = 1.0
     divide: float = 1.0
+    own_dofs: np.ndarray | None = None
 
     def __post_init__(self):
-        if self.of not in ("reaction", "displacement", "control", "load"):
-            raise ValueError(f"Column.of must be reaction, displacement, control or load; got {self.of!r}")
-        if self.dofs is not None:
-            object.__setattr__(self, "dofs", np.unique(np.asarray(self.dofs, dtype=np.int64)))
+        if self.of not in ("reaction", "displacement", "control", "load", "force"):
+            raise ValueError(
+                f"Column.of must be reaction, displacement, control, load or force; got {self.of!r}"
+            )
+        for name in ("dofs", "own_dofs"):
+            if getattr(self, name) is not None:
+                value = np.unique(np.asarray(getattr(self, name), dtype=np.int64))
+                object.__setattr__(self, name, value)
 
-    def value(self, term, u: np.ndarray, t: float, reaction: np.ndarray) -> float:
-        """The column's value at the solution ``u``, the control value ``t`` and the reaction
-        forces ``reaction`` (N,) of ``term``."""
+    def value(self, term, u: np.ndarray, t: float, reaction: np.ndarray, own=None) -> float:
+        """The column's value at the solution ``u``, the control value ``t``, the reaction
+        forces ``reaction`` (N,) and ``term``'s own force ``own`` (N,)."""
         if self.of == "reaction":
             x = float(reaction[self.dofs].sum())
+            if self.own_dofs is not None and own is not None:
+                x += float(own[self.own_dofs].sum())
+        elif self.of == "force":
+            x = 0.0 if own is None else float(own[self.dofs].sum())
         elif self.of == "displacement":
             if self.dofs is None:
                 x = float(self.weights @ u)
@@ -140,20 +155,29 @@ class BoundaryTerm(Protocol):
         a stress, ``"-"`` for an axial strain); None for a term that t does not drive.
     columns : tuple of Column
         The response columns the term reports (module docstring; empty for none).
+    absorbs : int
+        The term's level (:meth:`fem.solver.Problem.term_forces`): 0 for a term whose force
+        does not hold a constraint row; a term of a higher level replaces rows by constraints
+        and takes the forces of the lower levels on its DOFs into account (1: a frictional
+        wall, which holds against a pressure; 2: a rigid platen, which holds against the
+        wall's friction on its nodes). The reactions of the response are :math:`f_{int}` less
+        the forces of the terms below level 2.
     """
 
     name: str
     dofs: np.ndarray
     control_unit: str | None
     columns: tuple[Column, ...]
+    absorbs: int
 
     def load(self, t: float) -> np.ndarray | None:
         """The part of the term's force that is a given load, a function of t alone (N,), N
         (a pressure); None for none. The reactions are :math:`f_{int}` less these loads."""
         ...
 
-    def contact(self, reaction: np.ndarray, state: Any) -> dict | None:
-        """The state of a contact term's nodes at a committed solution (``name``, ``mu``,
+    def contact(self, reaction: np.ndarray, state: Any, own: np.ndarray | None) -> dict | None:
+        """The state of a contact term's nodes at a committed solution, from the reactions,
+        its committed state and its own force ``own`` (``name``, ``mu``,
         ``normal`` and ``tangential`` DOFs, ``slip`` (1 slip, 0 stick), the nodal forces
         ``N`` and ``T``, N, and the tractions ``sigma_n`` and ``tau``, Pa); None for a term
         that is not a contact."""
@@ -206,6 +230,7 @@ class TermDefaults:
     dofs = _NO_DOFS
     control_unit: str | None = None
     columns: tuple[Column, ...] = ()
+    absorbs = 0
 
     def prescribed(self, t: float) -> np.ndarray:
         return np.zeros(len(self.dofs))
@@ -219,7 +244,7 @@ class TermDefaults:
     def force(self, u, t, state, f_int, k):
         return BoundaryForce(state=state)
 
-    def contact(self, reaction, state):
+    def contact(self, reaction, state, own):
         return None
 
 
@@ -299,6 +324,7 @@ class ForcePlaten(TermDefaults):
     """
 
     control_unit = "Pa"
+    absorbs = 2
 
     def __init__(self, dofs, unit_force: np.ndarray, name: str = "platen", columns=()):
         self.name = name
@@ -324,6 +350,42 @@ class ForcePlaten(TermDefaults):
 
     def __repr__(self) -> str:
         return f"ForcePlaten({len(self.top)} DOFs)"
+
+
+class CornerShares(TermDefaults):
+    r"""The corners' share of a bonded wall's friction: at a corner node whose tangential DOF
+    another term holds (the base, a rigid platen) the wall's tangential force is its
+    neighbour's mobilised ratio times the corner's normal force,
+    :math:`\lambda_c = (f_{int,j} / N_j)\,N_c^+` (``corners``: the corner's normal and
+    tangential DOFs, the neighbour's normal and tangential DOFs; ``outward`` as for
+    :class:`CoulombFriction`). A level-1 term (:attr:`BoundaryTerm.absorbs`): the corner's
+    reaction moves from the term that holds it to the wall."""
+
+    absorbs = 1
+
+    def __init__(self, name: str, corners, outward: float, columns=()):
+        self.name, self.outward = name, float(outward)
+        self.corners = tuple(tuple(int(x) for x in c) for c in corners)
+        self.columns = tuple(columns)
+
+    def force(self, u, t, state, f_int, k):
+        n, out = len(u), self.outward
+        f = np.zeros(n)
+        rows, cols, vals = [], [], []
+        for nor_c, tan_c, nor_j, tan_j in self.corners:
+            Nc, Nj = -out * f_int[nor_c], -out * f_int[nor_j]
+            if not (Nj > 0 and Nc > 0):
+                continue
+            rho = f_int[tan_j] / Nj
+            f[tan_c] = rho * Nc
+            rows += [tan_c] * 3
+            cols += [nor_c, tan_j, nor_j]
+            vals += [rho * out, -Nc / Nj, -rho * Nc / Nj * out]
+        C = _rows(n, np.array(rows, dtype=np.int64), np.array(cols, dtype=np.int64), np.array(vals)) if rows else None
+        return BoundaryForce(f=f, C=C, state=state)
+
+    def __repr__(self) -> str:
+        return f"CornerShares({self.name!r}, {len(self.corners)} corners)"
 
 
 @dataclass(frozen=True)
@@ -376,9 +438,16 @@ class CoulombFriction(TermDefaults):
     :math:`N_i \le 0`, the node is free (the smooth wall).
     """
 
-    def __init__(self, name, normal, tangential, outward: float, mu: float, area=None, columns=()):
+    absorbs = 1
+
+    def __init__(
+        self, name, normal, tangential, outward: float, mu: float, area=None, columns=(), corners=()
+    ):
         self.name = name
         self.columns = tuple(columns)
+        #: the wall's corner nodes, whose tangential DOF another term holds (the base, a rigid
+        #: platen): (normal DOF, tangential DOF, index of the neighbouring wall node)
+        self.corners = tuple((int(a), int(b), int(j)) for a, b, j in corners)
         self.normal = np.asarray(normal, dtype=np.int64)
         self.tangential = np.asarray(tangential, dtype=np.int64)
         if self.normal.shape != self.tangential.shape:
@@ -426,14 +495,51 @@ class CoulombFriction(TermDefaults):
                 np.r_[tan[st], nor[on]],
                 np.r_[-np.ones(st.sum()), a[on]],
             )
+        if self.corners:
+            K, C = self._corners(f, K, C, f_int, N, slip, c, n)
         trial = FrictionState(
             ut.copy(), slip.astype(np.int8), np.array(float(t)), np.array(direction)
         )
         return BoundaryForce(f, K, C, trial)
 
-    def contact(self, reaction, state: FrictionState) -> dict:
+    def _corners(self, f, K, C, f_int, N, slip, c, n):
+        r"""The corner nodes' share of the wall friction, in ``f`` (and its derivatives added to
+        ``K`` and ``C``): a corner carries its neighbour's mobilised ratio,
+        :math:`\lambda_c = (\lambda_j / N_j)\,N_c^+` (zero where :math:`N_j \le 0`), which is
+        :math:`\mu N_c^+` in the direction of the neighbour's slip where it slips. The
+        corner's tangential DOF is held by another term (the base's support, a platen), so
+        the force moves the corner's reaction from that term to the wall."""
+        rows, cols, kv, cv, krows, kcols = [], [], [], [], [], []
+        out = self.outward
+        for nor_c, tan_c, j in self.corners:
+            Nc, Nj = -out * f_int[nor_c], N[j]
+            if not (Nj > 0 and Nc > 0):
+                continue
+            lam = f[self.tangential[j]]
+            rho = lam / Nj
+            f[tan_c] = rho * Nc
+            rows += [tan_c]
+            cols += [nor_c]
+            cv += [rho * out]  # -d lam_c / d f_int at the corner's normal DOF
+            if not slip[j]:  # lam_j = xi_j: its derivatives through the neighbour
+                tj, nj = self.tangential[j], self.normal[j]
+                rows += [tan_c, tan_c]
+                cols += [tj, nj]
+                cv += [-Nc / Nj, -rho * Nc / Nj * out]
+                krows.append(tan_c)
+                kcols.append(tj)
+                kv.append(c[j] * Nc / Nj)
+        if rows:
+            extra = _rows(n, np.array(rows), np.array(cols), np.array(cv))
+            C = extra if C is None else C + extra
+        if krows:
+            extra = _rows(n, np.array(krows), np.array(kcols), np.array(kv))
+            K = extra if K is None else K + extra
+        return K, C
+
+    def contact(self, reaction, state: FrictionState, own) -> dict:
         N = -self.outward * reaction[self.normal]
-        T = reaction[self.tangential]
+        T = own[self.tangential]
         area = self.area
         return {
             "name": self.name,

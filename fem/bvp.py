@@ -136,11 +136,23 @@ class BoundaryValueProblem:
         names = sorted(reported, key=lambda k: order.get(k, len(order)))
         return {"step": "-", **{k: reported[k] for k in names}, **STEP_UNITS}
 
-    def reaction(self, c: Committed) -> np.ndarray:
-        """The forces the boundary applies to the soil beyond the given loads, (N,), N: the
-        internal force less the terms' loads (:meth:`fem.boundary.BoundaryTerm.load`)."""
-        loads = [f for f in (t.load(c.t) for t in self.problem.terms) if f is not None]
-        return c.f_int - sum(loads) if loads else c.f_int
+    def forces(self, c: Committed) -> list:
+        """Every term's force (N,) at the committed solution ``c`` (None for a term without
+        one), :meth:`fem.solver.Problem.term_forces`."""
+        k = np.zeros(self.basis.N)  # the constraint rows' scale: their gaps are closed at c
+        out = self.problem.term_forces(c.u, c.t, c.boundary, c.f_int, k)
+        return [b.f for b in out]
+
+    def reaction(self, c: Committed, forces=None) -> np.ndarray:
+        """The reactions, (N,), N: the internal force less the forces of the terms below level
+        2 (:attr:`fem.boundary.BoundaryTerm.absorbs`: the given loads, a wall's friction), i.e.
+        the forces of the supports and the platens on the soil."""
+        forces = self.forces(c) if forces is None else forces
+        f = np.zeros(self.basis.N)
+        for term, b in zip(self.problem.terms, forces, strict=True):
+            if b is not None and term.absorbs < 2:
+                f += b
+        return c.f_int - f
 
     def own_response(self, c: Committed, reported: dict) -> dict:
         """The problem's own columns (:attr:`OWN_UNITS`) of ``c``, from the terms' ones."""
@@ -149,11 +161,12 @@ class BoundaryValueProblem:
     def response(self, c: Committed) -> dict:
         """Global response of a committed solution: the terms' columns and the problem's own,
         in the order of :meth:`response_units`."""
-        reaction = self.reaction(c)
+        forces = self.forces(c)
+        reaction = self.reaction(c, forces)
         out = {"control": c.t}
-        for term in self.problem.terms:
+        for term, own in zip(self.problem.terms, forces, strict=True):
             for col in term.columns:
-                out[col.name] = col.value(term, c.u, c.t, reaction)
+                out[col.name] = col.value(term, c.u, c.t, reaction, own)
         out.update(self.own_response(c, out))
         return {k: out[k] for k in self.response_units() if k in out}
 
@@ -167,10 +180,11 @@ class BoundaryValueProblem:
     def wall_nodes(self, c: Committed) -> list[dict]:
         """The contact terms' nodes of a committed solution, one dict per contact term
         (:meth:`fem.boundary.BoundaryTerm.contact`)."""
-        reaction = self.reaction(c)
+        forces = self.forces(c)
+        reaction = self.reaction(c, forces)
         out = []
-        for term, st in zip(self.problem.terms, c.boundary, strict=True):
-            nodes = term.contact(reaction, st)
+        for term, st, own in zip(self.problem.terms, c.boundary, forces, strict=True):
+            nodes = term.contact(reaction, st, own)
             if nodes is not None:
                 out.append(nodes)
         return out

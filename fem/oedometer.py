@@ -179,6 +179,10 @@ class Oedometer(BoundaryValueProblem):
             facet_area=self.facet_area,
             base_r=np.setdiff1d(b.get_dofs("bottom").all("u^1"), edge),
             top_r=np.setdiff1d(b.get_dofs("top").all("u^1"), edge),
+            corner_z=np.intersect1d(
+                b.get_dofs("outer").all("u^2"), np.concatenate([base_z, top_z])
+            ),
+            dof_z=np.asarray(b.doflocs[1]),
         )
         self.axis_r, self.base_z, self.ring_r, self.top_z, self.ring_z = (
             axis_r,

@@ -355,20 +355,67 @@ class Problem:
         :math:`-\partial f/\partial u` and coupling :math:`-\partial f/\partial f_{int}` (each
         None when no term has one) at ``u``, ``t`` and the internal force ``f_int``, from their
         committed ``states`` (:mod:`fem.boundary`); ``k`` (N,) is the diagonal of the material
-        stiffness, the scale of constraint rows."""
+        stiffness, the scale of constraint rows (:meth:`term_forces`)."""
         f = np.zeros(self.basis.N)
         K = C = None
-        trial = []
-        for term, st in zip(self.terms, states, strict=True):
-            b = term.force(u, t, st, f_int, k)
+        forces = self.term_forces(u, t, states, f_int, k)
+        for b in forces:
             if b.f is not None:
                 f += b.f
             if b.K is not None:
                 K = b.K if K is None else K + b.K
             if b.C is not None:
                 C = b.C if C is None else C + b.C
-            trial.append(b.state)
-        return f, K, C, tuple(trial)
+        return f, K, C, tuple(b.state for b in forces)
+
+    def term_forces(self, u: np.ndarray, t: float, states: tuple, f_int: np.ndarray, k) -> list:
+        r"""The :class:`~fem.boundary.BoundaryForce` of every term (in the terms' order).
+
+        The terms are evaluated by their :attr:`~fem.boundary.BoundaryTerm.absorbs` level: a
+        term of level L takes, in place of :math:`f_{int}`, :math:`g = f_{int} - f_{<L}` with
+        :math:`f_{<L}` the forces of the terms of lower levels (a constraint row on a DOF that
+        another term loads holds the constraint: a frictional node under a pressure, a
+        platen's node that the wall's friction acts on); its derivatives follow by the chain
+        rule, :math:`K = K^0 + C^0 K_{<L}`, :math:`C = C^0 (I + C_{<L})`."""
+        out = [None] * len(self.terms)
+        f = None
+        K = C = None
+        for level in sorted({term.absorbs for term in self.terms}):
+            below = (f, K, C)
+            for i, (term, st) in enumerate(zip(self.terms, states, strict=True)):
+                if term.absorbs != level:
+                    continue
+                g = f_int if below[0] is None else f_int - below[0]
+                b = term.force(u, t, st, g, k)
+                if level and b.C is not None:
+                    K_b, C_b = _chain(b.K, b.C, below[1], below[2])
+                    b = b._replace(K=K_b, C=C_b)
+                out[i] = b
+            for b in (out[i] for i, term in enumerate(self.terms) if term.absorbs == level):
+                if b.f is not None:
+                    f = b.f.copy() if f is None else f + b.f
+                if b.K is not None:
+                    K = b.K if K is None else K + b.K
+                if b.C is not None:
+                    C = b.C if C is None else C + b.C
+        return out
+
+
+def _chain(K0, C0, K_below, C_below):
+    """``(K, C)`` of a term evaluated at :math:`g = f_{int} - f_{<L}`:
+    :math:`K^0 + C^0 K_{<L}` and :math:`C^0 + C^0 C_{<L}`; the products are left out where they
+    vanish (no lower-level force on the term's DOFs), so the matrices stay as they were."""
+    extra_K = None if K_below is None else C0 @ K_below
+    extra_C = None if C_below is None else C0 @ C_below
+    if extra_K is not None:
+        extra_K.eliminate_zeros()
+        if extra_K.nnz:
+            K0 = extra_K if K0 is None else K0 + extra_K
+    if extra_C is not None:
+        extra_C.eliminate_zeros()
+        if extra_C.nnz:
+            C0 = C0 + extra_C
+    return K0, C0
 
 
 class NewtonSolver:

@@ -115,6 +115,7 @@ class StagedPlaten(TermDefaults):
     """
 
     control_unit = "-"
+    absorbs = 2
 
     def __init__(self, name, dofs, mode, force, settlement, columns=()):
         self.name = name

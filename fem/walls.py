@@ -37,6 +37,7 @@ import numpy as np
 from .boundary import (
     BoundaryTerm,
     Column,
+    CornerShares,
     CoulombFriction,
     ForcePlaten,
     RigidPlaten,
@@ -87,6 +88,10 @@ class CellDofs:
         Weights (N,) of the area-weighted mean of u_z on the top (``top_mean @ u``).
     facet_area : numpy.ndarray
         The consistent area of each boundary DOF (the load of a unit traction), m^2.
+    corner_z : numpy.ndarray
+        The u_z DOFs of the ring's two corners (base and top), whichever term holds them.
+    dof_z : numpy.ndarray
+        The height of every DOF's node (N,), m.
     """
 
     axis_r: np.ndarray
@@ -103,6 +108,8 @@ class CellDofs:
     facet_area: np.ndarray
     base_r: np.ndarray = field(default_factory=lambda: _NONE)
     top_r: np.ndarray = field(default_factory=lambda: _NONE)
+    corner_z: np.ndarray = field(default_factory=lambda: _NONE)
+    dof_z: np.ndarray = field(default_factory=lambda: _NONE)
 
 
 @dataclass(frozen=True)
@@ -138,22 +145,49 @@ def smooth_ring(d: CellDofs, mu: float = 0.0) -> list[BoundaryTerm]:
 
 def rough_ring(d: CellDofs, mu: float = 0.0) -> list[BoundaryTerm]:
     """A bonded (rough) rigid ring: u_r = u_z = 0, no slip (the top corner too under a flexible
-    platen)."""
+    platen); the corners that the base or a rigid platen holds carry their share of the wall's
+    force (:class:`fem.boundary.CornerShares`)."""
     z = np.concatenate([d.ring_z, d.top_corner_z])
-    return [_ring_support(d, "rough ring", np.concatenate([d.ring_r, z]), z)]
+    held = np.setdiff1d(d.corner_z, d.top_corner_z)
+    corners = []
+    if len(z) and len(d.dof_z):
+        for c in held:
+            j = z[int(np.argmin(np.abs(d.dof_z[z] - d.dof_z[c])))]
+            corners.append((c - 1, c, j - 1, j))
+    sigma_h = Column("sigma_h_ring", "Pa", "reaction", d.ring_r, sign=-1.0, divide=d.ring_area)
+    shares = (
+        Column("F_ring", "N", "reaction", z, own_dofs=held),
+        Column("tau_ring", "Pa", "reaction", z, divide=d.ring_area, own_dofs=held),
+    )
+    return [
+        Support("rough ring", np.concatenate([d.ring_r, z]), (sigma_h,)),
+        CornerShares("rough ring corners", corners, +1, shares),
+    ]
 
 
 def coulomb_ring(d: CellDofs, mu: float = 0.0) -> list[BoundaryTerm]:
-    """A rigid ring with Coulomb friction ``mu``: u_r = 0, stick or slip along z. Under a
-    flexible platen the top corner's u_z is left to the pressure (the friction term would not
-    see the pressure load on that DOF)."""
+    """A rigid ring with Coulomb friction ``mu``: u_r = 0, stick or slip along z, on every
+    node of the ring: the nodes between the corners, the top corner under a flexible platen
+    (the friction holds against the pressure on it, :mod:`fem.boundary`), and the corners
+    whose u_z the base or a rigid platen holds, which carry their share of the friction
+    (:meth:`fem.boundary.CoulombFriction._corners`)."""
     sigma_h = Column("sigma_h_ring", "Pa", "reaction", d.ring_r, sign=-1.0, divide=d.ring_area)
-    area = d.facet_area[d.ring_z]
+    tan = np.concatenate([d.ring_z, d.top_corner_z])
+    held = np.setdiff1d(d.corner_z, d.top_corner_z)
+    corners = []
+    if len(tan) and len(d.dof_z):
+        z = d.dof_z[tan]
+        for c in held:  # its neighbour: the wall node nearest in height
+            corners.append((c - 1, c, int(np.argmin(np.abs(z - d.dof_z[c])))))
+    everything = np.concatenate([tan, held])
+    columns = (
+        Column("F_ring", "N", "force", everything),
+        Column("tau_ring", "Pa", "force", everything, divide=d.ring_area),
+    )
+    area = d.facet_area[tan]
     return [
         Support("ring", d.ring_r, (sigma_h,)),
-        CoulombFriction(
-            "ring friction", d.ring_z - 1, d.ring_z, +1, mu, area, _ring_columns(d, d.ring_z)
-        ),
+        CoulombFriction("ring friction", tan - 1, tan, +1, mu, area, columns, corners),
     ]
 
 

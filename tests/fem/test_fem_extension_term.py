@@ -41,7 +41,7 @@ def elastic_ring(d: walls.CellDofs, mu: float = 0.0):
     ring = np.asarray(d.ring_r)
     w = d.facet_area[ring] / d.facet_area[ring].sum()
     columns = (
-        Column("sigma_h_ring", "Pa", "reaction", ring, sign=-1.0, divide=d.ring_area),
+        Column("sigma_h_ring", "Pa", "force", ring, sign=-1.0, divide=d.ring_area),
         Column("F_ring", "N", "reaction", np.zeros(0, np.int64)),
         Column("tau_ring", "Pa", "reaction", np.zeros(0, np.int64)),
         Column("ring_expansion", "m", "displacement", ring, weights=w),

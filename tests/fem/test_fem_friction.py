@@ -86,13 +86,13 @@ def test_coulomb_law_holds_at_every_wall_node():
     assert seen["stick"] > 0 and seen["slip"] > 0  # unloading sticks, loading slips
 
 
-def test_first_order_in_mu_is_minus_2_K0_H_over_R():
+@pytest.mark.parametrize("mesh", [None, {"nr": 2, "nz": 40}], ids=["default", "fine"])
+def test_first_order_in_mu_is_minus_2_K0_H_over_R(mesh):
     """THEORY section 9: at mu -> 0 the stress is uniform, so F_ring = mu K0 sigma_v 2 pi R H
-    and d(F_base/F_platen)/d mu = -2 K0 H / R. The FE ring leaves its two corner nodes to the
-    platen and the base, so its exact first-order slope is -2 K0 H_f / R with H_f the ring's
-    frictional height (the consistent areas of its friction nodes over 2 pi R, H - h/3 on a
-    uniform mesh); on 40 element rows the two differ by 0.8 %."""
-    mesh = {"nr": 2, "nz": 40}
+    and d(F_base/F_platen)/d mu = -2 K0 H / R. Every ring node carries its share, the corners
+    too (the base's and the platen's, :meth:`fem.boundary.CoulombFriction._corners`), so the
+    slope is the closed form's on any mesh: within 1e-5 (it was short by h/(3H), 5.6 % on the
+    default mesh, while the corners were left out)."""
     mu1, mu2 = 1e-3, 2e-3
     slopes = []
     for mu in (mu1, mu2):
@@ -101,11 +101,10 @@ def test_first_order_in_mu_is_minus_2_K0_H_over_R():
         )
         slopes.append((_ratio(rows)[1] - 1) / mu)
     slope = 2 * slopes[0] - slopes[1]  # Richardson: removes the O(mu) term
-    area = oed.facet_area[oed.problem.terms[3].tangential].sum()
-    H_f = area / (2 * np.pi * R)
-    assert H_f == pytest.approx(H - H / 40 / 3, rel=1e-12)
-    assert slope == pytest.approx(-2 * K0 * H_f / R, rel=1e-3)
-    assert slope == pytest.approx(-2 * K0 * H / R, rel=1e-2)
+    assert slope == pytest.approx(-2 * K0 * H / R, rel=1e-5)
+    # the corners' shares: the friction term's force at the base's and the platen's corner
+    ring = oed.problem.terms[3]
+    assert len(ring.corners) == 2
 
 
 def test_janssen_at_mu_02():

@@ -49,7 +49,9 @@ def test_rough_wall_displacement_control():
     print("  sigma_v platen", platen)
     db = np.abs(np.diff(base)) / base[-1]
     print("  relative changes of the base stress", db)
-    assert np.all(db < 5e-4) and db[-1] < 3e-5
+    # the corners' shares of the wall's force (fem.boundary.CornerShares) move O(h^2) of the
+    # base's reaction to the ring: it converges at second order
+    assert np.all(db[1:] < 0.3 * db[:-1]) and db[-1] < 2e-3
     # exact on every mesh: the virtual field v = (r, 0) gives R F_ring = int (s_rr + s_tt) dV
     # = lambda int tr(eps) dV * 2 + ..., where int (eps_rr + eps_tt) dV = 0 and int eps_zz dV
     # = -t pi R^2 H, so sigma_h = lambda t for the linear material
@@ -57,7 +59,9 @@ def test_rough_wall_displacement_control():
     # the singular corner: the platen stress grows by a constant per halving of h (log h)
     dp = np.diff(platen)
     assert np.all(dp > 0)
-    assert np.ptp(dp) < 0.05 * dp.mean()
+    # (from 4 elements on: the top corner's share of the ring's force, which the platen's
+    # reaction no longer counts, is not yet asymptotic on 2)
+    assert np.ptp(dp[1:]) < 0.05 * dp[1:].mean()
     # force balance: platen = base + wall friction (2 pi R H tau / pi R^2)
     for x in r:
         assert x["sigma_v_platen"] == pytest.approx(
