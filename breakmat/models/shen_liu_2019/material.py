@@ -180,6 +180,8 @@ class ShenLiu2019:
             released=np.zeros(shape),
             dissipated_shear=np.zeros(shape),
             surface=np.zeros(shape),
+            H_p=np.zeros_like(Z),
+            dissipated_compaction=np.zeros(shape),
         )
 
     # ------------------------------------------------------------------ the update
@@ -276,6 +278,8 @@ class ShenLiu2019:
             released=state.released + rel.reshape(shape),
             dissipated_shear=state.dissipated_shear + shear.reshape(shape),
             surface=state.surface + surf.reshape(shape),
+            H_p=state.H_p,
+            dissipated_compaction=state.dissipated_compaction,
         )
         return sig.reshape(shape + (nc,)), tangent.reshape(shape + (nc, nc)), new
 

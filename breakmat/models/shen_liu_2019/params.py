@@ -46,6 +46,13 @@ class Parameters:
         stress p; ``"energy"`` the pressure p_Psi = (Psi(Z)/Theta_0)^(3/5) with the same stored
         energy, equal to p on the isotropic axis and larger under shear (the oedometer breaks
         earlier, by the factor (1 + 16 b/9)^(-3/5) on the onset p).
+    coupling_angle : float
+        Coupling angle omega of the plastic compaction from breakage (THEORY 10), degrees, in
+        [0, 90). While a point breaks its plastic Hertz strain H_p dissipates
+        sigma : dH_p = tan^2(omega) dPhi_b (Phi_b the elastic energy released by breakage),
+        along the normal of the modified-Cam-clay ellipse of aspect M_p,
+        M_p^2 = x^2 + 3 x (:attr:`M_p`). Default 0: no compaction, the paper's model. With
+        omega > 0 the shear strength must stay inside that ellipse, M < M_p.
     """
 
     E: float
@@ -59,6 +66,7 @@ class Parameters:
     p0: float = 1e3
     friction_angle: float | None = None
     breakage_driver: str = "p"
+    coupling_angle: float = 0.0
 
     def __post_init__(self):
         for f in fields(self):
@@ -96,6 +104,17 @@ class Parameters:
             raise ValueError(
                 f"yield_rule must be one of {sorted(YIELD_RULES)}; got {self.yield_rule!r}"
             )
+        if not 0.0 <= self.coupling_angle < 90.0:
+            raise ValueError(
+                f"coupling_angle must lie in [0, 90) degrees; got {self.coupling_angle!r}"
+            )
+        if self.coupling_angle > 0 and not self.M < self.M_p:
+            raise ValueError(
+                f"coupling_angle = {self.coupling_angle!r} > 0 needs friction_angle < "
+                f"{math.degrees(math.asin(3.0 * self.M_p / (6.0 + self.M_p))):.6g} degrees "
+                f"(M < M_p = {self.M_p:.6g}, the aspect of the compaction ellipse, THEORY 10); "
+                f"got friction_angle = {self.friction_angle!r} (M = {self.M:.6g})"
+            )
 
     @property
     def c(self) -> float:
@@ -107,6 +126,18 @@ class Parameters:
         """Slope of the shear strength q <= M p: M = 6 sin(phi) / (3 - sin(phi)) (THEORY 6)."""
         s = math.sin(math.radians(self.friction_angle))
         return 6.0 * s / (3.0 - s)
+
+    @property
+    def M_p(self) -> float:
+        """Aspect of the compaction ellipse (THEORY 10): M_p^2 = x^2 + 3 x, x = 3(1 - k0)/(1 + 2 k0)
+        the oedometric q/p, so that the ellipse's normal at q/p = x is uniaxial."""
+        x = 3.0 * (1.0 - self.k0) / (1.0 + 2.0 * self.k0)
+        return math.sqrt(x * x + 3.0 * x)
+
+    @property
+    def tan2_omega(self) -> float:
+        """tan^2(coupling_angle): the compaction dissipation per unit of released energy."""
+        return math.tan(math.radians(self.coupling_angle)) ** 2
 
     def replace(self, **changes) -> Parameters:
         """A copy with some fields changed (validated again)."""

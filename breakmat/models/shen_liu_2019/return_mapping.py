@@ -319,6 +319,14 @@ def step_energies(mat, path, tr: _Trial, brk, Ztr, Z, sig, ret, t_n, moved, zr, 
     psi_1 = psi(mat, Z[:, mv], tuple(x[mv] for x in zr))
     eta_n, eta_j, eta1 = tr.eta_n[mv], brk.eta_j[mv], eta_1[mv]
     rel_o[mv] = -psi_s * (eta_j - eta_n) - 0.5 * (psi_s + psi_1) * (eta1 - eta_j)
+    surf_o[mv] = surface_energy(mat, path, tr, brk, moved)
+
+
+def surface_energy(mat, path, tr: _Trial, brk, moved):
+    """The step's surface energy (the c G_f dS term of the yield, module docstring, Energy
+    audit) of the points ``moved`` (:func:`gradation_into`), trapezoidal in h' over the
+    hardening, at h'(eps*) over the crushing jump."""
+    mv = moved.idx
     cub_s = path.cubics["s"]
     s_n = cubic_value(cub_s, tr.i_n[mv], tr.u_n[mv])
     s_j = _path_s(path, brk.t_j[mv], brk.i_j[mv])
@@ -328,7 +336,7 @@ def step_energies(mat, path, tr: _Trial, brk, Ztr, Z, sig, ret, t_n, moved, zr, 
     hp_s = brk.hp_s[mv]
     P = mat.params
     k = P.G_f / (P.r_max * (1.0 + P.e0))
-    surf_o[mv] = k * ((s_j - s_n) * hp_s + 0.5 * (s_1 - s_j) * (hp_s + tr.hp[mv]))
+    return k * ((s_j - s_n) * hp_s + 0.5 * (s_1 - s_j) * (hp_s + tr.hp[mv]))
 
 
 def yield_gradient(mat, Z, zv_r2=None):
@@ -341,6 +349,23 @@ def yield_gradient(mat, Z, zv_r2=None):
     g = (2.0 * dG * iz * iz) * dev_tensor(Z, Zv)
     g[:3] += -2.5 * iz + 2.0 * dG * r2 * iz
     return g
+
+
+def onset_gradient(mat, tr: _Trial, b: _Breaking, k):
+    """For the interior onsets ``k`` (0 < alpha < 1): d alpha/d eps (ncomp, m; zero elsewhere)
+    and H'(eps*) Delta eps at them (ncomp, k).
+
+    d alpha/d eps = -alpha grad Phi / (grad Phi . Delta eps), Phi = phi of the elastic trial at
+    eps*: grad Phi = (5/3) m/(1 - eps_v*) + H'(eps*)^T gZ(Z*) / eta_n (module docstring)."""
+    E = tr.E
+    dE = (E - tr.En)[:, k]
+    Es, bs, dbs, en = b.Es[:, k], b.beta_s[k], b.dbeta_s[k], tr.eta_n[k]
+    gZ = yield_gradient(mat, b.Zs[:, k])
+    gphi = (bs / en) * gZ
+    gphi[:3] += (5.0 / 3.0) / (1.0 + (Es[0] + Es[1] + Es[2])) - dbs * _plain(Es, gZ) / en
+    dal = np.zeros_like(E)
+    dal[:, k] = -b.alpha[k] * gphi / _plain(gphi, dE)
+    return dal, bs * dE - dbs * (dE[0] + dE[1] + dE[2]) * Es
 
 
 def dZ(mat, tr: _Trial, b: _Breaking | None):
@@ -362,18 +387,10 @@ def dZ(mat, tr: _Trial, b: _Breaking | None):
     terms = []
     interior = np.flatnonzero((alpha > 0) & (alpha < 1))
     if interior.size:
-        # d alpha/d eps = -alpha grad Phi / (grad Phi . d eps), Phi = phi of the elastic
-        # trial at eps*: grad Phi = (5/3) m/(1 - eps_v*) + H'(eps*)^T gZ(Z*) / eta_n
         k = interior
-        dE = (E - En)[:, k]
-        Es, bs, dbs, en = b.Es[:, k], b.beta_s[k], b.dbeta_s[k], eta_n[k]
-        gZ = yield_gradient(mat, b.Zs[:, k])
-        gphi = (bs / en) * gZ
-        gphi[:3] += (5.0 / 3.0) / (1.0 + (Es[0] + Es[1] + Es[2])) - dbs * _plain(Es, gZ) / en
-        dal = np.zeros_like(E)
-        dal[:, k] = -alpha[k] * gphi / _plain(gphi, dE)
+        dal, vk = onset_gradient(mat, tr, b, k)
         v = np.zeros_like(E)
-        v[:, k] = c1[k] * (bs * dE - dbs * (dE[0] + dE[1] + dE[2]) * Es)
+        v[:, k] = c1[k] * vk
         terms.append((v, dal))
     mv = np.flatnonzero(b.moving)
     if mv.size:
@@ -711,9 +728,11 @@ __all__ = [
     "hardening",
     "matmul",
     "matvec",
+    "onset_gradient",
     "onset_point",
     "psi",
     "step_energies",
+    "surface_energy",
     "trial",
     "walk",
     "yield_gradient",

@@ -4,7 +4,7 @@ The one place that reads the model's config tables, for the FE and the point con
 
 ``[material]``
     E, nu, G_f, c_s, r_max, e0 (required), k0, yield_rule, p0, friction_angle (degrees),
-    breakage_driver (optional): the fields of
+    breakage_driver, coupling_angle (degrees) (optional): the fields of
     :class:`breakmat.params.Parameters` (SI units), checked there, and each also within the
     range of :data:`SANITY` outside which runs are meaningless.
 ``[gradation]`` (the initial fields)
@@ -23,7 +23,7 @@ from .validate import check_initial_gradation
 #: The string-valued parameters and their choices.
 CHOICES = {"yield_rule": ("paper", "energy"), "breakage_driver": BREAKAGE_DRIVERS}
 REQUIRED = ("E", "nu", "G_f", "c_s", "r_max", "e0")
-OPTIONAL = ("k0", "yield_rule", "p0", "friction_angle", "breakage_driver")
+OPTIONAL = ("k0", "yield_rule", "p0", "friction_angle", "breakage_driver", "coupling_angle")
 #: Ranges of the material parameters outside which runs are meaningless (lo, hi, unit).
 SANITY = {
     "E": (1e3, 1e15, "Pa"),
@@ -32,6 +32,7 @@ SANITY = {
     "c_s": (1e-3, 1e3, "-"),
     "e0": (1e-6, 100.0, "-"),
     "p0": (1e-3, 1e8, "Pa"),
+    "coupling_angle": (0.0, 85.0, "degrees"),
 }
 
 

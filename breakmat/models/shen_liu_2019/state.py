@@ -36,6 +36,14 @@ class BreakageState:
         by breakage :math:`\Phi_b`, the dissipation of the shear cone's return :math:`\Phi_s`
         and the surface energy of the yield's :math:`cG_f\,dS` term. The update adds what its
         step did; it reads nothing else of them.
+    H_p : (..., ncomp) array
+        Plastic Hertz strain of the compaction from breakage (THEORY 10; dimensionless,
+        engineering shear like the strain, tension positive; 0 initially). It moves only while
+        the point breaks, and only with ``coupling_angle`` > 0; -tr H_p is the output
+        ``eps_p_v``.
+    dissipated_compaction : (...) array, J/m^3
+        Total compaction dissipation :math:`\Phi_p = \sum\sigma:\Delta H_p` since the initial
+        state (THEORY 10), like ``released``.
     """
 
     Z: np.ndarray
@@ -51,6 +59,8 @@ class BreakageState:
     released: np.ndarray
     dissipated_shear: np.ndarray
     surface: np.ndarray
+    H_p: np.ndarray
+    dissipated_compaction: np.ndarray
 
     @property
     def shape(self) -> tuple:

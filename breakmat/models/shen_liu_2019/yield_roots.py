@@ -253,14 +253,16 @@ def onset_fraction(
 
 
 def bracketed_root(
-    path, lo, hi, flo, fhi, ti, ce, cq, args, done, *, gterm, root_tol, yield_tol, max_iter
+    path, lo, hi, flo, fhi, ti, ce, cq, args, done, *, gterm, root_tol, yield_tol, max_iter,
+    piece=phi_piece,
 ):
     """Safeguarded Newton (bisection fallback) for phi = 0 in [lo, hi], one Hermite piece.
 
     Per point, (m,): the bracket ``lo``, ``hi`` with phi values ``flo`` > 0 and ``fhi`` <= 0
     (-inf allowed), the start ``ti`` of the point's piece and its eta and Q coefficients ``ce``,
     ``cq`` (:func:`gather`), ``args`` and ``gterm`` of :func:`phi_piece`, and the
-    points already ``done`` (their root is ``lo``). Iterates on the shrinking set of active
+    points already ``done`` (their root is ``lo``); ``piece`` evaluates phi and dphi/dt (the
+    signature of :func:`phi_piece`, which is the default). Iterates on the shrinking set of active
     points, from the secant (or, where ``fhi`` is not finite, the midpoint) guess. Returns t,
     phi at t and the convergence flags.
     """
@@ -283,7 +285,7 @@ def bracketed_root(
     for it in range(max_iter):
         # the iterates after the first stay in [lo, hi], inside the table: no clipping
         u = (clip_to_path(path, w_t) if it == 0 else w_t) - w_ti
-        f, df = phi_piece(u, w_ce, w_cq, w_args, gterm)
+        f, df = piece(u, w_ce, w_cq, w_args, gterm)
         pos = f > 0
         w_lo = np.where(pos, w_t, w_lo)
         w_hi = np.where(pos, w_hi, w_t)
@@ -371,6 +373,21 @@ class _Bracket:
             self.lo_phi[e] = np.nan
 
 
+def range_minima(Q):
+    """The sparse table of range minima of node values Q (:class:`PathRoots`): level j holds
+    min(Q[p : p + 2^j]) at p <= N - 2^j and -inf beyond, with one more entry, -inf, at p = N."""
+    N = Q.size
+    levels = [np.append(Q, -np.inf)]
+    h = 1
+    while 2 * h <= N:
+        prev = levels[-1]
+        nxt = np.full(N + 1, -np.inf)
+        nxt[: N + 1 - 2 * h] = np.minimum(prev[: N + 1 - 2 * h], prev[h : N + 1 - h])
+        levels.append(nxt)
+        h *= 2
+    return levels
+
+
 class PathRoots:
     """The first downward crossing of the yield along one breakage path (module docstring).
 
@@ -386,14 +403,7 @@ class PathRoots:
         self.path = path
         Q = path.Q
         N = Q.size
-        levels = [np.append(Q, -np.inf)]
-        h = 1
-        while 2 * h <= N:
-            prev = levels[-1]
-            nxt = np.full(N + 1, -np.inf)
-            nxt[: N + 1 - 2 * h] = np.minimum(prev[: N + 1 - 2 * h], prev[h : N + 1 - h])
-            levels.append(nxt)
-            h *= 2
+        levels = range_minima(Q)
         with np.errstate(divide="ignore", invalid="ignore"):
             lnQ = np.where(Q > 0, np.log(np.where(Q > 0, Q, 1.0)), -np.inf)
         self.levels = levels
@@ -436,15 +446,16 @@ class PathRoots:
             idx = idx[(tn.take(j + 1) <= tc[idx]) & (j < last)]
         return i
 
-    def first_below(self, first, q_star):
-        """Per point, the first node index k >= first with Q_k <= q_star (N if none).
+    def first_below(self, first, q_star, levels=None):
+        """Per point, the first node index k >= first with Q_k <= q_star (N if none); with
+        ``levels`` (:func:`range_minima` of other node values), the same for those values.
 
         Exponential search over the sparse table of range minima: blocks of 1, 2, 4, ... nodes
         are skipped while their minimum is above q_star, and the first block that is not is
         halved down to the node. A point that crosses d nodes costs O(log d) (at most
         O(log N)); the answer is that of a plain binary lifting from the top level.
         """
-        levels = self.levels
+        levels = self.levels if levels is None else levels
         top = len(levels) - 1
         N = self.path.Q.size
         p = np.minimum(first, N).astype(int)
@@ -663,4 +674,5 @@ __all__ = [
     "cubic_value",
     "onset_fraction",
     "onset_phi0",
+    "range_minima",
 ]
