@@ -38,8 +38,11 @@ import numpy as np
 from ..._validate import as_float_array
 from ...contract import get_layout
 from ...tensor import invariants
+from . import compaction_step as cs
 from . import return_mapping as rm
 from .breakage import LAM_FLOOR, BreakagePath, breakage_path
+from .compaction import CompactionLaw
+from .compaction_roots import CompactionRoots
 from .elasticity import (
     HertzPotential,
     hertz_terms,
@@ -124,6 +127,16 @@ class ShenLiu2019:
         self.breakage_driver = params.breakage_driver
         # ln of c G_f / (Theta_1 r_max): the yield threshold of ((1+e) p)^(5/3) Q
         self.log_kappa = float(np.log(params.c * params.G_f / (self.theta_1 * params.r_max)))
+        #: the compaction law of THEORY 10 (None for coupling_angle = 0: the paper's model)
+        self.compaction = None
+        self._croots: dict[int, CompactionRoots] = {}
+        if params.coupling_angle > 0:
+            self.compaction = CompactionLaw(params.tan2_omega, self.law.b, params.k0, self.r2_max)
+            units = dict(ShenLiu2019.output_units)
+            units["eps_p_v"] = "-"
+            units.update(type(self).output_units)
+            self.output_units = units
+            self.energy_terms = (*type(self).energy_terms, "dissipated_compaction")
 
     # ------------------------------------------------------------------ paths and state
 
@@ -253,6 +266,8 @@ class ShenLiu2019:
             np.empty(n),  # dissipated in shear in the step
             np.empty(n),  # surface energy of the step
         )
+        if self.compaction is not None:
+            out += (np.empty(n), np.empty((n, nc)))  # compaction dissipation, Delta H_p
         inputs = (eps, st.strain, st.Z, st.t, st.saturated, st.lam_min, st.D)
         failed = self._blocks(inputs, out, st.path_id, shape)
         if failed:
@@ -263,7 +278,11 @@ class ShenLiu2019:
                 idx,
                 f"{self.max_iter} iterations, residual {max(f[1] for f in failed):.3e}",
             )
-        sig, tangent, Z, t_new, saturated, lam_new, D_new, rel, shear, surf = out
+        sig, tangent, Z, t_new, saturated, lam_new, D_new, rel, shear, surf = out[:10]
+        H_p, comp = state.H_p, state.dissipated_compaction
+        if self.compaction is not None:
+            comp = comp + out[10].reshape(shape)
+            H_p = H_p + out[11].reshape(shape + (nc,))
         new = BreakageState(
             Z=Z.reshape(shape + (nc,)),
             strain=eps.reshape(shape + (nc,)).copy(),
@@ -278,8 +297,8 @@ class ShenLiu2019:
             released=state.released + rel.reshape(shape),
             dissipated_shear=state.dissipated_shear + shear.reshape(shape),
             surface=state.surface + surf.reshape(shape),
-            H_p=state.H_p,
-            dissipated_compaction=state.dissipated_compaction,
+            H_p=H_p,
+            dissipated_compaction=comp,
         )
         return sig.reshape(shape + (nc,)), tangent.reshape(shape + (nc, nc)), new
 
@@ -316,7 +335,8 @@ class ShenLiu2019:
         ``inputs`` are (strain, strain_n, Z_n, t_n, saturated_n, lam_min_n, D_n) of the block's
         points, ``out`` the arrays that receive (stress, tangent, Z, t, saturated, lam_min, D
         and the step's released, shear and surface energies,
-        :func:`breakmat.return_mapping.step_energies`);
+        :func:`breakmat.return_mapping.step_energies`, and with compaction its dissipation and
+        Delta H_p, :func:`breakmat.compaction_step.step_energies`);
         ``base`` maps block-local indices to flat indices of the call (an offset or an index
         array), ``shape`` is the call's leading shape; points whose return mapping does not
         converge are appended to ``failed`` as (flat indices, largest residual).
@@ -330,9 +350,11 @@ class ShenLiu2019:
         t_o[...] = t_n
         sat_o[...] = sat_n
         brk = None
+        where = (base, shape, failed)
+        step = rm if self.compaction is None else cs  # steps 1-3 without or with compaction
         if a.size:  # steps 1-3 on the points that break
-            brk = rm.breaking(self, path, tr, a, t_n, t_o, sat_o, (base, shape, failed))
-        Ztr, A, u, terms, zr = rm.dZ(self, tr, brk)
+            brk = step.breaking(self, path, tr, a, t_n, t_o, sat_o, where)
+        Ztr, A, u, terms, zr = step.dZ(self, tr, brk)
         Z, ret, Rp, zr = rm.cone_return(self, Ztr, zr)
         sig, C, _, _, pos = potential_cm(Z, self.law.A, self.law.b, self.layout.shear, zv_r2=zr)
         if ret.size:
@@ -351,9 +373,9 @@ class ShenLiu2019:
             tan_o[tension] = self._floor_tangent()[None] / tr.eta_n[tension, None, None]
         sig_o[...] = sig.T
         Z_o[...] = Z.T
-        i_new = None if brk is None else brk.i_new
+        i_new = None if brk is None else (brk.i_new if step is rm else brk.b.i_new)
         moved = rm.gradation_into(path, lam_o, D_o, t_o, t_n, lam_n, D_n, i_new)
-        rm.step_energies(self, path, tr, brk, Ztr, Z, sig, ret, t_n, moved, zr, out[7:])
+        step.step_energies(self, path, tr, brk, Ztr, Z, sig, ret, t_n, moved, zr, out[7:])
 
     def _G(self, r2, derivative=True, value=True):
         """G(rho^2) and dG/d(rho^2) of the yield of this material: its breakage driver and
@@ -361,6 +383,15 @@ class ShenLiu2019:
         return yield_shear_term(
             r2, self.law.b, self.breakage_driver, self.r2_max, derivative, value
         )
+
+    def _compaction_roots(self, path: BreakagePath) -> CompactionRoots:
+        """The root tables of ``path`` for the compaction segments
+        (:class:`breakmat.compaction_roots.CompactionRoots`), built once."""
+        roots = self._croots.get(id(path))
+        if roots is None:
+            law = self.compaction
+            roots = self._croots[id(path)] = CompactionRoots(path, law.tau, law.c_max)
+        return roots
 
     def _path_roots(self, path: BreakagePath) -> PathRoots:
         """The root tables of ``path`` (:class:`breakmat.yield_roots.PathRoots`), built once."""
@@ -392,7 +423,7 @@ class ShenLiu2019:
     # ------------------------------------------------------------------ output
 
     #: The output fields of :meth:`output_fields` with their units (the contract's
-    #: ``output_units``).
+    #: ``output_units``); with ``coupling_angle`` > 0 an instance has ``eps_p_v`` after them.
     output_units = {
         "p": "Pa",
         "q": "Pa",
@@ -406,7 +437,8 @@ class ShenLiu2019:
         "B_r_hardin": "-",
         "stability": "-",
     }
-    #: The names of :meth:`energy_increments` (THEORY 8).
+    #: The names of :meth:`energy_increments` (THEORY 8); with ``coupling_angle`` > 0 an instance
+    #: adds ``dissipated_compaction`` (THEORY 10).
     energy_terms = ("work_H", "released", "dissipated_shear", "surface")
 
     @property
@@ -424,6 +456,10 @@ class ShenLiu2019:
         potential is convex (positive second-order work) for rho < rho_0, where p > 0
         (:mod:`breakmat.elasticity`); separated points (Z_v <= 0, zero stress and stiffness)
         give 0, so that the field and its volume mean stay finite (p = 0 marks them).
+
+        With ``coupling_angle`` > 0 also ``eps_p_v`` = -tr H_p: the plastic volumetric strain of
+        the compaction (THEORY 10) in the Hertz measure (the elastic law and the audit are in
+        H; the void ratio ``e`` is that of the total strain, which holds it).
         """
         sig = self.stress(state) if stress is None else np.asarray(stress)
         p, q = invariants(sig)
@@ -445,7 +481,14 @@ class ShenLiu2019:
             "B_r_hardin": br_h,
             "stability": np.where(-state.Z[..., :3].sum(-1) > 0, shear_ratio(state.Z), 0.0)
             / self.law.rho_0,
+            **self._compaction_fields(state),
         }
+
+    def _compaction_fields(self, state: BreakageState) -> dict:
+        """``eps_p_v`` = -tr H_p with compaction (:meth:`output_fields`), nothing without."""
+        if self.compaction is None:
+            return {}
+        return {"eps_p_v": -np.asarray(state.H_p)[..., :3].sum(-1)}
 
     def _path_values(self, state: BreakageState) -> tuple[np.ndarray, np.ndarray]:
         """eta and the specific surface s of the points' gradations (from their paths)."""
@@ -478,9 +521,11 @@ class ShenLiu2019:
           (trapezoidal in the stress over the interval);
         - ``released``: :math:`\Phi_b`, the elastic energy released by breakage;
         - ``dissipated_shear``: :math:`\Phi_s`, the dissipation of the cone's return;
-        - ``surface``: the surface energy of the :math:`cG_f\,dS` term of the yield (41).
+        - ``surface``: the surface energy of the :math:`cG_f\,dS` term of the yield (41);
+        - ``dissipated_compaction`` (with ``coupling_angle`` > 0): :math:`\Phi_p`, the
+          dissipation of the plastic compaction (THEORY 10).
 
-        The last three are the differences of the totals the update carries in the state, so
+        The energies after the first are the differences of the totals the update carries in the state, so
         they are exact sums over every update between the two states (cut steps included).
         """
         s0, s1 = self.stress(state0), self.stress(state1)
@@ -490,6 +535,14 @@ class ShenLiu2019:
             "released": state1.released - state0.released,
             "dissipated_shear": state1.dissipated_shear - state0.dissipated_shear,
             "surface": state1.surface - state0.surface,
+            **(
+                {}
+                if self.compaction is None
+                else {
+                    "dissipated_compaction": state1.dissipated_compaction
+                    - state0.dissipated_compaction
+                }
+            ),
         }
 
 

@@ -372,7 +372,7 @@ def dZ(mat, tr: _Trial, b: _Breaking | None):
     """Z at the end of the step (before the cone return) and dZ/d eps = A I + u (x) m +
     sum of vec (x) cov over ``terms`` (module docstring, Consistent tangent), (ncomp, m);
     ``b`` is None for a block without breaking points (eps* = eps, w = 1/eta_n)."""
-    E, En, eta_n, beta, dbeta = tr.E, tr.En, tr.eta_n, tr.beta, tr.dbeta
+    E, eta_n, beta, dbeta = tr.E, tr.eta_n, tr.beta, tr.dbeta
     if b is None:
         w = 1.0 / eta_n
         return tr.Ztr, w * beta, -(w * dbeta) * E, [], None

@@ -1,0 +1,412 @@
+r"""The breaking step with plastic compaction (THEORY 10), ``coupling_angle`` > 0.
+
+:meth:`ShenLiu2019._block <breakmat.material.ShenLiu2019>` calls :func:`breaking` and
+:func:`dZ` here instead of :func:`breakmat.return_mapping.breaking` and
+:func:`~breakmat.return_mapping.dZ` when :math:`\tau = \tan^2\omega > 0`; the trial, the onset,
+the cone return, the stress and the gradation update are those of
+:mod:`breakmat.return_mapping`. Notation: :mod:`breakmat.compaction`.
+
+The step
+    1. Elastic trial and onset :math:`\varepsilon^*`, :math:`Z^*`, :math:`H^*`
+       (:func:`breakmat.return_mapping.onset_point`), unchanged: no compaction before the
+       point breaks.
+    2. Crushing jump at the onset strain. Breakage that starts on a stretch where the yield at
+       a fixed strain rises along the path jumps, at that strain, to the first downward
+       crossing of the yield: a segment of :mod:`breakmat.compaction` with
+       :math:`\Delta H = 0`. Compaction lowers Z as the gradation moves
+       (:math:`\Psi\propto\eta^\tau` on the way), so the stress drops and the jump stops
+       earlier than without compaction; it is a jump when
+       :math:`Q_t/Q + (\eta_t/\eta)\,\tau[\tfrac52c_v + 2\rho^2G'(\rho^2)(c_d - c_v)] > 0` at the
+       onset (on the isotropic axis :math:`Q_t/Q + \tau\eta_t/\eta > 0`: compaction stabilises,
+       since :math:`\eta_t < 0`). For :math:`\tau = 0` this is the paper's jump at constant
+       stress and strain. Under stress control the same instability is a collapse at constant
+       stress (:mod:`breakmat.reference_compaction`); a strain-driven point cannot hold a
+       constant stress through it.
+    3. Hardening, the segment from the landing point with :math:`\Delta H = H - H^*`, to the
+       first downward crossing of the yield at the end of the step (or the path end: saturated).
+
+    Each segment solves its yield :math:`F_1 = \phi(t, s) = 0` (the walk of
+    :mod:`breakmat.compaction_roots` at :math:`s = s_a`) together with
+    :math:`F_2 = s - \min(\rho^2, \rho_M^2) = 0` (a Newton iteration in (t, s), one evaluation
+    where the start's s holds, as on the isotropic axis and the oedometric ray). The cone return
+    follows (:func:`breakmat.return_mapping.cone_return`): the yield's G and the coefficients are
+    those of the returned state, so at the end of the step the yield, the cone and the energy
+    rule hold together.
+
+Consistent tangent
+    The exact derivative of the above, as :math:`dZ/d\varepsilon = AI + u\otimes m +
+    \sum_k v_k\otimes c_k` (:class:`Jac`), built forward: :math:`dZ^* = H'(\varepsilon^*)
+    (\alpha I + \Delta\varepsilon\otimes d\alpha)/\eta_n` with :math:`d\alpha` of
+    :func:`~breakmat.return_mapping.onset_gradient`; per segment, at fixed (t, s),
+    :math:`dZ_1 = S_E\,dZ_a + S_\beta\,d\Delta H + \partial_{\eta_a}Z_1\,d\eta_a +
+    \partial_{s_a}Z_1\,ds_a` with :math:`S_E = E_dI + \tfrac13(E_v - E_d)\,m\otimes m` (and
+    :math:`S_\beta` alike), then :math:`(dt, ds) = -J^{-1}(dF_1, dF_2)` with J the 2 x 2
+    Jacobian of :math:`(F_1, F_2)` in (t, s) (dt = 0 at the path end, ds from :math:`F_2` alone
+    there; t, s of the segment's start where it does not break) and
+    :math:`dZ_1 \mathrel{+}= \partial_tZ_1\otimes dt + \partial_sZ_1\otimes ds`. Finite
+    differences check it on every branch (``tests/test_compaction_tangent.py``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import return_mapping as rm
+from .compaction import Segment, SegmentValues, evaluate, integral
+from .elasticity import dev_tensor
+from .yield_roots import clip_to_path, cubic
+
+FREE, TFIXED, NONE = 0, 1, 2  # a segment's (t, s): solved, s only (path end), start's
+
+
+@dataclass
+class _Solved:
+    """A segment solved on the k breaking points: its data, (t, s, path interval), the mode
+    of each point (:data:`FREE`, :data:`TFIXED`, :data:`NONE`), saturation, and the values at
+    (t, s)."""
+
+    seg: Segment
+    t: np.ndarray
+    s: np.ndarray
+    i: np.ndarray
+    mode: np.ndarray
+    sat: np.ndarray
+    sv: SegmentValues
+
+
+@dataclass
+class CompactionBreaking:
+    """What :func:`breaking` gives :func:`dZ` and :func:`step_energies`: the breaking points
+    ``a`` (and ``ia``, an index or a slice), the step data of
+    :class:`breakmat.return_mapping._Breaking` (``b``), the onset (``ons``), the jump and
+    hardening segments, and the Z_v and dev Z (tensor components) at the jump's landing
+    (``Zv_j``, ``D_j``) and at the end before the cone return (``Zv_1``, ``D_1``)."""
+
+    a: np.ndarray
+    ia: np.ndarray | slice
+    b: object
+    ons: object
+    jump: _Solved
+    hard: _Solved
+    Zv_j: np.ndarray
+    D_j: np.ndarray
+    Zv_1: np.ndarray
+    D_1: np.ndarray
+
+
+def _coef_segment(mat, eta_a, Zv_a, D_a, s_a, dh, dD, c0):
+    """A :class:`~breakmat.compaction.Segment` with the start's coefficients."""
+    cv, cd, dcv, dcd = mat.compaction.coef(s_a)
+    z = np.zeros_like(Zv_a)
+    a0 = rm._dot(D_a, D_a)
+    a1, a2 = (z, z) if dD is None else (rm._dot(D_a, dD), rm._dot(dD, dD))
+    return Segment(eta_a, np.log(eta_a), Zv_a, D_a, s_a, cv, cd, dcv, dcd, dh, dD, a0, a1, a2, c0)
+
+
+def breaking(mat, path, tr, a, t_n, t_o, sat_o, where) -> CompactionBreaking:
+    """Steps 1-3 of the module docstring on the block's breaking points ``a``; writes t and the
+    saturation of those points into ``t_o``, ``sat_o``."""
+    m = t_n.size
+    ia = rm._subset(a, m)
+    b = rm._Breaking(
+        alpha=np.ones(m),
+        t_j=t_n.copy(),
+        i_j=tr.i_n.copy(),
+        eta_j=tr.eta_n.copy(),
+        eta_new=tr.eta_n.copy(),
+        i_new=tr.i_n.copy(),
+        moving=np.zeros(m, dtype=bool),
+        wt=np.zeros(m),
+        Qt_Q=np.zeros(m),
+    )
+    ons = rm.onset_point(mat, tr, a, ia, b)
+    law = mat.compaction
+    pts = a if isinstance(ia, np.ndarray) else np.arange(m)
+    # the jump: a segment at the onset strain
+    s_star = np.minimum(ons.r2_s, law.r2_max)
+    zero = np.zeros(a.size)
+    jseg = _coef_segment(mat, tr.eta_n[ia], ons.Zv_s, ons.dZs, s_star, zero, None, ons.c0_s)
+    eta_t_n = cubic(path.cubics["eta"], tr.i_n[ia], tr.u_n[ia])[1]
+    dG = mat._G(ons.r2_s, value=False)[1]
+    jump_k = 2.5 * jseg.cv_a + 2.0 * ons.r2_s * dG * (jseg.cd_a - jseg.cv_a)
+    slope = tr.Qt_n[ia] / tr.Q_n[ia] + (eta_t_n / tr.eta_n[ia]) * law.tau * jump_k
+    up = (ons.psi0 > 0) | (slope > 0)
+    t_a = t_n[ia]
+    jump = _solve(mat, path, jseg, t_a, tr.i_n[ia], np.maximum(ons.psi0, 0.0), up, pts, where)
+    sv = jump.sv
+    Zv_j, D_j = sv.Zv, sv.Ed * ons.dZs
+    # hardening from the landing point
+    dH = b.dH[:, ia]
+    dh = tr.h[ia] - ons.h_s
+    dD = rm._dev(dH)
+    hseg = _coef_segment(mat, sv.eta, Zv_j, D_j, jump.s, dh, dD, tr.c0[ia])
+    w = 1.0 / sv.eta
+    Zv_r = Zv_j + dh * w
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r2_r = (hseg.a0 + w * (2.0 * hseg.a1 + hseg.a2 * w)) / (Zv_r * Zv_r)
+        phi_r = np.log(sv.Q) + 2.5 * np.log(Zv_r) + mat._G(r2_r, derivative=False)[0] - hseg.c0
+    go = (phi_r > 0) & (Zv_r > 0) & (sv.Q > 0) & ~jump.sat
+    hard = _solve(mat, path, hseg, jump.t, jump.i, phi_r, go, pts, where)
+    sh = hard.sv
+    t_o[ia] = hard.t
+    sat_o[ia] = jump.sat | hard.sat
+    b.t_j[ia], b.i_j[ia], b.eta_j[ia] = jump.t, jump.i, sv.eta
+    b.i_new[ia], b.eta_new[ia] = hard.i, sh.eta
+    Zv_1 = sh.Zv
+    D_1 = sh.Ed * D_j + sh.bd * dD
+    return CompactionBreaking(a, ia, b, ons, jump, hard, Zv_j, D_j, Zv_1, D_1)
+
+
+def _solve(mat, path, seg: Segment, t0, start0, phi0, walking, pts, where) -> _Solved:
+    """The segment's (t, s) on its points: the walk at s = s_a where ``walking`` (phi(t0) =
+    ``phi0`` >= 0), then Newton in (t, s) (in s alone at the path end); (t0, s_a) elsewhere.
+    ``pts`` maps the points to the block's indices (for failures, recorded in ``where``)."""
+    law = mat.compaction
+    t, s, i = t0.copy(), seg.s_a.copy(), start0.copy()
+    mode = np.full(t0.size, NONE)
+    sat = np.zeros(t0.size, dtype=bool)
+    wk = np.flatnonzero(walking)
+    if wk.size:
+        roots = mat._compaction_roots(path)
+        tol = dict(root_tol=mat.root_tol, yield_tol=mat.yield_tol, max_iter=mat.max_iter)
+        args = [v[wk] for v in seg.walk_args(law.tau)]
+        res = roots.walk_c(t0[wk], phi0[wk], start0[wk], args, mat._G, **tol)
+        rm.check(res, pts[wk], where)
+        t[wk], i[wk], sat[wk] = res["t"], res["interval"], res["saturated"]
+        mode[wk] = np.where(res["saturated"], TFIXED, FREE)
+        _newton(mat, path, seg, t, s, i, mode, wk, t0, pts, where)
+    return _Solved(seg, t, s, i, mode, sat, evaluate(law, path, seg, t, i, s, mat._G))
+
+
+def _newton(mat, path, seg, t, s, i, mode, idx, t_lo, pts, where, s_tol=1e-13):
+    """Newton in (t, s) on F1 = F2 = 0 (in s on F2 where t is fixed) for the points ``idx``,
+    in place; converged when the correction is below ``root_tol`` in t and ``s_tol`` in s (the
+    state is then that of the last evaluation)."""
+    law = mat.compaction
+    roots = mat._path_roots(path)
+    t_hi = path.t[-1]
+    for _ in range(mat.max_iter):
+        sub = _Sub(seg, idx)
+        v = evaluate(law, path, sub, t[idx], i[idx], s[idx], mat._G)
+        free = mode[idx] == FREE
+        det = v.F1_t * v.F2_s - v.F1_s * v.F2_t
+        with np.errstate(divide="ignore", invalid="ignore"):
+            dt = np.where(free, (v.F1_s * v.F2 - v.F2_s * v.F1) / det, 0.0)
+            ds = np.where(free, (v.F2_t * v.F1 - v.F1_t * v.F2) / det, -v.F2 / v.F2_s)
+        done = (np.abs(dt) <= mat.root_tol * (1.0 + np.abs(t[idx]))) & (np.abs(ds) <= s_tol)
+        keep = np.flatnonzero(~done)
+        if not keep.size:
+            return
+        idx, dt, ds = idx[keep], dt[keep], ds[keep]
+        t[idx] = np.minimum(np.maximum(t[idx] + dt, t_lo[idx]), t_hi)
+        s[idx] = np.minimum(np.maximum(s[idx] + ds, 0.0), law.r2_max)
+        i[idx] = roots.locate(clip_to_path(path, t[idx]))
+    res = {"converged": np.zeros(idx.size, dtype=bool), "phi": np.full(idx.size, np.inf)}
+    rm.check(res, pts[idx], where)
+
+
+class _Sub:
+    """The points ``idx`` of a :class:`~breakmat.compaction.Segment` (its fields indexed)."""
+
+    def __init__(self, seg, idx):
+        for name, v in vars(seg).items():
+            setattr(self, name, None if v is None else v[..., idx])
+
+
+# ---------------------------------------------------------------------- the tangent
+
+
+class Jac:
+    """dX/d eps = A I + u (x) m + sum of vec (x) cov over ``terms`` (a dict: equal names share
+    their covector), component-major: A (k,), u, vec, cov (ncomp, k)."""
+
+    def __init__(self, A, u, terms=None):
+        self.A, self.u, self.terms = A, u, dict(terms or {})
+
+    def add(self, name, vec, cov):
+        if name in self.terms:
+            vec = vec + self.terms[name][0]
+        self.terms[name] = (vec, cov)
+
+    def scaled(self, Ev, Ed):
+        """S J with S = E_d I + (E_v - E_d)/3 m (x) m (module docstring)."""
+        c = (Ev - Ed) / 3.0
+
+        def S(x):
+            y = Ed * x
+            y[:3] += c * (x[0] + x[1] + x[2])
+            return y
+
+        u = S(self.u)
+        u[:3] += c * self.A
+        return Jac(Ed * self.A, u, {n: (S(v), cv) for n, (v, cv) in self.terms.items()})
+
+    def plus(self, other):
+        out = Jac(self.A + other.A, self.u + other.u, self.terms)
+        for n, (v, cv) in other.terms.items():
+            out.add(n, v, cv)
+        return out
+
+    def gT(self, g):
+        """The covector g^T J."""
+        out = self.A * g
+        out[:3] += rm._plain(g, self.u)
+        for vec, cov in self.terms.values():
+            out += rm._plain(g, vec) * cov
+        return out
+
+
+def _eng(Zv, D):
+    """The engineering-shear vector with Z_v and dev Z (tensor components) ``D``."""
+    Z = D.copy()
+    Z[:3] -= Zv / 3.0
+    Z[3:] *= 2.0
+    return Z
+
+
+def _rho_gradient(Z, Zv, r2, capped):
+    """d rho^2/dZ (a covector; 0 where capped): (2/Z_v^2)(dev Z + rho^2 Z_v m)."""
+    g = (2.0 / (Zv * Zv)) * dev_tensor(Z, Zv)
+    g[:3] += 2.0 * r2 / Zv
+    g[:, capped] = 0.0
+    return g
+
+
+def _segment_jac(mat, sol: _Solved, Ja: Jac, JdH, dc0, dt_a, ds_a, deta_a, name):
+    """dZ/d eps at the end of a segment (module docstring) from that of its start ``Ja``, of its
+    Delta H ``JdH`` (None for a jump), the covectors of its c0, t_a, s_a and eta_a (None:
+    zero); ``name`` tells the segment's terms from its start's. Returns the Jacobian and the
+    covectors dt, ds of the end."""
+    seg, v = sol.seg, sol.sv
+    tau, wa = mat.compaction.tau, 1.0 / seg.eta_a
+    dD = np.zeros_like(seg.D_a) if seg.dD is None else seg.dD
+
+    def vec(Ev_x, Ed_x, bv_x, bd_x):
+        return _eng(Ev_x * seg.Zv_a + bv_x * seg.dh, seg.D_a * Ed_x + dD * bd_x)
+
+    J = Ja.scaled(v.Ev, v.Ed)
+    if JdH is not None:
+        J = J.plus(JdH.scaled(v.bv, v.bd))
+    if ds_a is not None:  # the start's coefficients
+        Ev_c, Ed_c = v.Ev * v.L * 0.5 * tau * seg.dcv_a, v.Ed * v.L * 0.5 * tau * seg.dcd_a
+        J.add(name + "ds_a", vec(Ev_c, Ed_c, 0.5 * Ev_c * wa, 0.5 * Ed_c * wa), ds_a)
+    if deta_a is not None:  # the start's eta (the landing point of a jump)
+        Ev_e, Ed_e = -v.Ev * v.kv * wa, -v.Ed * v.kd * wa
+        bv_e, bd_e = 0.5 * (Ev_e - v.Ev * wa) * wa, 0.5 * (Ed_e - v.Ed * wa) * wa
+        J.add(name + "deta_a", vec(Ev_e, Ed_e, bv_e, bd_e), deta_a)
+    Z = _eng(v.Zv, v.Ed * seg.D_a + v.bd * dD)
+    gZ = rm.yield_gradient(mat, Z, (v.Zv, v.r2))
+    gR = _rho_gradient(Z, v.Zv, v.r2, v.capped)
+    F1e = J.gT(gZ)
+    if dc0 is not None:
+        F1e -= dc0
+    F2e = -J.gT(gR)
+    zero = np.zeros_like(F1e)
+    dt = zero if dt_a is None else dt_a.copy()
+    ds = zero if ds_a is None else ds_a.copy()
+    free, fix = sol.mode == FREE, sol.mode == TFIXED
+    det = v.F1_t * v.F2_s - v.F1_s * v.F2_t
+    with np.errstate(divide="ignore", invalid="ignore"):
+        dt_f = -(v.F2_s * F1e - v.F1_s * F2e) / det
+        ds_f = -(v.F1_t * F2e - v.F2_t * F1e) / det
+        ds_x = -F2e / v.F2_s
+    dt = np.where(free, dt_f, np.where(fix, 0.0, dt))
+    ds = np.where(free, ds_f, np.where(fix, ds_x, ds))
+    J.add(name + "dt", vec(v.Ev_t, v.Ed_t, v.bv_t, v.bd_t), dt)
+    J.add(name + "ds", vec(v.Ev_s, v.Ed_s, v.bv_s, v.bd_s), ds)
+    return J, dt, ds
+
+
+def dZ(mat, tr, cb: CompactionBreaking | None):
+    """Z at the end of the step before the cone return and its Jacobian (A, u, terms) in the
+    form of :func:`breakmat.return_mapping.dZ`, for the block (the elastic trial at the points
+    that do not break)."""
+    E, eta_n, beta, dbeta = tr.E, tr.eta_n, tr.beta, tr.dbeta
+    w = 1.0 / eta_n
+    A, u = w * beta, -(w * dbeta) * E
+    if cb is None:
+        return tr.Ztr, A, u, [], None
+    a, ia, b, ons = cb.a, cb.ia, cb.b, cb.ons
+    Es, al, en = b.Es[:, ia], b.alpha[ia], eta_n[ia]
+    Ea, ba, dba = E[:, ia], beta[ia], dbeta[ia]
+    mvec = np.zeros_like(Es)
+    mvec[:3] = 1.0
+    # Z* = Z_n + (H(eps*) - H_n)/eta_n, eps* = eps_n + alpha (eps - eps_n)
+    Js = Jac(al * b.beta_s[ia] / en, -(al * b.dbeta_s[ia] / en) * Es)
+    dE = Ea - tr.En[:, ia]
+    ev_s = -(Es[0] + Es[1] + Es[2])
+    dc0s = (-(5.0 / 3.0) / (1.0 - ev_s)) * (al * mvec)
+    inter = np.flatnonzero((b.alpha > 0) & (b.alpha < 1))
+    any_inter = bool(inter.size)
+    if any_inter:
+        dal_full, vk = rm.onset_gradient(mat, tr, b, inter)
+        dal = dal_full[:, ia]
+        v_al = np.zeros_like(E)
+        v_al[:, inter] = vk
+        Js.add("alpha", v_al[:, ia] / en, dal)
+        dc0s += (-(5.0 / 3.0) / (1.0 - ev_s) * (dE[0] + dE[1] + dE[2])) * dal
+    JdH = Jac(ba - en * Js.A, -dba * Ea - en * Js.u)
+    for n, (v, c) in Js.terms.items():
+        JdH.add(n, -en * v, c)
+    ds_s = None
+    if any_inter:
+        gR = _rho_gradient(ons.Zs, ons.Zv_s, ons.r2_s, ons.r2_s > mat.compaction.r2_max)
+        ds_s = Js.gT(gR)
+    dc0s = dc0s if any_inter else None
+    Jj, dt_j, ds_j = _segment_jac(mat, cb.jump, Js, None, dc0s, None, ds_s, None, "jump_")
+    dc0 = (-(5.0 / 3.0) / (1.0 - tr.ev[ia])) * mvec
+    deta_j = cb.jump.sv.eta_t * dt_j
+    J1, _, _ = _segment_jac(mat, cb.hard, Jj, JdH, dc0, dt_j, ds_j, deta_j, "hard_")
+    Z = tr.Ztr.copy()
+    Z[:, ia] = _eng(cb.Zv_1, cb.D_1)
+    A = A.copy()
+    A[ia] = J1.A
+    u = u.copy()
+    u[:, ia] = J1.u
+    terms = []
+    for vec, cov in J1.terms.values():
+        if a.size == E.shape[1]:
+            terms.append((vec, cov))
+        else:
+            fv, fc = np.zeros_like(E), np.zeros_like(E)
+            fv[:, a], fc[:, a] = vec, cov
+            terms.append((fv, fc))
+    return Z, A, u, terms, None
+
+
+# ---------------------------------------------------------------------- energies
+
+
+def step_energies(mat, path, tr, cb, Ztr, Z, sig, ret, t_n, moved, zr, out):
+    """The step's released energy, shear dissipation, surface energy, compaction dissipation and
+    plastic Hertz strain increment per point (THEORY 8 and 10; :mod:`breakmat.compaction`,
+    Energies and plastic strain of a segment) into the five arrays ``out`` (the last (m,
+    ncomp)); ``moved`` are the points whose path coordinate moved
+    (:func:`breakmat.return_mapping.gradation_into`)."""
+    rel_o, shear_o, surf_o, comp_o, hp_o = out
+    for o in out:
+        o[...] = 0.0
+    eta_1 = tr.eta_n if cb is None else cb.b.eta_new
+    if ret.size:  # backward Euler: eta_{n+1} sigma_{n+1} : (Z_trial - Z_{n+1})
+        shear_o[ret] = eta_1[ret] * rm._plain(sig[:, ret], Ztr[:, ret] - Z[:, ret])
+    if not moved.size:
+        return
+    ia, ons, jv, hv = cb.ia, cb.ons, cb.jump.sv, cb.hard.sv
+    tau = mat.compaction.tau
+    psi_s = rm.psi(mat, ons.Zs)
+    psi_j = rm.psi(mat, _eng(cb.Zv_j, cb.D_j))
+    Z1 = Z[:, ia]
+    psi_1 = rm.psi(mat, Z1, tuple(x[ia] for x in zr))
+    eta_n, eta_j = tr.eta_n[ia], jv.eta
+    rel = integral(psi_s, psi_j, eta_n, jv.L, tau) + integral(psi_j, psi_1, eta_j, hv.L, tau)
+    rel_o[ia] = rel
+    comp_o[ia] = tau * rel
+    D1 = dev_tensor(Z1, zr[0][ia])
+    dhp = jv.kv * integral(ons.Zv_s, cb.Zv_j, eta_n, jv.L, jv.kv)
+    dhp += hv.kv * integral(cb.Zv_j, cb.Zv_1, eta_j, hv.L, hv.kv)
+    dDp = jv.kd * integral(ons.dZs, cb.D_j, eta_n, jv.L, jv.kd)
+    dDp += hv.kd * integral(cb.D_j, D1, eta_j, hv.L, hv.kd)
+    hp_o[ia] = _eng(dhp, dDp).T
+    surf_o[moved.idx] = rm.surface_energy(mat, path, tr, cb.b, moved)
