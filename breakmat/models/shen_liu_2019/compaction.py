@@ -73,6 +73,9 @@ import numpy as np
 from .elasticity import lateral_shear_ratio
 from .yield_roots import cubic
 
+#: c_v = c_d on the isotropic axis and the oedometric ray: compaction along Z (radial)
+RADIAL = 0.4
+
 
 class CompactionLaw:
     """The coefficients of THEORY 10 for one material: ``tau`` = tan^2(omega), ``b`` of the
@@ -148,7 +151,9 @@ class Segment:
     ``cd_a``, ``dcv_a``, ``dcd_a`` the coefficients and their slopes there; ``dh`` and ``dD``
     (tensor components): the segment's Delta h and dev Delta H; ``a0``, ``a1``, ``a2``:
     |dev Z_a|^2, dev Z_a : dev Delta H and |dev Delta H|^2; ``c0``: C - (5/3) ln(1+e) at the
-    segment's strain (the yield is ln Q + (5/2) ln Z_v + G(rho^2) - c0)."""
+    segment's strain (the yield is ln Q + (5/2) ln Z_v + G(rho^2) - c0). ``radial``: the
+    coefficients are 2/5 whatever s (the crushing jump, :mod:`breakmat.compaction_step`); the
+    start's are then 2/5 too."""
 
     eta_a: np.ndarray
     lneta_a: np.ndarray
@@ -165,6 +170,7 @@ class Segment:
     a1: np.ndarray
     a2: np.ndarray
     c0: np.ndarray
+    radial: bool = False
 
     def walk_args(self, tau):
         """The per-point arguments of the walk at s = s_a (:mod:`breakmat.compaction_roots`):
@@ -231,7 +237,11 @@ def evaluate(law: CompactionLaw, path, seg: Segment, t, i, s, gterm) -> SegmentV
     eta, eta_t = cubic(path.cubics["eta"], i, u)
     Q, Q_t = cubic(path.cubics["Q"], i, u)
     tau = law.tau
-    cv, cd, dcv, dcd = law.coef(s)
+    if seg.radial:
+        cv = cd = np.full_like(s, RADIAL)
+        dcv = dcd = np.zeros_like(s)
+    else:
+        cv, cd, dcv, dcd = law.coef(s)
     kv = 0.5 * tau * (seg.cv_a + cv)
     kd = 0.5 * tau * (seg.cd_a + cd)
     L = np.log(eta) - seg.lneta_a
@@ -272,4 +282,4 @@ def evaluate(law: CompactionLaw, path, seg: Segment, t, i, s, gterm) -> SegmentV
     )  # fmt: skip
 
 
-__all__ = ["CompactionLaw", "Segment", "SegmentValues", "direction", "evaluate", "integral"]
+__all__ = ["RADIAL", "CompactionLaw", "Segment", "SegmentValues", "direction", "evaluate", "integral"]

@@ -54,7 +54,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import return_mapping as rm
-from .compaction import Segment, SegmentValues, evaluate, integral
+from .compaction import RADIAL, Segment, SegmentValues, evaluate, integral
 from .elasticity import dev_tensor
 from .yield_roots import clip_to_path, cubic
 
@@ -96,13 +96,20 @@ class CompactionBreaking:
     D_1: np.ndarray
 
 
-def _coef_segment(mat, eta_a, Zv_a, D_a, s_a, dh, dD, c0):
-    """A :class:`~breakmat.compaction.Segment` with the start's coefficients."""
-    cv, cd, dcv, dcd = mat.compaction.coef(s_a)
+def _coef_segment(mat, eta_a, Zv_a, D_a, s_a, dh, dD, c0, radial=False):
+    """A :class:`~breakmat.compaction.Segment` with the start's coefficients (2/5 if
+    ``radial``)."""
+    if radial:
+        cv = cd = np.full_like(s_a, RADIAL)
+        dcv = dcd = np.zeros_like(s_a)
+    else:
+        cv, cd, dcv, dcd = mat.compaction.coef(s_a)
     z = np.zeros_like(Zv_a)
     a0 = rm._dot(D_a, D_a)
     a1, a2 = (z, z) if dD is None else (rm._dot(D_a, dD), rm._dot(dD, dD))
-    return Segment(eta_a, np.log(eta_a), Zv_a, D_a, s_a, cv, cd, dcv, dcd, dh, dD, a0, a1, a2, c0)
+    return Segment(
+        eta_a, np.log(eta_a), Zv_a, D_a, s_a, cv, cd, dcv, dcd, dh, dD, a0, a1, a2, c0, radial
+    )
 
 
 def breaking(mat, path, tr, a, t_n, t_o, sat_o, where) -> CompactionBreaking:
@@ -127,11 +134,9 @@ def breaking(mat, path, tr, a, t_n, t_o, sat_o, where) -> CompactionBreaking:
     # the jump: a segment at the onset strain
     s_star = np.minimum(ons.r2_s, law.r2_max)
     zero = np.zeros(a.size)
-    jseg = _coef_segment(mat, tr.eta_n[ia], ons.Zv_s, ons.dZs, s_star, zero, None, ons.c0_s)
+    jseg = _coef_segment(mat, tr.eta_n[ia], ons.Zv_s, ons.dZs, s_star, zero, None, ons.c0_s, True)
     eta_t_n = cubic(path.cubics["eta"], tr.i_n[ia], tr.u_n[ia])[1]
-    dG = mat._G(ons.r2_s, value=False)[1]
-    jump_k = 2.5 * jseg.cv_a + 2.0 * ons.r2_s * dG * (jseg.cd_a - jseg.cv_a)
-    slope = tr.Qt_n[ia] / tr.Q_n[ia] + (eta_t_n / tr.eta_n[ia]) * law.tau * jump_k
+    slope = tr.Qt_n[ia] / tr.Q_n[ia] + (eta_t_n / tr.eta_n[ia]) * law.tau
     up = (ons.psi0 > 0) | (slope > 0)
     t_a = t_n[ia]
     jump = _solve(mat, path, jseg, t_a, tr.i_n[ia], np.maximum(ons.psi0, 0.0), up, pts, where)
@@ -212,7 +217,7 @@ class _Sub:
 
     def __init__(self, seg, idx):
         for name, v in vars(seg).items():
-            setattr(self, name, None if v is None else v[..., idx])
+            setattr(self, name, v if v is None or isinstance(v, bool) else v[..., idx])
 
 
 # ---------------------------------------------------------------------- the tangent
