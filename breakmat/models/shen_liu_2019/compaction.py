@@ -58,14 +58,20 @@ The step rule of one segment (a crushing jump or a hardening stretch)
 
 Energies and plastic strain of a segment
     With :math:`I_k(X_a, X_1) = \eta_a\,\tfrac12(X_a + X_1 e^{-kL})(1 - e^{(1+k)L})/(1+k)`
-    (:func:`integral`, :math:`\approx -\int X\,d\eta` for :math:`X \propto \eta^k`, exact for
-    that, the trapezoid for k = 0): :math:`\Delta\Phi_b = I_\tau(\Psi_a, \Psi_1)`,
-    :math:`\Delta h_p = k_vI_{k_v}(Z_{v,a}, Z_{v,1})`, :math:`\Delta\,\mathrm{dev}H_p =
-    k_dI_{k_d}(\mathrm{dev}Z_a, \mathrm{dev}Z_1)` and :math:`\Delta\Phi_p = \tau\,\Delta\Phi_b`.
+    (:func:`integral`, :math:`\approx -\int X\,d\eta`, exact for :math:`X \propto \eta^k`, the
+    trapezoid for k = 0): :math:`\Delta\Phi_b = I_\tau(\Psi_a, \Psi_1)` over a crushing jump
+    (exact there: :math:`\Psi\propto\eta^\tau`), :math:`I_0` over a hardening stretch, and
+    :math:`\Delta\Phi_p = \tau\,\Delta\Phi_b`. The plastic strain follows from
+    :math:`d(\eta Z_v) = Z_v\,d\eta + dh - dh_p` and :math:`Z_v\,d\eta = -dh_p/k_v`:
+    :math:`\Delta h_p = \tfrac{k_v}{1+k_v}(\Delta h - \Delta(\eta Z_v))`, and alike
+    :math:`\Delta\,\mathrm{dev}H_p = \tfrac{k_d}{1+k_d}(\mathrm{dev}\Delta H -
+    \Delta(\eta\,\mathrm{dev}Z))` (Z before the cone return), exact for constant
+    coefficients (the isotropic axis, the oedometric ray, a crushing jump).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -135,6 +141,91 @@ def direction(sigma, Mp2):
     return g / (Mp2 * p * p + q2)[..., None]
 
 
+def moments(z, n_max=5):
+    """M_n(z) = int_0^1 lam^n e^(z lam) dlam for n = 0..n_max: for |z| < 1 M_(n_max) by its series
+    sum_j z^j/(j! (n_max + j + 1)) (as many terms as the largest |z| needs for 1e-16) and the
+    stable downward recurrence M_(n-1) = (e^z - z M_n)/n; elsewhere the upward one."""
+    ez = np.exp(z)
+    small = np.abs(z) < 1.0
+    zs = np.where(small, z, 0.0)
+    zmax = float(np.abs(zs).max()) if zs.size else 0.0
+    terms = int(np.searchsorted(_SERIES_REACH, zmax))
+    acc = np.full_like(zs, 1.0 / (math.factorial(terms) * (n_max + terms + 1)))
+    for j in range(terms - 1, -1, -1):
+        acc = acc * zs + 1.0 / (math.factorial(j) * (n_max + j + 1))
+    M = [acc]
+    for n in range(n_max, 0, -1):
+        M.append((ez - zs * M[-1]) / n)
+    M = M[::-1]
+    if not small.all():
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            up = [np.expm1(z) / z]
+            for n in range(1, n_max + 1):
+                up.append((ez - n * up[-1]) / z)
+        M = [np.where(small, a, b) for a, b in zip(M, up, strict=True)]
+    return M
+
+
+#: _SERIES_REACH[T]: the largest |z| for which the series of :func:`moments` to z^T is exact to
+#: 1e-16 (the first omitted term, z^(T+1)/(T+1)!, below it)
+_SERIES_REACH = np.array([(1e-16 * math.factorial(T + 1)) ** (1.0 / (T + 1)) for T in range(40)])
+
+
+def factors(L, k, wa, nu=None, wh=None):
+    """The integrating factor E = e^(kL) and beta = E I/eta_a (module docstring), with
+    dbeta/dL and dbeta/dk; ``wa`` = 1/eta_a. Without ``nu``, I = phi_1(z) = (e^z - 1)/z,
+    z = -(1+k) L (ln eta linear along the segment); with the start's rate ``nu`` of ln eta per
+    unit of the segment (nan: none), the quadratic ln eta of the module docstring, I to
+    second order in q = (1+k)(L - nu) (clipped to [-1, 1]), with the linear weight
+    1 + ``wh`` (lam - 1/2) of the Hertz increment along the segment, and also dbeta/dnu and
+    dbeta/dwh."""
+    if nu is not None:
+        return _factors_curved(L, k, wa, nu, wh)
+    E = np.exp(k * L)
+    z = -(1.0 + k) * L
+    small = np.abs(z) < 1e-3
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        back = np.exp(-L)
+        beta = wa * (back - E) / z
+        b_L = wa * ((-back - k * E) + (1.0 + k) * (back - E) / z) / z
+        b_k = wa * L * (-E + (back - E) / z) / z
+    if small.any():
+        zs = np.where(small, z, 0.0)
+        phi = 1.0 + zs * (0.5 + zs * (1.0 / 6.0 + zs * (1.0 / 24.0 + zs / 120.0)))
+        dphi = 0.5 + zs * (1.0 / 3.0 + zs * (0.125 + zs * (1.0 / 30.0 + zs / 144.0)))
+        beta = np.where(small, wa * E * phi, beta)
+        b_L = np.where(small, wa * E * (k * phi - (1.0 + k) * dphi), b_L)
+        b_k = np.where(small, wa * E * L * (phi - dphi), b_k)
+    return E, beta, b_L, b_k
+
+
+def _factors_curved(L, k, wa, nu, wh):
+    """:func:`factors` with the start's rate nu and the weight's slope wh."""
+    E = np.exp(k * L)
+    k1 = 1.0 + k
+    z = -k1 * L
+    q = k1 * (L - nu)
+    free = np.abs(q) <= 1.0  # nan (no rate) is not free: q = 0 there
+    q = np.where(free, q, np.where(q > 1.0, 1.0, np.where(q < -1.0, -1.0, 0.0)))
+    M0, M1, M2, M3, M4, M5 = moments(z)
+    h2 = 0.5 * q * q
+    d1, d2, d3 = M1 - M2, M2 - 2.0 * M3 + M4, M3 - 2.0 * M4 + M5
+    # int g (lam - 1/2) to first order in q, for the weight of the Hertz increment
+    c1, c2 = 1.5 * M2 - M3 - 0.5 * M1, 1.5 * M3 - M4 - 0.5 * M2  # of lam (1-lam)(lam - 1/2)
+    Jw = (M1 - 0.5 * M0) + q * c1
+    Jw_z = (M2 - 0.5 * M1) + q * c2
+    Jw_q = np.where(free, c1, 0.0)
+    w = 0.0 if wh is None else wh
+    I = M0 + q * d1 + h2 * d2 + w * Jw
+    I_z = M1 + q * (M2 - M3) + h2 * d3 + w * Jw_z
+    I_q = np.where(free, d1 + q * d2, 0.0) + w * Jw_q
+    beta = wa * E * I
+    b_L = wa * E * (k * I - k1 * I_z + k1 * I_q)
+    b_k = wa * E * (L * I - L * I_z + (L - np.where(free, nu, L)) * I_q)
+    b_n = -wa * E * k1 * I_q
+    return E, beta, b_L, b_k, b_n, wa * E * Jw
+
+
 def integral(X_a, X_1, eta_a, L, k):
     """I_k(X_a, X_1) of the module docstring (X_a, X_1 scalars or (ncomp, m) vectors)."""
     with np.errstate(over="ignore"):
@@ -153,7 +244,10 @@ class Segment:
     |dev Z_a|^2, dev Z_a : dev Delta H and |dev Delta H|^2; ``c0``: C - (5/3) ln(1+e) at the
     segment's strain (the yield is ln Q + (5/2) ln Z_v + G(rho^2) - c0). ``radial``: the
     coefficients are 2/5 whatever s (the crushing jump, :mod:`breakmat.compaction_step`); the
-    start's are then 2/5 too."""
+    start's are then 2/5 too. ``nu`` and ``dnu``: the start's rate of ln eta per unit of the
+    segment (nan where unknown, the default) and its derivative in the strain (a covector,
+    (ncomp, k); None: zero), and ``wh``, ``dwh``: the slope of the weight of the Hertz
+    increment along the segment (0 by default) and its derivative, for :func:`factors`."""
 
     eta_a: np.ndarray
     lneta_a: np.ndarray
@@ -171,10 +265,20 @@ class Segment:
     a2: np.ndarray
     c0: np.ndarray
     radial: bool = False
+    nu: np.ndarray | None = None
+    dnu: np.ndarray | None = None
+    wh: np.ndarray | None = None
+    dwh: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.nu is None:
+            self.nu = np.full_like(self.Zv_a, np.nan)
+        if self.wh is None:
+            self.wh = np.zeros_like(self.Zv_a)
 
     def walk_args(self, tau):
         """The per-point arguments of the walk at s = s_a (:mod:`breakmat.compaction_roots`):
-        (ln eta_a, 1/eta_a, k_v, k_d, Z_v,a, Delta h, c0, a0, a1, a2)."""
+        (ln eta_a, 1/eta_a, k_v, k_d, Z_v,a, Delta h, c0, a0, a1, a2, nu, wh)."""
         return (
             self.lneta_a,
             1.0 / self.eta_a,
@@ -186,6 +290,8 @@ class Segment:
             self.a0,
             self.a1,
             self.a2,
+            self.nu,
+            self.wh,
         )
 
 
@@ -195,7 +301,8 @@ class SegmentValues:
     k_d, E_v, E_d, beta_v, beta_d; Z_v, |dev Z|^2, rho^2 and the capped flag of the end state;
     the yield F1 and F2 = s - min(rho^2, r2_max) with their derivatives in t and s (``F1_t``,
     ``F1_s``, ``F2_t``, ``F2_s``); the t- and s-derivatives of E, beta and Z_v (``Ev_t``, ...),
-    and the yield's G' at the end state (0 where capped)."""
+    the yield's G' at the end state (0 where capped), and the derivatives of beta in L and k
+    (``bv_L``, ``bd_L``, ``bv_k``, ``bd_k``) and in nu (``bv_n``, ``bd_n``) and wh (``bv_w``, ``bd_w``)."""
 
     eta: np.ndarray
     eta_t: np.ndarray
@@ -227,6 +334,14 @@ class SegmentValues:
     bv_s: np.ndarray
     bd_s: np.ndarray
     dG: np.ndarray
+    bv_L: np.ndarray
+    bd_L: np.ndarray
+    bv_k: np.ndarray
+    bd_k: np.ndarray
+    bv_n: np.ndarray
+    bd_n: np.ndarray
+    bv_w: np.ndarray
+    bd_w: np.ndarray
 
 
 def evaluate(law: CompactionLaw, path, seg: Segment, t, i, s, gterm) -> SegmentValues:
@@ -245,19 +360,18 @@ def evaluate(law: CompactionLaw, path, seg: Segment, t, i, s, gterm) -> SegmentV
     kv = 0.5 * tau * (seg.cv_a + cv)
     kd = 0.5 * tau * (seg.cd_a + cd)
     L = np.log(eta) - seg.lneta_a
-    Ev, Ed = np.exp(kv * L), np.exp(kd * L)
-    ie = 1.0 / eta
     wa = 1.0 / seg.eta_a
-    bv, bd = 0.5 * (Ev * wa + ie), 0.5 * (Ed * wa + ie)
+    Ev, bv, bv_L, bv_k, bv_n, bv_w = factors(L, kv, wa, seg.nu, seg.wh)
+    Ed, bd, bd_L, bd_k, bd_n, bd_w = factors(L, kd, wa, seg.nu, seg.wh)
     Zv = Ev * seg.Zv_a + bv * seg.dh
     N2 = Ed * Ed * seg.a0 + 2.0 * Ed * bd * seg.a1 + bd * bd * seg.a2
     iz = 1.0 / Zv
     r2 = N2 * iz * iz
-    lq = eta_t * ie
+    lq = eta_t / eta
     Ev_t, Ed_t = Ev * kv * lq, Ed * kd * lq
-    bv_t, bd_t = 0.5 * (Ev_t * wa - lq * ie), 0.5 * (Ed_t * wa - lq * ie)
+    bv_t, bd_t = bv_L * lq, bd_L * lq
     Ev_s, Ed_s = Ev * L * 0.5 * tau * dcv, Ed * L * 0.5 * tau * dcd
-    bv_s, bd_s = 0.5 * Ev_s * wa, 0.5 * Ed_s * wa
+    bv_s, bd_s = bv_k * 0.5 * tau * dcv, bd_k * 0.5 * tau * dcd
 
     def zv_n2_r2(Ev_x, Ed_x, bv_x, bd_x):
         Zv_x = Ev_x * seg.Zv_a + bv_x * seg.dh
@@ -279,7 +393,17 @@ def evaluate(law: CompactionLaw, path, seg: Segment, t, i, s, gterm) -> SegmentV
     return SegmentValues(
         eta, eta_t, Q, Q_t, L, kv, kd, Ev, Ed, bv, bd, Zv, N2, r2, capped,
         F1, F2, F1_t, F1_s, F2_t, F2_s, Ev_t, Ed_t, bv_t, bd_t, Ev_s, Ed_s, bv_s, bd_s, dG,
+        bv_L, bd_L, bv_k, bd_k, bv_n, bd_n, bv_w, bd_w,
     )  # fmt: skip
 
 
-__all__ = ["RADIAL", "CompactionLaw", "Segment", "SegmentValues", "direction", "evaluate", "integral"]
+__all__ = [
+    "RADIAL",
+    "CompactionLaw",
+    "Segment",
+    "SegmentValues",
+    "direction",
+    "evaluate",
+    "factors",
+    "integral",
+]

@@ -8,16 +8,18 @@ coefficient argument s: per point, the first :math:`t > t_a` where
 
 crosses down through 0, with :math:`Z_v = E_vZ_{v,a} + \beta_v\Delta h`,
 :math:`|\mathrm{dev}Z|^2 = E_d^2a_0 + 2E_d\beta_da_1 + \beta_d^2a_2`, :math:`E = e^{kL}`,
-:math:`L = \ln\eta(t) - \ln\eta_a` and :math:`\beta = \tfrac12(E/\eta_a + 1/\eta(t))`.
+:math:`L = \ln\eta(t) - \ln\eta_a` and :math:`\beta = (1/\eta(t) - E/\eta_a)/z`,
+:math:`z = -(1+k)L` (:func:`breakmat.compaction.factors`).
 
 Skip ahead
-    With :math:`\Delta h \ge 0`: :math:`\beta_v \ge E_v/\eta_a` (since :math:`\eta \le \eta_a`),
-    so :math:`Z_v \ge E_v(Z_{v,a} + \Delta h/\eta_a)`; :math:`k_v \le \tau c_{max}` and
+    With :math:`\Delta h \ge 0`: :math:`\beta_v = E_vI/\eta_a \ge E_v/(2\eta_a)` (I >= 1 where
+    ln eta falls along the segment; half of it leaves room for the truncated I),
+    so :math:`Z_v \ge E_v(Z_{v,a} + \Delta h/(2\eta_a))`; :math:`k_v \le \tau c_{max}` and
     :math:`L \le 0` give :math:`\tfrac52\ln E_v \ge \kappa L`, :math:`\kappa = \tfrac52\tau
     c_{max}`; G is concave in :math:`\rho^2` (driver "p") or increasing ("energy") on the capped
     range :math:`[0, \rho_M^2]`, so :math:`G \ge \min(0, G(\rho_M^2))`. Hence no node before the
     first one with :math:`\ln Q_k + \kappa\ln\eta_k \le c_0 - G_{lb} - \tfrac52\ln(Z_{v,a} +
-    \Delta h/\eta_a) + \kappa\ln\eta_a` can hold the crossing; that node is found by the
+    \Delta h/(2\eta_a)) + \kappa\ln\eta_a` can hold the crossing; that node is found by the
     exponential search of :meth:`~breakmat.yield_roots.PathRoots.first_below` over the range
     minima of :math:`\ln Q_k + \kappa\ln\eta_k` (built once per path and material).
 """
@@ -26,6 +28,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .compaction import factors
 from .yield_roots import (
     PathRoots,
     bracketed_root,
@@ -36,13 +39,13 @@ from .yield_roots import (
 )
 
 
-def _phi(lnQ, lneta, ie, args, gterm):
-    """phi at ln Q, ln eta and 1/eta (module docstring), with Z_v and the pieces of its
+def _phi(lnQ, lneta, args, gterm):
+    """phi at ln Q and ln eta (module docstring), with Z_v and the pieces of its
     t-derivative; -inf where Z_v <= 0 or G = -inf."""
-    lneta_a, wa, kv, kd, Zva, dh, c0, a0, a1, a2 = args
+    lneta_a, wa, kv, kd, Zva, dh, c0, a0, a1, a2, nu, wh = args
     L = lneta - lneta_a
-    Ev, Ed = np.exp(kv * L), np.exp(kd * L)
-    bv, bd = 0.5 * (Ev * wa + ie), 0.5 * (Ed * wa + ie)
+    Ev, bv, bv_L = factors(L, kv, wa, nu, wh)[:3]
+    Ed, bd, bd_L = factors(L, kd, wa, nu, wh)[:3]
     Zv = Ev * Zva + bv * dh
     N2 = Ed * Ed * a0 + 2.0 * Ed * bd * a1 + bd * bd * a2
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -53,23 +56,24 @@ def _phi(lnQ, lneta, ie, args, gterm):
     bad = ~(Zv > 0) | ~(G > -np.inf)
     if bad.any():
         ph[bad] = -np.inf
-    return ph, (Ev, Ed, bd, Zv, iz, r2, dG, bad)
+    return ph, (Ev, Ed, bd, bv_L, bd_L, Zv, iz, r2, dG, bad)
 
 
 def piece(u, ce, cq, args, gterm):
     """phi and dphi/dt on one path piece (the ``piece`` of
     :func:`~breakmat.yield_roots.bracketed_root`): eta and Q pieces ``ce``, ``cq`` gathered
     by :func:`~breakmat.yield_roots.gather`, ``args`` those of :func:`_phi`."""
-    _, wa, kv, kd, Zva, dh, _, a0, a1, a2 = args
+    _, wa, kv, kd, Zva, dh, _, a0, a1, a2, _, _ = args
     eta, eta_t = cubic_gathered(ce, u)
     Q, Q_t = cubic_gathered(cq, u)
-    ie = 1.0 / eta
     with np.errstate(divide="ignore", invalid="ignore"):
-        phi, (Ev, Ed, bd, Zv, iz, r2, dG, bad) = _phi(np.log(Q), np.log(eta), ie, args, gterm)
-        lq = eta_t * ie
+        phi, (Ev, Ed, bd, bv_L, bd_L, Zv, iz, r2, dG, bad) = _phi(
+            np.log(Q), np.log(eta), args, gterm
+        )
+        lq = eta_t / eta
         Ev_t, Ed_t = Ev * kv * lq, Ed * kd * lq
-        Zv_t = Ev_t * Zva + 0.5 * (Ev_t * wa - lq * ie) * dh
-        bd_t = 0.5 * (Ed_t * wa - lq * ie)
+        Zv_t = Ev_t * Zva + bv_L * lq * dh
+        bd_t = bd_L * lq
         N2_t = 2.0 * (Ed * Ed_t * a0 + (Ed_t * bd + Ed * bd_t) * a1 + bd * bd_t * a2)
         dphi = Q_t / Q + 2.5 * Zv_t * iz + dG * (N2_t - 2.0 * r2 * Zv * Zv_t) * iz * iz
     bad |= ~(Q > 0)
@@ -123,7 +127,7 @@ class CompactionRoots(PathRoots):
         ahead = np.flatnonzero(dh >= 0)
         if ahead.size:
             with np.errstate(divide="ignore", invalid="ignore"):
-                zlb = Zva[ahead] + dh[ahead] * wa[ahead]
+                zlb = Zva[ahead] + 0.5 * dh[ahead] * wa[ahead]
                 g_lb = min(0.0, float(gterm(np.full(1, np.inf), derivative=False)[0][0]))
                 thr = c0[ahead] - g_lb - 2.5 * np.log(zlb) + self.kappa * lneta_a[ahead]
             thr = np.where(zlb > 0, thr, np.inf)  # no bound: no node is skipped
@@ -139,7 +143,7 @@ class CompactionRoots(PathRoots):
         every = bool(valid.all())
         kc = k if every else np.minimum(k, N - 1)
         args = [v[:, None] for v in cols]
-        ph = _phi(self.lnQ[kc], self.ln_eta[kc], self.inv_eta[kc], args, gterm)[0]
+        ph = _phi(self.lnQ[kc], self.ln_eta[kc], args, gterm)[0]
         if not every:
             ph[~valid] = np.inf
         return kc, ph

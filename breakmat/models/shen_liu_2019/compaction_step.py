@@ -10,18 +10,20 @@ The step
     1. Elastic trial and onset :math:`\varepsilon^*`, :math:`Z^*`, :math:`H^*`
        (:func:`breakmat.return_mapping.onset_point`), unchanged: no compaction before the
        point breaks.
-    2. Crushing jump at the onset strain. Breakage that starts on a stretch where the yield at
-       a fixed strain rises along the path jumps, at that strain, to the first downward
-       crossing of the yield: a segment of :mod:`breakmat.compaction` with
-       :math:`\Delta H = 0`. Compaction lowers Z as the gradation moves
-       (:math:`\Psi\propto\eta^\tau` on the way), so the stress drops and the jump stops
-       earlier than without compaction; it is a jump when
-       :math:`Q_t/Q + (\eta_t/\eta)\,\tau[\tfrac52c_v + 2\rho^2G'(\rho^2)(c_d - c_v)] > 0` at the
-       onset (on the isotropic axis :math:`Q_t/Q + \tau\eta_t/\eta > 0`: compaction stabilises,
-       since :math:`\eta_t < 0`). For :math:`\tau = 0` this is the paper's jump at constant
-       stress and strain. Under stress control the same instability is a collapse at constant
-       stress (:mod:`breakmat.reference_compaction`); a strain-driven point cannot hold a
-       constant stress through it.
+    2. Crushing jump at the onset strain. Where the yield at the onset strain rises along the
+       path the gradation jumps, at that strain, to the first downward crossing of the yield: a
+       segment of :mod:`breakmat.compaction` with :math:`\Delta H = 0`. A jump is a
+       discontinuity of the gradation, not a loading path, so its compaction is taken along Z
+       (``radial``: :math:`c_v = c_d = 2/5`, the ellipse's normal on the isotropic axis and the
+       oedometric ray): it keeps the stress ratio, meets :math:`\sigma:dH_p = \tau\,d\Phi_b`
+       exactly, and gives :math:`\Psi\propto\eta^\tau`, :math:`Z\propto\eta^{2\tau/5}`
+       through it. The yield there is :math:`\ln(Q\eta^\tau)` + const: the point jumps where
+       :math:`Q_t/Q + \tau\eta_t/\eta > 0` (compaction stabilises: :math:`\eta_t < 0`) and
+       lands where :math:`Q\eta^\tau` is back at its onset value, whatever the strain, like the
+       paper's jump (:math:`\tau = 0`: at constant stress and strain); the stress drops by
+       :math:`(\eta_j/\eta_n)^{3\tau/5}`. Under stress control the same instability is a
+       collapse at constant stress (:mod:`breakmat.reference_compaction`): a strain-driven
+       point cannot hold a constant stress through it.
     3. Hardening, the segment from the landing point with :math:`\Delta H = H - H^*`, to the
        first downward crossing of the yield at the end of the step (or the path end: saturated).
 
@@ -112,9 +114,11 @@ def _coef_segment(mat, eta_a, Zv_a, D_a, s_a, dh, dD, c0, radial=False):
     )
 
 
-def breaking(mat, path, tr, a, t_n, t_o, sat_o, where) -> CompactionBreaking:
+def breaking(mat, path, tr, a, t_n, t_o, sat_o, where, alpha_tol=1e-8) -> CompactionBreaking:
     """Steps 1-3 of the module docstring on the block's breaking points ``a``; writes t and the
-    saturation of those points into ``t_o``, ``sat_o``."""
+    saturation of those points into ``t_o``, ``sat_o``. The hardening of points with an onset
+    alpha <= ``alpha_tol`` and no jump (a committed state on yield, up to rounding) uses the
+    start's rate of ln eta (:func:`_start_rate`)."""
     m = t_n.size
     ia = rm._subset(a, m)
     b = rm._Breaking(
@@ -147,6 +151,9 @@ def breaking(mat, path, tr, a, t_n, t_o, sat_o, where) -> CompactionBreaking:
     dh = tr.h[ia] - ons.h_s
     dD = rm._dev(dH)
     hseg = _coef_segment(mat, sv.eta, Zv_j, D_j, jump.s, dh, dD, tr.c0[ia])
+    on_yield = b.alpha[ia] <= alpha_tol  # the step starts at the committed state
+    hseg.nu, hseg.dnu = _start_rate(mat, tr, ia, hseg, sv, on_yield)
+    hseg.wh, hseg.dwh = _weight_slope(tr, ia, on_yield)
     w = 1.0 / sv.eta
     Zv_r = Zv_j + dh * w
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -162,6 +169,58 @@ def breaking(mat, path, tr, a, t_n, t_o, sat_o, where) -> CompactionBreaking:
     Zv_1 = sh.Zv
     D_1 = sh.Ed * D_j + sh.bd * dD
     return CompactionBreaking(a, ia, b, ons, jump, hard, Zv_j, D_j, Zv_1, D_1)
+
+
+def _start_rate(mat, tr, ia, seg, sv, use):
+    """The rate nu of ln eta per unit of the hardening segment at its start (the continuous
+    consistency there, :func:`breakmat.compaction.factors`) and d nu/d eps, where ``use``
+    (points whose step starts on yield: the committed state, with the step's whole strain
+    increment, then the landing of any crushing jump, ``sv``: both independent of the strain);
+    nan and 0 elsewhere. From phi = 0 with dZ = dH/eta + tau F(Z) d ln eta, F the compaction direction
+    (:mod:`breakmat.compaction`): dt (Q_t/Q + tau (eta_t/eta) g_Z . F) = -(g_Z . H'(eps_a) d eps
+    /eta_a + (5/3) m . d eps/(1 - eps_v,a)), d eps = eps - eps_a per unit of the segment."""
+    nu = np.full(seg.Zv_a.size, np.nan)
+    dnu = np.zeros_like(seg.D_a)
+    k = np.flatnonzero(use)
+    if not k.size:
+        return nu, dnu
+    law = mat.compaction
+    En = tr.En[:, ia][:, k]
+    dE = tr.E[:, ia][:, k] - En
+    bn, dbn, en = tr.beta_n[ia][k], tr.dbeta_n[ia][k], seg.eta_a[k]
+    Zv, D = seg.Zv_a[k], seg.D_a[:, k]
+    Za = _eng(Zv, D)
+    gZ = rm.yield_gradient(mat, Za)
+    F = _eng(law.tau * seg.cv_a[k] * Zv, law.tau * seg.cd_a[k] * D)
+    lq = sv.eta_t[k] / en
+    den = sv.Q_t[k] / sv.Q[k] + lq * rm._plain(gZ, F)
+    # the covector of the numerator: H'(eps_a)^T gZ / eta_a + (5/3) m/(1 - eps_v,a)
+    cov = (bn / en) * gZ
+    cov[:3] += -(dbn / en) * rm._plain(En, gZ) + (5.0 / 3.0) / (1.0 + En[0] + En[1] + En[2])
+    ok = den < 0
+    with np.errstate(divide="ignore", invalid="ignore"):
+        g = np.where(ok, -lq / den, 0.0)
+    nu[k] = np.where(ok, g * rm._plain(cov, dE), np.nan)
+    dnu[:, k] = g * cov
+    return nu, dnu
+
+
+def _weight_slope(tr, ia, use):
+    """The slope wh of the weight 1 + wh (lam - 1/2) of the Hertz increment along the step,
+    dh/dlam = h'(eps_v(lam)) Delta eps_v, linear between the step's ends: wh = (h'_1 - h'_n)
+    Delta eps_v / Delta h, and d wh/d eps, where ``use`` (0 elsewhere)."""
+    x, xa = tr.ev[ia], tr.ev_n[ia]
+    hp, hpa = tr.hp[ia], tr.hp_n[ia]
+    dh, d = tr.h[ia] - tr.h_n[ia], x - xa
+    ok = use & (np.abs(dh) > 0)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        a = hp - hpa
+        wh = np.where(ok, a * d / dh, 0.0)
+        # d/d eps_v with h'' = (5/3) h'/(1 - eps_v), then d eps_v/d eps = -m
+        dw = np.where(ok, ((5.0 / 3.0) * hp / (1.0 - x) * d + a) / dh - wh * hp / dh, 0.0)
+    dwh = np.zeros((tr.E.shape[0], wh.size))
+    dwh[:3] = -dw
+    return wh, dwh
 
 
 def _solve(mat, path, seg: Segment, t0, start0, phi0, walking, pts, where) -> _Solved:
@@ -295,11 +354,15 @@ def _segment_jac(mat, sol: _Solved, Ja: Jac, JdH, dc0, dt_a, ds_a, deta_a, name)
     if JdH is not None:
         J = J.plus(JdH.scaled(v.bv, v.bd))
     if ds_a is not None:  # the start's coefficients
-        Ev_c, Ed_c = v.Ev * v.L * 0.5 * tau * seg.dcv_a, v.Ed * v.L * 0.5 * tau * seg.dcd_a
-        J.add(name + "ds_a", vec(Ev_c, Ed_c, 0.5 * Ev_c * wa, 0.5 * Ed_c * wa), ds_a)
+        cv, cd = 0.5 * tau * seg.dcv_a, 0.5 * tau * seg.dcd_a
+        Ev_c, Ed_c = v.Ev * v.L * cv, v.Ed * v.L * cd
+        J.add(name + "ds_a", vec(Ev_c, Ed_c, v.bv_k * cv, v.bd_k * cd), ds_a)
+    if seg.dnu is not None:  # the start's rate of ln eta, the weight of the Hertz increment
+        J.add(name + "dnu", vec(0.0, 0.0, v.bv_n, v.bd_n), seg.dnu)
+        J.add(name + "dwh", vec(0.0, 0.0, v.bv_w, v.bd_w), seg.dwh)
     if deta_a is not None:  # the start's eta (the landing point of a jump)
         Ev_e, Ed_e = -v.Ev * v.kv * wa, -v.Ed * v.kd * wa
-        bv_e, bd_e = 0.5 * (Ev_e - v.Ev * wa) * wa, 0.5 * (Ed_e - v.Ed * wa) * wa
+        bv_e, bd_e = -(v.bv + v.bv_L) * wa, -(v.bd + v.bd_L) * wa
         J.add(name + "deta_a", vec(Ev_e, Ed_e, bv_e, bd_e), deta_a)
     Z = _eng(v.Zv, v.Ed * seg.D_a + v.bd * dD)
     gZ = rm.yield_gradient(mat, Z, (v.Zv, v.r2))
@@ -405,13 +468,18 @@ def step_energies(mat, path, tr, cb, Ztr, Z, sig, ret, t_n, moved, zr, out):
     Z1 = Z[:, ia]
     psi_1 = rm.psi(mat, Z1, tuple(x[ia] for x in zr))
     eta_n, eta_j = tr.eta_n[ia], jv.eta
-    rel = integral(psi_s, psi_j, eta_n, jv.L, tau) + integral(psi_j, psi_1, eta_j, hv.L, tau)
+    rel = integral(psi_s, psi_j, eta_n, jv.L, tau) + integral(psi_j, psi_1, eta_j, hv.L, 0.0)
     rel_o[ia] = rel
     comp_o[ia] = tau * rel
-    D1 = dev_tensor(Z1, zr[0][ia])
-    dhp = jv.kv * integral(ons.Zv_s, cb.Zv_j, eta_n, jv.L, jv.kv)
-    dhp += hv.kv * integral(cb.Zv_j, cb.Zv_1, eta_j, hv.L, hv.kv)
-    dDp = jv.kd * integral(ons.dZs, cb.D_j, eta_n, jv.L, jv.kd)
-    dDp += hv.kd * integral(cb.D_j, D1, eta_j, hv.L, hv.kd)
+    # Delta h_p = k/(1+k) (Delta h - Delta(eta Z_v)), dev alike (module docstring of
+    # breakmat.compaction): the jump (Delta H = 0), then the hardening to the state before the
+    # cone return
+    eta_1 = hv.eta
+    kj, kh = jv.kv / (1.0 + jv.kv), hv.kv / (1.0 + hv.kv)
+    dhp = kj * (eta_n * ons.Zv_s - eta_j * cb.Zv_j)
+    dhp += kh * (cb.hard.seg.dh - (eta_1 * cb.Zv_1 - eta_j * cb.Zv_j))
+    kj, kh = jv.kd / (1.0 + jv.kd), hv.kd / (1.0 + hv.kd)
+    dDp = kj * (eta_n * ons.dZs - eta_j * cb.D_j)
+    dDp += kh * (cb.hard.seg.dD - (eta_1 * cb.D_1 - eta_j * cb.D_j))
     hp_o[ia] = _eng(dhp, dDp).T
     surf_o[moved.idx] = rm.surface_energy(mat, path, tr, cb.b, moved)
