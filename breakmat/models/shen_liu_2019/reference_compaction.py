@@ -332,7 +332,7 @@ class _Run:
                 x = 1.5 * np.log(zv / (2.5 * self.th0))
                 return self._piece_state(pc, x)
             if pc.kind == "breaking" and h <= h1:
-                s = brentq(lambda s: pc.sol(s)[1] - h, pc.a, pc.b, xtol=1e-15, rtol=1e-15)
+                s = brentq(_h_gap, pc.a, pc.b, args=(pc.sol, h), xtol=1e-15, rtol=1e-15)
                 return self._piece_state(pc, float(pc.sol(s)[0]))
         raise ValueError(f"h = {h!r} is beyond the reference's loading branch")
 
@@ -354,6 +354,11 @@ class _Run:
             "eta": pt.eta,
             "dh_dx": dhdx,
         }
+
+
+def _h_gap(s, sol, h):
+    """h of a dense breaking solution at s, less h."""
+    return sol(s)[1] - h
 
 
 def compaction_reference(
