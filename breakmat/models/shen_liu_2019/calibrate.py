@@ -154,7 +154,136 @@ def material_toml(cal: Calibration) -> str:
         f"k0 = {P.k0!r}\n"
         f'yield_rule = "{P.yield_rule}"\n'
         f"p0 = {P.p0!r}             # Pa\n"
-        "\n[gradation]\n"
+        + (f"coupling_angle = {P.coupling_angle!r}   # degrees\n" if P.coupling_angle else "")
+        + "\n[gradation]\n"
         f"lam_min = {cal.lam_min:.10g}\n"
         f"D = {cal.D:.10g}\n"
     )
+
+
+# ---------------------------------------------------------------------- the coupling angle
+
+
+@dataclass(frozen=True)
+class CompactionFit:
+    """Result of :func:`fit_compaction`: the fitted ``coupling_angle`` (degrees) and ``G_f``
+    (J/m^2; the given one unless fitted), the RMS error in e over the fitted points, their
+    number, the knee's vertical stress (Pa) and the optimiser's message."""
+
+    coupling_angle: float
+    G_f: float
+    rms: float
+    n_points: int
+    sigma_knee: float
+    message: str
+
+
+def _loading_branch(sigma_v, e):
+    """The measured points up to the largest stress, sorted, as float arrays; ValueErrors name
+    the inputs."""
+    s = as_float_array(sigma_v, "sigma_v").ravel()
+    ev = as_float_array(e, "e").ravel()
+    if s.size != ev.size:
+        raise ValueError(f"sigma_v and e must have the same length; got {s.size} and {ev.size}")
+    if np.any(s <= 0):
+        raise ValueError(f"sigma_v must be > 0 (Pa); got {s.min()!r}")
+    k = int(np.argmax(s))
+    s, ev = s[: k + 1], ev[: k + 1]
+    order = np.argsort(s, kind="stable")
+    return s[order], ev[order]
+
+
+def _data_knee(s, e):
+    """The stress after which the measured compression index -de/dlog10 sigma_v rises most (the
+    largest ratio of the index on one interval to that on the one before), and that ratio."""
+    ci = -np.diff(e) / np.diff(np.log10(s))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = ci[1:] / ci[:-1]
+    ratio = np.where(np.isfinite(ratio) & (ci[:-1] > 0), ratio, 0.0)
+    k = int(np.argmax(ratio))
+    return float(s[k + 1]), float(ratio[k])
+
+
+def fit_compaction(
+    params,
+    lam_min: float,
+    D: float,
+    sigma_v,
+    e,
+    fit_G_f: bool = False,
+    omega0: float = 45.0,
+    min_points: int = 5,
+    min_past_knee: int = 3,
+    knee_ratio: float = 1.2,
+    rtol: float = 1e-9,
+    chunk: int = 100,
+) -> CompactionFit:
+    r"""Fit the coupling angle omega (and with ``fit_G_f`` the fracture energy G_f) to the loading
+    branch of a measured oedometric e-sigma_v curve (THEORY 10, Calibration), by least squares
+    on e with the stress-controlled reference
+    (:func:`breakmat.reference_compaction.compaction_reference`).
+
+    ``params`` gives the other parameters (its coupling_angle and, with ``fit_G_f``, its G_f
+    are replaced); (``lam_min``, ``D``) is the initial gradation; ``sigma_v`` (Pa) and ``e`` the
+    measured points: those up to the largest stress are the loading branch. The knee is the
+    onset of breakage: with G_f given, the reference's; fitted, the measured one (where the
+    compression index rises most, by at least ``knee_ratio``), whose stress also starts G_f
+    (the breakage stress (47), :func:`calibrate_G_f`). omega starts at ``omega0``; ``rtol`` and
+    ``chunk`` are the reference's (its e is then exact to about 1e-10).
+
+    Raises ValueError with fewer than ``min_points`` points on the loading branch, or fewer than
+    ``min_past_knee`` of them past the knee (omega is then not identifiable).
+    """
+    from scipy.optimize import least_squares
+
+    from .breakage import breakage_path
+    from .reference_compaction import compaction_reference
+
+    s, ev = _loading_branch(sigma_v, e)
+    if s.size < min_points:
+        raise ValueError(
+            f"the measured curve has {s.size} point(s) on its loading branch; at least "
+            f"{min_points} are needed to fit coupling_angle"
+        )
+    path = breakage_path(lam_min, D)
+    base = params.replace(coupling_angle=0.0)
+    if fit_G_f:
+        s_knee, ratio = _data_knee(s, ev)
+        if ratio < knee_ratio:
+            raise ValueError(
+                "the measured loading branch shows no knee (the compression index rises by "
+                f"at most {ratio:.3g}x, less than {knee_ratio:g}x): no loading branch past "
+                "the knee to fit coupling_angle and G_f"
+            )
+        p_knee = s_knee * (1.0 + 2.0 * base.k0) / 3.0
+        e_knee = float(np.interp(s_knee, s, ev))
+        G0 = float(calibrate_G_f(p_knee, base.E, base.nu, base.c_s, base.r_max, lam_min, D,
+                                 e_knee, base.yield_rule))  # fmt: skip
+    else:
+        s_knee = compaction_reference(
+            base, lam_min, D, s[-1], path=path, rtol=rtol, chunk=chunk
+        ).sigma_yield
+        G0 = base.G_f
+    past = int(np.count_nonzero(s > s_knee))
+    if past < min_past_knee:
+        raise ValueError(
+            f"the measured loading branch has {past} point(s) past the knee at sigma_v = "
+            f"{s_knee:.4g} Pa; at least {min_past_knee} are needed to fit coupling_angle"
+        )
+
+    def residual(x):
+        omega = float(np.clip(x[0], 0.0, 89.0))
+        G_f = G0 * float(np.exp(x[1])) if fit_G_f else G0
+        P = base.replace(coupling_angle=omega, G_f=G_f)
+        ref = compaction_reference(
+            P, lam_min, D, s[-1] * (1 + 1e-12), path=path, rtol=rtol, chunk=chunk
+        )
+        return ref.loading(s)["e"] - ev
+
+    x0 = [omega0, 0.0] if fit_G_f else [omega0]
+    lo, hi = ([0.0, -3.0], [85.0, 3.0]) if fit_G_f else ([0.0], [85.0])
+    sol = least_squares(residual, x0, bounds=(lo, hi), x_scale=[10.0, 0.1][: len(x0)],
+                        xtol=1e-12, ftol=1e-14, gtol=1e-14, diff_step=1e-6)  # fmt: skip
+    G_f = G0 * float(np.exp(sol.x[1])) if fit_G_f else G0
+    rms = float(np.sqrt(np.mean(sol.fun**2)))
+    return CompactionFit(float(sol.x[0]), G_f, rms, int(s.size), float(s_knee), sol.message)

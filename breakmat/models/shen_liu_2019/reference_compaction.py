@@ -37,7 +37,8 @@ Regimes (loading)
               \frac{dh_p}{dt} = -\tau\Theta_0p^{2/3}\eta_t,\qquad
               \frac{dh}{dt} = \tfrac53\Theta_0\eta p^{2/3}\frac{dx}{dt} + \frac{dh_p}{dt},
 
-    integrated with DOP853 interval by interval of the path table while :math:`\chi < 0`
+    integrated with DOP853 interval by interval of the path table (``chunk`` intervals per
+    solver call; more are faster, with the C1 joints inside the call) while :math:`\chi < 0`
     (hardening; compaction lowers the void ratio and so delays breakage slightly).
 
     *Jump* (:math:`\chi \ge 0`): at constant p the gradation moves and the compaction collapses
@@ -146,8 +147,8 @@ class CompactionReference:
 class _Run:
     """The integration (module docstring)."""
 
-    def __init__(self, params, path, kind, rtol):
-        self.path, self.rtol, self.kind = path, rtol, kind
+    def __init__(self, params, path, kind, rtol, chunk=1):
+        self.path, self.rtol, self.kind, self.chunk = path, rtol, kind, int(chunk)
         th1 = float(theta_1_fn(params.E, params.nu, params.c_s))
         self.e0 = float(params.e0)
         self.th0 = th1 * (1.0 + self.e0) ** (2.0 / 3.0)
@@ -249,10 +250,12 @@ class _Run:
         ev_x.terminal = ev_chi.terminal = True
         ev_x.direction = ev_chi.direction = 1.0
         while t < path.t_end:
-            tb = float(path.t[i + 1])
+            j = min(i + self.chunk, path.t.size - 1)
+            tb = float(path.t[j])
+            idx = i if self.chunk == 1 else None  # one cubic per call, or located per call
             sol = solve_ivp(
-                lambda s, y, idx=i: self.rhs(s, y, idx)[0], (t, tb), [x, h, hp], "DOP853",
-                rtol=self.rtol, atol=1e-30, dense_output=True, events=(ev_x, ev_chi), args=(i,),
+                lambda s, y, k: self.rhs(s, y, k)[0], (t, tb), [x, h, hp], "DOP853",
+                rtol=self.rtol, atol=1e-30, dense_output=True, events=(ev_x, ev_chi), args=(idx,),
             )  # fmt: skip
             if sol.status == -1:
                 raise RuntimeError(f"breaking integration failed: {sol.message}")
@@ -267,7 +270,7 @@ class _Run:
                 return None
             if stop[1]:
                 return x, h, hp, t
-            i += 1
+            i = j
         return x, h, hp, path.t_end
 
     def jump(self, x, h, hp, t):
@@ -306,6 +309,8 @@ class _Run:
             return x, h, pc.hp0, pc.t, (2.0 / 3.0) * eta * self.Zv(x)
         if x >= pc.x1:
             s = pc.b
+        elif x <= pc.x0:
+            s = pc.a
         else:
             s = brentq(lambda s: pc.sol(s)[0] - x, pc.a, pc.b, xtol=1e-15, rtol=1e-15)
         y = pc.sol(s)
@@ -371,19 +376,20 @@ def compaction_reference(
     rtol: float = 1e-11,
     path: BreakagePath | None = None,
     max_events: int = 1000,
+    chunk: int = 1,
 ) -> CompactionReference:
     """Stress-controlled reference with compaction (module docstring): ``kind`` "isotropic"
     (control stress p) or "oedometric" (sigma_v) from the seating state at p0 to ``sigma_max``
     (Pa), then, with ``sigma_end``, unloading to it. ``params.coupling_angle`` = 0 is the
     paper's model (the same as :func:`breakmat.reference.isotropic_reference` on the axis).
     ``rtol``: the DOP853 tolerance; ``path``: the breakage path through (lam_min, D), if
-    computed already.
+    computed already; ``chunk``: path intervals per solver call (module docstring).
     """
     if kind not in KINDS:
         raise ValueError(f"kind must be one of {list(KINDS)}; got {kind!r}")
     if path is None:
         path = breakage_path(lam_min, D)
-    run = _Run(params, path, kind, rtol)
+    run = _Run(params, path, kind, rtol, chunk)
     x0 = float(np.log(params.p0))
     x_max = float(run.x_of(sigma_max)[0])
     if not x_max > x0:
