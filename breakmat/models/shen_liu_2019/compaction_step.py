@@ -246,8 +246,8 @@ def _solve(mat, path, seg: Segment, t0, start0, phi0, walking, pts, where) -> _S
 
 def _newton(mat, path, seg, t, s, i, mode, idx, t_lo, pts, where, s_tol=1e-13):
     """Newton in (t, s) on F1 = F2 = 0 (in s on F2 where t is fixed) for the points ``idx``,
-    in place; converged when the correction is below ``root_tol`` in t and ``s_tol`` in s (the
-    state is then that of the last evaluation)."""
+    in place; converged when the correction is below ``root_tol`` in t (or |F1| below
+    ``yield_tol``) and ``s_tol`` in s (the state is then that of the last evaluation)."""
     law = mat.compaction
     roots = mat._path_roots(path)
     t_hi = path.t[-1]
@@ -259,7 +259,12 @@ def _newton(mat, path, seg, t, s, i, mode, idx, t_lo, pts, where, s_tol=1e-13):
         with np.errstate(divide="ignore", invalid="ignore"):
             dt = np.where(free, (v.F1_s * v.F2 - v.F2_s * v.F1) / det, 0.0)
             ds = np.where(free, (v.F2_t * v.F1 - v.F1_t * v.F2) / det, -v.F2 / v.F2_s)
-        done = (np.abs(dt) <= mat.root_tol * (1.0 + np.abs(t[idx]))) & (np.abs(ds) <= s_tol)
+        # t converged: a correction below root_tol, or the yield met to its rounding (where the
+        # iterate alone may cycle by an ulp)
+        done_t = (np.abs(dt) <= mat.root_tol * (1.0 + np.abs(t[idx]))) | (
+            np.abs(v.F1) <= mat.yield_tol
+        )
+        done = (done_t | ~free) & (np.abs(ds) <= s_tol)
         keep = np.flatnonzero(~done)
         if not keep.size:
             return
