@@ -125,7 +125,11 @@ def test_the_segment_weight_is_the_integral_it_approximates():
     quadrature (scipy.integrate.quad), and its derivatives by central differences."""
     from scipy.integrate import quad
 
-    for L, k, nu, wh in [(-0.02, 1.3, -0.018, 0.02), (-0.1, 5.0, -0.085, -0.01), (-0.3, 0.4, -0.3, 0)]:
+    for L, k, nu, wh in [
+        (-0.02, 1.3, -0.018, 0.02),
+        (-0.1, 5.0, -0.085, -0.01),
+        (-0.3, 0.4, -0.3, 0),
+    ]:
         E, beta, bL, bk, bn, bw = factors(*(np.array([v]) for v in (L, k, 1.0, nu, wh)))
 
         def g(lam, L=L, k=k, nu=nu, wh=wh):
@@ -142,7 +146,9 @@ def test_the_segment_weight_is_the_integral_it_approximates():
             j = (0, 1, 3, 4)[i]
             dp[j] += h
             dm[j] -= h
-            fd = (factors(*map(np.atleast_1d, dp))[1] - factors(*map(np.atleast_1d, dm))[1]) / (2 * h)
+            fd = (factors(*map(np.atleast_1d, dp))[1] - factors(*map(np.atleast_1d, dm))[1]) / (
+                2 * h
+            )
             assert fd[0] == pytest.approx(d[0], rel=1e-7, abs=1e-9)
     E, beta, *_ = factors(np.array([-0.05]), np.array([2.0]), np.array([1.0]))
     z = 3.0 * 0.05

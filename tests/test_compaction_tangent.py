@@ -76,8 +76,12 @@ def test_tangent_on_every_branch(omega):
     # 3-D, breaking and breaking+sliding
     m3 = bm.ShenLiu2019(mat.params, layout="3d")
     s3 = m3.initial_state((), 0.1, 1.5, seating="isotropic")
-    s, _, errs["3d breaking"] = check(m3, np.array([-0.012, -0.032, -0.015, 0.009, -0.006, 0.012]), s3)
-    s, _, errs["3d breaking+sliding"] = check(m3, np.array([-0.012, -0.032, -0.012, 0.09, -0.06, 0.12]), s3)
+    s, _, errs["3d breaking"] = check(
+        m3, np.array([-0.012, -0.032, -0.015, 0.009, -0.006, 0.012]), s3
+    )
+    s, _, errs["3d breaking+sliding"] = check(
+        m3, np.array([-0.012, -0.032, -0.012, 0.09, -0.06, 0.12]), s3
+    )
     assert invariants(s)[1] / invariants(s)[0] == pytest.approx(M, rel=1e-12)
     if omega < 28.1:  # (0.15, 0.8) jumps onto a hardening stretch, then hardens
         part = mat.initial_state((), 0.15, 0.8, seating="isotropic")

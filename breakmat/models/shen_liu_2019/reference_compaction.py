@@ -139,9 +139,9 @@ class CompactionReference:
     def compression_index(self, sigma) -> np.ndarray:
         """-de/dlog10(sigma) on the loading branch at ``sigma`` (module docstring)."""
         st = self.loading(sigma)
-        return np.log(10.0) * (1.0 + self._run.e0) * (1.0 + 2.0 * st["h"] / 3.0) ** -2.5 * st[
-            "dh_dx"
-        ]
+        return (
+            np.log(10.0) * (1.0 + self._run.e0) * (1.0 + 2.0 * st["h"] / 3.0) ** -2.5 * st["dh_dx"]
+        )
 
 
 class _Run:
@@ -154,10 +154,15 @@ class _Run:
         self.th0 = th1 * (1.0 + self.e0) ** (2.0 / 3.0)
         self.tau = params.tan2_omega
         b = 0.375 * lateral_shear_ratio(params.k0)
-        drv = np.log1p(16.0 * b / 9.0) if (kind, params.breakage_driver) == (
-            "oedometric",
-            "energy",
-        ) else 0.0
+        drv = (
+            np.log1p(16.0 * b / 9.0)
+            if (kind, params.breakage_driver)
+            == (
+                "oedometric",
+                "energy",
+            )
+            else 0.0
+        )
         self.c = drv - float(np.log(params.c * params.G_f / (th1 * params.r_max)))
         self.c += (5.0 / 3.0) * np.log1p(self.e0)
         self.sig_per_p = 3.0 / (1.0 + 2.0 * params.k0) if kind == "oedometric" else 1.0
