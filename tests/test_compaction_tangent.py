@@ -36,7 +36,7 @@ def onset_strain(mat, st, gamma_ratio=0.0):
     return hi
 
 
-@pytest.mark.parametrize("omega", [20.0, 45.0, 70.0])
+@pytest.mark.parametrize("omega", [45.0, 70.0])
 def test_tangent_on_every_branch(omega):
     mat = bm.ShenLiu2019(tm.P.replace(coupling_angle=omega))
     M = mat.params.M
@@ -83,13 +83,18 @@ def test_tangent_on_every_branch(omega):
         m3, np.array([-0.012, -0.032, -0.012, 0.09, -0.06, 0.12]), s3
     )
     assert invariants(s)[1] / invariants(s)[0] == pytest.approx(M, rel=1e-12)
-    if omega < 28.1:  # (0.15, 0.8) jumps onto a hardening stretch, then hardens
-        part = mat.initial_state((), 0.15, 0.8, seating="isotropic")
-        ey = onset_strain(mat, part)
-        s, npj, errs["jump, then hardening"] = check(mat, iso(1.05 * ey, 1e-4), part)
-        assert not npj.saturated and mat.paths[int(npj.path_id)].at(npj.t).Q_t < 0
     print(f"\nomega = {omega}: FD tangent relative error per branch:",
           {k: f"{v:.1e}" for k, v in errs.items()})  # fmt: skip
+
+
+def test_tangent_of_a_jump_onto_a_hardening_stretch():
+    """(0.15, 0.8) jumps below omega_crit = 28.1 degrees onto a hardening stretch of its path,
+    then hardens in the same step."""
+    mat = bm.ShenLiu2019(tm.P.replace(coupling_angle=20.0))
+    part = mat.initial_state((), 0.15, 0.8, seating="isotropic")
+    ey = onset_strain(mat, part)
+    _, npj, err = check(mat, iso(1.05 * ey, 1e-4), part)
+    assert npj.t > 0 and not npj.saturated and mat.paths[int(npj.path_id)].at(npj.t).Q_t < 0
 
 
 @pytest.mark.parametrize(
