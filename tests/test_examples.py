@@ -248,3 +248,34 @@ def test_wall_friction_takes_load_in_order_of_mu(wall_friction):
     assert s["smooth"]["D_top"] == pytest.approx(s["smooth"]["D_bottom"], rel=1e-10)
     assert_png(Path(out["files"]["figure"]))
     assert Path(out["files"]["figure"]).parent == outdir
+
+
+# ------------------------------------------------------------------------- compaction
+
+
+def test_compaction_example_states_the_issue_table(tmp_path):
+    """examples/compaction.py, coarse (60 loading, 15 unloading steps per omega): the peak and
+    final void ratios and the recovered fractions of issue 24's table (stress-controlled reference
+    values 0.6659/0.7730/0.80 ... 0.5435/0.6376/0.37) to 3e-4, 3e-4 and 0.01; the knee: the
+    compression index at 35 MPa rises with omega (coarse central differences: within 20 % of the
+    table's 0.044 ... 0.307) while it is the same below the onset, at 25 MPa, to the coarse
+    differences' 0.05; the figure exists."""
+    out = load_example("compaction").main(tmp_path, coarse=True)
+    table = {
+        0.0: (0.6659, 0.7730, 0.80, 0.044),
+        45.0: (0.6568, 0.7629, 0.74, 0.064),
+        60.0: (0.6387, 0.7429, 0.65, 0.102),
+        70.0: (0.5984, 0.6982, 0.50, 0.190),
+        75.0: (0.5435, 0.6376, 0.37, 0.307),
+    }
+    for om, (e_pk, e_end, rec, cc35) in table.items():
+        r = out[om]
+        assert r["e_peak"] == pytest.approx(e_pk, abs=3e-4), om
+        assert r["e_end"] == pytest.approx(e_end, abs=3e-4), om
+        assert r["recovered"] == pytest.approx(rec, abs=0.01), om
+        assert r["cc"][35e6] == pytest.approx(cc35, rel=0.2), om
+        assert r["cc"][25e6] < 0.1
+    cc35 = [out[om]["cc"][35e6] for om in table]
+    assert np.all(np.diff(cc35) > 0)
+    assert_png(out["png"])
+    assert Path(out["png"]).parent == tmp_path
