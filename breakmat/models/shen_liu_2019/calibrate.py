@@ -194,14 +194,19 @@ def _loading_branch(sigma_v, e):
 
 
 def _data_knee(s, e):
-    """The stress after which the measured compression index -de/dlog10 sigma_v rises most (the
-    largest ratio of the index on one interval to that on the one before), and that ratio."""
+    """The measured knee: the node after which the compression index -de/dlog10 sigma_v rises
+    most against its trend (the largest ratio of the index's growth over one interval to that
+    over the interval before; the Hertzian index alone grows steadily), and that ratio."""
     ci = -np.diff(e) / np.diff(np.log10(s))
     with np.errstate(divide="ignore", invalid="ignore"):
-        ratio = ci[1:] / ci[:-1]
-    ratio = np.where(np.isfinite(ratio) & (ci[:-1] > 0), ratio, 0.0)
+        growth = ci[1:] / ci[:-1]
+        ratio = growth[1:] / growth[:-1]
+    ok = np.isfinite(ratio) & (ci[:-2] > 0) & (ci[1:-1] > 0)
+    ratio = np.where(ok, ratio, 0.0)
+    if not ratio.size:
+        return float(s[-1]), 0.0
     k = int(np.argmax(ratio))
-    return float(s[k + 1]), float(ratio[k])
+    return float(s[k + 2]), float(ratio[k])
 
 
 def fit_compaction(
@@ -227,7 +232,8 @@ def fit_compaction(
     are replaced); (``lam_min``, ``D``) is the initial gradation; ``sigma_v`` (Pa) and ``e`` the
     measured points: those up to the largest stress are the loading branch. The knee is the
     onset of breakage: with G_f given, the reference's; fitted, the measured one (where the
-    compression index rises most, by at least ``knee_ratio``), whose stress also starts G_f
+    compression index rises most against its trend, by at least ``knee_ratio``; the paper's
+    model, omega = 0, has none), whose stress also starts G_f
     (the breakage stress (47), :func:`calibrate_G_f`). omega starts at ``omega0``; ``rtol`` and
     ``chunk`` are the reference's (its e is then exact to about 1e-10).
 
@@ -251,9 +257,9 @@ def fit_compaction(
         s_knee, ratio = _data_knee(s, ev)
         if ratio < knee_ratio:
             raise ValueError(
-                "the measured loading branch shows no knee (the compression index rises by "
-                f"at most {ratio:.3g}x, less than {knee_ratio:g}x): no loading branch past "
-                "the knee to fit coupling_angle and G_f"
+                "the measured loading branch shows no knee (the compression index rises at "
+                f"most {ratio:.3g}x against its trend, less than {knee_ratio:g}x): no loading "
+                "branch past the knee to fit coupling_angle and G_f"
             )
         p_knee = s_knee * (1.0 + 2.0 * base.k0) / 3.0
         e_knee = float(np.interp(s_knee, s, ev))
@@ -261,14 +267,19 @@ def fit_compaction(
                                  e_knee, base.yield_rule))  # fmt: skip
     else:
         s_knee = compaction_reference(
-            base, lam_min, D, s[-1], path=path, rtol=rtol, chunk=chunk
+            base, lam_min, D, 10.0 * s[-1], path=path, rtol=rtol, chunk=chunk
         ).sigma_yield
+        if not np.isfinite(s_knee):
+            raise ValueError(
+                "the measured curve has no loading branch past the knee: the onset of crushing "
+                f"lies above 10x its largest stress, {s[-1]:.4g} Pa"
+            )
         G0 = base.G_f
     past = int(np.count_nonzero(s > s_knee))
     if past < min_past_knee:
         raise ValueError(
             f"the measured loading branch has {past} point(s) past the knee at sigma_v = "
-            f"{s_knee:.4g} Pa; at least {min_past_knee} are needed to fit coupling_angle"
+            f"{s_knee / 1e6:.4g} MPa; at least {min_past_knee} are needed to fit coupling_angle"
         )
 
     def residual(x):
@@ -283,7 +294,7 @@ def fit_compaction(
     x0 = [omega0, 0.0] if fit_G_f else [omega0]
     lo, hi = ([0.0, -3.0], [85.0, 3.0]) if fit_G_f else ([0.0], [85.0])
     sol = least_squares(residual, x0, bounds=(lo, hi), x_scale=[10.0, 0.1][: len(x0)],
-                        xtol=1e-12, ftol=1e-14, gtol=1e-14, diff_step=1e-6)  # fmt: skip
+                        xtol=1e-9, ftol=1e-12, gtol=1e-12, diff_step=1e-6)  # fmt: skip
     G_f = G0 * float(np.exp(sol.x[1])) if fit_G_f else G0
     rms = float(np.sqrt(np.mean(sol.fun**2)))
     return CompactionFit(float(sol.x[0]), G_f, rms, int(s.size), float(s_knee), sol.message)

@@ -235,6 +235,8 @@ class _Run:
             return h0 + eta * (self.Zv(x) - self.Zv(x0))
 
         x1 = x_max
+        if can_yield and self.phi(x0, h0, t) >= 0:  # on yield already
+            return x0, h0
         if can_yield and self.phi(x_max, h_at(x_max), t) > 0:
             x1 = brentq(lambda x: self.phi(x, h_at(x), t), x0, x_max, xtol=1e-15, rtol=1e-15)
         self.pieces.append(_Piece("elastic", x0, x1, h0, hp0, t, h1=h_at(x1)))
@@ -266,7 +268,9 @@ class _Run:
                 raise RuntimeError(f"breaking integration failed: {sol.message}")
             stop = [len(e) > 0 for e in sol.t_events]
             t1 = float(sol.t[-1])
-            y1 = sol.y[:, -1]
+            y1 = sol.y[:, -1].copy()
+            if stop[0]:  # at x_max (the event's location, to its tolerance)
+                y1[0] = x_max
             self.pieces.append(
                 _Piece("breaking", x, float(y1[0]), h, hp, np.nan, t, t1, sol.sol, float(y1[1]))
             )
@@ -324,7 +328,7 @@ class _Run:
 
     def at_x(self, x):
         """The last loading state at x."""
-        ok = [pc for pc in self.pieces if pc.x0 - 1e-12 <= x <= pc.x1 * (1 + 1e-15) + 1e-15]
+        ok = [pc for pc in self.pieces if pc.x0 - 1e-12 <= x <= pc.x1 + 1e-12]
         if not ok:
             raise ValueError(f"stress {np.exp(x) * self.sig_per_p!r} is outside the reference")
         return self._piece_state(ok[-1], x)
