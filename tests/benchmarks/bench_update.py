@@ -3,6 +3,7 @@
 Not collected by pytest (``tests/benchmarks`` is ignored). Run:
 
     .venv/bin/python tests/benchmarks/bench_update.py [n] [--repeat=R] [--profile] [--against=REV,...]
+        [--omega=DEG,...]
 
 The material is the calibrated slag of the FE default (fem.config.DEFAULT_TOML; lam_min = 0.25,
 D = 1.0). A single material point is loaded oedometrically into breakage (a hardening branch, on
@@ -23,7 +24,9 @@ extracted with ``git archive`` into a temporary directory as a package of its ow
 (``breakmat_<rev>``), set up the same way, and timed in turn with this tree's code, every call
 alternating with the others. ``--against=4eb1cc9`` is the last commit before the potential law
 (the secant stress-from-Z law, no cone). ``--profile`` adds a cProfile of one breaking call of
-this tree's code (top functions by own time).
+this tree's code (top functions by own time). ``--omega=DEG,...`` times this tree's code also
+with ``coupling_angle`` = DEG (plastic compaction, THEORY 10), in the same run and on the same
+loading (each its own state on its breakage path), its rows labelled ``omega=DEG``.
 """
 
 from __future__ import annotations
@@ -77,11 +80,13 @@ def broadcast_state(state, n):
     )
 
 
-def setup(n, seed=0, package=breakmat):
+def setup(n, seed=0, package=breakmat, omega=0.0):
     """The material, the state on the breakage path copied to n points, the breaking (load)
     and elastic (unload) strains, and the axial strain of the state; ``package`` is this
-    tree's ``breakmat`` or that of another revision (:func:`import_revision`)."""
-    mat = package.ShenLiu2019(package.Parameters(**SLAG), layout="axisymmetric")
+    tree's ``breakmat`` or that of another revision (:func:`import_revision`), ``omega`` the
+    coupling angle (this tree only; 0 leaves the parameter out)."""
+    extra = {"coupling_angle": omega} if omega else {}
+    mat = package.ShenLiu2019(package.Parameters(**SLAG, **extra), layout="axisymmetric")
     point = mat.initial_state((), 0.25, 1.0, seating="k0")
     ez = 0.0
     while point.t == 0.0 or ez < 0.02:  # load into breakage, then a little further
@@ -132,17 +137,19 @@ def peak_memory(fn, n):
     return peak / n, kept / n
 
 
-def main(n=1_000_000, profile=False, repeat=5, against=()):
+def main(n=1_000_000, profile=False, repeat=5, against=(), omegas=()):
     with tempfile.TemporaryDirectory() as tmp:
-        codes = [("this tree", breakmat)] + [(rev, import_revision(rev, tmp)) for rev in against]
+        codes = [("this tree", breakmat, 0.0)]
+        codes += [(f"omega={om:g}", breakmat, float(om)) for om in omegas]
+        codes += [(rev, import_revision(rev, tmp), 0.0) for rev in against]
         cases = []
-        for label, package in codes:
-            mat, state, load, unload, ez = setup(n, package=package)
+        for label, package, omega in codes:
+            mat, state, load, unload, ez = setup(n, package=package, omega=omega)
             cases.append((label, mat, state, load, unload))
         print(
             f"{n} points at axial strain {ez:.3f}, t = {state.t[0]:.4g} on the breakage path "
             f"(block_size {mat.block_size}, best of {repeat}, "
-            f"{'the codes and ' if against else ''}the two steps alternating)"
+            f"{'the codes and ' if len(cases) > 1 else ''}the two steps alternating)"
         )
         calls = []
         for _, mat, state, load, unload in cases:
@@ -187,4 +194,5 @@ if __name__ == "__main__":
         profile="--profile" in sys.argv,
         repeat=int(opts.get("repeat", 5)),
         against=[r for r in opts.get("against", "").split(",") if r],
+        omegas=[float(x) for x in opts.get("omega", "").split(",") if x],
     )
