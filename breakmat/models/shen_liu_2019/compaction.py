@@ -344,10 +344,11 @@ class SegmentValues:
     bd_w: np.ndarray
 
 
-def evaluate(law: CompactionLaw, path, seg: Segment, t, i, s, gterm) -> SegmentValues:
+def evaluate(law: CompactionLaw, path, seg: Segment, t, i, s, gterm, light=False):
     """The segment at path coordinates ``t`` (in path intervals ``i``) and coefficient argument
-    ``s`` (module docstring), with the derivatives the Newton iterations and the tangent need;
-    ``gterm`` is the material's yield shear term (G capped at the cone)."""
+    ``s`` (module docstring), with the derivatives the Newton iterations and the tangent need:
+    a :class:`SegmentValues`; ``gterm`` is the material's yield shear term (G capped at the
+    cone). With ``light``, only the yield F1 and dF1/dt."""
     u = np.minimum(np.maximum(t, path.t[0]), path.t[-1]) - path.t.take(i)
     eta, eta_t = cubic(path.cubics["eta"], i, u)
     Q, Q_t = cubic(path.cubics["Q"], i, u)
@@ -355,6 +356,8 @@ def evaluate(law: CompactionLaw, path, seg: Segment, t, i, s, gterm) -> SegmentV
     if seg.radial:
         cv = cd = np.full_like(s, RADIAL)
         dcv = dcd = np.zeros_like(s)
+    elif np.array_equal(s, seg.s_a):  # the start's s (the axis, the ray): its coefficients
+        cv, cd, dcv, dcd = seg.cv_a, seg.cd_a, seg.dcv_a, seg.dcd_a
     else:
         cv, cd, dcv, dcd = law.coef(s)
     kv = 0.5 * tau * (seg.cv_a + cv)
@@ -362,7 +365,10 @@ def evaluate(law: CompactionLaw, path, seg: Segment, t, i, s, gterm) -> SegmentV
     L = np.log(eta) - seg.lneta_a
     wa = 1.0 / seg.eta_a
     Ev, bv, bv_L, bv_k, bv_n, bv_w = factors(L, kv, wa, seg.nu, seg.wh)
-    Ed, bd, bd_L, bd_k, bd_n, bd_w = factors(L, kd, wa, seg.nu, seg.wh)
+    if np.all(np.abs(kd - kv) <= 1e-13 * kv):  # the axis, the ray, a jump: one factor
+        Ed, bd, bd_L, bd_k, bd_n, bd_w = Ev, bv, bv_L, bv_k, bv_n, bv_w
+    else:
+        Ed, bd, bd_L, bd_k, bd_n, bd_w = factors(L, kd, wa, seg.nu, seg.wh)
     Zv = Ev * seg.Zv_a + bv * seg.dh
     N2 = Ed * Ed * seg.a0 + 2.0 * Ed * bd * seg.a1 + bd * bd * seg.a2
     iz = 1.0 / Zv
@@ -379,12 +385,14 @@ def evaluate(law: CompactionLaw, path, seg: Segment, t, i, s, gterm) -> SegmentV
         return Zv_x, (N2_x - 2.0 * r2 * Zv * Zv_x) * iz * iz
 
     Zv_t, r2_t = zv_n2_r2(Ev_t, Ed_t, bv_t, bd_t)
-    Zv_s, r2_s = zv_n2_r2(Ev_s, Ed_s, bv_s, bd_s)
-    capped = r2 > law.r2_max
     with np.errstate(divide="ignore", invalid="ignore"):
         G, dG = gterm(r2)
         F1 = np.log(Q) + 2.5 * np.log(Zv) + G - seg.c0
     F1_t = Q_t / Q + 2.5 * Zv_t * iz + dG * r2_t
+    if light:
+        return F1, F1_t
+    Zv_s, r2_s = zv_n2_r2(Ev_s, Ed_s, bv_s, bd_s)
+    capped = r2 > law.r2_max
     F1_s = 2.5 * Zv_s * iz + dG * r2_s
     free = ~capped
     F2 = s - np.minimum(r2, law.r2_max)

@@ -1,152 +1,108 @@
-r"""The landing point of a compaction segment along the breakage path (THEORY 10).
+r"""The landing point of a compaction segment along the breakage path (THEORY 10): a start for
+the Newton iteration of :mod:`breakmat.compaction_step`.
 
-The walk of :class:`breakmat.yield_roots.PathRoots` (skip ahead, scan the nodes in windows,
-safeguarded Newton in one Hermite piece) for the segment of :mod:`breakmat.compaction` at a fixed
-coefficient argument s: per point, the first :math:`t > t_a` where
+A segment of :mod:`breakmat.compaction` with both exponents :math:`k = \tfrac25\tau` (the
+coefficients of the isotropic axis and the oedometric ray, and of a crushing jump) and the
+trapezoidal weight of the Hertz increment, :math:`\beta = \tfrac12(E/\eta_a + 1/\eta)`, is the
+walk of :class:`breakmat.yield_roots.PathRoots` on a transformed path. With
+:math:`E = (\eta/\eta_a)^k`,
 
-.. math:: \phi(t) = \ln Q(t) + \tfrac52\ln Z_v(t) + G(\rho^2(t)) - c_0
+.. math:: Z_v = E\,\big(Z_{v,a} + \Delta h\,\eta_a^k\,\tfrac12(\hat\eta_a^{-1} + \hat\eta^{-1})\big),
+          \qquad \hat\eta = (\eta/\eta_0)^{1+k}\,\eta_0,
 
-crosses down through 0, with :math:`Z_v = E_vZ_{v,a} + \beta_v\Delta h`,
-:math:`|\mathrm{dev}Z|^2 = E_d^2a_0 + 2E_d\beta_da_1 + \beta_d^2a_2`, :math:`E = e^{kL}`,
-:math:`L = \ln\eta(t) - \ln\eta_a` and :math:`\beta = (1/\eta(t) - E/\eta_a)/z`,
-:math:`z = -(1+k)L` (:func:`breakmat.compaction.factors`).
+up to constant factors, and :math:`\rho` does not depend on E; since :math:`\tfrac52k = \tau`,
+the yield is
 
-Skip ahead
-    With :math:`\Delta h \ge 0`: :math:`\beta_v = E_vI/\eta_a \ge E_v/(2\eta_a)` (I >= 1 where
-    ln eta falls along the segment; half of it leaves room for the truncated I),
-    so :math:`Z_v \ge E_v(Z_{v,a} + \Delta h/(2\eta_a))`; :math:`k_v \le \tau c_{max}` and
-    :math:`L \le 0` give :math:`\tfrac52\ln E_v \ge \kappa L`, :math:`\kappa = \tfrac52\tau
-    c_{max}`; G is concave in :math:`\rho^2` (driver "p") or increasing ("energy") on the capped
-    range :math:`[0, \rho_M^2]`, so :math:`G \ge \min(0, G(\rho_M^2))`. Hence no node before the
-    first one with :math:`\ln Q_k + \kappa\ln\eta_k \le c_0 - G_{lb} - \tfrac52\ln(Z_{v,a} +
-    \Delta h/(2\eta_a)) + \kappa\ln\eta_a` can hold the crossing; that node is found by the
-    exponential search of :meth:`~breakmat.yield_roots.PathRoots.first_below` over the range
-    minima of :math:`\ln Q_k + \kappa\ln\eta_k` (built once per path and material).
+.. math:: \phi = \ln\hat Q(t) + \tfrac52\ln\big(Z_{v,a} + \Delta h'\,\tfrac12(1/\hat\eta_a +
+          1/\hat\eta(t))\big) + G(\rho^2) - c_0',\qquad \hat Q = Q\,(\eta/\eta_0)^\tau,
+
+:math:`\Delta h' = \Delta h(\eta_a/\eta_0)^k`, :math:`c_0' = c_0 + \tau\ln(\eta_a/\eta_0)`,
+and :math:`|\mathrm{dev}Z|^2 \propto a_0 + 2a_1'w + a_2'w^2` with
+:math:`(a_1', a_2') = ((\eta_a/\eta_0)^ka_1, (\eta_a/\eta_0)^{2k}a_2)`: the paper's walk on the
+path with :math:`(\hat\eta, \hat Q)` for (eta, Q) (a :class:`breakmat.breakage.BreakagePath` with
+the same nodes, its slopes by the chain rule), with its skip-ahead, scan and safeguarded Newton.
+Where :math:`\mathrm{dev}\Delta H/\Delta h = \mathrm{dev}Z_a/Z_{v,a}` (the isotropic axis, the
+oedometric ray) rho stays that of the start, and G is a constant of :math:`c_0'`. For a crushing
+jump (:math:`\Delta H = 0`) it is the segment exactly; for a hardening stretch it is the segment to
+second order (its Hertz increment scaled by the ratio of the segment's weight to the trapezoid's
+at the start's rate of ln eta), and the Newton iteration in (t, s) takes it from there.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from .compaction import factors
-from .yield_roots import (
-    PathRoots,
-    bracketed_root,
-    clip_to_path,
-    cubic_gathered,
-    gather,
-    range_minima,
-)
+from .breakage import BreakagePath
+from .compaction import RADIAL, moments
+from .yield_roots import PathRoots
 
 
-def _phi(lnQ, lneta, args, gterm):
-    """phi at ln Q and ln eta (module docstring), with Z_v and the pieces of its
-    t-derivative; -inf where Z_v <= 0 or G = -inf."""
-    lneta_a, wa, kv, kd, Zva, dh, c0, a0, a1, a2, nu, wh = args
-    L = lneta - lneta_a
-    Ev, bv, bv_L = factors(L, kv, wa, nu, wh)[:3]
-    Ed, bd, bd_L = factors(L, kd, wa, nu, wh)[:3]
-    Zv = Ev * Zva + bv * dh
-    N2 = Ed * Ed * a0 + 2.0 * Ed * bd * a1 + bd * bd * a2
-    with np.errstate(divide="ignore", invalid="ignore"):
-        iz = 1.0 / Zv
-        r2 = N2 * iz * iz
-        G, dG = gterm(r2)
-        ph = lnQ + 2.5 * np.log(Zv) + G - c0
-    bad = ~(Zv > 0) | ~(G > -np.inf)
-    if bad.any():
-        ph[bad] = -np.inf
-    return ph, (Ev, Ed, bd, bv_L, bd_L, Zv, iz, r2, dG, bad)
+def transformed_path(path: BreakagePath, tau: float) -> BreakagePath:
+    """The path with eta -> (eta/eta_0)^(1+k) eta_0 and Q -> Q (eta/eta_0)^tau, k = (2/5) tau, and
+    their slopes (module docstring)."""
+    k = RADIAL * tau
+    r = path.eta / path.eta[0]
+    lr = path.eta_t / path.eta
+    eta = path.eta[0] * r ** (1.0 + k)
+    Q = path.Q * r**tau
+    return BreakagePath(
+        t=path.t,
+        L=path.L,
+        D=path.D,
+        s=path.s,
+        eta=eta,
+        Q=Q,
+        L_t=path.L_t,
+        D_t=path.D_t,
+        s_t=path.s_t,
+        eta_t=(1.0 + k) * eta * lr,
+        Q_t=path.Q_t * r**tau + tau * Q * lr,
+        end=path.end,
+        lam_floor=path.lam_floor,
+    )
 
 
-def piece(u, ce, cq, args, gterm):
-    """phi and dphi/dt on one path piece (the ``piece`` of
-    :func:`~breakmat.yield_roots.bracketed_root`): eta and Q pieces ``ce``, ``cq`` gathered
-    by :func:`~breakmat.yield_roots.gather`, ``args`` those of :func:`_phi`."""
-    _, wa, kv, kd, Zva, dh, _, a0, a1, a2, _, _ = args
-    eta, eta_t = cubic_gathered(ce, u)
-    Q, Q_t = cubic_gathered(cq, u)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        phi, (Ev, Ed, bd, bv_L, bd_L, Zv, iz, r2, dG, bad) = _phi(
-            np.log(Q), np.log(eta), args, gterm
-        )
-        lq = eta_t / eta
-        Ev_t, Ed_t = Ev * kv * lq, Ed * kd * lq
-        Zv_t = Ev_t * Zva + bv_L * lq * dh
-        bd_t = bd_L * lq
-        N2_t = 2.0 * (Ed * Ed_t * a0 + (Ed_t * bd + Ed * bd_t) * a1 + bd * bd_t * a2)
-        dphi = Q_t / Q + 2.5 * Zv_t * iz + dG * (N2_t - 2.0 * r2 * Zv * Zv_t) * iz * iz
-    bad |= ~(Q > 0)
-    if bad.any():
-        phi[bad] = -np.inf
-        dphi[bad] = np.nan
-    return phi, dphi
+class CompactionRoots:
+    """The walk of a compaction segment on one path for one material (module docstring):
+    ``tau`` = tan^2(omega); :meth:`walk` maps a segment's arguments to the transformed path."""
+
+    def __init__(self, path: BreakagePath, tau: float):
+        self.path = path
+        self.tau = float(tau)
+        self.k = RADIAL * self.tau
+        self.roots = PathRoots(transformed_path(path, self.tau))
+
+    def walk(self, t0, phi0, start0, seg, idx, gterm, *, root_tol, yield_tol, max_iter):
+        """Per point ``idx`` of the segment ``seg`` (:class:`breakmat.compaction.Segment`), the
+        first t > t0 where the yield of the transformed segment crosses down through 0,
+        phi(t0) = ``phi0`` >= 0, ``start0`` the interval holding t0: the dict of
+        :meth:`breakmat.yield_roots.PathRoots.walk`."""
+        k, tau = self.k, self.tau
+        ra = seg.eta_a[idx] / self.path.eta[0]
+        fk = ra**k
+        eta0 = self.path.eta[0] * ra ** (1.0 + k)
+        dh = seg.dh[idx] * fk
+        c0 = seg.c0[idx] + tau * np.log(ra)
+        a0, a1, a2 = seg.a0[idx], seg.a1[idx], seg.a2[idx]
+        # where dev Delta H / Delta h = dev Z_a / Z_v,a (the axis, the ray) rho stays that of the
+        # start: no shear term to bound, G(rho_a^2) a constant of c0
+        lam = seg.dh[idx] / seg.Zv_a[idx]
+        tol_a = 1e-12 * (np.abs(a1) + lam * a0) + 1e-300
+        same = (np.abs(a1 - lam * a0) <= tol_a) & (np.abs(a2 - lam * a1) <= lam * tol_a)
+        if same.any():
+            zv = seg.Zv_a[idx]
+            c0 = c0 - np.where(same, gterm(a0 / (zv * zv), derivative=False)[0], 0.0)
+            a0, a1, a2 = (np.where(same, 0.0, x) for x in (a0, a1, a2))
+        # the weight of the segment's rule (breakmat.compaction.factors) against the
+        # trapezoid's at the start's rate of ln eta, L = nu: a closer start for the Newton
+        nu, wh = seg.nu[idx], seg.wh[idx]
+        z = -(1.0 + k) * np.where(np.isfinite(nu), nu, 0.0)
+        M0, M1 = moments(z, 1)
+        c = np.where(np.isfinite(nu), (M0 + wh * (M1 - 0.5 * M0)) / (0.5 * (1.0 + np.exp(z))), 1.0)
+        dh = dh * c
+        shear = (a0, c * fk * a1, (c * fk) ** 2 * a2)
+        tol = dict(root_tol=root_tol, yield_tol=yield_tol, max_iter=max_iter)
+        return self.roots.walk(t0, eta0, seg.Zv_a[idx], dh, c0, phi0, start0, shear, gterm, **tol)
 
 
-class CompactionRoots(PathRoots):
-    """:class:`~breakmat.yield_roots.PathRoots` of one path for the compaction segment of one
-    material: ``tau`` = tan^2(omega) and ``c_max`` (:class:`breakmat.compaction.CompactionLaw`)
-    fix the skip-ahead table (module docstring)."""
-
-    def __init__(self, path, tau: float, c_max: float):
-        super().__init__(path)
-        self.ln_eta = np.log(path.eta)
-        self.kappa = 2.5 * tau * c_max
-        self.klevels = range_minima(self.lnQ + self.kappa * self.ln_eta)
-
-    def walk_c(self, t0, phi0, start0, args, gterm, *, root_tol, yield_tol, max_iter):
-        """Per point, the first t > t0 where phi (module docstring; ``args`` of :func:`_phi`)
-        crosses down through 0, phi(t0) = phi0 >= 0, ``start0`` the interval holding t0. The
-        dict of :meth:`~breakmat.yield_roots.PathRoots.walk`."""
-        path = self.path
-        start = self._skip_c(start0, args, gterm)
-        br = self._scan(t0, phi0, start0, start, args, gterm)
-        saturated, interval, lo_t, lo_phi = br.saturated, br.interval, br.lo_t, br.lo_phi
-        ti = path.t.take(interval)
-        ce = gather(path.cubics["eta"], interval)
-        cq = gather(path.cubics["Q"], interval)
-        need = np.flatnonzero(np.isnan(lo_phi) & ~saturated)
-        if need.size:
-            lo_phi[need] = piece(
-                clip_to_path(path, lo_t[need]) - ti[need],
-                [c[need] for c in ce],
-                [c[need] for c in cq],
-                [v[need] for v in args],
-                gterm,
-            )[0]
-        t, phi, conv = bracketed_root(
-            path, lo_t, br.hi_t, lo_phi, br.hi_phi, ti, ce, cq, args, saturated,
-            gterm=gterm, root_tol=root_tol, yield_tol=yield_tol, max_iter=max_iter, piece=piece,
-        )  # fmt: skip
-        return {"t": t, "saturated": saturated, "converged": conv, "phi": phi, "interval": interval}
-
-    def _skip_c(self, start0, args, gterm):
-        """The last node the scan can skip, per point (module docstring)."""
-        lneta_a, wa, _, _, Zva, dh, c0 = args[:7]
-        start = start0.copy()
-        ahead = np.flatnonzero(dh >= 0)
-        if ahead.size:
-            with np.errstate(divide="ignore", invalid="ignore"):
-                zlb = Zva[ahead] + 0.5 * dh[ahead] * wa[ahead]
-                g_lb = min(0.0, float(gterm(np.full(1, np.inf), derivative=False)[0][0]))
-                thr = c0[ahead] - g_lb - 2.5 * np.log(zlb) + self.kappa * lneta_a[ahead]
-            thr = np.where(zlb > 0, thr, np.inf)  # no bound: no node is skipped
-            k_f = self.first_below(start0[ahead] + 1, np.fmin(thr, np.inf), levels=self.klevels)
-            start[ahead] = np.maximum(start0[ahead], k_f - 1)
-        return start
-
-    def _window(self, k, cols, gterm):
-        """phi at the nodes k, (rows, width), of a window (:meth:`PathRoots._scan`): -inf where
-        Z_v <= 0 or G = -inf, +inf beyond the table end."""
-        N = self.path.t.size
-        valid = k <= N - 1
-        every = bool(valid.all())
-        kc = k if every else np.minimum(k, N - 1)
-        args = [v[:, None] for v in cols]
-        ph = _phi(self.lnQ[kc], self.ln_eta[kc], args, gterm)[0]
-        if not every:
-            ph[~valid] = np.inf
-        return kc, ph
-
-
-__all__ = ["CompactionRoots", "piece"]
+__all__ = ["CompactionRoots", "transformed_path"]

@@ -27,8 +27,8 @@ The step
     3. Hardening, the segment from the landing point with :math:`\Delta H = H - H^*`, to the
        first downward crossing of the yield at the end of the step (or the path end: saturated).
 
-    Each segment solves its yield :math:`F_1 = \phi(t, s) = 0` (the walk of
-    :mod:`breakmat.compaction_roots` at :math:`s = s_a`) together with
+    Each segment solves its yield :math:`F_1 = \phi(t, s) = 0` (from the first crossing of the
+    walk of :mod:`breakmat.compaction_roots`) together with
     :math:`F_2 = s - \min(\rho^2, \rho_M^2) = 0` (a Newton iteration in (t, s), one evaluation
     where the start's s holds, as on the isotropic axis and the oedometric ray). The cone return
     follows (:func:`breakmat.return_mapping.cone_return`): the yield's G and the coefficients are
@@ -76,6 +76,7 @@ class _Solved:
     mode: np.ndarray
     sat: np.ndarray
     sv: SegmentValues
+    trivial: bool = False
 
 
 @dataclass
@@ -141,9 +142,12 @@ def breaking(mat, path, tr, a, t_n, t_o, sat_o, where, alpha_tol=1e-8) -> Compac
     jseg = _coef_segment(mat, tr.eta_n[ia], ons.Zv_s, ons.dZs, s_star, zero, None, ons.c0_s, True)
     eta_t_n = cubic(path.cubics["eta"], tr.i_n[ia], tr.u_n[ia])[1]
     slope = tr.Qt_n[ia] / tr.Q_n[ia] + (eta_t_n / tr.eta_n[ia]) * law.tau
-    up = (ons.psi0 > 0) | (slope > 0)
+    up = (ons.psi0 > mat.yield_tol) | (slope > 0)
     t_a = t_n[ia]
-    jump = _solve(mat, path, jseg, t_a, tr.i_n[ia], np.maximum(ons.psi0, 0.0), up, pts, where)
+    if up.any():
+        jump = _solve(mat, path, jseg, t_a, tr.i_n[ia], np.maximum(ons.psi0, 0.0), up, pts, where)
+    else:  # no jump in the block: the landing is the onset
+        jump = _no_jump(jseg, t_a, tr.i_n[ia], tr.Q_n[ia], tr.Qt_n[ia], eta_t_n)
     sv = jump.sv
     Zv_j, D_j = sv.Zv, sv.Ed * ons.dZs
     # hardening from the landing point
@@ -161,6 +165,16 @@ def breaking(mat, path, tr, a, t_n, t_o, sat_o, where, alpha_tol=1e-8) -> Compac
         phi_r = np.log(sv.Q) + 2.5 * np.log(Zv_r) + mat._G(r2_r, derivative=False)[0] - hseg.c0
     go = (phi_r > 0) & (Zv_r > 0) & (sv.Q > 0) & ~jump.sat
     hard = _solve(mat, path, hseg, jump.t, jump.i, phi_r, go, pts, where)
+    # the start's rate must predict the step: where it does not (|q| > 1/2 at the end: the
+    # quadratic ln eta is no model of the step), the segment again without it
+    q = (1.0 + hard.sv.kv) * (hard.sv.L - hseg.nu)
+    off = np.abs(q) > 0.5  # nan (no rate) compares False
+    if off.any():
+        hseg.nu = np.where(off, np.nan, hseg.nu)
+        hseg.wh = np.where(off, 0.0, hseg.wh)
+        hseg.dnu[:, off] = 0.0
+        hseg.dwh[:, off] = 0.0
+        hard = _solve(mat, path, hseg, jump.t, jump.i, phi_r, go, pts, where)
     sh = hard.sv
     t_o[ia] = hard.t
     sat_o[ia] = jump.sat | hard.sat
@@ -176,9 +190,10 @@ def _start_rate(mat, tr, ia, seg, sv, use):
     consistency there, :func:`breakmat.compaction.factors`) and d nu/d eps, where ``use``
     (points whose step starts on yield: the committed state, with the step's whole strain
     increment, then the landing of any crushing jump, ``sv``: both independent of the strain);
-    nan and 0 elsewhere. From phi = 0 with dZ = dH/eta + tau F(Z) d ln eta, F the compaction direction
-    (:mod:`breakmat.compaction`): dt (Q_t/Q + tau (eta_t/eta) g_Z . F) = -(g_Z . H'(eps_a) d eps
-    /eta_a + (5/3) m . d eps/(1 - eps_v,a)), d eps = eps - eps_a per unit of the segment."""
+    nan and 0 elsewhere. From phi = 0 with dZ = dH/eta + tau F(Z) d ln eta, F the compaction
+    direction (:mod:`breakmat.compaction`): dt (Q_t/Q + tau (eta_t/eta) g_Z . F) = -(g_Z .
+    H'(eps_a) d eps/eta_a + (5/3) m . d eps/(1 - eps_v,a)), d eps = eps - eps_a per unit of
+    the segment, g_Z the yield's gradient (without its shear part on the cone)."""
     nu = np.full(seg.Zv_a.size, np.nan)
     dnu = np.zeros_like(seg.D_a)
     k = np.flatnonzero(use)
@@ -190,7 +205,10 @@ def _start_rate(mat, tr, ia, seg, sv, use):
     bn, dbn, en = tr.beta_n[ia][k], tr.dbeta_n[ia][k], seg.eta_a[k]
     Zv, D = seg.Zv_a[k], seg.D_a[:, k]
     Za = _eng(Zv, D)
-    gZ = rm.yield_gradient(mat, Za)
+    # on the cone the return keeps rho at rho_M: the yield there depends on Z_v alone
+    r2 = rm._dot(D, D) / (Zv * Zv)
+    r2 = np.where(seg.s_a[k] >= law.r2_max * (1.0 - 1e-12), law.r2_max * (1.0 + 1e-9), r2)
+    gZ = rm.yield_gradient(mat, Za, (Zv, r2))
     F = _eng(law.tau * seg.cv_a[k] * Zv, law.tau * seg.cd_a[k] * D)
     lq = sv.eta_t[k] / en
     den = sv.Q_t[k] / sv.Q[k] + lq * rm._plain(gZ, F)
@@ -223,9 +241,35 @@ def _weight_slope(tr, ia, use):
     return wh, dwh
 
 
+@dataclass
+class _Start:
+    """The values of a segment at its start (E = 1) that its users read (:func:`_no_jump`)."""
+
+    Zv: np.ndarray
+    Ed: np.ndarray
+    eta: np.ndarray
+    eta_t: np.ndarray
+    Q: np.ndarray
+    Q_t: np.ndarray
+    L: np.ndarray
+    kv: np.ndarray
+    kd: np.ndarray
+
+
+def _no_jump(seg, t_a, i_a, Q, Q_t, eta_t) -> _Solved:
+    """The crushing jump of a block where no point jumps: every point stays at its onset."""
+    one, zero = np.ones_like(t_a), np.zeros_like(t_a)
+    sv = _Start(seg.Zv_a, one, seg.eta_a, eta_t, Q, Q_t, zero, zero, zero)
+    sol = _Solved(seg, t_a.copy(), seg.s_a.copy(), i_a.copy(), np.full(t_a.size, NONE),
+                  np.zeros(t_a.size, dtype=bool), sv)  # fmt: skip
+    sol.trivial = True
+    return sol
+
+
 def _solve(mat, path, seg: Segment, t0, start0, phi0, walking, pts, where) -> _Solved:
-    """The segment's (t, s) on its points: the walk at s = s_a where ``walking`` (phi(t0) =
-    ``phi0`` >= 0), then Newton in (t, s) (in s alone at the path end); (t0, s_a) elsewhere.
+    """The segment's (t, s) on its points: the walk of :mod:`breakmat.compaction_roots` where
+    ``walking`` (phi(t0) = ``phi0`` >= 0; exact for a crushing jump, a start for a hardening
+    stretch), then Newton in (t, s) (in s alone at the path end); (t0, s_a) elsewhere.
     ``pts`` maps the points to the block's indices (for failures, recorded in ``where``)."""
     law = mat.compaction
     t, s, i = t0.copy(), seg.s_a.copy(), start0.copy()
@@ -235,24 +279,45 @@ def _solve(mat, path, seg: Segment, t0, start0, phi0, walking, pts, where) -> _S
     if wk.size:
         roots = mat._compaction_roots(path)
         tol = dict(root_tol=mat.root_tol, yield_tol=mat.yield_tol, max_iter=mat.max_iter)
-        args = [v[wk] for v in seg.walk_args(law.tau)]
-        res = roots.walk_c(t0[wk], phi0[wk], start0[wk], args, mat._G, **tol)
+        res = roots.walk(t0[wk], phi0[wk], start0[wk], seg, wk, mat._G, **tol)
         rm.check(res, pts[wk], where)
         t[wk], i[wk], sat[wk] = res["t"], res["interval"], res["saturated"]
         mode[wk] = np.where(res["saturated"], TFIXED, FREE)
-        _newton(mat, path, seg, t, s, i, mode, wk, t0, pts, where)
+        v = _newton(mat, path, seg, t, s, i, mode, wk, t0, pts, where)
+        if wk.size == t.size:  # every point walked: the last evaluation is the state
+            return _Solved(seg, t, s, i, mode, sat, v)
     return _Solved(seg, t, s, i, mode, sat, evaluate(law, path, seg, t, i, s, mat._G))
 
 
 def _newton(mat, path, seg, t, s, i, mode, idx, t_lo, pts, where, s_tol=1e-13):
     """Newton in (t, s) on F1 = F2 = 0 (in s on F2 where t is fixed) for the points ``idx``,
-    in place; converged when the correction is below ``root_tol`` in t (or |F1| below
-    ``yield_tol``) and ``s_tol`` in s (the state is then that of the last evaluation)."""
+    in place; a point has converged when its correction is below ``root_tol`` in t (or |F1|
+    below ``yield_tol``) and ``s_tol`` in s, and stays where it is; returns the segment's values
+    (:func:`~breakmat.compaction.evaluate`) at the points ``idx`` of the last evaluation, once
+    all have converged."""
     law = mat.compaction
     roots = mat._path_roots(path)
     t_hi = path.t[-1]
+    sub = seg if idx.size == t.size else _Sub(seg, idx)
+    # first Newton in t at the start's s (the walk's root is that of a nearby rule), without
+    # the s-derivatives, until the correction is small enough that the next one is below
+    # root_tol (quadratic convergence); then in (t, s), which confirms it
+    free = np.flatnonzero(mode[idx] == FREE)
     for _ in range(mat.max_iter):
-        sub = _Sub(seg, idx)
+        if not free.size:
+            break
+        k = idx[free]
+        sk = sub if free.size == idx.size else _Sub(sub, free)
+        F1, F1_t = evaluate(law, path, sk, t[k], i[k], s[k], mat._G, light=True)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            dt = -F1 / F1_t
+        ok = np.isfinite(dt)
+        dt = np.where(ok, dt, 0.0)
+        t[k] = np.minimum(np.maximum(t[k] + dt, t_lo[k]), t_hi)
+        i[k] = roots.locate(clip_to_path(path, t[k]))
+        free = free[ok & (np.abs(dt) > np.sqrt(mat.root_tol) * (1.0 + np.abs(t[k])))]
+    moving = np.arange(idx.size)
+    for _ in range(mat.max_iter):
         v = evaluate(law, path, sub, t[idx], i[idx], s[idx], mat._G)
         free = mode[idx] == FREE
         det = v.F1_t * v.F2_s - v.F1_s * v.F2_t
@@ -265,15 +330,16 @@ def _newton(mat, path, seg, t, s, i, mode, idx, t_lo, pts, where, s_tol=1e-13):
             np.abs(v.F1) <= mat.yield_tol
         )
         done = (done_t | ~free) & (np.abs(ds) <= s_tol)
-        keep = np.flatnonzero(~done)
-        if not keep.size:
-            return
-        idx, dt, ds = idx[keep], dt[keep], ds[keep]
-        t[idx] = np.minimum(np.maximum(t[idx] + dt, t_lo[idx]), t_hi)
-        s[idx] = np.minimum(np.maximum(s[idx] + ds, 0.0), law.r2_max)
-        i[idx] = roots.locate(clip_to_path(path, t[idx]))
-    res = {"converged": np.zeros(idx.size, dtype=bool), "phi": np.full(idx.size, np.inf)}
-    rm.check(res, pts[idx], where)
+        moving = moving[~done[moving]]
+        if not moving.size:
+            return v
+        k = idx[moving]
+        t[k] = np.minimum(np.maximum(t[k] + dt[moving], t_lo[k]), t_hi)
+        s[k] = np.minimum(np.maximum(s[k] + ds[moving], 0.0), law.r2_max)
+        i[k] = roots.locate(clip_to_path(path, t[k]))
+    res = {"converged": np.zeros(moving.size, dtype=bool), "phi": np.full(moving.size, np.inf)}
+    rm.check(res, pts[idx[moving]], where)
+    return v
 
 
 class _Sub:
@@ -428,7 +494,11 @@ def dZ(mat, tr, cb: CompactionBreaking | None):
         gR = _rho_gradient(ons.Zs, ons.Zv_s, ons.r2_s, ons.r2_s > mat.compaction.r2_max)
         ds_s = Js.gT(gR)
     dc0s = dc0s if any_inter else None
-    Jj, dt_j, ds_j = _segment_jac(mat, cb.jump, Js, None, dc0s, None, ds_s, None, "jump_")
+    if cb.jump.trivial:  # every point stays at its onset: Z_j = Z*, t_j = t_n, s_j = s*
+        Jj, dt_j = Js, np.zeros_like(Es)
+        ds_j = np.zeros_like(Es) if ds_s is None else ds_s
+    else:
+        Jj, dt_j, ds_j = _segment_jac(mat, cb.jump, Js, None, dc0s, None, ds_s, None, "jump_")
     dc0 = (-(5.0 / 3.0) / (1.0 - tr.ev[ia])) * mvec
     deta_j = cb.jump.sv.eta_t * dt_j
     J1, _, _ = _segment_jac(mat, cb.hard, Jj, JdH, dc0, dt_j, ds_j, deta_j, "hard_")

@@ -389,8 +389,7 @@ class ShenLiu2019:
         (:class:`breakmat.compaction_roots.CompactionRoots`), built once."""
         roots = self._croots.get(id(path))
         if roots is None:
-            law = self.compaction
-            roots = self._croots[id(path)] = CompactionRoots(path, law.tau, law.c_max)
+            roots = self._croots[id(path)] = CompactionRoots(path, self.compaction.tau)
         return roots
 
     def _path_roots(self, path: BreakagePath) -> PathRoots:

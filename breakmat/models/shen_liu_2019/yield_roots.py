@@ -407,6 +407,7 @@ class PathRoots:
         with np.errstate(divide="ignore", invalid="ignore"):
             lnQ = np.where(Q > 0, np.log(np.where(Q > 0, Q, 1.0)), -np.inf)
         self.levels = levels
+        self.tighten = 2  # the skip-ahead's tightenings (below)
         self.lnQ = lnQ
         self.inv_eta = 1.0 / path.eta
         t = path.t
@@ -575,8 +576,8 @@ class PathRoots:
         (sqrt(a0) + w1 sqrt(a2)) / (Zv_n + dh w0); G is concave in rho^2 (driver "p") or
         increasing ("energy"), so G >= G_lb = min(G(0), G(rho_ub^2)). No node before the first
         one where Q_k (Zv_n + dh w0)^(5/2) exp(G_lb) <= exp(c0) can cross; beyond node k,
-        1/eta >= 1/eta_k, which tightens the Z_v bound twice (the scan's windows then mostly hit
-        at once).
+        1/eta >= 1/eta_k, which tightens the Z_v bound ``tighten`` times (2; the scan's windows
+        then mostly hit at once).
         """
         w0, Zv_n, dh, c0, a0, _, a2 = args
         N = self.path.t.size
@@ -598,7 +599,7 @@ class PathRoots:
                 q_star = np.exp(cg - 2.5 * np.log(zlb))
             # nan (no bound, e.g. Z_v <= 0) -> inf: no node is skipped
             k_f = self.first_below(start0[sub] + 1, np.fmin(q_star, np.inf))
-            for _ in range(2):
+            for _ in range(self.tighten):
                 kk = np.minimum(k_f, N - 1)
                 with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
                     q2 = np.exp(cg - 2.5 * np.log(zs + hs * (ws + inv_eta.take(kk))))
