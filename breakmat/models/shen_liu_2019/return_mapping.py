@@ -323,9 +323,7 @@ def step_energies(mat, path, tr: _Trial, brk, Ztr, Z, sig, ret, t_n, moved, zr, 
 
 
 def surface_energy(mat, path, tr: _Trial, brk, moved):
-    """The step's surface energy (the c G_f dS term of the yield, module docstring, Energy
-    audit) of the points ``moved`` (:func:`gradation_into`), trapezoidal in h' over the
-    hardening, at h'(eps*) over the crushing jump."""
+    """The step's surface energy (module docstring, Energy audit) of the points ``moved``."""
     mv = moved.idx
     cub_s = path.cubics["s"]
     s_n = cubic_value(cub_s, tr.i_n[mv], tr.u_n[mv])
@@ -352,11 +350,8 @@ def yield_gradient(mat, Z, zv_r2=None):
 
 
 def onset_gradient(mat, tr: _Trial, b: _Breaking, k):
-    """For the interior onsets ``k`` (0 < alpha < 1): d alpha/d eps (ncomp, m; zero elsewhere)
-    and H'(eps*) Delta eps at them (ncomp, k).
-
-    d alpha/d eps = -alpha grad Phi / (grad Phi . Delta eps), Phi = phi of the elastic trial at
-    eps*: grad Phi = (5/3) m/(1 - eps_v*) + H'(eps*)^T gZ(Z*) / eta_n (module docstring)."""
+    """d alpha/d eps (ncomp, m; 0 but at the interior onsets ``k``, module docstring) and
+    H'(eps*) Delta eps at ``k`` (ncomp, k)."""
     E = tr.E
     dE = (E - tr.En)[:, k]
     Es, bs, dbs, en = b.Es[:, k], b.beta_s[k], b.dbeta_s[k], tr.eta_n[k]
@@ -387,8 +382,8 @@ def dZ(mat, tr: _Trial, b: _Breaking | None):
     terms = []
     interior = np.flatnonzero((alpha > 0) & (alpha < 1))
     if interior.size:
-        k = interior
-        dal, vk = onset_gradient(mat, tr, b, k)
+        k = interior  # d alpha/d eps = -alpha grad Phi / (grad Phi . d eps), Phi the yield
+        dal, vk = onset_gradient(mat, tr, b, k)  # of the elastic trial at eps*
         v = np.zeros_like(E)
         v[:, k] = c1[k] * vk
         terms.append((v, dal))

@@ -253,16 +253,14 @@ def onset_fraction(
 
 
 def bracketed_root(
-    path, lo, hi, flo, fhi, ti, ce, cq, args, done, *, gterm, root_tol, yield_tol, max_iter,
-    piece=phi_piece,
+    path, lo, hi, flo, fhi, ti, ce, cq, args, done, *, gterm, root_tol, yield_tol, max_iter
 ):
     """Safeguarded Newton (bisection fallback) for phi = 0 in [lo, hi], one Hermite piece.
 
     Per point, (m,): the bracket ``lo``, ``hi`` with phi values ``flo`` > 0 and ``fhi`` <= 0
     (-inf allowed), the start ``ti`` of the point's piece and its eta and Q coefficients ``ce``,
     ``cq`` (:func:`gather`), ``args`` and ``gterm`` of :func:`phi_piece`, and the
-    points already ``done`` (their root is ``lo``); ``piece`` evaluates phi and dphi/dt (the
-    signature of :func:`phi_piece`, which is the default). Iterates on the shrinking set of active
+    points already ``done`` (their root is ``lo``). Iterates on the shrinking set of active
     points, from the secant (or, where ``fhi`` is not finite, the midpoint) guess. Returns t,
     phi at t and the convergence flags.
     """
@@ -285,7 +283,7 @@ def bracketed_root(
     for it in range(max_iter):
         # the iterates after the first stay in [lo, hi], inside the table: no clipping
         u = (clip_to_path(path, w_t) if it == 0 else w_t) - w_ti
-        f, df = piece(u, w_ce, w_cq, w_args, gterm)
+        f, df = phi_piece(u, w_ce, w_cq, w_args, gterm)
         pos = f > 0
         w_lo = np.where(pos, w_t, w_lo)
         w_hi = np.where(pos, w_hi, w_t)
@@ -373,21 +371,6 @@ class _Bracket:
             self.lo_phi[e] = np.nan
 
 
-def range_minima(Q):
-    """The sparse table of range minima of node values Q (:class:`PathRoots`): level j holds
-    min(Q[p : p + 2^j]) at p <= N - 2^j and -inf beyond, with one more entry, -inf, at p = N."""
-    N = Q.size
-    levels = [np.append(Q, -np.inf)]
-    h = 1
-    while 2 * h <= N:
-        prev = levels[-1]
-        nxt = np.full(N + 1, -np.inf)
-        nxt[: N + 1 - 2 * h] = np.minimum(prev[: N + 1 - 2 * h], prev[h : N + 1 - h])
-        levels.append(nxt)
-        h *= 2
-    return levels
-
-
 class PathRoots:
     """The first downward crossing of the yield along one breakage path (module docstring).
 
@@ -403,11 +386,17 @@ class PathRoots:
         self.path = path
         Q = path.Q
         N = Q.size
-        levels = range_minima(Q)
+        levels = [np.append(Q, -np.inf)]
+        h = 1
+        while 2 * h <= N:
+            prev = levels[-1]
+            nxt = np.full(N + 1, -np.inf)
+            nxt[: N + 1 - 2 * h] = np.minimum(prev[: N + 1 - 2 * h], prev[h : N + 1 - h])
+            levels.append(nxt)
+            h *= 2
         with np.errstate(divide="ignore", invalid="ignore"):
             lnQ = np.where(Q > 0, np.log(np.where(Q > 0, Q, 1.0)), -np.inf)
         self.levels = levels
-        self.tighten = 2  # the skip-ahead's tightenings (below)
         self.lnQ = lnQ
         self.inv_eta = 1.0 / path.eta
         t = path.t
@@ -447,16 +436,15 @@ class PathRoots:
             idx = idx[(tn.take(j + 1) <= tc[idx]) & (j < last)]
         return i
 
-    def first_below(self, first, q_star, levels=None):
-        """Per point, the first node index k >= first with Q_k <= q_star (N if none); with
-        ``levels`` (:func:`range_minima` of other node values), the same for those values.
+    def first_below(self, first, q_star):
+        """Per point, the first node index k >= first with Q_k <= q_star (N if none).
 
         Exponential search over the sparse table of range minima: blocks of 1, 2, 4, ... nodes
         are skipped while their minimum is above q_star, and the first block that is not is
         halved down to the node. A point that crosses d nodes costs O(log d) (at most
         O(log N)); the answer is that of a plain binary lifting from the top level.
         """
-        levels = self.levels if levels is None else levels
+        levels = self.levels
         top = len(levels) - 1
         N = self.path.Q.size
         p = np.minimum(first, N).astype(int)
@@ -576,8 +564,8 @@ class PathRoots:
         (sqrt(a0) + w1 sqrt(a2)) / (Zv_n + dh w0); G is concave in rho^2 (driver "p") or
         increasing ("energy"), so G >= G_lb = min(G(0), G(rho_ub^2)). No node before the first
         one where Q_k (Zv_n + dh w0)^(5/2) exp(G_lb) <= exp(c0) can cross; beyond node k,
-        1/eta >= 1/eta_k, which tightens the Z_v bound ``tighten`` times (2; the scan's windows
-        then mostly hit at once).
+        1/eta >= 1/eta_k, which tightens the Z_v bound twice (the scan's windows then mostly hit
+        at once).
         """
         w0, Zv_n, dh, c0, a0, _, a2 = args
         N = self.path.t.size
@@ -599,7 +587,7 @@ class PathRoots:
                 q_star = np.exp(cg - 2.5 * np.log(zlb))
             # nan (no bound, e.g. Z_v <= 0) -> inf: no node is skipped
             k_f = self.first_below(start0[sub] + 1, np.fmin(q_star, np.inf))
-            for _ in range(self.tighten):
+            for _ in range(2):
                 kk = np.minimum(k_f, N - 1)
                 with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
                     q2 = np.exp(cg - 2.5 * np.log(zs + hs * (ws + inv_eta.take(kk))))
@@ -675,5 +663,4 @@ __all__ = [
     "cubic_value",
     "onset_fraction",
     "onset_phi0",
-    "range_minima",
 ]
