@@ -91,7 +91,7 @@ def test_reference_is_on_yield_and_compacts_by_the_ode(omega, slag_path):
 def test_driver_oedometer_matches_the_reference_at_100_steps(omega, slag_path, record_property):
     """driver.oedometer (stress control of the strain-driven point), 100 steps to 690 MPa: the
     vertical stress at the point's strain is the reference's to 0.1% at every step (measured:
-    4.9e-5 at 45 degrees, 1.6e-4 at 75), its plastic strain and gradation too."""
+    6.7e-5 at 45 degrees, 1.6e-4 at 75), its plastic strain and gradation too."""
     P = bm.Parameters(**SLAG, coupling_angle=omega)
     ref = compaction_reference(P, *GRAD, 760e6, path=slag_path)
     mat = bm.ShenLiu2019(P)

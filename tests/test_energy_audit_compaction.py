@@ -109,6 +109,7 @@ def test_fe_balance_with_compaction(wall):
         r = r - t["energy_dissipated_compaction"]
         res[steps] = (np.abs(r).max() / np.abs(np.diff(wh)).sum(), t)
     (r16, _), (r32, t) = res[16], res[32]
+    # measured: smooth 2.4e-2 -> 5.6e-3, rough 3.5e-2 -> 1.1e-2 (as without compaction)
     assert r32 < 2e-2 and r32 < (0.35 if wall == "smooth" else 0.6) * r16, (r16, r32)
     np.testing.assert_allclose(
         t["energy_dissipated_compaction"], 3.0 * t["energy_released"], rtol=1e-10
