@@ -116,7 +116,6 @@ def test_the_oedometric_ray_and_the_isotropic_axis(k0):
     inside = law.stress_ratio(np.sqrt(r2)) < math.sqrt(cl.Mp2)
     below, above = inside & (r2 < 2 / 3 - 1e-3), inside & (r2 > 2 / 3 + 1e-3)
     assert np.all(cd[below] < cv[below]) and np.all(cd[above] > cv[above])
-    assert cv[inside].max() <= cl.c_max
 
 
 def test_the_segment_weight_is_the_integral_it_approximates():

@@ -86,8 +86,7 @@ RADIAL = 0.4
 class CompactionLaw:
     """The coefficients of THEORY 10 for one material: ``tau`` = tan^2(omega), ``b`` of the
     potential (THEORY 3), ``k0`` and the cone's ``r2_max`` = rho_M^2 (THEORY 6, the cap of
-    rho^2). ``c_max`` bounds c_v on [0, r2_max] (the walk's skip-ahead,
-    :mod:`breakmat.compaction_roots`)."""
+    rho^2)."""
 
     def __init__(self, tau: float, b: float, k0: float, r2_max: float):
         x = lateral_shear_ratio(k0)
@@ -95,10 +94,6 @@ class CompactionLaw:
         self.b = float(b)
         self.Mp2 = x * x + 3.0 * x
         self.r2_max = float(r2_max)
-        grid = np.linspace(0.0, self.r2_max, 4001)
-        cv, _, dcv, _ = self.coef(grid)
-        # c_v is smooth: its grid maximum plus the largest rise within half a cell
-        self.c_max = float(cv.max() + np.abs(dcv).max() * 0.5 * (grid[1] - grid[0]))
 
     def coef(self, r2):
         """c_v, c_d (module docstring) and their derivatives in rho^2 at ``r2`` (clipped to
@@ -275,24 +270,6 @@ class Segment:
             self.nu = np.full_like(self.Zv_a, np.nan)
         if self.wh is None:
             self.wh = np.zeros_like(self.Zv_a)
-
-    def walk_args(self, tau):
-        """The per-point arguments of the walk at s = s_a (:mod:`breakmat.compaction_roots`):
-        (ln eta_a, 1/eta_a, k_v, k_d, Z_v,a, Delta h, c0, a0, a1, a2, nu, wh)."""
-        return (
-            self.lneta_a,
-            1.0 / self.eta_a,
-            tau * self.cv_a,
-            tau * self.cd_a,
-            self.Zv_a,
-            self.dh,
-            self.c0,
-            self.a0,
-            self.a1,
-            self.a2,
-            self.nu,
-            self.wh,
-        )
 
 
 @dataclass
