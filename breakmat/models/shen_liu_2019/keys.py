@@ -11,7 +11,7 @@ from .validate import check_initial_gradation
 #: The string-valued parameters and their choices.
 CHOICES = {"yield_rule": ("paper", "energy"), "breakage_driver": BREAKAGE_DRIVERS}
 REQUIRED = ("E", "nu", "G_f", "c_s", "r_max", "e0")
-OPTIONAL = ("k0", "yield_rule", "p0", "friction_angle", "breakage_driver")
+OPTIONAL = ("k0", "yield_rule", "p0", "friction_angle", "breakage_driver", "coupling_angle")
 #: Ranges of the material parameters outside which runs are meaningless (lo, hi, unit).
 SANITY = {
     "E": (1e3, 1e15, "Pa"),
@@ -20,6 +20,7 @@ SANITY = {
     "c_s": (1e-3, 1e3, "-"),
     "e0": (1e-6, 100.0, "-"),
     "p0": (1e-3, 1e8, "Pa"),
+    "coupling_angle": (0.0, 85.0, "degrees"),
 }
 
 

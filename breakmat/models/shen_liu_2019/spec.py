@@ -5,7 +5,7 @@ The one place that reads the model's config tables, for the FE and the point con
 
 ``[material]``
     E, nu, G_f, c_s, r_max, e0 (required), k0, yield_rule, p0, friction_angle (degrees),
-    breakage_driver (optional): the fields of
+    breakage_driver, coupling_angle (degrees) (optional): the fields of
     :class:`~breakmat.models.shen_liu_2019.params.Parameters` (SI units), checked there, and
     each also within the range of :data:`~breakmat.models.shen_liu_2019.keys.SANITY` outside
     which runs are meaningless.
