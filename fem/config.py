@@ -13,14 +13,15 @@ a different setup:
 
 Schema (SI units)::
 
-    [geometry]  radius (m, > 0), height (m, > 0)
+    [geometry]  radius, height (m, in breakmat.io.toml.LENGTH_RANGE = [1e-6, 1e3], as every
+                length here)
     [mesh]      nr, nz (int >= 1), distortion (fraction of the element size, [0, 0.3)),
                 seed (int), intorder (int >= 2, Gauss order in each direction)
     [boundary]  wall = "smooth" | "rough" | "coulomb" (the ring: free to slide; bonded, u_z = 0
                 on the ring too; Coulomb friction, THEORY section 9), wall_friction = mu
-                (tan delta, >= 0; only with "coulomb"); platen, base = "smooth" | "bonded" |
-                "coulomb" (the platen-soil and base-soil contact along r), platen_friction,
-                base_friction (>= 0; only with "coulomb")
+                (tan delta, in [0, 10]; only with "coulomb"); platen, base = "smooth" |
+                "bonded" | "coulomb" (the platen-soil and base-soil contact along r),
+                platen_friction, base_friction (in [0, 10]; only with "coulomb")
     [material]  model = a name of breakmat.registry, whose spec checks the other keys:
                 "shen_liu_2019" with E, nu, G_f, c_s, r_max, e0, k0, yield_rule, p0
                 (see breakmat.params.Parameters), or model = "linear_elastic" with E, nu and
@@ -32,13 +33,16 @@ Schema (SI units)::
                 increasing, the last one >= geometry.height; an element belongs to the first
                 layer whose z_top lies above its centroid. Not used by linear_elastic.
     [loading]   control = "pressure" (a flexible platen; targets: vertical platen stress, Pa,
-                compression positive, >= 0) | "force" (a rigid platen under force control, as
-                in a loading frame; targets: the mean platen stress, force / pi R^2, Pa, >= 0)
+                compression positive, in [0, 1e10] as every stress of a config,
+                breakmat.io.toml.MAX_STRESS) | "force" (a rigid platen under force control, as
+                in a loading frame; targets: the mean platen stress, force / pi R^2, Pa,
+                in [0, 1e10])
                 | "displacement" (a rigid platen; targets: axial strain, compression positive,
                 in (-1, 1)); targets = [...] (load, unload, reload ...);
                 steps = int or [int, ...] (one per target, >= 1);
-                spacing = "linear" | "geometric" (geometric needs every segment's ends > 0)
-    [solver]    rtol (>= 0), atol (N, >= 0), max_iter (>= 1), max_cuts (>= 0),
+                spacing = "linear" | "geometric" (geometric needs every segment's ends > 0;
+                the default, but "linear" under displacement control, which starts at 0)
+    [solver]    rtol (in [0, 1e-3]), atol (N, >= 0), max_iter (>= 1), max_cuts (>= 0),
                 max_stall (>= 1), line_search (halvings of a correction, >= 0; 0: none);
                 linear = the linear solver, a name of
                 fem.linalg.LINEAR_SOLVERS: "auto" (default: "pardiso-reuse-run" where
@@ -78,11 +82,19 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from breakmat import registry
-from breakmat.io.toml import Section, loads, merge, read_config_text
+from breakmat.io.toml import (
+    Section,
+    check_length,
+    check_stress,
+    loads,
+    merge,
+    read_config_text,
+)
 from breakmat.io.toml import to_toml as _to_toml
 
 from .assembly import ASSEMBLY
 from .linalg import LINEAR_SOLVERS
+from .solver import MAX_RTOL
 from .update_pool import check_processes
 from .walls import BASE_CONTACTS, PLATENS, TOP_CONTACTS, WALLS
 
@@ -117,7 +129,7 @@ base_friction = 0.0
 control = "pressure"    # "pressure" (flexible, Pa) | "force" (rigid, Pa) | "displacement" (strain)
 targets = [690e6, 1e6]  # load to 690 MPa, unload to 1 MPa
 steps = [40, 20]
-spacing = "geometric"   # "linear" | "geometric"
+spacing = "geometric"   # "linear" | "geometric" (control = "displacement": "linear")
 
 [solver]
 rtol = 1e-10
@@ -138,6 +150,11 @@ vtu = true
 csv = ""                # CSV of measured sigma_v and e to plot and compare with ("" : none)
 gradation = []          # measured sieve curves: [{{sigma_v = 138e6, csv = "sieve.csv"}}, ...]
 """
+
+
+#: The largest friction coefficient mu = tan(delta) of a contact: delta = 84 degrees, beyond
+#: any wall's (a wall that does not slip is ``"rough"`` or ``"bonded"``).
+MAX_FRICTION = 10.0
 
 
 def default_toml() -> str:
@@ -226,6 +243,10 @@ def _base_of(sec: str, base: dict, table: dict) -> dict:
     """The default table a user section is merged onto (module docstring, merge rules)."""
     if sec == "material" and table.get("model", base.get("model")) != base.get("model"):
         return {}
+    name = table.get("control")
+    control = PLATENS.get(name) if isinstance(name, str) else None
+    if sec == "loading" and control is not None and not control.seated and "spacing" not in table:
+        return {**base, "spacing": "linear"}  # its control starts at 0: no geometric spacing
     if sec == _initial_section() and "layers" in table:
         both = sorted(set(table) - {"layers"})
         if both:
@@ -269,7 +290,7 @@ def from_dict(user: dict) -> OedometerConfig:
 
 
 def _geometry(g: Section) -> dict:
-    out = {"radius": g.number("radius", lo=0.0), "height": g.number("height", lo=0.0)}
+    out = {k: check_length(g.pop(k), f"geometry.{k}") for k in ("radius", "height")}
     g.done()
     return out
 
@@ -297,7 +318,7 @@ def _boundary(b: Section) -> dict:
         ("platen", "platen_friction"),
         ("base", "base_friction"),
     ):
-        mu = b.number(key, lo=0.0, lo_closed=True)
+        mu = b.number(key, lo=0.0, lo_closed=True, hi=MAX_FRICTION)
         if mu != 0 and out[side] != "coulomb":
             raise ValueError(
                 f'boundary.{key} = {mu!r} needs boundary.{side} = "coulomb"; got '
@@ -313,6 +334,8 @@ def _loading(ld: Section) -> dict:
     targets = ld.number_list("targets")
     platen = PLATENS[control]
     for i, t in enumerate(targets):
+        if platen.seated:  # the control value is a stress: the loads' range (MAX_STRESS)
+            check_stress(t, f"loading.targets[{i}]", zero=True)
         if not platen.admits(t):
             raise ValueError(f"loading.targets[{i}] {platen.target_rule}; got {t!r}")
     steps = ld.pop("steps")
@@ -328,6 +351,8 @@ def _loading(ld: Section) -> dict:
             raise ValueError(f"loading.steps[{i}] must be an integer >= 1; got {n!r}")
     spacing = ld.choice("spacing", ("linear", "geometric"))
     ld.done()
+    if spacing == "geometric":
+        _check_geometric(control, platen, targets)
     return {
         "control": control,
         "targets": tuple(targets),
@@ -336,9 +361,25 @@ def _loading(ld: Section) -> dict:
     }
 
 
+def _check_geometric(control: str, platen, targets) -> None:
+    """Geometric steps need every segment's ends > 0: a control that starts at 0 (not a
+    seated stress) and a target of 0 cannot have them."""
+    if not platen.seated:
+        raise ValueError(
+            f'loading.spacing = "geometric" needs positive segment ends, but loading.control = '
+            f'{control!r} starts at 0; use spacing = "linear" (the default for this control)'
+        )
+    for i, t in enumerate(targets):
+        if t <= 0:
+            raise ValueError(
+                f'loading.spacing = "geometric" needs positive segment ends; loading.targets[{i}] '
+                f'= {t!r}: use spacing = "linear"'
+            )
+
+
 def _solver(s: Section) -> dict:
     solver = {
-        "rtol": s.number("rtol", lo=0.0, lo_closed=True),
+        "rtol": s.number("rtol", lo=0.0, lo_closed=True, hi=MAX_RTOL),
         "atol": s.number("atol", lo=0.0, lo_closed=True),
         "max_iter": s.integer("max_iter", 1),
         "max_cuts": s.integer("max_cuts", 0),
@@ -391,7 +432,7 @@ def _measured_gradations(items) -> tuple:
     out = []
     for i, item in enumerate(items):
         g = Section(f"measured.gradation[{i}]", dict(item))
-        sv = g.number("sigma_v", lo=0.0)
+        sv = check_stress(g.pop("sigma_v"), f"measured.gradation[{i}].sigma_v")
         path = g.pop("csv")
         if not isinstance(path, str) or not path.lower().endswith(".csv"):
             raise ValueError(f"measured.gradation[{i}].csv must name a .csv file; got {path!r}")
@@ -434,7 +475,7 @@ def _layers(spec, name: str, value, height: float) -> tuple:
         if not isinstance(t, dict):
             raise ValueError(f"{where}[{i}] must be a table; got {t!r}")
         s = Section(f"{where}[{i}]", t)
-        z = s.number("z_top", lo=0.0)
+        z = check_length(s.pop("z_top"), f"{where}[{i}].z_top")
         fields = spec.initial_fields(s.table, f"{where}[{i}]")
         if layers and z <= layers[-1].z_top:
             raise ValueError(

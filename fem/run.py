@@ -29,6 +29,7 @@ import numpy as np
 from breakmat.io.atomic import atomic_write_text
 from breakmat.io.runfolder import RunFolder
 from breakmat.io.stamp import leading_comments, stamp
+from breakmat.io.textfile import read_text
 
 from . import config as _config
 from .oedometer import Oedometer, build, programme
@@ -48,7 +49,7 @@ from .output import (
     write_checkpoint,
     write_table_csv,
 )
-from .solver import Committed, StepReport
+from .solver import Committed, StepCutLimitError, StepReport
 
 __all__ = ["OedometerResult", "run"]
 
@@ -174,7 +175,10 @@ def run(
         raise ValueError("checkpoint needs an output folder (out_dir)")
     oed = build(cfg)
     c = oed.initial()
-    t_values = programme(c.t, cfg.targets, cfg.steps, cfg.spacing)
+    try:
+        t_values = programme(c.t, cfg.targets, cfg.steps, cfg.spacing)
+    except ValueError as exc:  # e.g. geometric steps from a seating stress of 0
+        raise ValueError(f"loading.spacing = {cfg.spacing!r}: {exc}") from exc
     with contextlib.ExitStack() as stack:
         if out_dir is not None and folder is None:
             folder = stack.enter_context(
@@ -413,7 +417,11 @@ def _steps(oed, c, t_values, start, rec: _Recorder, progress: bool):
         for i, t in enumerate(t_values, start=1):
             if i <= start:
                 continue
-            c, report = oed.advance(c, float(t))
+            try:
+                c, report = oed.advance(c, float(t))
+            except StepCutLimitError as exc:  # the failed attempts go to the log too
+                rec.log_attempts(i, StepReport(exc.attempts))
+                raise
             reports.append(report)
             rec.log_attempts(i, report)
             rec.claim(i)
@@ -536,7 +544,7 @@ def _verify_csv(path: Path, last_step: int, digest: str | None) -> None:
         return
     if not path.is_file():
         raise ValueError(f"cannot resume: {str(path)!r} is missing")
-    lines = path.read_text(encoding="utf-8").splitlines(keepends=True)
+    lines = read_text(path, "results file", "CSV file").splitlines(keepends=True)
     lines = lines[leading_comments(lines) :]
     if text_digest("".join(lines[: last_step + 2])) != digest:  # the header, steps 0..last_step
         raise ValueError(

@@ -14,9 +14,10 @@ Newton iteration (MGIS-style commit and revert)
     2. :math:`(\sigma_k, \mathbb{D}_k, S_k) = \text{material.update}(\varepsilon_k, S_n)`,
        one call for all points;
     3. :math:`r_k = f_{ext}(u_k, t_{n+1}, f_{int}) - f_{int}(\sigma_k)`; converged when
-       :math:`\|r_k\|_{free} \le \text{rtol}\,\max(\|f_{int}\|, \|f_{ext}\|) + \text{atol}`
-       (the norms over all DOFs include the reactions, so the scale is also right under
-       displacement control);
+       :math:`\|r_k\|_{free} \le \text{rtol}\,\max(\|f_{int}\|, \|f_{ext}\|, f_0) +
+       \text{atol}` (the norms over all DOFs include the reactions, so the scale is also right
+       under displacement control; :math:`f_0` is the floor of the scale,
+       :attr:`NewtonSolver.force_floor`, see :class:`NewtonOptions`);
     4. otherwise :math:`(K + K_b + C_b K)\,\delta u = r_k`, :math:`K = K(\mathbb{D}_k)`, with
        :math:`\delta u = 0` on the fixed DOFs, :math:`u_{k+1} = u_k + \delta u` (after the
        line search). The terms' constraint rows are scaled by the diagonal of the predictor's
@@ -124,6 +125,12 @@ class StepCutLimitError(RuntimeError):
         self.attempts = attempts
 
 
+#: The largest rtol (:class:`NewtonOptions`): a larger one ends Newton before it has converged
+#: (rtol 1e-1 stops a step after the predictor, 3.6 % off the converged axial strain; 1e-3
+#: 4e-4 off, on a 3 x 3 mesh loaded to 20 MPa in 5 steps).
+MAX_RTOL = 1e-3
+
+
 @dataclass(frozen=True)
 class NewtonOptions:
     r"""Tolerances and limits of the global Newton solver.
@@ -132,7 +139,18 @@ class NewtonOptions:
     ----------
     rtol : float
         Relative tolerance on the free-DOF residual norm, against the force scale
-        max(|f_int|, |f_ext|) over all DOFs.
+        max(|f_int|, |f_ext|, f_0) over all DOFs, in [0, :data:`MAX_RTOL`]. The floor f_0
+        (:attr:`NewtonSolver.force_floor`) is the force scale |f_int| of the initial
+        solution (:meth:`NewtonSolver.initial`): for the oedometer the seating stress on
+        the cell's boundary, a force of the problem that does not go with the load. Without
+        it a step that unloads to zero could not converge: its force scale goes to zero with
+        the load while the internal force, a sum of stresses of the seating's size that
+        cancel, keeps their rounding error (a 3 x 3 mesh unloaded from 20 MPa to 0:
+        residual 5e-17 N against a tolerance of 7e-27 N). With the floor the residual of a
+        converged step is at most rtol times the seating force, and its displacement error
+        at most about rtol times the seating settlement. The floor binds only where the
+        forces fall below the seating's (unloading below it); a programme that stays above it
+        converges exactly as without it (the default run, ``tests/fem/test_fem_unload.py``).
     atol : float
         Absolute tolerance on the residual norm, N.
     max_iter : int
@@ -191,6 +209,8 @@ class NewtonOptions:
                 raise ValueError(f"{name} must be a finite number; got {v!r}")
             if v < 0:
                 raise ValueError(f"{name} must be >= 0; got {v!r}")
+        if self.rtol > MAX_RTOL:
+            raise ValueError(f"rtol must be <= {MAX_RTOL:g}; got {self.rtol!r}")
         if self.rtol == 0 and self.atol == 0:
             raise ValueError("rtol and atol cannot both be 0")
         for name, lo in (("max_iter", 1), ("max_cuts", 0), ("max_stall", 1), ("line_search", 0)):
@@ -399,6 +419,9 @@ class NewtonSolver:
         self.points = UpdatePool(material, self.options.processes)
         if int(np.prod(problem.points_shape)) >= self.points.min_points:
             self.points.start()  # before the first step: its start is not a phase's time
+        #: the floor of the force scale of the convergence test, N (:class:`NewtonOptions`,
+        #: rtol): the force scale of the initial solution, set by :meth:`initial`
+        self.force_floor = 0.0
         # wall time (s) of the phases and their counts, summed over the solver's life
         self.timings = {"update": 0.0, "assembly": 0.0, "solve": 0.0}
         self.counts = {"evaluate": 0, "solve": 0}
@@ -455,12 +478,19 @@ class NewtonSolver:
         return du
 
     def initial(self, state0, t0: float = 0.0) -> Committed:
-        """Committed solution at ``t0`` with the prescribed displacements and state ``state0``."""
+        """Committed solution at ``t0`` with the prescribed displacements and state ``state0``;
+        its force scale |f_int| becomes :attr:`force_floor`."""
         p = self.problem
         u = np.zeros(p.basis.N)
         u[p.fixed] = p.prescribed(t0)
         stress, tangent, _, f_int = self.evaluate(u, state0)
+        self.force_floor = float(np.linalg.norm(f_int))
         return Committed(float(t0), u, state0, stress, tangent, f_int, p.initial_boundary_state())
+
+    def tolerance(self, scale: float) -> float:
+        """The largest free-DOF residual norm of a converged iterate at the force scale
+        ``scale``, N: rtol times the scale, at least :attr:`force_floor`, plus atol."""
+        return self.options.rtol * max(scale, self.force_floor) + self.options.atol
 
     def solve_step(self, committed: Committed, t: float, log: AttemptLog | None = None):
         """One Newton attempt from ``committed`` to control value ``t``.
@@ -485,7 +515,7 @@ class NewtonSolver:
         u = committed.u.copy()
         du_fixed = p.prescribed(t) - u[p.fixed]
         scale0 = float(max(np.linalg.norm(committed.f_int), np.linalg.norm(f_ext)))
-        tol0 = opt.rtol * scale0 + opt.atol
+        tol0 = self.tolerance(scale0)
         cap = scale0 if scale0 > 0 else np.inf  # no force yet: relative to |b| only
         u += self.correction(
             committed.tangent,
@@ -501,11 +531,12 @@ class NewtonSolver:
         it = self._iterate(u, t, committed, kdiag)
         for k in range(1, opt.max_iter + 1):
             res = it.res
-            log.scale = float(max(np.linalg.norm(it.f_int), np.linalg.norm(it.f_ext)))
+            scale = float(max(np.linalg.norm(it.f_int), np.linalg.norm(it.f_ext)))
+            log.scale = max(scale, self.force_floor)
             log.residuals.append(res)
             if not math.isfinite(res):
                 raise NewtonFailure(f"non-finite residual at iteration {k}", log.residuals)
-            if res <= opt.rtol * log.scale + opt.atol:
+            if res <= self.tolerance(scale):
                 return Committed(
                     float(t), u, it.trial, it.stress, it.tangent, it.f_int, it.bc_trial
                 )
@@ -518,7 +549,7 @@ class NewtonSolver:
                 )
             if k == opt.max_iter:
                 break
-            tol = opt.rtol * log.scale + opt.atol
+            tol = self.tolerance(scale)
             eta = min(opt.forcing, res / cap)
             du = self.correction(
                 it.tangent, it.r, np.zeros(len(p.fixed)), tol, eta, cap, it.K_b, it.C_b
@@ -526,7 +557,7 @@ class NewtonSolver:
             u, it = self._line_search(u, du, res, t, committed, log, kdiag)
         raise NewtonFailure(
             f"no convergence in {opt.max_iter} iterations: residual {res:.3e} N > "
-            f"rtol*scale + atol = {opt.rtol * log.scale + opt.atol:.3e} N",
+            f"rtol*scale + atol = {self.tolerance(log.scale):.3e} N",
             log.residuals,
         )
 

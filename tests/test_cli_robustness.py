@@ -114,7 +114,8 @@ def test_junk_toml(run, text):
     for cmd in ("point", "calibrate"):
         path = run.write("c.toml", text)
         err = run.fails([cmd, str(path)] + (["--no-progress"] if cmd == "point" else []))
-        assert "invalid TOML" in err or "unknown config section" in err or "must be a table" in err
+        expected = ("invalid TOML", "unknown config section", "must be a table", "a binary file")
+        assert any(e in err for e in expected), err
 
 
 key_name = st.from_regex(r"[a-z][a-z0-9_]{0,12}", fullmatch=True)

@@ -35,7 +35,7 @@ import time
 from pathlib import Path
 
 from ..io.atomic import atomic_write_text
-from ..io.runfolder import FolderInUse
+from ..io.runfolder import FolderInUse, output_folder
 
 COMMANDS = {
     "fit": "fit the fractal gradation eq. (2) to a sieve CSV (r_max, Lam, D; PNG)",
@@ -62,11 +62,12 @@ def _fail(msg: str, code: int = 2) -> int:
 
 
 def _outdir(path) -> Path:
-    """Check that ``path`` can be an output folder, before anything is computed."""
-    out = Path(path)
-    if out.exists() and not out.is_dir():
-        raise UsageError(f"--out {str(out)!r} exists and is not a folder")
-    return out
+    """Check that ``path`` can be an output folder, before anything is computed
+    (:func:`breakmat.io.runfolder.output_folder`)."""
+    try:
+        return output_folder(path, "--out")
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
 
 
 def _json_ready(x):

@@ -23,7 +23,7 @@ import sys
 from pathlib import Path
 
 from .. import registry
-from ..io.runfolder import RunFolder
+from ..io.runfolder import RunFolder, output_folder
 
 
 def build_parser(prog: str = "breakmat oedometer") -> argparse.ArgumentParser:
@@ -114,11 +114,11 @@ def _with_measured_path(cfg, config_path):
 def _read_measured_gradations(cfg):
     """The measured sieve curves of ``[measured] gradation`` as ``[(sigma_v, SieveData)]``."""
     from breakmat.io.csvdata import read_sieve_csv
+    from breakmat.io.textfile import check_file
 
     out = []
     for i, (sv, path, unit) in enumerate(cfg.measured_gradations):
-        if not Path(path).is_file():
-            raise ValueError(f"measured.gradation[{i}].csv: file {path!r} does not exist")
+        check_file(path, f"measured.gradation[{i}].csv: file", "CSV file")
         out.append((sv, read_sieve_csv(path, unit)))
     return out
 
@@ -314,6 +314,7 @@ def main(argv=None, prog: str = "breakmat oedometer") -> int:
 
     out = Path(args.out)
     try:
+        output_folder(args.out, "--out")
         cfg = _load_config(args, out)
         measured, sieves = _read_measurements(cfg)
     except (ValueError, KeyboardInterrupt) as exc:

@@ -58,6 +58,7 @@ import numpy as np
 
 from ..io.atomic import atomic_path, atomic_write_text
 from ..io.csvdata import read_columns
+from ..io.textfile import read_text
 
 SIGMA_UNITS = {"Pa": 1.0, "kPa": 1e3, "MPa": 1e6, "GPa": 1e9}
 _SIGMA_RE = re.compile(r"^sigma_v[ _]*[\[(]?(Pa|kPa|MPa|GPa)[\])]?$")
@@ -102,10 +103,12 @@ def read_measured(path) -> Measured:
     (also ``sigma_v [MPa]`` or ``sigma_v (MPa)``). Lines starting with ``#`` are comments;
     other columns are ignored. Raises ``ValueError`` naming the file, column and row."""
     path = Path(path)
-    if not path.is_file():
-        raise ValueError(f"measured CSV {str(path)!r} does not exist")
-    with open(path, newline="") as fh:
-        lines = [ln for ln in fh if ln.strip() and not ln.lstrip().startswith("#")]
+    text = read_text(path, "measured CSV", "CSV file", newline="")
+    lines = [
+        ln
+        for ln in text.splitlines(keepends=True)
+        if ln.strip() and not ln.lstrip().startswith("#")
+    ]
     rows = list(csv.reader(lines))
     if len(rows) < 2:
         raise ValueError(f"measured CSV {str(path)!r} needs a header line and at least one row")

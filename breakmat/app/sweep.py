@@ -70,11 +70,8 @@ import numpy as np
 
 from ..io.atomic import atomic_write_text
 from ..io.stamp import comment_line
-
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover
-    import tomli as tomllib
+from ..io.textfile import read_text
+from ..io.toml import loads, read_config_text
 
 KINDS = ("point", "oedometer")
 MODES = ("grid", "random")
@@ -187,19 +184,14 @@ def _read_study(source) -> dict:
     """The study as a new dict from a TOML path, TOML text (a string with a newline) or dict."""
     if isinstance(source, (str, Path)) and not (isinstance(source, str) and "\n" in source):
         path = Path(source)
-        if not path.is_file():
-            raise ValueError(f"sweep config file {str(path)!r} does not exist")
-        text, where = path.read_text(), str(path)
+        text, where = read_config_text(path, "sweep config file"), str(path)
     elif isinstance(source, str):
         text, where = source, "<string>"
     elif isinstance(source, dict):
         return copy.deepcopy(source)
     else:
         raise ValueError(f"sweep config must be a path, TOML text or dict; got {type(source)}")
-    try:
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"sweep config {where}: invalid TOML: {exc}") from exc
+    return loads(text, where, "sweep config")
 
 
 def _sections(data: dict) -> tuple[dict, dict]:
@@ -631,8 +623,9 @@ def _write_table(path, table, stamp: str):
 
 def read_summary(path) -> list[dict]:
     """Rows of a ``summary.csv`` as dicts of strings (its comment lines skipped)."""
-    with open(path, newline="") as fh:
-        return list(csv.DictReader(line for line in fh if not line.startswith("#")))
+    text = read_text(path, "sweep summary", "CSV file", newline="")
+    lines = text.splitlines(keepends=True)
+    return list(csv.DictReader(line for line in lines if not line.startswith("#")))
 
 
 def build_parser(prog: str = "breakmat sweep") -> argparse.ArgumentParser:

@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .textfile import read_text
 from .toml import MAX_STRESS
 
 DIAMETER_NAMES = ("d", "d_mm", "diameter", "diameter_mm", "size", "size_mm", "sieve_mm")
@@ -48,10 +49,7 @@ STRESS_UNITS = {"pa": 1.0, "kpa": 1e3, "mpa": 1e6, "gpa": 1e9}
 
 def _read_rows(path: Path, what: str):
     """(header, [(line number, cells), ...]) of a CSV file; comments and blank lines skipped."""
-    try:
-        text = Path(path).read_text(encoding="utf-8-sig")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ValueError(f"{what} {str(path)!r} cannot be read: {exc}") from exc
+    text = read_text(path, what, "CSV file")
     rows = []
     for num, line in enumerate(text.splitlines(), start=1):
         if line.lstrip().startswith("#"):  # a comment (a provenance stamp) is not parsed

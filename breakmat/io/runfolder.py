@@ -14,6 +14,9 @@ The run then names every file it writes with :meth:`RunFolder.add`; the manifest
 after a kill. A folder that the run created and in which no result was kept (:meth:`keep`:
 bad input found before the first result) is removed again on exit, with the files it named:
 bad input leaves no output folder.
+
+:func:`output_folder` is the check of a folder name before anything is computed (every
+command's ``--out``, and :class:`RunFolder` itself): not empty, not a file, not under a file.
 """
 
 from __future__ import annotations
@@ -25,7 +28,7 @@ from pathlib import Path
 
 from .atomic import atomic_write_text
 
-__all__ = ["LOCK_NAME", "MANIFEST_NAME", "FolderInUse", "RunFolder"]
+__all__ = ["LOCK_NAME", "MANIFEST_NAME", "FolderInUse", "RunFolder", "output_folder"]
 
 LOCK_NAME = ".breakmat.lock"
 MANIFEST_NAME = ".breakmat-manifest.json"
@@ -33,6 +36,26 @@ MANIFEST_NAME = ".breakmat-manifest.json"
 
 class FolderInUse(RuntimeError):
     """Another run holds the lock of the output folder."""
+
+
+def output_folder(path, option: str = "output folder") -> Path:
+    """``path`` as the Path of an output folder that can be created or used; ValueError
+    naming ``option`` (e.g. ``"--out"``) when it is empty (``--out ""`` would write into the
+    working directory), an existing file, or under a file (``--out s.toml/sub``)."""
+    if isinstance(path, str) and not path.strip():
+        raise ValueError(f"{option} is empty; give the name of a folder")
+    out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"{option} {str(out)!r} exists and is not a folder")
+    for parent in out.parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise ValueError(
+                    f"{option} {str(out)!r} lies under {str(parent)!r}, which is a file, not a "
+                    "folder"
+                )
+            break
+    return out
 
 
 class RunFolder:
@@ -51,7 +74,7 @@ class RunFolder:
     """
 
     def __init__(self, path, command: str, overwrite: bool = False, resume: bool = False):
-        self.path = Path(path)
+        self.path, self._given = Path(path), path
         self.command = command
         self.overwrite, self.resume = bool(overwrite), bool(resume)
         self.files: list[str] = []
@@ -64,8 +87,7 @@ class RunFolder:
         return self.path / MANIFEST_NAME
 
     def __enter__(self) -> RunFolder:
-        if self.path.exists() and not self.path.is_dir():
-            raise ValueError(f"output folder {str(self.path)!r} is a file, not a folder")
+        output_folder(self._given)
         if self.resume and not self.path.is_dir():
             raise ValueError(
                 f"cannot resume: there is no output folder {str(self.path)!r} (and so no config "

@@ -14,18 +14,22 @@ import math
 import sys
 from pathlib import Path
 
+from .textfile import check_file, read_text
+
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover
     import tomli as tomllib
 
 
-def loads(text: str, where: str) -> dict:
-    """Parse TOML ``text``; ``where`` names it in the error (``config <where>: invalid TOML``)."""
+def loads(text: str, where: str, what: str = "config") -> dict:
+    """Parse TOML ``text``; ``what`` and ``where`` name it in the error (``config <where>:
+    invalid TOML``). A leading byte-order mark (a UTF-8 file saved by a Windows editor) is not
+    part of it. Every TOML text breakmat reads is parsed here."""
     try:
-        return tomllib.loads(text)
+        return tomllib.loads(text.removeprefix("\ufeff"))
     except tomllib.TOMLDecodeError as exc:
-        raise ValueError(f"config {where}: invalid TOML: {exc}") from exc
+        raise ValueError(f"{what} {where}: invalid TOML: {exc}") from exc
 
 
 def read_toml(source) -> tuple[dict, Path]:
@@ -42,22 +46,11 @@ def read_toml(source) -> tuple[dict, Path]:
     return loads(read_config_text(path), repr(str(path))), path.resolve().parent
 
 
-def read_config_text(path) -> str:
-    """The text of a config file; a clear ValueError naming the file when it is missing, a
-    folder, unreadable or not UTF-8 text."""
-    path = Path(path)
-    if path.is_dir():
-        raise ValueError(f"config file {str(path)!r} is a folder, not a TOML file")
-    if not path.is_file():
-        raise ValueError(f"config file {str(path)!r} does not exist")
-    try:
-        return path.read_text(encoding="utf-8")
-    except UnicodeDecodeError as exc:
-        raise ValueError(
-            f"config file {str(path)!r} is not UTF-8 text (byte {exc.start}): not a TOML file"
-        ) from exc
-    except OSError as exc:
-        raise ValueError(f"config file {str(path)!r} cannot be read: {exc.strerror}") from exc
+def read_config_text(path, what: str = "config file") -> str:
+    """The text of a config file (:func:`breakmat.io.textfile.read_text`: a clear ValueError
+    naming the file when it is missing, a folder, unreadable or not UTF-8 text; a UTF-8
+    byte-order mark dropped)."""
+    return read_text(path, what, "TOML file")
 
 
 def merge(default: dict, user: dict, optional=(), base_of=None) -> dict:
@@ -100,15 +93,36 @@ def check_number(v, name, lo=None, hi=None, lo_closed=False, hi_closed=True) -> 
     return float(v)
 
 
+# The ranges of every load and length a config gives (the point config, the FE config and
+# the calibration share them): a value outside one is a unit mistake (a stress in kPa given
+# as Pa, a radius in mm given as m), or one the arithmetic cannot carry (a mesh 1e-300 m
+# across, a load of 1e300 Pa).
+
 #: The largest stress a config may give, Pa (a load beyond it is a unit mistake).
 MAX_STRESS = 1e10
+#: The smallest and the largest length a config may give, m: a micrometre and a kilometre.
+LENGTH_RANGE = (1e-6, 1e3)
 
 
-def check_stress(v, name) -> float:
-    """A compressive stress of a config, Pa: a finite number in (0, :data:`MAX_STRESS`]."""
-    if is_number(v) and math.isfinite(v) and v <= 0:
-        raise ValueError(f"{name} must be > 0 (Pa, compression positive; no tension); got {v!r}")
-    return check_number(v, name, 0.0, MAX_STRESS)
+def check_stress(v, name, zero: bool = False) -> float:
+    """A compressive stress of a config, Pa: a finite number in (0, :data:`MAX_STRESS`], or
+    in [0, :data:`MAX_STRESS`] with ``zero`` (a load that may go back to nothing)."""
+    if is_number(v) and math.isfinite(v) and (v < 0 or (v == 0 and not zero)):
+        rel = ">= 0" if zero else "> 0"
+        raise ValueError(f"{name} must be {rel} (Pa, compression positive; no tension); got {v!r}")
+    return check_number(v, name, 0.0, MAX_STRESS, lo_closed=zero)
+
+
+def check_length(v, name) -> float:
+    """A length (or a height above the base) of a config, m: a finite number in
+    :data:`LENGTH_RANGE`."""
+    lo, hi = LENGTH_RANGE
+    if is_number(v) and math.isfinite(v) and not lo <= v <= hi:
+        raise ValueError(
+            f"{name} must lie in [{lo:g}, {hi:g}] (m; outside that range it is a unit "
+            f"mistake); got {v!r}"
+        )
+    return check_number(v, name)
 
 
 def config_file(base: Path, value, name) -> Path:
@@ -118,9 +132,7 @@ def config_file(base: Path, value, name) -> Path:
         raise ValueError(f"{name} must be a file name (string); got {value!r}")
     path = Path(value)
     path = path if path.is_absolute() else base / path
-    if not path.is_file():
-        raise ValueError(f"{name}: file {str(path)!r} does not exist")
-    return path
+    return check_file(path, f"{name}: file", "CSV file")
 
 
 class Section:

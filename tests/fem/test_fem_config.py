@@ -59,7 +59,7 @@ spacing = "linear"
         ({"mesh": {"nr": 0}}, r"mesh\.nr must be an integer >= 1"),
         ({"mesh": {"nr": 2.5}}, r"mesh\.nr must be an integer"),
         ({"mesh": {"distortion": 0.5}}, r"mesh\.distortion must be < 0\.3"),
-        ({"geometry": {"radius": -1.0}}, r"geometry\.radius must be > 0"),
+        ({"geometry": {"radius": -1.0}}, r"geometry\.radius must lie in \[1e-06, 1000\]"),
         ({"geometry": {"height": "tall"}}, r"geometry\.height must be a finite number"),
         ({"boundary": {"wall": "sticky"}}, r"boundary\.wall must be one of"),
         ({"material": {"E": -1.0}}, r"material\.E must lie in \[1000, 1e\+15\]"),
