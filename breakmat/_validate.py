@@ -9,6 +9,14 @@ from __future__ import annotations
 import numpy as np
 
 
+def shown(value) -> str:
+    """``repr`` of a value as a message shows it: a numpy scalar or 0-d array as the Python
+    number it holds (``0.6``, not ``np.float64(0.6)``), an array as a list."""
+    if isinstance(value, (np.generic, np.ndarray)):
+        value = value.tolist()
+    return repr(value)
+
+
 def first_bad(x: np.ndarray, bad: np.ndarray) -> str:
     idx = np.argwhere(bad)[0]
     where = "" if x.ndim == 0 else f" at index {tuple(int(i) for i in idx)}"

@@ -38,7 +38,9 @@ import csv
 
 import numpy as np
 
-from ._validate import as_float_array
+import warnings
+
+from ._validate import as_float_array, first_bad, shown
 from .contract import MaterialError
 from .io.atomic import atomic_path
 from .io.stamp import comment_line, stamp
@@ -174,13 +176,16 @@ def mixed(
     Table
         See :func:`breakmat.driver.table`.
     """
+    _check_point(material, state)
     control = np.array(list(control))
     nc = state.strain.shape[-1]
     if control.shape != (nc,) or not set(control) <= {"e", "s"}:
         raise ValueError(f"control must have {nc} letters 'e' or 's'; got {''.join(control)!r}")
     values = as_float_array(values, "values")
-    if values.ndim != 2 or values.shape[1] != nc:
-        raise ValueError(f"values must have shape (n_steps, {nc}); got {values.shape}")
+    if values.ndim != 2 or values.shape[1] != nc or values.shape[0] == 0:
+        raise ValueError(
+            f"values must have shape (n_steps, {nc}) with n_steps >= 1; got {values.shape}"
+        )
     B = None
     if basis is not None:
         B = as_float_array(basis, "basis")
@@ -233,16 +238,53 @@ def _targets(start, targets, n_steps, spacing):
     return np.concatenate(out)
 
 
-def _check_stress_targets(name, targets):
+def _check_point(material, state) -> None:
+    """The driver drives one material point: ValueError unless ``state.strain`` has the
+    shape (ncomp,) of the material's layout (a state of shape (), not of (5,))."""
+    nc = material.layout.ncomp
+    shape = np.shape(getattr(state, "strain", None))
+    if shape != (nc,):
+        where = f"a state of shape {shape[:-1]}" if shape[-1:] == (nc,) else f"strain {shape}"
+        raise ValueError(
+            f"the driver follows one material point: state.strain must have shape ({nc},); got "
+            f"{where} (make it with material.initial_state(()))"
+        )
+
+
+def _target_list(name, targets) -> np.ndarray:
+    """The targets of a path: a number or a non-empty 1-D list of finite numbers."""
     t = as_float_array(targets, name)
+    if t.ndim > 1:
+        raise ValueError(
+            f"{name} must be a number or a 1-D list of numbers (the targets in turn); got an "
+            f"array of shape {t.shape}"
+        )
+    if t.size == 0:
+        raise ValueError(f"{name} must hold at least one target; got an empty list")
+    return np.atleast_1d(t)
+
+
+def _one_stress(name, value) -> float:
+    """A single stress (Pa, > 0), e.g. a cell pressure."""
+    t = as_float_array(value, name)
+    if t.size != 1:
+        raise ValueError(f"{name} must be one number (Pa); got {shown(t)}")
+    return float(_check_stress_targets(name, t.ravel())[0])
+
+
+def _check_stress_targets(name, targets):
+    t = _target_list(name, targets)
     if np.any(t <= 0):
-        raise ValueError(f"{name} must be > 0 (compression positive, Pa); got {t.min()!r}")
+        raise ValueError(
+            f"{name} must be > 0 (compression positive, Pa); got {first_bad(t, t <= 0)}"
+        )
     return t
 
 
 def isotropic(material, state, p_max, n_steps: int = 100, spacing: str = "log", **kw):
     """Isotropic compression in stress control to mean stress ``p_max`` (Pa; a list of targets
     gives load, unload, reload). Shear strains stay zero. Returns ``(Table, final_state)``."""
+    _check_point(material, state)
     p_t = _check_stress_targets("p_max", p_max)
     nc = state.strain.shape[-1]
     p0 = max(-material.stress(state)[:3].mean(), 1.0)
@@ -266,6 +308,7 @@ def oedometer(
     Give exactly one of ``sigma_v`` (vertical stress targets, Pa, compression positive) or
     ``eps_v`` (axial compressive strain targets). Returns ``(Table, final_state)``.
     """
+    _check_point(material, state)
     if (sigma_v is None) == (eps_v is None):
         raise ValueError("give exactly one of sigma_v or eps_v")
     lay = material.layout
@@ -280,9 +323,9 @@ def oedometer(
         vals[:, ax] = -seq
         control[ax] = "s"
     else:
-        t = as_float_array(eps_v, "eps_v")
+        t = _target_list("eps_v", eps_v)
         if np.any((t <= -1) | (t >= 1)):
-            raise ValueError(f"eps_v must lie in (-1, 1); got {t!r}")
+            raise ValueError(f"eps_v must lie in (-1, 1); got {first_bad(t, np.abs(t) >= 1)}")
         seq = _targets(-float(state.strain[ax]), t, n_steps, "linear")
         vals = np.zeros((seq.size, nc))
         vals[:, ax] = -seq
@@ -294,6 +337,7 @@ def k0_path(material, state, sigma_v, k0=None, n_steps: int = 100, spacing: str 
 
     ``k0`` defaults to the material's ``k0``. Returns ``(Table, final_state)``.
     """
+    _check_point(material, state)
     t = _check_stress_targets("sigma_v", sigma_v)
     if k0 is None:
         k0 = material.k0
@@ -310,9 +354,11 @@ def k0_path(material, state, sigma_v, k0=None, n_steps: int = 100, spacing: str 
 
 
 def _check_strains(name, targets):
-    t = as_float_array(targets, name)
+    t = _target_list(name, targets)
     if np.any(np.abs(t) >= 1):
-        raise ValueError(f"{name} must lie in (-1, 1) (compression positive); got {t!r}")
+        raise ValueError(
+            f"{name} must lie in (-1, 1) (compression positive); got {first_bad(t, np.abs(t) >= 1)}"
+        )
     return t
 
 
@@ -331,11 +377,12 @@ def triaxial(material, state, eps_a, sigma_c=None, n_steps: int = 100, **kw):
     e.g. by :func:`isotropic`). At failure on the cone q = M p (THEORY 6) the axial stress is
     ``sigma_c (3 + 2M)/(3 - M)``. Returns ``(Table, final_state)``.
     """
+    _check_point(material, state)
     t = _check_strains("eps_a", eps_a)
     nc, ax, lat = _lateral(material)
     if sigma_c is None:
         sigma_c = -float(material.stress(state)[lat].mean())
-    sc = float(_check_stress_targets("sigma_c", sigma_c).ravel()[0])
+    sc = _one_stress("sigma_c", sigma_c)
     seq = _targets(-float(state.strain[ax]), t, _check_steps(n_steps), "linear")
     vals = np.tile(np.asarray(state.strain, dtype=float), (seq.size, 1))
     vals[:, ax] = -seq
@@ -349,6 +396,7 @@ def undrained(material, state, eps_a, n_steps: int = 100, **kw):
     strain ``-eps_zz`` goes through the targets ``eps_a`` (linear steps; a list gives cycles)
     while each lateral strain changes by half the axial change, so that the volume stays that
     of the start; the shear strains are held. Returns ``(Table, final_state)``."""
+    _check_point(material, state)
     t = _check_strains("eps_a", eps_a)
     nc, ax, lat = _lateral(material)
     e0 = np.asarray(state.strain, dtype=float)
@@ -364,7 +412,8 @@ def triaxial_basis(material) -> np.ndarray:
     """The orthonormal basis of :func:`constant_p`: rows m/sqrt(3) (on the normal components),
     (2 e_axial - e_lat1 - e_lat2)/sqrt(6), (e_lat1 - e_lat2)/sqrt(2), then the shear
     components. In it the first stress component is -sqrt(3) p and the second strain component
-    -sqrt(3/2) eps_q, eps_q = -(2/3)(eps_zz - (eps_lat1 + eps_lat2)/2)."""
+    -sqrt(3/2) eps_s, eps_s = -(2/3)(eps_zz - (eps_lat1 + eps_lat2)/2) (the deviatoric strain
+    of :func:`constant_p`)."""
     nc, ax, (l1, l2) = _lateral(material)
     B = np.eye(nc)
     B[:3, :3] = 0.0
@@ -374,18 +423,36 @@ def triaxial_basis(material) -> np.ndarray:
     return B
 
 
-def constant_p(material, state, eps_q, p=None, n_steps: int = 100, **kw):
+def constant_p(material, state, eps_s=None, p=None, n_steps: int = 100, *, eps_q=None, **kw):
     """Triaxial shear at constant mean stress: the mean stress held at ``p`` (Pa, default the
-    start's), the triaxial deviatoric strain eps_q = -(2/3)(eps_zz - eps_lateral) through the
-    targets ``eps_q`` (compression positive; negative values shear in extension; a list gives
-    cycles), linear steps, the lateral strains equal and the shear strains held (components in
+    start's), the deviatoric strain through the targets ``eps_s`` (linear steps; a list gives
+    cycles), the lateral strains equal and the shear strains held (components in
     :func:`triaxial_basis`). On the cone q -> M p (THEORY 6). Returns ``(Table, final_state)``.
+
+    ``eps_s`` is the table's column ``eps_s`` = sqrt(2/3) |dev eps| (THEORY section 0) with a
+    sign: for equal lateral strains eps_s = (2/3)(eps_a - eps_r), eps_a = -eps_zz and eps_r
+    the axial and lateral compressive strains; > 0 in compression, < 0 in extension. The
+    keyword ``eps_q`` of earlier versions is the same quantity under its old name
+    (deprecated).
     """
-    t = _check_strains("eps_q", eps_q)
+    if eps_q is not None:
+        if eps_s is not None:
+            raise TypeError("constant_p: give eps_s (eps_q is its deprecated name), not both")
+        warnings.warn(
+            "constant_p(eps_q=...) is deprecated: the target is eps_s, the same quantity "
+            "(2/3)(eps_a - eps_r) under the name of the table's column",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        eps_s = eps_q
+    if eps_s is None:
+        raise TypeError("constant_p needs the deviatoric strain targets eps_s")
+    _check_point(material, state)
+    t = _check_strains("eps_s", eps_s)
     nc = material.layout.ncomp
     if p is None:
         p = -float(material.stress(state)[:3].mean())
-    p = float(_check_stress_targets("p", p).ravel()[0])
+    p = _one_stress("p", p)
     B = triaxial_basis(material)
     x0 = B @ np.asarray(state.strain, dtype=float)
     seq = _targets(-x0[1] / np.sqrt(1.5), t, _check_steps(n_steps), "linear")

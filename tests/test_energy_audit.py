@@ -43,7 +43,7 @@ def run(mat, name, n):
     if name == "triaxial":
         return driver.triaxial(mat, c, eps_a=[0.03], n_steps=n)[0]
     if name == "constant_p":
-        return driver.constant_p(mat, c, eps_q=[0.03], n_steps=n)[0]
+        return driver.constant_p(mat, c, eps_s=[0.03], n_steps=n)[0]
     if name == "undrained":
         return driver.undrained(mat, c, eps_a=[0.03], n_steps=n)[0]
     if name == "cyclic_triaxial":

@@ -28,7 +28,7 @@ def test_drained_triaxial_fails_on_the_cone(phi):
 
 def test_constant_p_holds_p_and_reaches_M_in_compression_and_extension():
     mat = bm.ShenLiu2019(P)
-    T, _ = driver.constant_p(mat, consolidated(mat, 5e6), eps_q=[0.03, -0.03], n_steps=40)
+    T, _ = driver.constant_p(mat, consolidated(mat, 5e6), eps_s=[0.03, -0.03], n_steps=40)
     np.testing.assert_allclose(T["p"], 5e6, rtol=1e-9)
     k = 40  # the end of the compression leg
     assert T["q"][k] / 5e6 == pytest.approx(mat.params.M, rel=1e-9)
@@ -54,7 +54,7 @@ def test_energy_driver_breaks_in_shear_where_the_p_driver_does_not():
     p_on = iso["p"][np.flatnonzero(np.diff(iso["D"]) > 0)[0]]
     D = {}
     for d, mat in mats.items():
-        T, _ = driver.constant_p(mat, consolidated(mat, 0.8 * p_on), eps_q=[0.03], n_steps=60)
+        T, _ = driver.constant_p(mat, consolidated(mat, 0.8 * p_on), eps_s=[0.03], n_steps=60)
         D[d] = T["D"]
     assert np.all(D["p"] == D["p"][0])
     assert D["energy"][-1] > D["energy"][0] + 0.05
@@ -68,7 +68,7 @@ def test_bad_shear_targets_name_the_field():
         driver.triaxial(mat, st, eps_a=[1.5])
     with pytest.raises(ValueError, match="sigma_c"):
         driver.triaxial(mat, st, eps_a=[0.01], sigma_c=-1.0)
-    with pytest.raises(ValueError, match="eps_q"):
-        driver.constant_p(mat, st, eps_q=[np.nan])
+    with pytest.raises(ValueError, match="eps_s"):
+        driver.constant_p(mat, st, eps_s=[np.nan])
     with pytest.raises(ValueError, match="basis"):
         driver.mixed(mat, st, "eeee", np.zeros((1, 4)), basis=2 * np.eye(4))

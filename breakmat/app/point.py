@@ -116,7 +116,7 @@ def _shear_segments(cfg: PointConfig) -> list:
         table, end = driver.isotropic(mat, state, p_max=[cfg.pressure], n_steps=n, spacing="log")
         strain = np.asarray(end.strain, dtype=float)
         origin["eps_a"] = -float(strain[mat.layout.axial])
-        origin["eps_q"] = -float((driver.triaxial_basis(mat) @ strain)[1]) / np.sqrt(1.5)
+        origin["eps_s"] = -float((driver.triaxial_basis(mat) @ strain)[1]) / np.sqrt(1.5)
         return _labelled(table, 0), end
 
     def shear(mat, state, t, k):
@@ -128,7 +128,7 @@ def _shear_segments(cfg: PointConfig) -> list:
             table, end = driver.undrained(mat, state, eps_a=[origin["eps_a"] + t], n_steps=n)
         else:
             table, end = driver.constant_p(
-                mat, state, eps_q=[origin["eps_q"] + t], p=cfg.pressure, n_steps=n
+                mat, state, eps_s=[origin["eps_s"] + t], p=cfg.pressure, n_steps=n
             )
         return _labelled(table, k), end
 

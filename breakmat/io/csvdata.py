@@ -26,6 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._validate import shown
 from .textfile import read_text
 from .toml import MAX_STRESS
 
@@ -220,13 +221,13 @@ def _check_sieve_order(path, d, P, lines, name_d, name_p) -> None:
         if ds[k + 1] == ds[k]:
             raise ValueError(
                 f"{str(path)!r} lines {ls[k]} and {ls[k + 1]}, column {name_d!r}: the "
-                f"diameter {ds[k]!r} mm appears twice"
+                f"diameter {shown(ds[k])} mm appears twice"
             )
         if Ps[k + 1] < Ps[k]:
             raise ValueError(
                 f"{str(path)!r} line {ls[k + 1]}, column {name_p!r}: passing must not decrease "
-                f"with diameter; {Ps[k + 1]!r} at {ds[k + 1]!r} mm is below {Ps[k]!r} at "
-                f"{ds[k]!r} mm (line {ls[k]})"
+                f"with diameter; {shown(Ps[k + 1])} at {shown(ds[k + 1])} mm is below "
+                f"{shown(Ps[k])} at {shown(ds[k])} mm (line {ls[k]})"
             )
 
 

@@ -41,7 +41,9 @@ Point-run schema (:func:`load_point`)::
                    targets = [...]  strains (-), compression positive, in (-1, 1), measured
                                     from the start of shearing: axial strain eps_a
                                     (triaxial, undrained) or deviatoric strain
-                                    eps_q = eps_a - eps_r (constant_p; < 0: extension);
+                                    eps_s = (2/3)(eps_a - eps_r), the table's column
+                                    eps_s = sqrt(2/3)|dev eps| with a sign
+                                    (constant_p; < 0: extension);
                                     a list gives cycles, e.g. [0.05, 0.0, 0.05]
                    sigma_c  = cell pressure, Pa, in (0, 1e10] (triaxial, undrained)
                    p        = mean stress, Pa, in (0, 1e10] (constant_p)
@@ -246,7 +248,7 @@ def _path(p: Section, spec) -> dict:
     pressure = None
     if kind in SHEAR_KINDS:
         name = "p" if kind == "constant_p" else "sigma_c"
-        what = "deviatoric strain eps_q" if kind == "constant_p" else "axial strain eps_a"
+        what = "deviatoric strain eps_s" if kind == "constant_p" else "axial strain eps_a"
         targets = tuple(
             check_number(
                 v, f"path.targets[{i}] ({what}, -, compression positive)", -1.0, 1.0, False, False

@@ -45,7 +45,7 @@ from functools import cached_property
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from ..._validate import as_float_array
+from ..._validate import as_float_array, first_bad, shown
 from ._derivs import check_order, finalize, from_log_coordinates
 from .gradation import specific_surface_LD
 from .micro import eta_LD, theta_1
@@ -113,7 +113,7 @@ def breakage_stress(params, lam_min, D, e):
     lam, d = check_gradation(lam_min, D)
     e = as_float_array(e, "e")
     if np.any(e <= -1.0):
-        raise ValueError(f"e must be > -1; got {e.min()!r}")
+        raise ValueError(f"e must be > -1; got {first_bad(e, e <= -1.0)}")
     Q = breakage_q(lam, d)
     with np.errstate(divide="ignore", invalid="ignore"):
         base = params.c * params.G_f / (_theta_1(params) * params.r_max * Q)
@@ -126,7 +126,7 @@ def yield_function(params, p, lam_min, D, e):
     lam, d = check_gradation(lam_min, D)
     p = as_float_array(p, "p")
     if np.any(p < 0):
-        raise ValueError(f"p must be >= 0; got {p.min()!r}")
+        raise ValueError(f"p must be >= 0; got {first_bad(p, p < 0)}")
     e = as_float_array(e, "e")
     Q = breakage_q(lam, d)
     return (
@@ -374,11 +374,24 @@ def _integrate_path(L0, D0, Lf, rtol, start):
     return sol, end, t_stop
 
 
+#: The largest midpoint error a table is accepted with when refining no longer lowers it
+#: (:func:`_tabulate_path`): the direct evaluation's rounding, not the interpolation.
+NOISE_CEILING = 1e-8
+
+
 def _tabulate_path(sol, end, t_stop, Lf, lam_floor, tol, max_nodes, start) -> BreakagePath:
     """The Hermite table of the integrated path: the solver's steps, each cut into 2, 4, 8, ...
-    equal parts until the interpolation error at the interval midpoints is at most ``tol``."""
+    equal parts until the interpolation error at the interval midpoints is at most ``tol``.
+
+    A cubic Hermite table's error falls 16-fold per halving of its intervals. When it has not
+    even halved over two refinements in a row, what is left at the midpoints is the rounding of
+    the direct evaluation the table is checked against (eta, s and Q of a nearly uniform
+    gradation, lam_min -> 1, come from differences of nearly equal terms: about 8e-11 of Q at
+    lam_min = 0.99), which the node values carry as well: the table is then as exact as the
+    evaluation, and is accepted if that error is at most :data:`NOISE_CEILING` (else a
+    ValueError names the start: lam_min = 0.9999 rounds to 1e-6)."""
     steps = np.unique(np.append(sol.t[sol.t < t_stop * (1 - 1e-14)], t_stop))
-    sub = 2
+    sub, history = 2, []
     while True:
         frac = np.linspace(0.0, 1.0, sub + 1)[:-1]
         nodes = np.append((steps[:-1, None] + np.diff(steps)[:, None] * frac).ravel(), t_stop)
@@ -396,6 +409,15 @@ def _tabulate_path(sol, end, t_stop, Lf, lam_floor, tol, max_nodes, start) -> Br
         )
         if err <= tol:
             return path
+        history.append(err)
+        if len(history) >= 3 and history[-2] > 0.5 * history[-3] and err > 0.5 * history[-2]:
+            if err <= NOISE_CEILING:  # refining no longer helps: the evaluation's rounding
+                return path
+            raise ValueError(
+                f"the breakage path from lam_min = {start[0]!r}, D = {start[1]!r} cannot be "
+                f"tabulated: eta and Q of so nearly uniform a gradation round to {err:.2e} "
+                f"(more than {NOISE_CEILING:g}); give a smaller lam_min"
+            )
         if nodes.size * 2 > max_nodes:
             raise RuntimeError(
                 f"breakage path table from {start} reached {nodes.size} nodes with "
@@ -417,7 +439,7 @@ def ultimate_gradation(lam_min, D, lam_floor: float = LAM_FLOOR):
         path = breakage_path(float(lam[idx]), float(d[idx]), lam_floor=lam_floor)
         if path.end != "ultimate":
             raise ValueError(
-                f"the breakage path from lam_min={lam[idx]!r}, D={d[idx]!r} saturates "
+                f"the breakage path from lam_min={shown(lam[idx])}, D={shown(d[idx])} saturates "
                 f"({path.end}) before Q <= 0: it has no ultimate gradation"
             )
         lu[idx], du[idx] = path.lam_min[-1], path.D[-1]

@@ -67,7 +67,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import brentq
 
-from ..._validate import as_float_array
+from ..._validate import as_float_array, first_bad
 from ...contract import Layout
 from .micro import eta as eta_fn
 from .micro import theta
@@ -311,8 +311,8 @@ def bulk_modulus(params, p, lam_min, D, e):
     lam, d = check_gradation(lam_min, D)
     p = as_float_array(p, "p")
     if np.any(p < 0):
-        raise ValueError(f"p must be >= 0; got {p.min()!r}")
+        raise ValueError(f"p must be >= 0; got {first_bad(p, p < 0)}")
     e = as_float_array(e, "e")
     if np.any(e <= -1):
-        raise ValueError(f"e must be > -1; got {e.min()!r}")
+        raise ValueError(f"e must be > -1; got {first_bad(e, e <= -1)}")
     return 3.0 * np.cbrt(p) / (5.0 * theta(params.E, params.nu, params.c_s, e) * eta_fn(lam, d))

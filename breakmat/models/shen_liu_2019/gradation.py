@@ -63,7 +63,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import least_squares
 
-from ..._validate import as_float_array, check_closed_interval, check_positive
+from ..._validate import as_float_array, check_closed_interval, check_positive, shown
 from ._derivs import Derivatives, check_order, finalize, from_log_coordinates
 from ._special import moments, phis
 from .validate import check_fractal_dim, check_gradation, check_lam_min
@@ -307,16 +307,16 @@ def _check_sieve(diameters, passing, unit: str):
         k = dup[0]
         raise ValueError(
             f"diameters must be distinct; rows {order[k]} and {order[k + 1]} both have "
-            f"diameter {ds[k]!r}"
+            f"diameter {shown(ds[k])}"
         )
     down = np.flatnonzero(np.diff(Ps) < 0.0)
     if down.size:
         k = down[0]
         i, j = order[k], order[k + 1]
         raise ValueError(
-            f"passing must not decrease with diameter; row {j} (diameter {ds[k + 1]!r}, "
-            f"passing {P[j] * top!r}) is below row {i} (diameter {ds[k]!r}, "
-            f"passing {P[i] * top!r})"
+            f"passing must not decrease with diameter; row {j} (diameter {shown(ds[k + 1])}, "
+            f"passing {shown(P[j] * top)}) is below row {i} (diameter {shown(ds[k])}, "
+            f"passing {shown(P[i] * top)})"
         )
     n_inner = int(np.count_nonzero((Ps > 0.0) & (Ps < 1.0)))
     if n_inner < 2:

@@ -45,7 +45,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from ..._validate import check_positive
+from ..._validate import check_positive, shown
 from ._derivs import check_order, finalize, from_log_coordinates
 from .validate import check_gradation
 
@@ -223,7 +223,7 @@ def coordination_number(lam, lam_min, D, c_s):
     if np.any(bad):
         i = tuple(np.argwhere(bad)[0])
         raise ValueError(
-            f"lam must lie in [lam_min, 1]; got lam={x[i]!r} with lam_min={lam_min[i]!r}"
+            f"lam must lie in [lam_min, 1]; got lam={shown(x[i])} with lam_min={shown(lam_min[i])}"
         )
     shape = x.shape
     L = np.log(lam_min).ravel()
