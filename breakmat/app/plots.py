@@ -279,7 +279,8 @@ def shear_figure(
     aD.set_title("breakage")
     for a in axs.flat:
         a.grid(True, alpha=0.3)
-    apq.legend(fontsize=8, loc="upper left")
+    if M is not None or tables is not None:  # the cone or the runs are labelled
+        apq.legend(fontsize=8, loc="upper left")
     if tables is not None:
         aq.legend(fontsize=8, loc="lower right")
     fig.suptitle(title)

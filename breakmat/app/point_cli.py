@@ -132,6 +132,29 @@ def _run_point(cfg, progress: bool):
     return table
 
 
+def shear_title(cfg) -> str:
+    """The title of a shear run's figure."""
+    return {
+        "triaxial": f"drained triaxial compression, sigma_c = {cfg.pressure / 1e6:.4g} MPa",
+        "undrained": f"undrained (constant volume) shear from p = {cfg.pressure / 1e6:.4g} MPa",
+        "constant_p": f"shear at constant p = {cfg.pressure / 1e6:.4g} MPa",
+    }[cfg.kind]
+
+
+def shear_figures(table, M, title: str, curve) -> dict:
+    """The figures of a shear run (``shear``: q, eps_v, the p-q path with the cone q = M p
+    when ``M`` is not None, and the gradation field of ``curve``; ``energy`` against eps_a),
+    by the file-name suffix they are saved under."""
+    from . import plots, point
+
+    start = point.shear_start(table)
+    field = plots.shear_field(table, curve)
+    return {
+        "shear": plots.shear_figure(table, M, title, start, field=field),
+        "energy": plots.energy_figure(table, "eps_a"),
+    }
+
+
 def _point_figures(cfg, table, levels, comparison) -> dict:
     """The figures of a point run, by the file-name suffix they are saved under."""
     from . import plots, point
@@ -139,18 +162,8 @@ def _point_figures(cfg, table, levels, comparison) -> dict:
     s = cfg.stress_name
     curve = cfg.spec.gradation
     if cfg.shear:
-        title = {
-            "triaxial": f"drained triaxial compression, sigma_c = {cfg.pressure / 1e6:.4g} MPa",
-            "undrained": f"undrained (constant volume) shear from p = {cfg.pressure / 1e6:.4g} MPa",
-            "constant_p": f"shear at constant p = {cfg.pressure / 1e6:.4g} MPa",
-        }[cfg.kind]
         M = cfg.spec.shear_strength(cfg.material)
-        return {
-            "shear": plots.shear_figure(
-                table, M, title, point.shear_start(table), field=plots.shear_field(table, curve)
-            ),
-            "energy": plots.energy_figure(table, "eps_a"),
-        }
+        return shear_figures(table, M, shear_title(cfg), curve)
     figs = {
         "compression": plots.compression_figure(
             table, s, cfg.measured_curve, comparison.get("rms_e")

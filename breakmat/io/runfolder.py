@@ -129,8 +129,9 @@ class RunFolder:
         if earlier is None:
             self._write_manifest()
             return
-        if self.resume:
+        if self.resume:  # the earlier run's manifest goes on, under its command
             self.files = list(earlier.get("files", []))
+            self.command = str(earlier.get("command", self.command))
             return
         if not self.overwrite:
             raise ValueError(
