@@ -53,13 +53,10 @@ the absence of Dask) runs everything in this process.
 from __future__ import annotations
 
 import argparse
-import copy
 import csv
 import io
-import itertools
 import json
 import logging
-import math
 import os
 import sys
 import time
@@ -69,255 +66,25 @@ from pathlib import Path
 import numpy as np
 
 from ..io.atomic import atomic_write_text
+from ..io.runfolder import FolderInUse
 from ..io.stamp import comment_line
 from ..io.textfile import read_text
-from ..io.toml import loads, read_config_text
-
-KINDS = ("point", "oedometer")
-MODES = ("grid", "random")
-RESULT_COLUMNS = ("sigma_f_Pa", "D_final", "e_final", "sigma_v_final_Pa", "time_s", "status")
-EXAMPLE_POINT_TOML = """\
-# breakmat sweep: material-point oedometer runs (SI units)
-[sweep]
-kind = "point"
-mode = "grid"                 # every combination: 3 x 2 = 6 runs
-
-[sweep.parameters]
-"material.G_f" = [40.0, 80.0, 160.0]    # J/m^2
-"gradation.D" = [1.0, 2.0]
-
-[base.material]
-E = 94.79e9                   # Pa
-nu = 0.09
-G_f = 77.91                   # J/m^2
-c_s = 3.0
-r_max = 0.85e-3               # m
-e0 = 0.8
-
-[base.gradation]
-lam_min = 0.25
-D = 1.0
-
-[base.path]                   # the [path] of `breakmat point` (kind oedometer, k0, isotropic)
-targets = [690e6, 1e6]        # Pa: load, unload
-n_steps = 40                  # per target
-spacing = "log"
-"""
-
-EXAMPLE_OEDOMETER_TOML = """\
-# breakmat sweep: FE oedometer runs on a coarse mesh (SI units)
-[sweep]
-kind = "oedometer"
-mode = "random"
-n_samples = 4
-seed = 1
-
-[sweep.parameters]
-"material.G_f" = [40.0, 160.0]          # J/m^2, uniform
-"gradation.lam_min" = [0.1, 0.4]
-
-[base.mesh]
-nr = 2
-nz = 2
-
-[base.loading]
-targets = [690e6, 1e6]        # Pa
-steps = [12, 4]
-
-[base.output]
-vtu = false
-"""
-
-
-@dataclass(frozen=True)
-class SweepConfig:
-    """A validated study (see the module docstring)."""
-
-    kind: str
-    mode: str
-    parameters: dict
-    base: dict
-    n_samples: int | None = None
-    seed: int = 0
-
-    def samples(self) -> list[dict]:
-        """The parameter sets of the runs, in run order (dotted key -> value)."""
-        keys = list(self.parameters)
-        if self.mode == "grid":
-            combos = itertools.product(*(self.parameters[k] for k in keys))
-            return [dict(zip(keys, c, strict=True)) for c in combos]
-        rng = np.random.default_rng(self.seed)
-        columns = {}
-        for k in keys:
-            lo, hi = self.parameters[k]
-            if _is_int(lo) and _is_int(hi):
-                columns[k] = [int(v) for v in rng.integers(lo, hi + 1, self.n_samples)]
-            else:
-                columns[k] = [float(v) for v in rng.uniform(lo, hi, self.n_samples)]
-        return [{k: columns[k][i] for k in keys} for i in range(self.n_samples)]
-
-
-def _is_int(v) -> bool:
-    return isinstance(v, int) and not isinstance(v, bool)
-
-
-def _is_number(v) -> bool:
-    return (isinstance(v, (int, float)) and not isinstance(v, bool)) and math.isfinite(v)
-
-
-def load_config(source) -> SweepConfig:
-    """Validated study from a TOML path, TOML text, dict or :class:`SweepConfig`.
-
-    Raises ``ValueError`` naming the key. The parameter *values* are not checked here: a run
-    with an invalid value fails alone and is recorded as failed.
-    """
-    if isinstance(source, SweepConfig):
-        return source
-    sw, base = _sections(_read_study(source))
-    kind, mode, seed, n_samples, params = _sweep_options(sw)
-    _check_parameters(kind, mode, params)
-    _check_base(kind, base)
-    return SweepConfig(kind, mode, params, base, n_samples, seed)
-
-
-def _read_study(source) -> dict:
-    """The study as a new dict from a TOML path, TOML text (a string with a newline) or dict."""
-    if isinstance(source, (str, Path)) and not (isinstance(source, str) and "\n" in source):
-        path = Path(source)
-        text, where = read_config_text(path, "sweep config file"), str(path)
-    elif isinstance(source, str):
-        text, where = source, "<string>"
-    elif isinstance(source, dict):
-        return copy.deepcopy(source)
-    else:
-        raise ValueError(f"sweep config must be a path, TOML text or dict; got {type(source)}")
-    return loads(text, where, "sweep config")
-
-
-def _sections(data: dict) -> tuple[dict, dict]:
-    """The ``[sweep]`` and ``[base]`` tables (``[base]`` empty when absent)."""
-    extra = sorted(set(data) - {"sweep", "base"})
-    if extra:
-        raise ValueError(f"unknown sweep config section [{extra[0]}]; expected [sweep] and [base]")
-    sw = data.get("sweep")
-    if not isinstance(sw, dict):
-        raise ValueError("sweep config needs a [sweep] table")
-    base = data.get("base", {})
-    if not isinstance(base, dict):
-        raise ValueError(f"[base] must be a table; got {base!r}")
-    return sw, base
-
-
-def _sweep_options(sw: dict):
-    """``(kind, mode, seed, n_samples, parameters)`` popped from ``[sweep]``; a key left over is
-    unknown. The parameters are only checked to be a non-empty table here."""
-    kind = sw.pop("kind", None)
-    if kind not in KINDS:
-        raise ValueError(f"sweep.kind must be one of {list(KINDS)}; got {kind!r}")
-    mode = sw.pop("mode", "grid")
-    if mode not in MODES:
-        raise ValueError(f"sweep.mode must be one of {list(MODES)}; got {mode!r}")
-    seed = sw.pop("seed", 0)
-    if not _is_int(seed) or seed < 0:
-        raise ValueError(f"sweep.seed must be an integer >= 0; got {seed!r}")
-    n_samples = sw.pop("n_samples", None)
-    if mode == "random":
-        if not _is_int(n_samples) or n_samples < 1:
-            raise ValueError(
-                f"sweep.n_samples must be an integer >= 1 for mode = 'random'; got {n_samples!r}"
-            )
-    elif n_samples is not None:
-        raise ValueError("sweep.n_samples applies to mode = 'random' only")
-    params = sw.pop("parameters", None)
-    if not isinstance(params, dict) or not params:
-        raise ValueError("[sweep.parameters] must map dotted keys to values; it is empty/missing")
-    if sw:
-        key = sorted(sw)[0]
-        raise ValueError(f"unknown config key sweep.{key} = {sw[key]!r}")
-    return kind, mode, seed, n_samples, params
-
-
-def _check_parameters(kind: str, mode: str, params: dict):
-    """Every key of ``[sweep.parameters]`` is a key of a ``kind`` run (``section.key``) and its
-    values fit ``mode``: a non-empty list (grid) or ``[low, high]`` with low < high (random)."""
-    allowed = _allowed_keys(kind)
-    for key, val in params.items():
-        sec, _, name = key.partition(".")
-        if not name or name not in allowed.get(sec, ()):
-            raise ValueError(
-                f"sweep.parameters: {key!r} is not a parameter of a {kind} run; expected "
-                f"'section.key' with section.key one of {_flat_keys(allowed)}"
-            )
-        full = f'sweep.parameters."{key}"'
-        if mode == "grid":
-            if not isinstance(val, list) or not val:
-                raise ValueError(f"{full} must be a non-empty list of values (grid); got {val!r}")
-        else:
-            if not (isinstance(val, list) and len(val) == 2 and all(map(_is_number, val))):
-                raise ValueError(f"{full} must be [low, high] (random); got {val!r}")
-            if not val[0] < val[1]:
-                raise ValueError(f"{full} needs low < high; got {val!r}")
-
-
-def _check_base(kind: str, base: dict):
-    """Fail loudly on a bad ``[base]`` (not on a bad sample): a config that
-    :func:`breakmat.io.pointconfig.load_point` (point runs) or :func:`fem.config.load` (FE
-    runs) accepts; like those, it needs only the keys that differ from their defaults."""
-    if kind == "point":
-        _load_point_base(base)
-    else:
-        from fem import config as _config
-
-        _config.load(base)
-
-
-def _load_point_base(base: dict):
-    """The point config of ``base``; its errors say that they are about ``[base]``."""
-    from ..io.pointconfig import load_point
-
-    try:
-        return load_point(base)
-    except ValueError as exc:
-        raise ValueError(f"[base] of the point study: {exc}") from exc
-
-
-def _allowed_keys(kind: str) -> dict:
-    """The config keys a sample may set: the default config's, every registered model's
-    parameters, and the initial sections of every model (with ``layers`` for FE runs)."""
-    from .. import registry
-
-    if kind == "point":
-        from ..io.pointconfig import default_point_dict
-
-        allowed = {sec: tuple(table) for sec, table in default_point_dict().items()}
-    else:
-        from fem import config as _config
-
-        allowed = {sec: tuple(table) for sec, table in _config.default_dict().items()}
-    model_keys = {k for name in registry.names() for k in registry.get(name).parameter_names}
-    allowed["material"] = tuple(set(allowed["material"]) | model_keys)
-    for name in registry.names():
-        spec = registry.get(name)
-        section = spec.initial_section
-        if section is None:
-            continue
-        keys = tuple(registry.loads_default(spec).get(section, {}))
-        keys += ("layers",) if kind != "point" else ()
-        allowed[section] = tuple(dict.fromkeys(allowed.get(section, ()) + keys))
-    return allowed
-
-
-def _flat_keys(allowed: dict) -> list:
-    return sorted(f"{s}.{k}" for s, ks in allowed.items() for k in ks)
-
-
-def _apply(base: dict, overrides: dict) -> dict:
-    """A deep copy of ``base`` with the dotted keys of ``overrides`` set."""
-    out = copy.deepcopy(base)
-    for key, val in overrides.items():
-        sec, _, name = key.partition(".")
-        out.setdefault(sec, {})[name] = copy.deepcopy(val)
-    return out
+from .sweep_config import (  # noqa: F401 (the study's API, re-exported)
+    EXAMPLE_OEDOMETER_TOML,
+    EXAMPLE_POINT_TOML,
+    KINDS,
+    MAX_RUNS,
+    MODES,
+    RESULT_COLUMNS,
+    SweepConfig,
+    _apply,
+    _check_no_unlisted_study,
+    _Estimate,
+    _is_int,
+    check_scheduler,
+    check_size,
+    load_config,
+)
 
 
 def _summary(model: str, material: dict, fields: list) -> dict:
@@ -496,6 +263,10 @@ def run_sweep(
     serial: bool = False,
     progress: bool = False,
     command_line=None,
+    *,
+    overwrite: bool = False,
+    force: bool = False,
+    report=None,
 ) -> SweepResult:
     """Run a study and write ``summary.csv`` and ``runs/run_NNNN.csv`` into ``out_dir``.
 
@@ -504,6 +275,11 @@ def run_sweep(
     config : path, TOML text, dict or SweepConfig
         The study (module docstring).
     out_dir : path
+        The study's folder, owned by the study as a run's folder
+        (:class:`~breakmat.io.runfolder.RunFolder`: locked while it runs; its files, every
+        ``runs/run_NNNN.csv`` the study may write included, named in its manifest before the
+        first run starts). A folder that holds an earlier run's files is an error unless
+        ``overwrite`` (they are removed first).
     scheduler : str, optional
         Address of a running Dask scheduler, e.g. ``"tcp://10.0.0.5:8786"``. None starts a
         ``LocalCluster`` (processes, one thread each, no dashboard) when Dask is installed.
@@ -516,19 +292,48 @@ def run_sweep(
         A tqdm bar over the completed runs.
     command_line : list of str, optional
         The command line in the files' provenance stamp (default ``sys.argv``).
+    overwrite : bool
+        Remove the files of an earlier run in ``out_dir`` (exactly those of its manifest).
+    force : bool
+        Run a study larger than :func:`~breakmat.app.sweep_config.check_size` allows (more
+        than :data:`~breakmat.app.sweep_config.MAX_RUNS` runs, or FE runs beyond the
+        machine's memory or disk).
+    report : callable, optional
+        ``report(line)`` gets the study's size before it starts and the estimated time once
+        the first runs are done (the command prints them).
     """
+    from ..io.runfolder import RunFolder, output_folder
     from ..io.stamp import stamp
 
     cfg = load_config(config)
     use_dask = _use_dask(scheduler, n_workers, serial)
     samples = cfg.samples()
+    out = output_folder(out_dir)
+    workers = _workers(n_workers) if use_dask else 1
+    size = check_size(cfg, samples, out, None if scheduler else workers, force)
+    _check_no_unlisted_study(out)
     tasks = [(cfg.kind, cfg.base, s) for s in samples]
-    out = Path(out_dir)
-    (out / "runs").mkdir(parents=True, exist_ok=True)
     columns = ["run", *cfg.parameters, *RESULT_COLUMNS]
     backend, results = _backend(tasks, use_dask, scheduler, n_workers)
-    rows = _collect(results, samples, out, columns, progress, stamp(command_line))
+    say = report if report is not None else (lambda line: None)
+    with RunFolder(out, "breakmat sweep", overwrite=overwrite, resumable=False) as folder:
+        say(f"sweep: {size}; on {backend}")
+        names = [out / "summary.csv", *(out / "runs" / _run_name(i) for i in range(len(tasks)))]
+        folder.add_all(names)
+        timer = _Estimate(len(tasks), workers, say)
+        rows = _collect(
+            results, samples, out, columns, progress, stamp(command_line), folder, timer
+        )
     return SweepResult(cfg, rows, columns, out / "summary.csv", backend)
+
+
+def _run_name(i: int) -> str:
+    return f"run_{i:04d}.csv"
+
+
+def _workers(n_workers) -> int:
+    """The local cluster's worker processes."""
+    return n_workers or min(2, os.cpu_count() or 1)
 
 
 def _use_dask(scheduler, n_workers, serial) -> bool:
@@ -541,6 +346,8 @@ def _use_dask(scheduler, n_workers, serial) -> bool:
         raise ValueError(
             "a Dask scheduler needs dask.distributed: pip install 'breakmat[distributed]'"
         )
+    if scheduler is not None:
+        check_scheduler(scheduler, "scheduler")
     return not serial and (scheduler is not None or have_dask())
 
 
@@ -549,15 +356,16 @@ def _backend(tasks, use_dask: bool, scheduler, n_workers):
     ``(run index, (row, table))`` that starts the runs when iterated."""
     if not use_dask:
         return "serial", _serial(tasks)
-    n = n_workers or min(2, os.cpu_count() or 1)
+    n = _workers(n_workers)
     backend = f"dask {scheduler}" if scheduler else f"dask LocalCluster ({n} workers)"
     return backend, _dask(tasks, scheduler, n)
 
 
-def _collect(results, samples, out: Path, columns, progress: bool, stamp: str) -> list:
+def _collect(results, samples, out: Path, columns, progress, stamp: str, folder, timer) -> list:
     """The summary rows in run order, recorded as the results come: ``runs/run_NNNN.csv`` of
     each successful run, ``summary.csv`` rewritten after each run (written empty when there
-    were none), each file headed by the comment ``stamp``; optionally a tqdm bar with the count
+    were none), each file headed by the comment ``stamp`` (the ``folder`` kept from the first
+    on); the ``timer`` told the count of finished runs; optionally a tqdm bar with the count
     of failed runs."""
     rows: dict[int, dict] = {}
     summary = out / "summary.csv"
@@ -570,8 +378,11 @@ def _collect(results, samples, out: Path, columns, progress: bool, stamp: str) -
         for i, (res, table) in results:
             rows[i] = {"run": i, **samples[i], **res}
             if table is not None:
-                _write_table(out / "runs" / f"run_{i:04d}.csv", table, stamp)
+                (out / "runs").mkdir(exist_ok=True)
+                _write_table(out / "runs" / _run_name(i), table, stamp)
             _write_summary(summary, columns, [rows[k] for k in sorted(rows)], stamp)
+            folder.keep()
+            timer.done(len(rows))
             if bar is not None:
                 failed = sum(r["status"] != "ok" for r in rows.values())
                 bar.set_postfix(failed=failed, refresh=False)
@@ -582,6 +393,7 @@ def _collect(results, samples, out: Path, columns, progress: bool, stamp: str) -
         results.close()
     if not rows:
         _write_summary(summary, columns, [], stamp)
+        folder.keep()
     return [rows[k] for k in sorted(rows)]
 
 
@@ -660,6 +472,18 @@ def build_parser(prog: str = "breakmat sweep") -> argparse.ArgumentParser:
         action="store_true",
         help="run in this process without Dask (the default when Dask is not installed)",
     )
+    ap.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="--out holds an earlier run's files: remove exactly those (the folder's manifest) "
+        "and run anew",
+    )
+    ap.add_argument(
+        "--force",
+        action="store_true",
+        help=f"run a study of more than {MAX_RUNS:,} runs, or of FE runs beyond this machine's "
+        "memory or disk (the size is printed before every study)",
+    )
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
     ap.add_argument(
         "--print-example-config",
@@ -668,6 +492,22 @@ def build_parser(prog: str = "breakmat sweep") -> argparse.ArgumentParser:
         help="print an example study TOML of KIND (point or oedometer) and exit",
     )
     return ap
+
+
+def _check_options(args) -> Path:
+    """The command line's options checked under their names, before the study is read: the
+    output folder ``--out``, ``--workers`` and ``--scheduler``."""
+    from ..io.runfolder import output_folder
+
+    out = output_folder(args.out, "--out")
+    if args.workers is not None and args.workers < 1:
+        raise ValueError(f"--workers must be an integer >= 1; got {args.workers}")
+    if args.scheduler is not None:
+        if args.serial:
+            raise ValueError("give either --serial or --scheduler, not both")
+        if have_dask():
+            check_scheduler(args.scheduler, "--scheduler")
+    return out
 
 
 def main(argv=None, prog: str = "breakmat sweep") -> int:
@@ -681,18 +521,27 @@ def main(argv=None, prog: str = "breakmat sweep") -> int:
     if args.config is None:
         print("no study file: running the embedded example (--print-example-config point)")
     try:
+        out = _check_options(args)
         result = run_sweep(
             EXAMPLE_POINT_TOML if args.config is None else Path(args.config),
-            args.out,
+            out,
             scheduler=args.scheduler,
             n_workers=args.workers,
             serial=args.serial,
             progress=not args.no_progress,
             command_line=[*prog.split(), *(sys.argv[1:] if argv is None else argv)],
+            overwrite=args.overwrite,
+            force=args.force,
+            report=print,
         )
-    except (ValueError, OSError) as exc:
+    except (ValueError, FolderInUse) as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:  # the machine's (a full disk, no scheduler), not the input's
+        where = f" {exc.filename!r}" if exc.filename else ""
+        kept = "; the files already written are kept" if Path(args.out).is_dir() else ""
+        print(f"error: {exc.strerror or exc}{where}{kept}", file=sys.stderr)
+        return 1
     n = len(result.rows)
     print(f"{n} runs on {result.backend}: {n - result.n_failed} ok, {result.n_failed} failed")
     for r in result.rows:

@@ -9,7 +9,9 @@
   the old run's files beside its own), unless ``overwrite`` (the files the manifest names are
   removed, and nothing else) or ``resume`` (the run continues that one's files).
 
-The run then names every file it writes with :meth:`RunFolder.add`; the manifest
+The run then names every file it writes with :meth:`RunFolder.add` (a file in the folder or in
+a subfolder of it, e.g. a sweep's ``runs/run_0000.csv``; :meth:`RunFolder.add_all` names many
+at once); the manifest
 ``.breakmat-manifest.json`` is rewritten atomically at each new name, so it is complete even
 after a kill. A folder that the run created and in which no result was kept (:meth:`keep`:
 bad input found before the first result) is removed again on exit, with the files it named:
@@ -71,12 +73,21 @@ class RunFolder:
         Remove the files of an earlier run's manifest before starting.
     resume : bool
         Continue the earlier run in the folder (its manifest is kept and extended).
+    resumable : bool
+        The command can resume an earlier run (its message then says so).
     """
 
-    def __init__(self, path, command: str, overwrite: bool = False, resume: bool = False):
+    def __init__(
+        self,
+        path,
+        command: str,
+        overwrite: bool = False,
+        resume: bool = False,
+        resumable: bool = True,
+    ):
         self.path, self._given = Path(path), path
         self.command = command
-        self.overwrite, self.resume = bool(overwrite), bool(resume)
+        self.overwrite, self.resume, self.resumable = bool(overwrite), bool(resume), resumable
         self.files: list[str] = []
         self._lock = None
         self._created = False
@@ -116,7 +127,8 @@ class RunFolder:
         if self._lock is None:
             return
         if self._created and not self._kept:
-            for name in (*self.files, MANIFEST_NAME, LOCK_NAME):
+            self._remove(self.files)
+            for name in (MANIFEST_NAME, LOCK_NAME):
                 (self.path / name).unlink(missing_ok=True)
             with contextlib.suppress(OSError):
                 self.path.rmdir()  # only if nothing else was put there meanwhile
@@ -134,16 +146,30 @@ class RunFolder:
             self.command = str(earlier.get("command", self.command))
             return
         if not self.overwrite:
+            resume = ", --resume to continue that run," if self.resumable else ""
             raise ValueError(
                 f"output folder {str(self.path)!r} holds the {len(earlier.get('files', []))} "
                 f"files of an earlier run ({earlier.get('command', 'breakmat')}); give --overwrite "
-                "to replace them, --resume to continue that run, or another --out"
+                f"to replace them{resume} or another --out"
             )
-        for name in earlier.get("files", []):
-            target = self.path / name
-            if target.parent == self.path and target.is_file():
-                target.unlink()
+        self._remove(earlier.get("files", []))
         self._write_manifest()
+
+    def _remove(self, names) -> None:
+        """Remove the files ``names`` (paths relative to the folder, none outside it), then
+        the subfolders they leave empty."""
+        root = self.path.resolve()
+        folders = set()
+        for name in names:
+            target = self.path / name
+            if root not in target.resolve().parents:
+                continue
+            folders.update(p for p in target.parents if root in p.resolve().parents)
+            if target.is_file():
+                target.unlink()
+        for folder in sorted(folders, key=lambda p: len(p.parts), reverse=True):
+            with contextlib.suppress(OSError):
+                folder.rmdir()  # only if empty
 
     def _read_manifest(self) -> dict | None:
         if not self.manifest.is_file():
@@ -164,14 +190,30 @@ class RunFolder:
         self._kept = True
 
     def add(self, path) -> Path:
-        """Record a file of the run (a path in the folder); returns it."""
-        path = Path(path)
-        if path.parent.resolve() != self.path.resolve():
-            raise ValueError(f"{str(path)!r} is not in the run's folder {str(self.path)!r}")
-        if path.name not in self.files:
-            self.files.append(path.name)
+        """Record a file of the run (a path in the folder or a subfolder of it); returns it."""
+        self.add_all([path])
+        return Path(path)
+
+    def add_all(self, paths) -> None:
+        """Record many files of the run at once (one rewrite of the manifest)."""
+        new = [n for n in map(self._name, paths) if n not in self.files]
+        if new:
+            self.files.extend(dict.fromkeys(new))
             self._write_manifest()
-        return path
+
+    def _name(self, path) -> str:
+        """The manifest's name of ``path``: its path relative to the folder (the file name for
+        a file in the folder itself, ``runs/run_0000.csv`` in a subfolder)."""
+        path = Path(path)
+        try:
+            rel = path.parent.resolve().relative_to(self.path.resolve()) / path.name
+        except ValueError:
+            raise ValueError(
+                f"{str(path)!r} is not in the run's folder {str(self.path)!r}"
+            ) from None
+        if rel.name in ("", ".", "..") or str(rel) in (MANIFEST_NAME, LOCK_NAME):
+            raise ValueError(f"{str(path)!r} cannot be a file of the run")
+        return rel.as_posix()
 
     def _write_manifest(self) -> None:
         text = json.dumps({"command": self.command, "files": self.files}, indent=1) + "\n"
