@@ -35,10 +35,9 @@ The driver needs nothing of a material beyond :class:`breakmat.contract.Material
 from __future__ import annotations
 
 import csv
+import warnings
 
 import numpy as np
-
-import warnings
 
 from ._validate import as_float_array, first_bad, shown
 from .contract import MaterialError

@@ -52,7 +52,6 @@ from skfem import Basis, ElementQuad2
 
 from breakmat.io.atomic import atomic_path, atomic_write_text
 from breakmat.io.stamp import comment_line, leading_comments
-from breakmat.io.textfile import read_text
 
 from .forms import volume_weights
 
@@ -292,14 +291,16 @@ def _csv_line(values) -> str:
 
 def read_csv_comments(path) -> list[str]:
     """The text of the leading comment lines of a CSV (without ``# `` and the newline)."""
-    lines = read_text(path, "results file", "CSV file", newline="").splitlines()
+    with open(path, encoding="utf-8", newline="") as fh:
+        lines = fh.read().splitlines()
     return [line[1:].strip() for line in lines[: leading_comments(lines)]]
 
 
 def read_csv_rows(path) -> tuple[list[str], list[list[str]]]:
     """Header and rows (lists of strings) of a CSV file, after its leading comment lines
     (``#``); ``ValueError`` when empty."""
-    lines = read_text(path, "results file", "CSV file", newline="").splitlines(keepends=True)
+    with open(path, encoding="utf-8", newline="") as fh:
+        lines = fh.read().splitlines(keepends=True)
     data = list(csv.reader(lines[leading_comments(lines) :]))
     if not data:
         raise ValueError(f"{path}: empty CSV file")

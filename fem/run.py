@@ -175,10 +175,7 @@ def run(
         raise ValueError("checkpoint needs an output folder (out_dir)")
     oed = build(cfg)
     c = oed.initial()
-    try:
-        t_values = programme(c.t, cfg.targets, cfg.steps, cfg.spacing)
-    except ValueError as exc:  # e.g. geometric steps from a seating stress of 0
-        raise ValueError(f"loading.spacing = {cfg.spacing!r}: {exc}") from exc
+    t_values = programme(c.t, cfg.targets, cfg.steps, cfg.spacing)
     with contextlib.ExitStack() as stack:
         if out_dir is not None and folder is None:
             folder = stack.enter_context(

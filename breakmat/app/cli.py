@@ -119,7 +119,8 @@ def _figures(argv) -> int:
         "Recompute the analogues of the paper's Figs. 2-7 (bulk modulus [Pa] against mean\n"
         "stress [Pa], eta map, size effect of sigma_f [Pa] against r_max [m], sigma_f against D,\n"
         "gradation under K0 compression to sigma_v = 690 MPa, compression curve to 5 GPa)\n"
-        "with breakmat.app.figures. About 12 s (7 s coarse).",
+        "with breakmat.app.figures. About 11 s of CPU time (7 s coarse); the wall time grows\n"
+        "with the machine's load (13-23 s on 2 busy cores).",
     )
     ap.add_argument(
         "--out", default="figures_out", metavar="DIR", help="output folder (default: %(default)s)"

@@ -19,10 +19,11 @@ Objectives
     ========  ==============================================  ================================
 
 Run time
-    ``breakmat figures [--out DIR]`` (or ``examples/paper_figures.py``): about 12 s of CPU
-    time (``coarse=False``); the coarse setting of the tests takes about 7 s. About half of it
-    is spent in the driver runs of Figs. 6 and 7, the rest in plotting. Importing the
-    module computes nothing.
+    ``breakmat figures [--out DIR]`` (or ``examples/paper_figures.py``): about 11 s of CPU
+    time (``coarse=False``; 10.5-11.6 s measured); the coarse setting of the tests takes about
+    7 s (7.0-7.8 s). The wall time grows with the machine's load: 13-23 s (coarse 11-15 s) on
+    a 2-core machine running two other jobs. About half of it is spent in the driver runs of
+    Figs. 6 and 7, the rest in plotting. Importing the module computes nothing.
 """
 
 from __future__ import annotations

@@ -59,6 +59,7 @@ import numpy as np
 from ..io.atomic import atomic_path, atomic_write_text
 from ..io.csvdata import read_columns
 from ..io.textfile import read_text
+from ..io.toml import MAX_STRESS
 
 SIGMA_UNITS = {"Pa": 1.0, "kPa": 1e3, "MPa": 1e6, "GPa": 1e9}
 _SIGMA_RE = re.compile(r"^sigma_v[ _]*[\[(]?(Pa|kPa|MPa|GPa)[\])]?$")
@@ -133,10 +134,10 @@ def read_measured(path) -> Measured:
             sv, ev = float(row[i_s]), float(row[i_e])
         except (IndexError, ValueError) as exc:
             raise ValueError(f"measured CSV {str(path)!r}, data row {n - 1}: {exc}") from exc
-        if not (math.isfinite(sv) and sv > 0):
+        if not (math.isfinite(sv) and 0 < sv * SIGMA_UNITS[unit] <= MAX_STRESS):
             raise ValueError(
-                f"measured CSV {str(path)!r}, data row {n - 1}: {header[i_s]} must be > 0; "
-                f"got {row[i_s]!r}"
+                f"measured CSV {str(path)!r}, data row {n - 1}: {header[i_s]} must lie in "
+                f"(0, {MAX_STRESS:g}] Pa; got {row[i_s]!r}"
             )
         if not (math.isfinite(ev) and ev > 0):
             raise ValueError(

@@ -42,6 +42,18 @@ Output in the study folder
     git <revision>, <date>, command: ...`` (:mod:`breakmat.io.stamp`); :func:`read_summary`
     and :func:`breakmat.io.csvdata.read_columns` skip it (pandas: ``comment="#"``).
 
+The study folder is the study's as a run's folder is the run's
+(:class:`breakmat.io.runfolder.RunFolder`): locked while the study runs, and its manifest names
+``summary.csv`` and every ``runs/run_NNNN.csv`` the study may write before the first run
+starts, so a second study into the folder is refused (``--overwrite``: the first one's files
+are removed, exactly those) and an interrupted one leaves no file unnamed. Bad input (a study
+file, ``--out``, ``--workers``, ``--scheduler``) is found before the folder is made. Before the
+runs start the study's size is printed (:func:`~breakmat.app.sweep_config.check_size`: the
+runs, for FE runs the largest one's DOFs, the memory of the runs at once and the output); a
+study of more than :data:`~breakmat.app.sweep_config.MAX_RUNS` runs, or of FE runs beyond
+this machine's memory or disk, is refused unless ``--force``. Once the first runs (one per
+worker) are done, the estimated time of the study is printed.
+
 A run that raises (invalid parameters, a failed step ...) is recorded with its error; the others
 go on. Runs go to a Dask cluster (``pip install 'breakmat[distributed]'``): by default a
 ``LocalCluster`` of worker processes on this machine, or the scheduler at ``scheduler``
@@ -447,7 +459,10 @@ def build_parser(prog: str = "breakmat sweep") -> argparse.ArgumentParser:
         "samples of parameters, on Dask or serially. The study TOML has [sweep] (kind, mode, "
         "n_samples, seed, [sweep.parameters]) and [base]; see --print-example-config. Results: "
         "DIR/summary.csv (breakage stress sigma_f_Pa [Pa], D_final [-], e_final [-], "
-        "sigma_v_final_Pa [Pa], time_s [s], status) and DIR/runs/run_NNNN.csv.",
+        "sigma_v_final_Pa [Pa], time_s [s], status) and DIR/runs/run_NNNN.csv; DIR is the "
+        "study's (a lock and a manifest, as breakmat oedometer's: --overwrite to replace an "
+        "earlier study's files). The number of runs is printed before they start and the "
+        f"estimated time after the first; more than {MAX_RUNS:,} runs needs --force.",
     )
     ap.add_argument(
         "config",

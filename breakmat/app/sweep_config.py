@@ -39,7 +39,7 @@ e0 = 0.8
 lam_min = 0.25
 D = 1.0
 
-[base.path]                   # the [path] of `breakmat point` (kind oedometer, k0, isotropic)
+[base.path]                   # the [path] of `breakmat point` (any of its 7 kinds)
 targets = [690e6, 1e6]        # Pa: load, unload
 n_steps = 40                  # per target
 spacing = "log"
