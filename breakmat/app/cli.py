@@ -89,7 +89,7 @@ def _calibrate(argv) -> int:
     if args.print_default_config:
         sys.stdout.write(_calibration().default_config)
         return 0
-    out = _outdir(args.out) if args.out else None
+    out = _outdir(args.out) if args.out is not None else None
     user, _ = read_toml(args.config)
     cal = _calibration(registry.model_of(user))
     cfg = cal.load(args.config)

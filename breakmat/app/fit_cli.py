@@ -10,6 +10,7 @@ import sys
 from pathlib import Path
 
 from ..io.atomic import atomic_write_text
+from ..io.textfile import check_file
 from .cli_common import RunFailed, UsageError, _json_ready, _outdir, _parser
 
 FIT_EPILOG = """\
@@ -87,8 +88,10 @@ def _fit(argv) -> int:
             raise UsageError(f"--r-max must be a finite number > 0 (mm); got {args.r_max!r}")
         r_max = args.r_max * 1e-3
     path = Path(args.sieve)
-    if not path.is_file():
-        raise UsageError(f"sieve file {str(path)!r} does not exist")
+    try:
+        check_file(path, "sieve file", "CSV file")
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
     data = read_sieve_csv(path, args.unit)
     try:
         fit = fit_sieve(data.diameters, data.passing, r_max=r_max, unit="fraction")

@@ -57,7 +57,7 @@ def _plot(argv) -> int:
         path = check_file(args.csv, "results file", "CSV file")
     except ValueError as exc:
         raise UsageError(str(exc)) from None
-    out = _outdir(args.out) if args.out else path.parent
+    out = _outdir(args.out) if args.out is not None else path.parent
     if args.dpi is not None and not 20 <= args.dpi <= 1200:
         raise UsageError(f"--dpi must lie in [20, 1200]; got {args.dpi}")
     header = _csv_header(path)
@@ -73,13 +73,19 @@ def _plot(argv) -> int:
             "table (a 'sigma_v [Pa]' column) nor an FE run's response (a 'sigma_v_platen [Pa]' "
             "column)"
         )
+    kind = "an FE run's response" if "sigma_v_platen [Pa]" in header else "a point run's table"
     with _run_folder(out) as folder:
-        if "sigma_v_platen [Pa]" in header:
-            from .oedometer_plots import response_figures
+        try:
+            if "sigma_v_platen [Pa]" in header:
+                from .oedometer_plots import response_figures
 
-            pngs = response_figures(path, out, path.stem, dpi=args.dpi or 120)
-        else:
-            pngs = _point_pngs(path, out, args.stress, args.dpi or 130)
+                pngs = response_figures(path, out, path.stem, dpi=args.dpi or 120)
+            else:
+                pngs = _point_pngs(path, out, args.stress, args.dpi or 130)
+        except KeyError as exc:  # a column the figures need
+            raise UsageError(
+                f"{str(path)!r} is not the whole of {kind}: it has no column {exc.args[0]!r}"
+            ) from None
         for p in pngs:
             if folder is not None:
                 folder.add(p)
