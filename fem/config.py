@@ -19,9 +19,9 @@ Schema (SI units)::
                 seed (int), intorder (int >= 2, Gauss order in each direction)
     [boundary]  wall = "smooth" | "rough" | "coulomb" (the ring: free to slide; bonded, u_z = 0
                 on the ring too; Coulomb friction, THEORY section 9), wall_friction = mu
-                (tan delta, in [0, 10]; only with "coulomb"); platen, base = "smooth" |
+                (tan delta, in [0, 1000]; only with "coulomb"); platen, base = "smooth" |
                 "bonded" | "coulomb" (the platen-soil and base-soil contact along r),
-                platen_friction, base_friction (in [0, 10]; only with "coulomb")
+                platen_friction, base_friction (in [0, 1000]; only with "coulomb")
     [material]  model = a name of breakmat.registry, whose spec checks the other keys:
                 "shen_liu_2019" with E, nu, G_f, c_s, r_max, e0, k0, yield_rule, p0
                 (see breakmat.params.Parameters), or model = "linear_elastic" with E, nu and
@@ -152,9 +152,11 @@ gradation = []          # measured sieve curves: [{{sigma_v = 138e6, csv = "siev
 """
 
 
-#: The largest friction coefficient mu = tan(delta) of a contact: delta = 84 degrees, beyond
-#: any wall's (a wall that does not slip is ``"rough"`` or ``"bonded"``).
-MAX_FRICTION = 10.0
+#: The largest friction coefficient mu = tan(delta) of a contact (delta = 89.94 degrees): far
+#: beyond any wall's, where a Coulomb wall sticks everywhere as the bonded one does
+#: (``tests/fem/test_fem_friction.py``: mu = 50); a larger one is a typing mistake (1e308
+#: overflowed mu N).
+MAX_FRICTION = 1e3
 
 
 def default_toml() -> str:

@@ -125,9 +125,8 @@ class StepCutLimitError(RuntimeError):
         self.attempts = attempts
 
 
-#: The largest rtol (:class:`NewtonOptions`): a larger one ends Newton before it has converged
-#: (rtol 1e-1 stops a step after the predictor, 3.6 % off the converged axial strain; 1e-3
-#: 4e-4 off, on a 3 x 3 mesh loaded to 20 MPa in 5 steps).
+#: The largest rtol (:class:`NewtonOptions`): beyond it Newton stops before it converges
+#: (3 x 3 mesh, 20 MPa in 5 steps: rtol 0.1 ends 3.6 % off the axial strain, 1e-3 4e-4 off).
 MAX_RTOL = 1e-3
 
 
@@ -138,19 +137,15 @@ class NewtonOptions:
     Attributes
     ----------
     rtol : float
-        Relative tolerance on the free-DOF residual norm, against the force scale
-        max(|f_int|, |f_ext|, f_0) over all DOFs, in [0, :data:`MAX_RTOL`]. The floor f_0
-        (:attr:`NewtonSolver.force_floor`) is the force scale |f_int| of the initial
-        solution (:meth:`NewtonSolver.initial`): for the oedometer the seating stress on
-        the cell's boundary, a force of the problem that does not go with the load. Without
-        it a step that unloads to zero could not converge: its force scale goes to zero with
-        the load while the internal force, a sum of stresses of the seating's size that
-        cancel, keeps their rounding error (a 3 x 3 mesh unloaded from 20 MPa to 0:
-        residual 5e-17 N against a tolerance of 7e-27 N). With the floor the residual of a
-        converged step is at most rtol times the seating force, and its displacement error
-        at most about rtol times the seating settlement. The floor binds only where the
-        forces fall below the seating's (unloading below it); a programme that stays above it
-        converges exactly as without it (the default run, ``tests/fem/test_fem_unload.py``).
+        Relative tolerance on the free-DOF residual norm, in [0, :data:`MAX_RTOL`], against
+        the force scale max(|f_int|, |f_ext|, f_0) over all DOFs. The floor f_0
+        (:attr:`NewtonSolver.force_floor`) is |f_int| of the initial solution: for the
+        oedometer the seating stress on the cell's boundary, a force of the problem, not of
+        the load. Without it a step that unloads to zero cannot converge: the scale goes to
+        zero with the load, while the internal force (stresses of the seating's size that
+        cancel) keeps their rounding (3 x 3 mesh, 20 MPa to 0: residual 5e-17 N, tolerance
+        7e-27 N). It binds only below the seating's forces; the default run never reaches it
+        and converges bit for bit as without it (``tests/fem/test_fem_edges.py``).
     atol : float
         Absolute tolerance on the residual norm, N.
     max_iter : int
@@ -419,9 +414,7 @@ class NewtonSolver:
         self.points = UpdatePool(material, self.options.processes)
         if int(np.prod(problem.points_shape)) >= self.points.min_points:
             self.points.start()  # before the first step: its start is not a phase's time
-        #: the floor of the force scale of the convergence test, N (:class:`NewtonOptions`,
-        #: rtol): the force scale of the initial solution, set by :meth:`initial`
-        self.force_floor = 0.0
+        self.force_floor = 0.0  #: N, the floor of the force scale (NewtonOptions.rtol)
         # wall time (s) of the phases and their counts, summed over the solver's life
         self.timings = {"update": 0.0, "assembly": 0.0, "solve": 0.0}
         self.counts = {"evaluate": 0, "solve": 0}

@@ -173,11 +173,11 @@ def test_one_range_check_of_lengths_and_loads():
         ({"solver": {"rtol": 1e10}}, r"solver.rtol must be <= 0.001"),
         (
             {"boundary": {"wall": "coulomb", "wall_friction": 1e308}},
-            r"boundary.wall_friction must be <= 10",
+            r"boundary.wall_friction must be <= 1000",
         ),
         (
-            {"boundary": {"base": "coulomb", "base_friction": 11.0}},
-            r"boundary.base_friction must be <= 10",
+            {"boundary": {"base": "coulomb", "base_friction": 1001.0}},
+            r"boundary.base_friction must be <= 1000",
         ),
     ],
 )
@@ -256,3 +256,13 @@ def test_plot_pngs_join_the_run_folders_manifest(tmp_path, capsys):
     assert set(pngs) <= set(manifest["files"]) and manifest["command"] == "breakmat oedometer"
     assert cli.main(["oedometer", str(cfg), "--out", str(out), "--no-plots", "--overwrite"]) == 0
     assert list(out.glob("*.png")) == []
+
+
+def test_the_fe_measured_csv_shares_the_stress_limit(tmp_path):
+    """Issue 28 item 11: one limit for the point and the FE measurements too."""
+    from breakmat.app.oedometer_plots import read_measured
+
+    path = tmp_path / "m.csv"
+    path.write_text("sigma_v_GPa,e\n20,0.5\n")
+    with pytest.raises(ValueError, match=r"must lie in \(0, 1e\+10\] Pa; got '20'"):
+        read_measured(path)

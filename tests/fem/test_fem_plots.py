@@ -56,7 +56,7 @@ def test_read_measured_units_and_comments(tmp_path):
     [
         ("sigma_v,e\n1,0.5\n", "named with its unit"),
         ("sigma_v_MPa,void\n1,0.5\n", "void ratio column 'e'"),
-        ("sigma_v_MPa,e\n-1,0.5\n", r"data row 1: sigma_v_MPa must be > 0"),
+        ("sigma_v_MPa,e\n-1,0.5\n", r"data row 1: sigma_v_MPa must lie in \(0, 1e\+10\] Pa"),
         ("sigma_v_MPa,e\n1,0.5\n2,x\n", "data row 2"),
         ("sigma_v_MPa,e\n", "at least one row"),
     ],
