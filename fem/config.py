@@ -82,14 +82,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from breakmat import registry
-from breakmat.io.toml import (
-    Section,
-    check_length,
-    check_stress,
-    loads,
-    merge,
-    read_config_text,
-)
+from breakmat.io.toml import Section, check_length, check_stress, loads, merge, read_config_text
 from breakmat.io.toml import to_toml as _to_toml
 
 from .assembly import ASSEMBLY

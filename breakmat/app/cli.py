@@ -256,8 +256,8 @@ def _environment_error(cmd: str, exc: OSError) -> int:
         return _fail("output pipe closed by the reader", 1)
     where = f" {exc.filename!r}" if exc.filename else ""
     kept = (
-        "; the steps already finished are kept, and `breakmat oedometer CONFIG --out DIR "
-        "--resume` continues the run"
+        "; any steps already finished are kept (`breakmat oedometer CONFIG --out DIR "
+        "--resume` continues from the last)"
         if cmd == "oedometer"
         else "; files already written are kept"
     )
