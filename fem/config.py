@@ -13,14 +13,15 @@ a different setup:
 
 Schema (SI units)::
 
-    [geometry]  radius (m, > 0), height (m, > 0)
+    [geometry]  radius, height (m, in breakmat.io.toml.LENGTH_RANGE = [1e-6, 1e3], as every
+                length here)
     [mesh]      nr, nz (int >= 1), distortion (fraction of the element size, [0, 0.3)),
                 seed (int), intorder (int >= 2, Gauss order in each direction)
     [boundary]  wall = "smooth" | "rough" | "coulomb" (the ring: free to slide; bonded, u_z = 0
                 on the ring too; Coulomb friction, THEORY section 9), wall_friction = mu
-                (tan delta, >= 0; only with "coulomb"); platen, base = "smooth" | "bonded" |
-                "coulomb" (the platen-soil and base-soil contact along r), platen_friction,
-                base_friction (>= 0; only with "coulomb")
+                (tan delta, in [0, 1000]; only with "coulomb"); platen, base = "smooth" |
+                "bonded" | "coulomb" (the platen-soil and base-soil contact along r),
+                platen_friction, base_friction (in [0, 1000]; only with "coulomb")
     [material]  model = a name of breakmat.registry, whose spec checks the other keys:
                 "shen_liu_2019" with E, nu, G_f, c_s, r_max, e0, k0, yield_rule, p0
                 (see breakmat.Parameters), or model = "linear_elastic" with E, nu and
@@ -32,13 +33,16 @@ Schema (SI units)::
                 increasing, the last one >= geometry.height; an element belongs to the first
                 layer whose z_top lies above its centroid. Not used by linear_elastic.
     [loading]   control = "pressure" (a flexible platen; targets: vertical platen stress, Pa,
-                compression positive, >= 0) | "force" (a rigid platen under force control, as
-                in a loading frame; targets: the mean platen stress, force / pi R^2, Pa, >= 0)
+                compression positive, in [0, 1e10] as every stress of a config,
+                breakmat.io.toml.MAX_STRESS) | "force" (a rigid platen under force control, as
+                in a loading frame; targets: the mean platen stress, force / pi R^2, Pa,
+                in [0, 1e10])
                 | "displacement" (a rigid platen; targets: axial strain, compression positive,
                 in (-1, 1)); targets = [...] (load, unload, reload ...);
                 steps = int or [int, ...] (one per target, >= 1);
-                spacing = "linear" | "geometric" (geometric needs every segment's ends > 0)
-    [solver]    rtol (>= 0), atol (N, >= 0), max_iter (>= 1), max_cuts (>= 0),
+                spacing = "linear" | "geometric" (geometric needs every segment's ends > 0;
+                the default, but "linear" under displacement control, which starts at 0)
+    [solver]    rtol (in [0, 1e-3]), atol (N, >= 0), max_iter (>= 1), max_cuts (>= 0),
                 max_stall (>= 1), line_search (halvings of a correction, >= 0; 0: none);
                 linear = the linear solver, a name of
                 fem.linalg.LINEAR_SOLVERS: "auto" (default: "pardiso-reuse-run" where
@@ -76,7 +80,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from breakmat import registry
-from breakmat.io.toml import Section, loads
+from breakmat.io.toml import Section, check_length, check_stress, loads
 
 from .sections import (
     material_section,
@@ -125,7 +129,7 @@ base_friction = 0.0
 control = "pressure"    # "pressure" (flexible, Pa) | "force" (rigid, Pa) | "displacement" (strain)
 targets = [690e6, 1e6]  # load to 690 MPa, unload to 1 MPa
 steps = [40, 20]
-spacing = "geometric"   # "linear" | "geometric"
+spacing = "geometric"   # "linear" | "geometric" (control = "displacement": "linear")
 
 [solver]
 rtol = 1e-10
@@ -146,6 +150,13 @@ vtu = true
 csv = ""                # CSV of measured sigma_v and e to plot and compare with ("" : none)
 gradation = []          # measured sieve curves: [{{sigma_v = 138e6, csv = "sieve.csv"}}, ...]
 """
+
+
+#: The largest friction coefficient mu = tan(delta) of a contact (delta = 89.94 degrees): far
+#: beyond any wall's, where a Coulomb wall sticks everywhere as the bonded one does
+#: (``tests/fem/test_fem_friction.py``: mu = 50); a larger one is a typing mistake (1e308
+#: overflowed mu N).
+MAX_FRICTION = 1e3
 
 
 def default_toml() -> str:
@@ -204,7 +215,7 @@ class OedometerConfig:
 
     def replace(self, **sections) -> OedometerConfig:
         """A new validated config with some sections changed, e.g. ``mesh={"nr": 4}``."""
-        return from_dict(merge_config(self.raw, sections))
+        return from_dict(merge_config(self.raw, sections, also=_spacing_default))
 
 
 def default_dict() -> dict:
@@ -223,7 +234,7 @@ def from_dict(user: dict) -> OedometerConfig:
     """Merge ``user`` into the defaults and validate every key."""
     if not isinstance(user, dict):
         raise ValueError(f"config must be a table; got {user!r}")
-    raw = merge_config(default_dict(), user)
+    raw = merge_config(default_dict(), user, also=_spacing_default)
     sec = {name: Section(name, table) for name, table in raw.items()}
     kind = sec.pop("problem").choice("kind", ("oedometer",))
     geometry = _geometry(sec.pop("geometry"))
@@ -247,7 +258,7 @@ def from_dict(user: dict) -> OedometerConfig:
 
 
 def _geometry(g: Section) -> dict:
-    out = {"radius": g.number("radius", lo=0.0), "height": g.number("height", lo=0.0)}
+    out = {k: check_length(g.pop(k), f"geometry.{k}") for k in ("radius", "height")}
     g.done()
     return out
 
@@ -275,7 +286,7 @@ def _boundary(b: Section) -> dict:
         ("platen", "platen_friction"),
         ("base", "base_friction"),
     ):
-        mu = b.number(key, lo=0.0, lo_closed=True)
+        mu = b.number(key, lo=0.0, lo_closed=True, hi=MAX_FRICTION)
         if mu != 0 and out[side] != "coulomb":
             raise ValueError(
                 f'boundary.{key} = {mu!r} needs boundary.{side} = "coulomb"; got '
@@ -291,6 +302,8 @@ def _loading(ld: Section) -> dict:
     targets = ld.number_list("targets")
     platen = PLATENS[control]
     for i, t in enumerate(targets):
+        if platen.seated:  # the control value is a stress: the loads' range (MAX_STRESS)
+            check_stress(t, f"loading.targets[{i}]", zero=True)
         if not platen.admits(t):
             raise ValueError(f"loading.targets[{i}] {platen.target_rule}; got {t!r}")
     steps = ld.pop("steps")
@@ -306,6 +319,8 @@ def _loading(ld: Section) -> dict:
             raise ValueError(f"loading.steps[{i}] must be an integer >= 1; got {n!r}")
     spacing = ld.choice("spacing", ("linear", "geometric"))
     ld.done()
+    if spacing == "geometric":
+        _check_geometric(control, platen, targets)
     return {
         "control": control,
         "targets": tuple(targets),
@@ -314,3 +329,28 @@ def _loading(ld: Section) -> dict:
     }
 
 
+
+
+def _check_geometric(control: str, platen, targets) -> None:
+    """Geometric steps need every segment's ends > 0: a control that starts at 0 (not a
+    seated stress) and a target of 0 cannot have them."""
+    if not platen.seated:
+        raise ValueError(
+            f'loading.spacing = "geometric" needs positive segment ends, but loading.control = '
+            f'{control!r} starts at 0; use spacing = "linear" (the default for this control)'
+        )
+    for i, t in enumerate(targets):
+        if t <= 0:
+            raise ValueError(
+                f'loading.spacing = "geometric" needs positive segment ends; loading.targets[{i}] '
+                f'= {t!r}: use spacing = "linear"'
+            )
+
+
+def _spacing_default(name: str, base: dict, table: dict) -> dict:
+    """A control that starts at 0 (not a seated stress) steps linearly unless the user says
+    otherwise (geometric steps need positive segment ends)."""
+    control = PLATENS.get(table.get("control")) if isinstance(table.get("control"), str) else None
+    if name == "loading" and control is not None and not control.seated and "spacing" not in table:
+        return {**base, "spacing": "linear"}
+    return base

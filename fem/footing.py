@@ -39,10 +39,11 @@ import numpy as np
 from skfem import FacetBasis, MeshQuad
 
 from breakmat import registry
-from breakmat.io.toml import Section, check_stress, loads
+from breakmat.io.toml import Section, check_length, check_stress, loads
 
 from .boundary import Column, Support
 from .bvp import BoundaryValueProblem, vector_basis
+from .config import MAX_FRICTION
 from .forms import facet_areas, normal_pressure_load
 from .materials import make_material
 from .sections import (
@@ -201,7 +202,8 @@ def from_dict(user: dict) -> FootingConfig:
     sec = {name: Section(name, table) for name, table in raw.items()}
     kind = sec.pop("problem").choice("kind", ("footing",))
     g = sec.pop("geometry")
-    geometry = {k: g.number(k, lo=0.0) for k in ("footing_radius", "layer_radius", "layer_depth")}
+    names = ("footing_radius", "layer_radius", "layer_depth")
+    geometry = {k: check_length(g.pop(k), f"geometry.{k}") for k in names}
     g.done()
     if not geometry["layer_radius"] > geometry["footing_radius"]:
         raise ValueError(
@@ -215,7 +217,7 @@ def from_dict(user: dict) -> FootingConfig:
     m.done()
     b = sec.pop("boundary")
     contact = b.choice("contact", tuple(TOP_CONTACTS))
-    mu = b.number("contact_friction", lo=0.0, lo_closed=True)
+    mu = b.number("contact_friction", lo=0.0, lo_closed=True, hi=MAX_FRICTION)
     if mu != 0 and contact != "coulomb":
         raise ValueError(
             f'boundary.contact_friction = {mu!r} needs boundary.contact = "coulomb"; got {contact!r}'

@@ -30,6 +30,7 @@ from breakmat.io.atomic import atomic_write_text
 from breakmat.io.runfolder import RunFolder
 from breakmat.io.stamp import leading_comments, stamp
 from breakmat.io.table import header_cells, read_table
+from breakmat.io.textfile import read_text
 
 from . import problems
 from .oedometer import Oedometer
@@ -47,7 +48,7 @@ from .output import (
     write_table_csv,
 )
 from .sections import to_toml
-from .solver import Committed, StepReport
+from .solver import Committed, StepCutLimitError, StepReport
 
 __all__ = ["OedometerResult", "run"]
 
@@ -406,7 +407,11 @@ def _steps(oed, c, t_values, start, rec: _Recorder, progress: bool):
         for i, t in enumerate(t_values, start=1):
             if i <= start:
                 continue
-            c, report = oed.advance(c, float(t))
+            try:
+                c, report = oed.advance(c, float(t))
+            except StepCutLimitError as exc:  # the failed attempts go to the log too
+                rec.log_attempts(i, StepReport(exc.attempts))
+                raise
             reports.append(report)
             rec.log_attempts(i, report)
             rec.claim(i)
@@ -529,7 +534,7 @@ def _verify_csv(path: Path, last_step: int, digest: str | None) -> None:
         return
     if not path.is_file():
         raise ValueError(f"cannot resume: {str(path)!r} is missing")
-    lines = path.read_text(encoding="utf-8").splitlines(keepends=True)
+    lines = read_text(path, "results file", "CSV file").splitlines(keepends=True)
     lines = lines[leading_comments(lines) :]
     if text_digest("".join(lines[: last_step + 2])) != digest:  # the header, steps 0..last_step
         raise ValueError(

@@ -11,11 +11,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from breakmat import registry
-from breakmat.io.toml import Section, loads, merge, read_config_text
+from breakmat.io.toml import Section, check_length, check_stress, loads, merge, read_config_text
 from breakmat.io.toml import to_toml as _to_toml
 
 from .assembly import ASSEMBLY
 from .linalg import LINEAR_SOLVERS
+from .solver import MAX_RTOL
 from .update_pool import check_processes
 
 
@@ -62,18 +63,23 @@ def _base_of(sec: str, base: dict, table: dict) -> dict:
     return base
 
 
-def merge_config(default: dict, user: dict) -> dict:
+def merge_config(default: dict, user: dict, also=None) -> dict:
     """``user`` laid over ``default`` (module docstring); the initial section of the user's
-    model is accepted even where the default has none."""
+    model is accepted even where the default has none; ``also(name, base, table)`` is a
+    problem's own rule for the table a user section goes on."""
     tables = [t.get("material") for t in (default, user)]
     models = [t["model"] for t in tables if isinstance(t, dict) and "model" in t]
     section = registry.get(models[-1] if models else registry.DEFAULT_MODEL).initial_section
-    return merge(default, user, optional=(section,) if section else (), base_of=_base_of)
+    def base_of(name, base, table):
+        base = _base_of(name, base, table)
+        return base if also is None else also(name, base, table)
+
+    return merge(default, user, optional=(section,) if section else (), base_of=base_of)
 
 
 def solver_section(s: Section) -> dict:
     solver = {
-        "rtol": s.number("rtol", lo=0.0, lo_closed=True),
+        "rtol": s.number("rtol", lo=0.0, lo_closed=True, hi=MAX_RTOL),
         "atol": s.number("atol", lo=0.0, lo_closed=True),
         "max_iter": s.integer("max_iter", 1),
         "max_cuts": s.integer("max_cuts", 0),
@@ -126,7 +132,7 @@ def _measured_gradations(items) -> tuple:
     out = []
     for i, item in enumerate(items):
         g = Section(f"measured.gradation[{i}]", dict(item))
-        sv = g.number("sigma_v", lo=0.0)
+        sv = check_stress(g.pop("sigma_v"), f"measured.gradation[{i}].sigma_v")
         path = g.pop("csv")
         if not isinstance(path, str) or not path.lower().endswith(".csv"):
             raise ValueError(f"measured.gradation[{i}].csv must name a .csv file; got {path!r}")
@@ -170,7 +176,7 @@ def layers_section(spec, name: str, value, height: float) -> tuple:
         if not isinstance(t, dict):
             raise ValueError(f"{where}[{i}] must be a table; got {t!r}")
         s = Section(f"{where}[{i}]", t)
-        z = s.number("z_top", lo=0.0)
+        z = check_length(s.pop("z_top"), f"{where}[{i}].z_top")
         fields = spec.initial_fields(s.table, f"{where}[{i}]")
         if layers and z <= layers[-1].z_top:
             raise ValueError(

@@ -44,10 +44,11 @@ import numpy as np
 from skfem import FacetBasis
 
 from breakmat import registry
-from breakmat.io.toml import Section
+from breakmat.io.toml import Section, check_length
 
 from .boundary import Column, Support
 from .bvp import BoundaryValueProblem, vector_basis
+from .config import MAX_FRICTION
 from .forms import TWO_PI, facet_areas, normal_pressure_load
 from .materials import make_material
 from .mesh import cylinder_mesh
@@ -220,14 +221,14 @@ def from_dict(user: dict) -> TriaxialConfig:
     sec = {name: Section(name, table) for name, table in raw.items()}
     kind = sec.pop("problem").choice("kind", ("triaxial",))
     g = sec.pop("geometry")
-    geometry = {"radius": g.number("radius", lo=0.0), "height": g.number("height", lo=0.0)}
+    geometry = {k: check_length(g.pop(k), f"geometry.{k}") for k in ("radius", "height")}
     g.done()
     m = sec.pop("mesh")
     mesh = {"nr": m.integer("nr", 1), "nz": m.integer("nz", 1), "intorder": m.integer("intorder", 2)}
     m.done()
     b = sec.pop("boundary")
     ends = b.choice("ends", tuple(TOP_CONTACTS))
-    mu = b.number("end_friction", lo=0.0, lo_closed=True)
+    mu = b.number("end_friction", lo=0.0, lo_closed=True, hi=MAX_FRICTION)
     if mu != 0 and ends != "coulomb":
         raise ValueError(f'boundary.end_friction = {mu!r} needs boundary.ends = "coulomb"; got {ends!r}')
     on_top = b.pop("cell_on_top")

@@ -26,7 +26,7 @@ import sys
 from pathlib import Path
 
 from .. import registry
-from ..io.runfolder import RunFolder
+from ..io.runfolder import RunFolder, output_folder
 
 #: What each problem's command runs, for its --help.
 DESCRIPTIONS = {
@@ -130,11 +130,11 @@ def _with_measured_path(cfg, config_path):
 def _read_measured_gradations(cfg):
     """The measured sieve curves of ``[measured] gradation`` as ``[(sigma_v, SieveData)]``."""
     from breakmat.io.csvdata import read_sieve_csv
+    from breakmat.io.textfile import check_file
 
     out = []
     for i, (sv, path, unit) in enumerate(cfg.measured_gradations):
-        if not Path(path).is_file():
-            raise ValueError(f"measured.gradation[{i}].csv: file {path!r} does not exist")
+        check_file(path, f"measured.gradation[{i}].csv: file", "CSV file")
         out.append((sv, read_sieve_csv(path, unit)))
     return out
 
@@ -356,6 +356,7 @@ def main(argv=None, prog: str = "breakmat oedometer", kind: str | None = "oedome
 
     out = Path(args.out)
     try:
+        output_folder(args.out, "--out")
         cfg = _load_config(args, out, kind)
         measured, sieves = _read_measurements(cfg)
     except (ValueError, KeyboardInterrupt) as exc:

@@ -102,8 +102,6 @@ def read_measured(path) -> Measured:
     (MPa)``). Lines starting with ``#`` are comments; other columns are ignored. Raises
     ``ValueError`` naming the file, line and column."""
     path = Path(path)
-    if not path.is_file():
-        raise ValueError(f"measured CSV {str(path)!r} does not exist")
     curve = read_measured_csv(path, prefer="sigma_v")
     if curve.stress != "sigma_v":
         raise ValueError(

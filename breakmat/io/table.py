@@ -34,6 +34,7 @@ import numpy as np
 
 from .atomic import atomic_write_text
 from .stamp import comment_line, leading_comments
+from .textfile import read_text
 
 __all__ = ["CSVTable", "TableFile", "column_name", "header_cells", "read_table", "write_table"]
 
@@ -214,10 +215,7 @@ def read_table(path, what: str = "results file", rows_required: bool = False) ->
     ValueError names the file (``what``, e.g. ``"results file"``) when it cannot be read, is
     empty or (with ``rows_required``) has no data rows."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ValueError(f"{what} {str(path)!r} cannot be read: {exc}") from exc
+    text = read_text(path, what, "CSV file")
     lines = text.splitlines()
     n = leading_comments(lines)
     comments = [line[1:].strip() for line in lines[:n]]
