@@ -122,8 +122,11 @@ class Calibration(Protocol):
         its initial section), a valid point and FE config."""
         ...
 
-    def write_extras(self, config, result, outdir) -> list:
-        """Further files of the calibration in ``outdir`` (e.g. a figure); their paths."""
+    def figures(self, config, result) -> list[dict]:
+        """The calibration's figures as data, which the application draws: one dict each,
+        ``name`` (the file stem), ``title``, ``xlabel``, ``ylabel``, ``xlog`` (bool) and
+        ``series`` (dicts of ``label``, ``x``, ``y`` and a matplotlib ``style``); ``[]`` for
+        none."""
         ...
 
 

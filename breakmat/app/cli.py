@@ -107,7 +107,12 @@ def _calibrate(argv) -> int:
             "`breakmat oedometer` config\n"
         )
         atomic_write_text(path, head + block)
-        extras = cal.write_extras(cfg, result, out)
+        from . import plots
+
+        extras = [
+            plots.save(plots.data_figure(fig), out / f"{fig['name']}.png")
+            for fig in cal.figures(cfg, result)
+        ]
         lines.append("\nwrote " + ", ".join(str(p) for p in [path, *extras]))
     print("\n".join(lines))
     return 0

@@ -15,6 +15,7 @@ from .point import loading_branch
 
 __all__ = [
     "compression_figure",
+    "data_figure",
     "energy_figure",
     "gradation_figure",
     "gradation_state_figure",
@@ -268,5 +269,22 @@ def shear_figure(
     if tables is not None:
         aq.legend(fontsize=8, loc="lower right")
     fig.suptitle(title)
+    fig.tight_layout()
+    return fig
+
+
+def data_figure(spec: dict):
+    """A figure described as data (:meth:`breakmat.registry.Calibration.figures`): its series
+    over one axis, log in x if ``xlog``; stresses in Pa are drawn as given."""
+    fig, ax = subplots(figsize=(6.4, 4.6))
+    for series in spec["series"]:
+        ax.plot(series["x"], series["y"], series.get("style", "-"), label=series["label"], ms=4)
+    if spec.get("xlog"):
+        ax.set_xscale("log")
+    ax.set_xlabel(spec["xlabel"])
+    ax.set_ylabel(spec["ylabel"])
+    ax.set_title(spec["title"])
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=8)
     fig.tight_layout()
     return fig
