@@ -1,19 +1,43 @@
-"""Meshes of an axisymmetric cross-section: the rectangle r in [r_in, r_out], z in [0, H].
+r"""Meshes of an axisymmetric cross-section: the rectangle r in [r_in, r_out], z in [0, H].
 
-Coordinates are ``x[0] = r`` (radius, m) and ``x[1] = z`` (height, m). The meshes are
-:class:`skfem.MeshQuad` (straight-edged, bilinear geometry); the host uses quadratic fields on
+Coordinates are ``x[0] = r`` (radius, m) and ``x[1] = z`` (height, m). The meshes built here
+are :class:`skfem.MeshQuad` (straight-edged, bilinear geometry); the host uses quadratic fields on
 them (``ElementVector(ElementQuad2())``), which represent every field that is linear in (r, z)
 exactly, also on a distorted mesh. That is what the patch tests rely on.
 
 Boundaries (``mesh.boundaries``)
     ``"inner"`` (r = r_in: the axis when r_in = 0), ``"outer"`` (r = r_out: the oedometer ring),
     ``"bottom"`` (z = 0: the base) and ``"top"`` (z = H: the platen).
+
+Meshes from gmsh (:func:`fem.meshfile.read_mesh`) are :class:`skfem.MeshQuad2` or
+:class:`skfem.MeshTri2`. Whatever the mesh, a problem builds its displacement basis as
+``Basis(mesh, ElementVector(element_of(mesh)), intorder=quadrature_order(mesh))``.
+
+Quadrature (:func:`quadrature_order`)
+    The stiffness integrand :math:`\varepsilon(v)\cdot\mathbb{D}\varepsilon(u)\,2\pi r` is a
+    polynomial but for the hoop term :math:`u_r v_r/r`. On a straight-edged P2 triangle the
+    polynomial part has degree 3, so the rule must be exact to degree 3 at least, with
+    positive weights (a Gauss point's weight is the volume of its material point). skfem's
+    order 3 (4 points) has a negative weight, order 4 (6 points, Dunavant) is the lowest that
+    qualifies. It also integrates the hoop term as well as the quads' 3 x 3 rule (order 4)
+    does. Relative error of the element stiffness against order 19 (isotropic D, nu = 0.3,
+    the u_r of nodes on the axis left out): the two unit right triangles of a unit square
+    whose left edge lies at r0 = 0, h/2, h, 5h from the axis, 6 points: 0 (an edge on the
+    axis) and 3e-3 (a vertex on it), 9e-4 and 3e-4, 2e-4 and 8e-5, 2.5e-6 and 1.9e-6; the
+    square itself, 3 x 3 points: 0, 8e-4, 1e-4, 7e-7. Three points (order 2) err by 0.5-5 %.
+    At their default order both kinds have one zero-energy mode, the rigid translation along
+    z, and no spurious one.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from skfem import MeshQuad
+from skfem import ElementQuad2, ElementTriP2, MeshQuad, MeshTri
+
+#: The default quadrature order of each element kind (module docstring).
+DEFAULT_INTORDER = {"quad": 4, "tri": 4}
+#: skfem's triangle rules with a negative weight (a material point of negative volume).
+NEGATIVE_WEIGHT_TRI_ORDERS = (3, 7)
 
 
 def _check_count(n, name: str) -> int:
@@ -87,12 +111,46 @@ def cylinder_mesh(radius: float, height: float, nr: int, nz: int, **kwargs) -> M
     return rectangle_mesh(0.0, radius, height, nr, nz, **kwargs)
 
 
-def element_centroids(mesh: MeshQuad) -> np.ndarray:
-    """Vertex averages of the elements, shape (2, nelems), m."""
+def _kind(mesh) -> str:
+    """``"quad"`` (MeshQuad, MeshQuad2) or ``"tri"`` (MeshTri, MeshTri2); ValueError else."""
+    if isinstance(mesh, MeshQuad):  # MeshQuad2 is a MeshQuad
+        return "quad"
+    if isinstance(mesh, MeshTri):
+        return "tri"
+    raise ValueError(
+        f"the host solves on quadrilateral or triangle meshes; got a {type(mesh).__name__}"
+    )
+
+
+def element_of(mesh):
+    """The scalar quadratic element of the host on ``mesh``: ``ElementQuad2()`` on quads,
+    ``ElementTriP2()`` on triangles (the displacement is ``ElementVector`` of it)."""
+    return ElementQuad2() if _kind(mesh) == "quad" else ElementTriP2()
+
+
+def quadrature_order(mesh, intorder: int | None = None) -> int:
+    """The quadrature order of a basis on ``mesh``: ``intorder``, or the element kind's
+    default (:data:`DEFAULT_INTORDER`, module docstring). ValueError for an order below 2 or,
+    on triangles, one whose rule has a negative weight."""
+    kind = _kind(mesh)
+    if intorder is None:
+        return DEFAULT_INTORDER[kind]
+    if isinstance(intorder, bool) or not isinstance(intorder, (int, np.integer)) or intorder < 2:
+        raise ValueError(f"intorder must be an integer >= 2; got {intorder!r}")
+    if kind == "tri" and intorder in NEGATIVE_WEIGHT_TRI_ORDERS:
+        raise ValueError(
+            f"intorder {intorder} on triangles is a rule with a negative weight (a material "
+            f"point of negative volume); use {DEFAULT_INTORDER['tri']} (6 points) or another"
+        )
+    return int(intorder)
+
+
+def element_centroids(mesh) -> np.ndarray:
+    """Vertex averages of the elements (quadrilaterals or triangles), shape (2, nelems), m."""
     return mesh.p[:, mesh.t].mean(axis=1)
 
 
-def layer_index(mesh: MeshQuad, z_tops) -> np.ndarray:
+def layer_index(mesh, z_tops) -> np.ndarray:
     """Layer of each element by the height of its centroid.
 
     Parameters

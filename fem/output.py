@@ -10,7 +10,9 @@ keeps the committed solution and material state of the last step, from which
 What ParaView sees
     The VTU holds the r-z half-section in the x-y plane (x = r, y = z, 0 = the third
     coordinate) as biquadratic quadrilaterals (meshio ``quad9``, VTK type 28,
-    ``VTK_BIQUADRATIC_QUAD``): the points are the nodes of the quadratic displacement field, so
+    ``VTK_BIQUADRATIC_QUAD``) or quadratic triangles (``triangle6``, VTK type 22,
+    ``VTK_QUADRATIC_TRIANGLE``), the host's two elements (:func:`vtk_geometry`): the points
+    are the nodes of the quadratic displacement field, so
     ``displacement`` (point data, 3 components: u_r, u_z, 0, m) is the exact FE field and
     "Warp By Vector" shows the deformed section. Cell data are volume-weighted element averages
     of the Gauss-point values: ``sigma_rr``, ``sigma_zz``, ``sigma_tt``, ``sigma_rz`` (Pa,
@@ -46,7 +48,7 @@ from xml.sax.saxutils import quoteattr
 
 import meshio
 import numpy as np
-from skfem import Basis, ElementQuad2
+from skfem import Basis, ElementQuad2, ElementTriP2
 
 from breakmat.io.atomic import atomic_path, atomic_write_text
 from breakmat.io.table import TableFile, read_table, write_table
@@ -90,6 +92,38 @@ def quad9_geometry(basis) -> tuple[np.ndarray, np.ndarray]:
     return points, cells
 
 
+def triangle6_geometry(basis) -> tuple[np.ndarray, np.ndarray]:
+    """Points (n, 3) and ``triangle6`` connectivity (nelems, 6) of a P2 triangle basis.
+
+    skfem's local order of ElementTriP2 (3 vertices, the midsides of edges 01, 12, 02) is the
+    VTK order of a quadratic triangle. VTK wants the vertices counter-clockwise; clockwise
+    elements (skfem's ``MeshTri`` sorts each element's vertices) are renumbered.
+    """
+    scalar = Basis(basis.mesh, ElementTriP2(), quadrature=basis.quadrature)
+    points = np.zeros((scalar.N, 3))
+    points[:, :2] = scalar.doflocs.T
+    cells = np.array(scalar.element_dofs.T)
+    x, y = points[cells[:, :3], 0], points[cells[:, :3], 1]
+    area2 = np.sum(x * np.roll(y, -1, axis=1) - np.roll(x, -1, axis=1) * y, axis=1)
+    cw = area2 < 0
+    cells[cw] = cells[cw][:, [0, 2, 1, 5, 4, 3]]
+    return points, cells
+
+
+def vtk_geometry(basis) -> tuple[str, np.ndarray, np.ndarray]:
+    """The meshio cell type, points (n, 3) and connectivity of a vector basis of the host
+    (``ElementVector`` of ElementQuad2 or ElementTriP2): point i carries DOFs 2i and 2i + 1."""
+    elem = getattr(basis.elem, "elem", basis.elem)  # the scalar element of an ElementVector
+    if isinstance(elem, ElementQuad2):
+        return ("quad9", *quad9_geometry(basis))
+    if isinstance(elem, ElementTriP2):
+        return ("triangle6", *triangle6_geometry(basis))
+    raise ValueError(
+        f"no VTU output for the element {type(elem).__name__}; the host writes ElementQuad2 "
+        "(quad9) and ElementTriP2 (triangle6)"
+    )
+
+
 def nodal_displacement(u: np.ndarray) -> np.ndarray:
     """Interleaved DOF vector (u_r, u_z per node) -> (n, 3) point array padded with zeros."""
     out = np.zeros((len(u) // 2, 3))
@@ -128,7 +162,7 @@ class VTKSeries:
         self.out_dir.mkdir(parents=True, exist_ok=True)
         self.basename = basename
         self.units = {**VTU_UNITS, **dict(units or {})}
-        self.points, self.cells = quad9_geometry(basis)
+        self.cell_type, self.points, self.cells = vtk_geometry(basis)
         self.pvd = self.out_dir / f"{basename}.pvd"
         self.entries: list[tuple[float, str]] = [(float(t), Path(f).name) for t, f in entries]
         self.files: list[Path] = [self.out_dir / f for _, f in self.entries]
@@ -152,7 +186,7 @@ class VTKSeries:
             raise ValueError(f"VTU arrays without a unit: {missing} (give them in units)")
         mesh = meshio.Mesh(
             self.points,
-            [("quad9", self.cells)],
+            [(self.cell_type, self.cells)],
             point_data={k: np.asarray(v, dtype=float) for k, v in point_data.items()},
             cell_data={k: [np.asarray(v, dtype=float)] for k, v in cell_data.items()},
         )
