@@ -36,6 +36,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import meshio
+import meshio.gmsh
 import numpy as np
 from scipy.spatial import cKDTree
 from skfem import Mesh, MeshQuad2, MeshTri2
@@ -57,8 +58,8 @@ REVERSE = {"triangle6": [0, 2, 1, 5, 4, 3], "quad9": [0, 3, 2, 1, 7, 6, 5, 4, 8]
 CORNERS = {"triangle6": 3, "quad9": 4}
 
 
-def _refuse(path, what: str):
-    raise ValueError(f"mesh file {str(path)!r}: {what}")
+def _error(path, what: str) -> ValueError:
+    return ValueError(f"mesh file {str(path)!r}: {what}")
 
 
 def _read(path: Path) -> meshio.Mesh:
@@ -66,40 +67,41 @@ def _read(path: Path) -> meshio.Mesh:
     if not path.is_file():
         raise ValueError(f"mesh file {str(path)!r} does not exist")
     try:
-        return meshio.read(path, file_format="gmsh")
+        return meshio.gmsh.read(path)  # not meshio.read: it exits the process on a bad file
     except ValueError as exc:
         if "gmsh:physical" in str(exc):  # meshio refuses blocks of no physical group
-            _refuse(
+            raise _error(
                 path,
                 "some elements belong to no physical group (saved with Mesh.SaveAll = 1?): "
                 "every surface must lie in a physical surface, a region of the problem, "
                 f"and only elements of physical groups should be saved ({exc})",
-            )
-        _refuse(path, f"is not a gmsh mesh meshio can read (ValueError: {exc})")
+            ) from exc
+        raise _error(path, f"is not a gmsh mesh meshio can read (ValueError: {exc})") from exc
     except Exception as exc:  # meshio raises ReadError, KeyError, IndexError ... on bad files
-        _refuse(path, f"is not a gmsh mesh meshio can read ({type(exc).__name__}: {exc})")
+        msg = f"is not a gmsh mesh meshio can read ({type(exc).__name__}: {exc})"
+        raise _error(path, msg) from exc
 
 
 def _surface_blocks(m: meshio.Mesh, path) -> tuple[str, list[int]]:
     """The surface element kind (``quad8`` read as such) and the indices of its cell blocks."""
     solid = sorted({b.type for b in m.cells if b.dim == 3})
     if solid:
-        _refuse(path, f"is a 3-D mesh (volume elements {solid}); give the r-z half-section")
+        raise _error(path, f"is a 3-D mesh (volume elements {solid}); give the r-z half-section")
     kinds = sorted({b.type for b in m.cells if b.dim == 2})
     if not kinds:
-        _refuse(path, "has no surface elements (a 2-D mesh of the r-z half-section is needed)")
+        raise _error(path, "has no surface elements (a 2-D mesh of the r-z half-section is needed)")
     if len(kinds) > 1:
         counts = {k: sum(len(b.data) for b in m.cells if b.type == k) for k in kinds}
-        _refuse(path, f"mixes element kinds {counts}; use one kind, triangle6 or quad9")
+        raise _error(path, f"mixes element kinds {counts}; use one kind, triangle6 or quad9")
     kind = kinds[0]
     if kind in OTHER_ORDER:
-        _refuse(
+        raise _error(
             path,
             f"has {kind} elements of order {OTHER_ORDER[kind]}; quadratic ones are needed "
             "(gmsh: Mesh.ElementOrder = 2; Mesh.SecondOrderIncomplete = 0;)",
         )
     if kind not in KINDS:
-        _refuse(path, f"has {kind} elements; triangle6 or quad9 are needed")
+        raise _error(path, f"has {kind} elements; triangle6 or quad9 are needed")
     return kind, [i for i, b in enumerate(m.cells) if b.type == kind]
 
 
@@ -148,7 +150,7 @@ def _elements(m, kind, blocks, groups, path) -> tuple[np.ndarray, dict[str, np.n
     if not covered.all():
         lost = np.flatnonzero(~covered)
         c = m.points[cells[lost[0], 0], :2]
-        _refuse(
+        raise _error(
             path,
             f"{len(lost)} of {len(cells)} elements lie in no named physical surface (a region "
             f"of no material), the first at ({c[0]:.6g}, {c[1]:.6g}) m; name every surface "
@@ -179,14 +181,14 @@ def _geometry(m, cells, kind, path, tol) -> tuple[np.ndarray, np.ndarray, np.nda
     size = float(np.ptp(p[:, :2], axis=0).max())
     atol = tol * max(size, np.abs(p[:, :2]).max())
     if np.abs(p[:, 2]).max() > atol:
-        _refuse(
+        raise _error(
             path,
             "is a 3-D mesh: its nodes leave the plane of the half-section (third coordinate "
             f"up to {np.abs(p[:, 2]).max():.6g} m); draw it in the x-y plane, x = r, y = z",
         )
     if p[:, 0].min() < -atol:
         i = int(np.argmin(p[:, 0]))
-        _refuse(
+        raise _error(
             path,
             f"crosses the axis: node at r = {p[i, 0]:.6g} m, z = {p[i, 1]:.6g} m; "
             "an axisymmetric half-section lies in r >= 0 (x = r, y = z)",
@@ -202,13 +204,13 @@ def _geometry(m, cells, kind, path, tol) -> tuple[np.ndarray, np.ndarray, np.nda
     flat = np.flatnonzero(np.abs(area2) <= atol**2)
     if len(flat):
         c = p[t[flat[0], 0]]
-        _refuse(path, f"{len(flat)} degenerate elements (no area), one at {c.tolist()} m")
+        raise _error(path, f"{len(flat)} degenerate elements (no area), one at {c.tolist()} m")
     cw = area2 < 0
     t[cw] = t[cw][:, REVERSE[kind]]
     pairs = cKDTree(p).query_pairs(atol, output_type="ndarray")
     if len(pairs):
         c = p[pairs[0, 0]]
-        _refuse(
+        raise _error(
             path,
             f"{len(pairs)} pairs of coincident nodes, one at ({c[0]:.6g}, {c[1]:.6g}) m: the "
             "mesh is not conforming (curves shared by two surfaces must be the same curve)",
@@ -239,7 +241,7 @@ def _boundaries(m, groups, mesh, vertex_of, path) -> dict[str, np.ndarray]:
         facets = _facets_of(mesh, vertex_of[ends])
         if np.any(facets < 0):
             bad = int(np.sum(facets < 0))
-            _refuse(
+            raise _error(
                 path,
                 f"physical curve {name!r}: {bad} of its {len(facets)} line elements are not "
                 "edges of the surface mesh (mesh the curve with the surfaces it bounds)",
@@ -271,7 +273,7 @@ def read_mesh(path, *, tol: float = 1e-9) -> Mesh:
     kind, blocks = _surface_blocks(m, path)
     groups = _physical_groups(m, path)
     if not any(sets for sets in groups.values()):
-        _refuse(
+        raise _error(
             path,
             "has no named physical groups: name its boundary curves and its regions "
             '(Physical Curve("top") = {...}; Physical Surface("soil") = {...};)',
@@ -285,7 +287,7 @@ def read_mesh(path, *, tol: float = 1e-9) -> Mesh:
     vertex_of[np.flatnonzero(new >= 0)[corners]] = np.arange(len(corners))
     mesh = cls(p.T, t.T)
     if not np.array_equal(mesh.doflocs[:, mesh.dofs.element_dofs], p.T[:, t.T]):
-        _refuse(
+        raise _error(
             path,
             "is not conforming: an edge's midside node differs between the elements that share it",
         )

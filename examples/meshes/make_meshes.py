@@ -32,11 +32,12 @@ def make(geo, msh, numbers=None) -> Path:
     ``DefineConstant`` values (as ``gmsh -setnumber NAME VALUE``)."""
     import gmsh
 
-    gmsh.initialize(["gmsh"], readConfigFiles=False)
+    argv = ["gmsh"]
+    for name, value in (numbers or {}).items():
+        argv += ["-setnumber", str(name), repr(float(value))]
+    gmsh.initialize(argv, readConfigFiles=False)
     try:
         gmsh.option.setNumber("General.Terminal", 0)
-        for name, value in (numbers or {}).items():
-            gmsh.parser.setNumber(name, [float(value)])
         gmsh.open(str(geo))
         gmsh.model.mesh.generate(2)
         gmsh.write(str(msh))
