@@ -213,25 +213,29 @@ def _builtin_like(mesh):
 
 def test_gmsh_ring_quad9_gives_the_builtin_oedometer_result():
     """The default material (the FE default's config) on the gmsh ring and on the built-in
-    mesh, four steps into breakage under force control: the same response to round-off."""
+    mesh, with a Coulomb ring (mu = 0.2: the fields vary over the mesh) under force control
+    four steps into breakage: the same response and the same breakage, to round-off."""
     from fem import config
     from fem.oedometer import Oedometer, make_material
+    from fem.walls import Contact
 
     cfg = config.load({"loading": {"control": "force"}})
     out = []
     for mesh in (_builtin_like(read_mesh(MESHES / "ring_quad9.msh")), cylinder_mesh(R, H, 8, 6)):
         mat, init = make_material(cfg)
-        oed = Oedometer(mesh, mat, control="force")
+        oed = Oedometer(mesh, mat, control="force", wall=Contact("coulomb", 0.2))
         oed.state0 = init(mesh, oed.points_shape)
         c = oed.initial()
         rows = []
         for t in (5e6, 20e6, 40e6, 60e6):
             c, _ = oed.advance(c, t)
-            rows.append(oed.response(c))
+            D = np.asarray(c.state.D)
+            rows.append({**oed.response(c), "D_mean": D.mean(), "D_spread": np.ptp(D)})
         out.append(rows)
+    assert out[1][-1]["D_mean"] > 1.5 and out[1][-1]["D_spread"] > 0.05  # broken, unevenly
     for rg, rb in zip(*out, strict=True):
-        for key in ("settlement", "F_platen", "F_base", "sigma_h_ring", "sigma_v_mean"):
-            assert rg[key] == pytest.approx(rb[key], rel=1e-9, abs=1e-12), key
+        for key in ("settlement", "F_platen", "F_ring", "sigma_h_ring", "D_mean", "D_spread"):
+            assert rg[key] == pytest.approx(rb[key], rel=1e-9), key
 
 
 # ------------------------------------------------------------------------- triangles
