@@ -730,3 +730,34 @@ def test_make_with_numbers_refines(tmp_path):
         pytest.skip("gmsh is not installed")
     mesh = read_mesh(module.make(MESHES / "ring_quad9.geo", tmp_path / "r.msh", {"NR": 4, "NZ": 3}))
     assert mesh.nelements == 12 and mesh.doflocs.shape[1] == 9 * 7
+
+
+def test_curved_edges_follow_the_midside_nodes(tmp_path):
+    """A hollow sphere's half-section (0.5 <= rho <= 1, r >= 0) of P2 triangles with the
+    midside nodes of both arcs on the circles: the isoparametric elements give its volume to
+    1e-5, the same triangles with straight edges err by 1e-3; the axis nodes (r ~ 1e-17) are
+    put on r = 0."""
+    rho0 = 0.5
+    m = MeshTri.init_tensor(np.linspace(rho0, 1.0, 5), np.linspace(-np.pi / 2, np.pi / 2, 17))
+    polar = MeshTri2.from_mesh(m)
+    rho, th = m.p
+    straight = MeshTri2.from_mesh(MeshTri(np.array([rho * np.cos(th), rho * np.sin(th)]), m.t))
+    p = straight.doflocs.copy()
+    f = polar.boundary_facets()
+    arc = f[np.isclose(polar.p[0, polar.facets[0, f]], polar.p[0, polar.facets[1, f]])]
+    mids = polar.nvertices + arc  # midside node of facet k: nvertices + k
+    rho_mid = polar.doflocs[0, mids]
+    p[:, mids] *= rho_mid / np.hypot(*p[:, mids])  # onto the circles
+    exact = 4 / 3 * np.pi * (1 - rho0**3)
+    volumes = {}
+    for name, pts in (("curved", p), ("straight", straight.doflocs)):
+        cells = np.array(straight.dofs.element_dofs.T)
+        path = write22(
+            tmp_path / f"{name}.msh", pts.T, [("triangle6", cells, 1)], {"shell": (1, 2)}
+        )
+        mesh = read_mesh(path)
+        assert mesh.p[0].min() == 0.0
+        b = Basis(mesh, ElementTriP2(), intorder=4)
+        volumes[name] = float(np.sum(2 * np.pi * b.global_coordinates()[0] * b.dx))
+    assert volumes["curved"] == pytest.approx(exact, rel=1e-5)
+    assert abs(volumes["straight"] / exact - 1) > 1e-3
