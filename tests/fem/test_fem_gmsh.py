@@ -1,50 +1,23 @@
-"""Meshes from gmsh (fem.meshfile): the shipped meshes, the refusals, patch tests on triangles
-and on the gmsh ring against the built-in mesh, and the VTU output of both element kinds."""
+"""Meshes from gmsh (fem.meshfile): the shipped meshes and their groups, the gmsh ring against
+the built-in mesh, every refusal by name, check_groups and region_index, and the .geo scripts
+(with gmsh, when it is installed)."""
 
 from __future__ import annotations
 
 import dataclasses
 import importlib.util
 import sys
-from pathlib import Path
 
 import meshio
 import numpy as np
 import pytest
-from fem_helpers import E_LIN, NU_LIN, linear
-from skfem import (
-    Basis,
-    ElementQuad2,
-    ElementTriP2,
-    ElementVector,
-    FacetBasis,
-    MeshQuad,
-    MeshQuad2,
-    MeshTri,
-    MeshTri2,
-)
+from gmsh_helpers import MESHES, H, R, facet_length, sorted_points, tri6_mesh, vector_basis, write22
+from skfem import Basis, ElementTriP2, MeshQuad, MeshQuad2, MeshTri2
 
-from fem.assembly import FastAssembler, SkfemAssembler
-from fem.boundary import RigidPlaten, Support
-from fem.forms import traction_load
-from fem.mesh import (
-    cylinder_mesh,
-    element_centroids,
-    element_of,
-    layer_index,
-    quadrature_order,
-)
+from fem.mesh import cylinder_mesh, element_centroids, element_of, layer_index
 from fem.meshfile import check_groups, read_mesh, region_index
-from fem.output import VTKSeries, cell_fields, nodal_displacement, vtk_geometry
-from fem.solver import NewtonSolver, Problem
 
-ROOT = Path(__file__).resolve().parents[2]
-MESHES = ROOT / "examples" / "meshes"
-R, H = 0.025, 0.020  # the oedometer ring of the FE default
 A, L, T = 0.5, 5.0, 1.0  # the footing: radius a, layer L = 10 a, sand thickness t
-LAM = E_LIN * NU_LIN / ((1 + NU_LIN) * (1 - 2 * NU_LIN))
-MU = E_LIN / (2 * (1 + NU_LIN))
-
 # name -> (skfem class, nodes, boundaries, regions, width, height)
 SHIPPED = {
     "ring_quad9": (MeshQuad2, 221, ("axis", "base", "ring", "top"), ("soil",), R, H),
@@ -60,7 +33,7 @@ SHIPPED = {
         L,
     ),
 }
-# where each boundary lies: (coordinate index, value, extent along the other coordinate)
+# where each boundary lies: (coordinate index, value, its length)
 LINES = {
     "ring": {"axis": (0, 0.0, H), "ring": (0, R, H), "base": (1, 0.0, R), "top": (1, H, R)},
     "triaxial": {
@@ -82,18 +55,6 @@ LINES = {
 
 def lines_of(name: str) -> dict:
     return LINES["ring" if name.startswith("ring") else name.split("_")[0]]
-
-
-def vector_basis(mesh, intorder=None):
-    return Basis(mesh, ElementVector(element_of(mesh)), intorder=quadrature_order(mesh, intorder))
-
-
-def facet_length(mesh, facets) -> float:
-    fb = FacetBasis(mesh, element_of(mesh), facets=facets)
-    return float(np.sum(fb.dx))
-
-
-# ------------------------------------------------------------------------- the shipped meshes
 
 
 @pytest.mark.parametrize("name", sorted(SHIPPED))
@@ -139,12 +100,6 @@ def test_footing_mesh_is_graded_towards_the_edge():
     assert near.max() < far.min()
 
 
-def sorted_points(p: np.ndarray) -> np.ndarray:
-    """Points (2, n) in lexicographic order of their rounded coordinates."""
-    key = np.round(p / 1e-9).astype(np.int64)
-    return p[:, np.lexsort(key)]
-
-
 def test_gmsh_ring_quad9_is_the_builtin_mesh():
     gm = read_mesh(MESHES / "ring_quad9.msh")
     bi = cylinder_mesh(R, H, 8, 6)
@@ -166,300 +121,8 @@ def test_gmsh_ring_quad9_is_the_builtin_mesh():
         np.testing.assert_allclose(fg, fb, atol=1e-13 * R)
 
 
-def _match(src: np.ndarray, dst: np.ndarray) -> np.ndarray:
-    """Index j of each node of ``dst`` (2, n) into ``src`` (2, n) at the same place."""
-    a, b = np.lexsort(np.round(src / 1e-9)), np.lexsort(np.round(dst / 1e-9))
-    out = np.empty(src.shape[1], dtype=int)
-    out[b] = a
-    np.testing.assert_allclose(src[:, out], dst, atol=1e-12)
-    return out
-
-
-def test_gmsh_ring_oedometric_patch_gives_the_builtin_forces():
-    """A homogeneous oedometric strain, u_z = -eps z, on both meshes: the same strain at every
-    Gauss point, the same internal force at every node and the closed-form resultants."""
-    eps = 1e-3
-    mat = linear()
-    forces = []
-    for mesh in (read_mesh(MESHES / "ring_quad9.msh"), cylinder_mesh(R, H, 8, 6)):
-        b = vector_basis(mesh)
-        x = b.doflocs
-        u = np.where(np.arange(b.N) % 2 == 1, -eps * x[1], 0.0)
-        fa = FastAssembler(b, threads=1)
-        strain = fa.strain(u)
-        np.testing.assert_allclose(
-            strain, np.broadcast_to([0, -eps, 0, 0], strain.shape), atol=1e-15
-        )
-        stress, _, _ = mat.update(strain, mat.initial_state(strain.shape[:2]))
-        forces.append((b, fa.internal_force(stress)))
-    (bg, fg), (bb, fb) = forces
-    j = _match(bg.doflocs[:, ::2], bb.doflocs[:, ::2])  # builtin node i is gmsh node j[i]
-    np.testing.assert_allclose(
-        fg.reshape(-1, 2)[j], fb.reshape(-1, 2), atol=1e-9 * np.abs(fb).max()
-    )
-    top = np.isclose(bb.doflocs[1, 1::2], H)
-    ring = np.isclose(bb.doflocs[0, ::2], R)
-    sz, sr = -(LAM + 2 * MU) * eps, -LAM * eps
-    assert fb[1::2][top].sum() == pytest.approx(sz * np.pi * R**2, rel=1e-12)
-    assert fb[::2][ring].sum() == pytest.approx(sr * 2 * np.pi * R * H, rel=1e-12)
-
-
-def _builtin_like(mesh):
-    """The gmsh ring with the built-in mesh's boundary names (what fem.oedometer knows)."""
-    b = mesh.boundaries
-    names = {"inner": b["axis"], "outer": b["ring"], "bottom": b["base"], "top": b["top"]}
-    return dataclasses.replace(mesh, _boundaries=names)
-
-
-def test_gmsh_ring_quad9_gives_the_builtin_oedometer_result():
-    """The default material (the FE default's config) on the gmsh ring and on the built-in
-    mesh, with a Coulomb ring (mu = 0.2: the fields vary over the mesh) under force control
-    four steps into breakage: the same response and the same breakage, to round-off."""
-    from fem import config
-    from fem.oedometer import Oedometer, make_material
-    from fem.walls import Contact
-
-    cfg = config.load({"loading": {"control": "force"}})
-    out = []
-    for mesh in (_builtin_like(read_mesh(MESHES / "ring_quad9.msh")), cylinder_mesh(R, H, 8, 6)):
-        mat, init = make_material(cfg)
-        oed = Oedometer(mesh, mat, control="force", wall=Contact("coulomb", 0.2))
-        oed.state0 = init(mesh, oed.points_shape)
-        c = oed.initial()
-        rows = []
-        for t in (5e6, 20e6, 40e6, 60e6):
-            c, _ = oed.advance(c, t)
-            D = np.asarray(c.state.D)
-            rows.append({**oed.response(c), "D_mean": D.mean(), "D_spread": np.ptp(D)})
-        out.append(rows)
-    assert out[1][-1]["D_mean"] > 1.5 and out[1][-1]["D_spread"] > 0.05  # broken, unevenly
-    for rg, rb in zip(*out, strict=True):
-        for key in ("settlement", "F_platen", "F_ring", "sigma_h_ring", "D_mean", "D_spread"):
-            assert rg[key] == pytest.approx(rb[key], rel=1e-9), key
-
-
-# ------------------------------------------------------------------------- triangles
-
-
-@pytest.mark.parametrize("name", ["ring_tri6", "footing", "footing_layered"])
-def test_triangle_patch_linear_field_gives_exact_strain(name):
-    mesh = read_mesh(MESHES / f"{name}.msh")
-    b = vector_basis(mesh)
-    assert b.X.shape[1] == 6  # intorder 4: the 6-point rule
-    a, bz, c, d = 2e-3, -3e-3, 1.5e-3, 0.2
-    x = b.doflocs
-    u = np.where(np.arange(b.N) % 2 == 0, a * x[0], bz * x[1] + c * x[0] + d)
-    h = np.sqrt(Basis(mesh, ElementTriP2()).dx.sum(axis=1).min())  # the smallest element
-    for assembler in (FastAssembler(b, threads=2), SkfemAssembler(b)):
-        strain = assembler.strain(u)
-        # exact to the round-off of gradients of |u| ~ d over elements of size h
-        np.testing.assert_allclose(
-            strain, np.broadcast_to([a, bz, a, c], strain.shape), rtol=0, atol=1e-13 * d / h
-        )
-
-
-@pytest.mark.parametrize("name", ["ring_tri6", "footing_layered"])
-def test_triangle_patch_uniform_stress_balances_the_boundary_traction(name):
-    """f_int of a uniform equilibrated stress (sigma_rr = sigma_tt, sigma_rz = 0) equals, node
-    by node, the consistent load of its traction sigma n on the outer boundary."""
-    mesh = read_mesh(MESHES / f"{name}.msh")
-    b = vector_basis(mesh)
-    s_r, s_z = -2e5, -7e5
-    sig = np.array([s_r, s_z, s_r, 0.0])
-    stress = np.broadcast_to(sig, (b.nelems, b.X.shape[1], 4))
-    f_int = FastAssembler(b).internal_force(stress)
-    scale = abs(s_z) * mesh.p[0].max() * mesh.p[1].max()  # N
-    np.testing.assert_allclose(f_int, SkfemAssembler(b).internal_force(stress), atol=1e-13 * scale)
-    outer = [n for n in mesh.boundaries if n != "interface"]
-    f_ext = np.zeros(b.N)
-    for n in outer:
-        fb = FacetBasis(mesh, b.elem, facets=mesh.boundaries[n], intorder=4)
-        nr, nz = fb.normals
-        f_ext += traction_load.assemble(fb, t=np.array([s_r * nr, s_z * nz]))
-    np.testing.assert_allclose(f_int, f_ext, atol=1e-11 * scale)
-    assert np.abs(f_int).max() > 1e-3 * scale  # not trivially zero
-
-
-def test_fast_assembly_equals_skfem_on_triangles():
-    mesh = read_mesh(MESHES / "footing.msh")
-    b = vector_basis(mesh)
-    rng = np.random.default_rng(4)
-    shape = (b.nelems, b.X.shape[1])
-    D = rng.normal(size=(*shape, 4, 4))
-    D = D @ np.swapaxes(D, -1, -2)
-    stress = rng.normal(size=(*shape, 4))
-    u = rng.normal(size=b.N)
-    fast, ref = FastAssembler(b, threads=2), SkfemAssembler(b)
-    np.testing.assert_allclose(fast.strain(u), ref.strain(u), rtol=1e-12, atol=1e-12)
-    f1, f2 = fast.internal_force(stress), ref.internal_force(stress)
-    np.testing.assert_allclose(f1, f2, atol=1e-12 * np.abs(f2).max())
-    K1, K2 = fast.stiffness(D), ref.stiffness(D)
-    assert abs(K1 - K2).max() < 1e-12 * abs(K2).max()
-
-
-def test_oedometer_on_triangles_is_exact_for_a_linear_material():
-    """The host's Newton solver on the gmsh triangle ring, supports by name: a rigid platen
-    compresses the ring by eps; the stresses are the oedometric ones at every Gauss point."""
-    mesh = read_mesh(MESHES / "ring_tri6.msh")
-    check_groups(mesh, boundaries=("axis", "ring", "base", "top"), regions=("soil",))
-    b = vector_basis(mesh)
-    dofs = {n: b.get_dofs(n) for n in mesh.boundaries}
-    top = dofs["top"].all("u^2")
-    edge = np.union1d(dofs["axis"].all("u^1"), dofs["ring"].all("u^1"))
-    terms = [
-        Support("axis_ring", edge),
-        Support("base", dofs["base"].all("u^2")),
-        RigidPlaten(top, H),
-    ]
-    mat = linear()
-    solver = NewtonSolver(Problem(b, terms), mat)
-    c = solver.initial(mat.initial_state((b.nelems, b.X.shape[1])), 0.0)
-    eps = 2e-3
-    c, report = solver.advance(c, eps)
-    assert report.iterations == 1
-    np.testing.assert_allclose(c.u[1::2], -eps * b.doflocs[1, 1::2], atol=1e-12 * eps * H)
-    np.testing.assert_allclose(c.stress[..., 1], -(LAM + 2 * MU) * eps, rtol=1e-9)
-    np.testing.assert_allclose(c.stress[..., 0], -LAM * eps, rtol=1e-9)
-    # the platen's force balances the base's, and equals the closed form
-    f_top, f_base = c.f_int[top].sum(), c.f_int[dofs["base"].all("u^2")].sum()
-    assert -f_top == pytest.approx((LAM + 2 * MU) * eps * np.pi * R**2, rel=1e-10)
-    assert f_base == pytest.approx(-f_top, rel=1e-10)
-
-
-# ------------------------------------------------------------------------- mesh helpers
-
-
-def test_element_and_quadrature_of_each_mesh():
-    tri, quad = MeshTri.init_tensor([0, 1, 2], [0, 1]), cylinder_mesh(1.0, 1.0, 2, 1)
-    assert isinstance(element_of(tri), ElementTriP2)
-    assert isinstance(element_of(MeshTri2.from_mesh(tri)), ElementTriP2)
-    assert isinstance(element_of(quad), ElementQuad2)
-    assert isinstance(element_of(MeshQuad2.from_mesh(quad)), ElementQuad2)
-    assert quadrature_order(tri) == 4 and quadrature_order(quad) == 4
-    assert quadrature_order(tri, 5) == 5 and quadrature_order(quad, 3) == 3
-    for bad in (3, 7):
-        with pytest.raises(ValueError, match=f"intorder {bad} on triangles.*negative weight"):
-            quadrature_order(tri, bad)
-    for bad in (1, 2.5, True):
-        with pytest.raises(ValueError, match="intorder must be an integer >= 2"):
-            quadrature_order(quad, bad)
-    from skfem import MeshLine
-
-    with pytest.raises(ValueError, match="quadrilateral or triangle meshes; got a MeshLine1"):
-        element_of(MeshLine())
-
-
-def test_six_point_rule_has_positive_weights_and_no_spurious_mode():
-    """The default triangle rule: positive weights; the element stiffness of an isotropic
-    material has one zero-energy mode (rigid u_z) with one vertex on the axis, as the quad's."""
-    for mesh in (
-        MeshTri(np.array([[0.0, 1, 1], [0, 0, 1]]), np.array([[0], [1], [2]])),
-        MeshQuad(np.array([[0.0, 1, 1, 0], [0, 0, 1, 1]]), np.array([[0], [1], [2], [3]])),
-    ):
-        b = vector_basis(mesh)
-        assert np.all(b.dx > 0)
-        D = linear().stiffness
-        K = FastAssembler(b, threads=1).element_stiffness(
-            np.broadcast_to(D, (1, b.X.shape[1], 4, 4)).copy()
-        )[0]
-        free = ~((np.arange(b.N) % 2 == 0) & (b.doflocs[0] == 0))  # u_r on the axis: held
-        ev = np.linalg.eigvalsh(K[np.ix_(free, free)])
-        assert np.sum(ev < 1e-10 * ev.max()) == 1
-
-
-# ------------------------------------------------------------------------- VTU output
-
-
-def _vtu_roundtrip(tmp_path, basis):
-    x = basis.doflocs
-    u = np.where(np.arange(basis.N) % 2 == 0, 1e-3 * x[0], -2e-3 * x[1])
-    nq = basis.X.shape[1]
-    stress = np.broadcast_to([1.0, 2.0, 3.0, 4.0], (basis.nelems, nq, 4)).copy()
-    stress[..., 1] = basis.global_coordinates()[1]  # sigma_zz = z: averages are element means
-    fields = {"p": np.full((basis.nelems, nq), 7.0)}
-    series = VTKSeries(tmp_path, "mesh", basis, units={"p": "Pa"})
-    path = series.write(
-        0, 0.0, {"displacement": nodal_displacement(u)}, cell_fields(basis, stress, fields)
-    )
-    return meshio.read(path), u
-
-
-@pytest.mark.parametrize(
-    "source",
-    ["ring_tri6", "footing_layered", "ring_quad9", "builtin_tri", "builtin_quad"],
-)
-def test_vtu_round_trip(tmp_path, source):
-    if source == "builtin_tri":  # skfem sorts a MeshTri's vertices: clockwise elements
-        mesh = MeshTri.init_tensor(np.linspace(0, R, 5), np.linspace(0, H, 4))
-    elif source == "builtin_quad":
-        mesh = cylinder_mesh(R, H, 4, 3, distortion=0.2)
-    else:
-        mesh = read_mesh(MESHES / f"{source}.msh")
-    basis = vector_basis(mesh)
-    kind, npn = ("triangle6", 6) if isinstance(element_of(mesh), ElementTriP2) else ("quad9", 9)
-    m, u = _vtu_roundtrip(tmp_path, basis)
-    assert [c.type for c in m.cells] == [kind]
-    cells, p = m.cells[0].data, m.points
-    assert cells.shape == (mesh.nelements, npn) and p.shape == (basis.N // 2, 3)
-    np.testing.assert_array_equal(p[:, :2], basis.doflocs[:, ::2].T)
-    nc = 3 if kind == "triangle6" else 4
-    x, y = p[cells[:, :nc], 0], p[cells[:, :nc], 1]
-    assert np.all(np.sum(x * np.roll(y, -1, 1) - np.roll(x, -1, 1) * y, axis=1) > 0)
-    for k in range(nc):  # straight edges: midside node nc + k halves the edge k, k+1
-        mid = 0.5 * (p[cells[:, k]] + p[cells[:, (k + 1) % nc]])
-        np.testing.assert_allclose(p[cells[:, nc + k]], mid, atol=1e-15)
-    np.testing.assert_allclose(m.point_data["displacement"][:, 0], 1e-3 * p[:, 0], atol=1e-18)
-    np.testing.assert_allclose(m.point_data["displacement"][:, 1], -2e-3 * p[:, 1], atol=1e-18)
-    np.testing.assert_allclose(m.cell_data["sigma_rr"][0], 1.0, rtol=1e-15)
-    np.testing.assert_allclose(m.cell_data["p"][0], 7.0, rtol=1e-15)
-    # the cell value of sigma_zz = z is the element's volume (2 pi r dA) mean of z
-    w = 2 * np.pi * basis.global_coordinates()[0] * basis.dx
-    zbar = np.sum(w * basis.global_coordinates()[1], axis=1) / np.sum(w, axis=1)
-    np.testing.assert_allclose(m.cell_data["sigma_zz"][0], zbar, rtol=1e-13)
-
-
-def test_vtk_geometry_refuses_another_element():
-    from skfem import ElementTriP1
-
-    b = Basis(MeshTri(), ElementVector(ElementTriP1()))
-    with pytest.raises(ValueError, match="no VTU output for the element ElementTriP1"):
-        vtk_geometry(b)
-
-
-# ------------------------------------------------------------------------- refusals
-
-
-def _tri6(nr=3, nz=2, width=1.0, height=1.0):
-    """A P2 triangle mesh of [0, width] x [0, height]: nodes (n, 2), triangle6 cells and
-    line3 cells of the four sides (gmsh's node orders)."""
-    m = MeshTri2.from_mesh(
-        MeshTri.init_tensor(np.linspace(0, width, nr + 1), np.linspace(0, height, nz + 1))
-    )
-    m = m.with_defaults()  # left, right, bottom, top
-    cells = np.array(m.dofs.element_dofs.T)
-    lines = {
-        k: np.column_stack([m.facets[:, f].T, m.nvertices + f]) for k, f in m.boundaries.items()
-    }
-    return m.doflocs.T.copy(), cells, lines
-
-
-def write22(path, points, blocks, names):
-    """A gmsh 2.2 ASCII file by meshio: ``blocks`` = [(type, cells, physical tag)], ``names``
-    = {name: (tag, dim)}."""
-    pts = np.column_stack([points, np.zeros(len(points))]) if points.shape[1] == 2 else points
-    tags = [np.full(len(c), tag, dtype=int) for _, c, tag in blocks]
-    mesh = meshio.Mesh(
-        pts,
-        [(t, np.asarray(c)) for t, c, _ in blocks],
-        cell_data={"gmsh:physical": tags, "gmsh:geometrical": [t.copy() for t in tags]},
-        field_data={k: np.array(v) for k, v in names.items()},
-    )
-    meshio.write(path, mesh, file_format="gmsh22", binary=False)
-    return path
-
-
 def _good_blocks(points=None):
-    p, cells, lines = _tri6()
+    p, cells, lines = tri6_mesh()
     blocks = [("line3", lines[k], i + 1) for i, k in enumerate(("left", "right", "bottom", "top"))]
     names = {"axis": (1, 1), "far": (2, 1), "bottom": (3, 1), "top": (4, 1), "soil": (5, 2)}
     return p, blocks + [("triangle6", cells, 5)], names
@@ -514,7 +177,7 @@ def test_refuses_a_mesh_across_the_axis(tmp_path):
 
 
 def test_refuses_linear_cubic_and_mixed_elements(tmp_path):
-    p, cells, _ = _tri6()
+    p, cells, _ = tri6_mesh()
     names = {"soil": (1, 2)}
     _refused(
         write22(tmp_path / "p1.msh", p, [("triangle", cells[:, :3], 1)], names),
@@ -548,14 +211,14 @@ def test_refuses_a_3d_mesh(tmp_path):
 
 
 def test_refuses_no_physical_groups(tmp_path):
-    p, cells, _ = _tri6()
+    p, cells, _ = tri6_mesh()
     mesh = meshio.Mesh(np.column_stack([p, np.zeros(len(p))]), [("triangle6", cells)])
     meshio.write(tmp_path / "plain.msh", mesh, file_format="gmsh22", binary=False)
     _refused(tmp_path / "plain.msh", "no named physical groups")
 
 
 def test_refuses_elements_of_no_region(tmp_path):
-    p, cells, lines = _tri6()
+    p, cells, lines = tri6_mesh()
     # MSH 2.2: untagged elements carry physical tag 0
     blocks = [("line3", lines["left"], 1), ("triangle6", cells[:8], 2), ("triangle6", cells[8:], 0)]
     names = {"axis": (1, 1), "soil": (2, 2)}
@@ -628,7 +291,7 @@ def test_refuses_a_surface_of_no_physical_group_in_msh41(tmp_path):
 
 
 def test_refuses_non_conforming_meshes(tmp_path):
-    p, cells, _ = _tri6(nr=1, nz=1)
+    p, cells, _ = tri6_mesh(nr=1, nz=1)
     names = {"soil": (1, 2)}
     # the second triangle gets its own copies of the shared edge's nodes: a crack
     shared = np.intersect1d(cells[0], cells[1])
@@ -652,7 +315,7 @@ def test_refuses_non_conforming_meshes(tmp_path):
 
 def test_refuses_a_boundary_line_that_is_no_edge(tmp_path):
     p, blocks, names = _good_blocks()
-    _, cells, _ = _tri6()
+    _, cells, _ = tri6_mesh()
     diag = np.array([[cells[0, 0], cells[-1, 1], cells[0, 4]]])  # corner to corner: no edge
     blocks = [("line3", diag, 6), *blocks]
     names = {**names, "diagonal": (6, 1)}
@@ -679,9 +342,6 @@ def test_region_index_refuses_overlaps_and_gaps():
     with pytest.raises(ValueError, match="regions 'sand' and 'all' share 114 elements"):
         region_index(m2, ["sand", "all"])
     np.testing.assert_array_equal(region_index(m2, ["all"]), 0)
-
-
-# ------------------------------------------------------------------------- gmsh itself
 
 
 def _make_meshes():
@@ -730,34 +390,3 @@ def test_make_with_numbers_refines(tmp_path):
         pytest.skip("gmsh is not installed")
     mesh = read_mesh(module.make(MESHES / "ring_quad9.geo", tmp_path / "r.msh", {"NR": 4, "NZ": 3}))
     assert mesh.nelements == 12 and mesh.doflocs.shape[1] == 9 * 7
-
-
-def test_curved_edges_follow_the_midside_nodes(tmp_path):
-    """A hollow sphere's half-section (0.5 <= rho <= 1, r >= 0) of P2 triangles with the
-    midside nodes of both arcs on the circles: the isoparametric elements give its volume to
-    1e-5, the same triangles with straight edges err by 1e-3; the axis nodes (r ~ 1e-17) are
-    put on r = 0."""
-    rho0 = 0.5
-    m = MeshTri.init_tensor(np.linspace(rho0, 1.0, 5), np.linspace(-np.pi / 2, np.pi / 2, 17))
-    polar = MeshTri2.from_mesh(m)
-    rho, th = m.p
-    straight = MeshTri2.from_mesh(MeshTri(np.array([rho * np.cos(th), rho * np.sin(th)]), m.t))
-    p = straight.doflocs.copy()
-    f = polar.boundary_facets()
-    arc = f[np.isclose(polar.p[0, polar.facets[0, f]], polar.p[0, polar.facets[1, f]])]
-    mids = polar.nvertices + arc  # midside node of facet k: nvertices + k
-    rho_mid = polar.doflocs[0, mids]
-    p[:, mids] *= rho_mid / np.hypot(*p[:, mids])  # onto the circles
-    exact = 4 / 3 * np.pi * (1 - rho0**3)
-    volumes = {}
-    for name, pts in (("curved", p), ("straight", straight.doflocs)):
-        cells = np.array(straight.dofs.element_dofs.T)
-        path = write22(
-            tmp_path / f"{name}.msh", pts.T, [("triangle6", cells, 1)], {"shell": (1, 2)}
-        )
-        mesh = read_mesh(path)
-        assert mesh.p[0].min() == 0.0
-        b = Basis(mesh, ElementTriP2(), intorder=4)
-        volumes[name] = float(np.sum(2 * np.pi * b.global_coordinates()[0] * b.dx))
-    assert volumes["curved"] == pytest.approx(exact, rel=1e-5)
-    assert abs(volumes["straight"] / exact - 1) > 1e-3
