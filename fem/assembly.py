@@ -7,7 +7,8 @@ Two assembly paths give the same vectors and matrices (to round-off, ~1e-15 rela
   :class:`skfem.LinearForm` (:func:`assemble_stiffness`, :func:`assemble_internal_force`);
 - ``"fast"`` (:class:`FastAssembler`): the same integrals with the strain-displacement operator
   precomputed once per mesh. With the element's basis functions :math:`\phi_a` (vector valued,
-  a = 1..18 for ``ElementVector(ElementQuad2())``) taken from the skfem :class:`~skfem.Basis`,
+  a = 1..18 for ``ElementVector(ElementQuad2())``, 1..12 for ``ElementVector(ElementTriP2())``)
+  taken from the skfem :class:`~skfem.Basis`,
 
   .. math:: B_{q,ia} = \varepsilon_i(\phi_a)(x_q),\qquad w_q = 2\pi r_q\,dx_q,
 

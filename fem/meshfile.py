@@ -105,7 +105,7 @@ def _surface_blocks(m: meshio.Mesh, path) -> tuple[str, list[int]]:
     return kind, [i for i, b in enumerate(m.cells) if b.type == kind]
 
 
-def _physical_groups(m: meshio.Mesh, path) -> dict[tuple[int, str], dict[int, np.ndarray]]:
+def _physical_groups(m: meshio.Mesh) -> dict[tuple[int, str], dict[int, np.ndarray]]:
     """(dim, name) -> {cell block: element indices in the block} of the named physical groups.
 
     From meshio's ``cell_sets`` (MSH 4: an element may lie in several groups), else from the
@@ -167,9 +167,9 @@ def _complete_quad8(points: np.ndarray, cells: np.ndarray) -> tuple[np.ndarray, 
     return np.vstack([points, centre]), np.column_stack([cells, index])
 
 
-def _geometry(m, cells, kind, path, tol) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
-    """Checked, compacted and oriented nodes (n, 2) and elements, the map from the file's node
-    numbers to the new ones (-1: dropped) and the absolute tolerance."""
+def _geometry(m, cells, kind, path, tol) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Checked, compacted and oriented nodes (n, 2) and elements, and the map from the file's
+    node numbers to the new ones (-1: dropped)."""
     pts = np.asarray(m.points, dtype=float)
     if pts.shape[1] == 2:
         pts = np.column_stack([pts, np.zeros(len(pts))])
@@ -215,7 +215,7 @@ def _geometry(m, cells, kind, path, tol) -> tuple[np.ndarray, np.ndarray, np.nda
             f"{len(pairs)} pairs of coincident nodes, one at ({c[0]:.6g}, {c[1]:.6g}) m: the "
             "mesh is not conforming (curves shared by two surfaces must be the same curve)",
         )
-    return p, t, new, atol
+    return p, t, new
 
 
 def _facets_of(mesh: Mesh, ends: np.ndarray) -> np.ndarray:
@@ -271,7 +271,7 @@ def read_mesh(path, *, tol: float = 1e-9) -> Mesh:
     path = Path(path)
     m = _read(path)
     kind, blocks = _surface_blocks(m, path)
-    groups = _physical_groups(m, path)
+    groups = _physical_groups(m)
     if not any(sets for sets in groups.values()):
         raise _error(
             path,
@@ -279,10 +279,10 @@ def read_mesh(path, *, tol: float = 1e-9) -> Mesh:
             '(Physical Curve("top") = {...}; Physical Surface("soil") = {...};)',
         )
     cells, regions = _elements(m, kind, blocks, groups, path)
-    p, t, new, _ = _geometry(m, cells, kind, path, tol)
+    p, t, new = _geometry(m, cells, kind, path, tol)
     cls = KINDS[kind]
-    nc = 3 if kind == "triangle6" else 4
-    corners = np.unique(t[:, :nc])
+    # skfem numbers the corner nodes first, in the order of their numbers here (Mesh.__post_init__)
+    corners = np.unique(t[:, : cls.elem.refdom.nnodes])
     vertex_of = np.full(len(new), -1, dtype=np.int64)
     vertex_of[np.flatnonzero(new >= 0)[corners]] = np.arange(len(corners))
     mesh = cls(p.T, t.T)
