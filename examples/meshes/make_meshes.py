@@ -12,6 +12,7 @@ refuses what breakmat cannot solve on (``docs/meshes.md``), and summarised.
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 from pathlib import Path
 
@@ -29,13 +30,19 @@ def have_gmsh() -> bool:
 
 def make(geo, msh, numbers=None) -> Path:
     """Mesh ``geo`` in 2-D with gmsh and write ``msh``; ``numbers`` set the script's
-    ``DefineConstant`` values (as ``gmsh -setnumber NAME VALUE``)."""
+    ``DefineConstant`` values (as ``gmsh -setnumber NAME VALUE``).
+
+    gmsh's library sets SIGPIPE to its default action (the process dies when it writes to a
+    closed pipe, e.g. to a worker process that exited) and does not restore it; the handlers
+    of SIGPIPE and SIGINT are put back as they were, so that a process that made a mesh
+    behaves as before."""
     import gmsh
 
     argv = ["gmsh"]
     for name, value in (numbers or {}).items():
         argv += ["-setnumber", str(name), repr(float(value))]
-    gmsh.initialize(argv, readConfigFiles=False)
+    saved = {s: signal.getsignal(s) for s in (signal.SIGPIPE, signal.SIGINT)}
+    gmsh.initialize(argv, readConfigFiles=False, interruptible=False)
     try:
         gmsh.option.setNumber("General.Terminal", 0)
         gmsh.open(str(geo))
@@ -43,6 +50,8 @@ def make(geo, msh, numbers=None) -> Path:
         gmsh.write(str(msh))
     finally:
         gmsh.finalize()
+        for s, handler in saved.items():
+            signal.signal(s, handler)
     return Path(msh)
 
 
@@ -65,7 +74,9 @@ def main(argv=None) -> int:
     ap.add_argument("--out", type=Path, default=HERE, help="folder of the .msh files")
     args = ap.parse_args(argv)
     if not have_gmsh():
-        print("gmsh is not installed (pip install gmsh): the shipped .msh files are used as they are")
+        print(
+            "gmsh is not installed (pip install gmsh): the shipped .msh files are used as they are"
+        )
         return 0
     args.out.mkdir(parents=True, exist_ok=True)
     for geo in sorted(HERE.glob("*.geo")):

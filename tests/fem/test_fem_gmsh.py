@@ -6,7 +6,9 @@ from __future__ import annotations
 
 import dataclasses
 import importlib.util
+import signal
 import sys
+from pathlib import Path
 
 import meshio
 import numpy as np
@@ -384,9 +386,19 @@ def test_shipped_msh_is_what_its_geo_makes(tmp_path, name):
             )
 
 
-def test_make_with_numbers_refines(tmp_path):
+def _sigpipe_ignored() -> bool:
+    """The kernel's view (gmsh's library changes the disposition behind Python's back)."""
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith("SigIgn:"):
+            return bool(int(line.split()[1], 16) >> (signal.SIGPIPE - 1) & 1)
+    pytest.skip("no /proc/self/status")
+
+
+def test_make_with_numbers_refines_and_leaves_the_signals_alone(tmp_path):
     module = _make_meshes()
     if not module.have_gmsh():
         pytest.skip("gmsh is not installed")
+    ignored, sigint = _sigpipe_ignored(), signal.getsignal(signal.SIGINT)
     mesh = read_mesh(module.make(MESHES / "ring_quad9.geo", tmp_path / "r.msh", {"NR": 4, "NZ": 3}))
     assert mesh.nelements == 12 and mesh.doflocs.shape[1] == 9 * 7
+    assert _sigpipe_ignored() == ignored and signal.getsignal(signal.SIGINT) is sigint
