@@ -28,7 +28,8 @@ non-conforming mesh), and a physical curve whose lines are not edges of the surf
 
 :func:`check_groups` checks the names a problem refers to; :func:`region_index` gives each
 element its region (disjoint regions that cover the mesh). How to make a mesh:
-``docs/meshes.md``.
+``docs/meshes.md``. The module reads gmsh's file format and needs no gmsh; it is not called
+``gmsh``, the name of the mesh generator's own Python package.
 """
 
 from __future__ import annotations
@@ -268,6 +269,8 @@ def read_mesh(path, *, tol: float = 1e-9) -> Mesh:
         With ``boundaries`` (physical curves -> facets) and ``subdomains`` (physical surfaces
         -> elements).
     """
+    if not (isinstance(tol, (int, float)) and 0 < tol < 1e-3):
+        raise ValueError(f"tol must be a number in (0, 1e-3) (relative to the mesh); got {tol!r}")
     path = Path(path)
     m = _read(path)
     kind, blocks = _surface_blocks(m, path)
