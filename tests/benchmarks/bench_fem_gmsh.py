@@ -14,7 +14,7 @@ structured ring of the same size, within 1.3x. The two meshes of the oedometer s
 - ``tri``: ``examples/meshes/ring_tri6.geo`` meshed by gmsh (Frontal-Delaunay, 6-node
   triangles) with the element size h chosen for the same number of DOFs (``--mesh`` reads a
   given ``.msh`` instead; without gmsh and without ``--mesh`` the script stops), with the
-  6-point rule of :func:`fem.mesh.quadrature_order`.
+  6-point rule of :func:`fem.mesh.quadrature_order` (``--tri-intorder 2``: 3 points).
 
 Both run the same generic problem, built from the meshes' named boundaries exactly as a
 problem of the host would (no :class:`fem.oedometer.Oedometer`, which knows the quads only):
@@ -101,10 +101,11 @@ def tri_mesh(dofs: int, out: Path, path=None):
     return mesh
 
 
-def build(name, mesh, cfg, opts, threads) -> Case:
+def build(name, mesh, cfg, opts, threads, intorder=None) -> Case:
     """The generic oedometer problem (module docstring) on ``mesh``."""
     axis, ring, base, top = NAMES[name]
-    basis = Basis(mesh, ElementVector(element_of(mesh)), intorder=quadrature_order(mesh))
+    order = quadrature_order(mesh, intorder)
+    basis = Basis(mesh, ElementVector(element_of(mesh)), intorder=order)
     fb = FacetBasis(mesh, basis.elem, facets=mesh.boundaries[top], intorder=4)
     terms = [
         Support("axis", basis.get_dofs(axis).all("u^1")),
@@ -182,6 +183,9 @@ def main(argv=None):
     ap.add_argument("--linear", default="auto")
     ap.add_argument("--threads", type=int, default=2, help="assembly threads")
     ap.add_argument("--mesh", default=None, help="a triangle .msh of the ring instead of gmsh")
+    ap.add_argument(
+        "--tri-intorder", type=int, default=None, help="the triangles' quadrature (default 4)"
+    )
     ap.add_argument("--out", default="/tmp/bench_fem_gmsh")
     args = ap.parse_args(argv)
     out = Path(args.out)
@@ -195,7 +199,10 @@ def main(argv=None):
     t0 = time.perf_counter()
     tri = tri_mesh(2 * (2 * args.n + 1) ** 2, out, args.mesh)
     print(f"triangle mesh: {tri.nelements} elements ({time.perf_counter() - t0:.1f} s)")
-    cases = [build(n, m, cfg, opts, args.threads) for n, m in (("quad", quad), ("tri", tri))]
+    cases = [
+        build("quad", quad, cfg, opts, args.threads),
+        build("tri", tri, cfg, opts, args.threads, args.tri_intorder),
+    ]
     for case in cases:  # warm-up, untimed: the heap grows to its working size
         run_round(case, opts, -1)
     rows = []
