@@ -111,40 +111,6 @@ def cylinder_mesh(radius: float, height: float, nr: int, nz: int, **kwargs) -> M
     return rectangle_mesh(0.0, radius, height, nr, nz, **kwargs)
 
 
-def _kind(mesh) -> str:
-    """``"quad"`` (MeshQuad, MeshQuad2) or ``"tri"`` (MeshTri, MeshTri2); ValueError else."""
-    if isinstance(mesh, MeshQuad):  # MeshQuad2 is a MeshQuad
-        return "quad"
-    if isinstance(mesh, MeshTri):
-        return "tri"
-    raise ValueError(
-        f"the host solves on quadrilateral or triangle meshes; got a {type(mesh).__name__}"
-    )
-
-
-def element_of(mesh):
-    """The scalar quadratic element of the host on ``mesh``: ``ElementQuad2()`` on quads,
-    ``ElementTriP2()`` on triangles (the displacement is ``ElementVector`` of it)."""
-    return ElementQuad2() if _kind(mesh) == "quad" else ElementTriP2()
-
-
-def quadrature_order(mesh, intorder: int | None = None) -> int:
-    """The quadrature order of a basis on ``mesh``: ``intorder``, or the element kind's
-    default (:data:`DEFAULT_INTORDER`, module docstring). ValueError for an order below 2 or,
-    on triangles, one whose rule has a negative weight."""
-    kind = _kind(mesh)
-    if intorder is None:
-        return DEFAULT_INTORDER[kind]
-    if isinstance(intorder, bool) or not isinstance(intorder, (int, np.integer)) or intorder < 2:
-        raise ValueError(f"intorder must be an integer >= 2; got {intorder!r}")
-    if kind == "tri" and intorder in NEGATIVE_WEIGHT_TRI_ORDERS:
-        raise ValueError(
-            f"intorder {intorder} on triangles is a rule with a negative weight (a material "
-            f"point of negative volume); use {DEFAULT_INTORDER['tri']} (6 points) or another"
-        )
-    return int(intorder)
-
-
 def element_centroids(mesh) -> np.ndarray:
     """Vertex averages of the elements (quadrilaterals or triangles), shape (2, nelems), m."""
     return mesh.p[:, mesh.t].mean(axis=1)
@@ -173,3 +139,40 @@ def layer_index(mesh, z_tops) -> np.ndarray:
             f"the last layer top {z_tops[-1]!r} m must reach the mesh top {mesh.p[1].max()!r} m"
         )
     return np.searchsorted(z_tops, zc, side="right").clip(max=len(z_tops) - 1)
+
+
+def element_of(mesh):
+    """The scalar element of the host's quadratic fields on ``mesh``: biquadratic
+    (``ElementQuad2``) on quadrilaterals, quadratic (``ElementTriP2``) on triangles."""
+    if isinstance(mesh, MeshQuad):
+        return ElementQuad2()
+    if isinstance(mesh, MeshTri):
+        return ElementTriP2()
+    raise ValueError(f"a mesh of quadrilaterals or triangles is needed; got {type(mesh).__name__}")
+
+
+def quadrature_order(mesh, intorder: int | None = None) -> int:
+    """The quadrature order of a basis on ``mesh``: ``intorder``, or the element kind's
+    default (:data:`DEFAULT_INTORDER`, module docstring). ValueError for an order below 2 or,
+    on triangles, one whose rule has a negative weight."""
+    kind = "quad" if isinstance(element_of(mesh), ElementQuad2) else "tri"
+    if intorder is None:
+        return DEFAULT_INTORDER[kind]
+    if isinstance(intorder, bool) or not isinstance(intorder, (int, np.integer)) or intorder < 2:
+        raise ValueError(f"intorder must be an integer >= 2; got {intorder!r}")
+    if kind == "tri" and intorder in NEGATIVE_WEIGHT_TRI_ORDERS:
+        raise ValueError(
+            f"intorder {intorder} on triangles is a rule with a negative weight (a material "
+            f"point of negative volume); use {DEFAULT_INTORDER['tri']} (6 points) or another"
+        )
+    return int(intorder)
+
+
+def quadrature_points(mesh, intorder: int | None = None) -> int:
+    """Quadrature points per element of a basis on ``mesh`` at :func:`quadrature_order`
+    (9 for quadrilaterals and 6 for triangles at the default order 4), e.g. for a run's size
+    before it is built."""
+    from skfem.quadrature import get_quadrature
+
+    order = quadrature_order(mesh, intorder)
+    return int(get_quadrature(element_of(mesh).refdom, order)[1].size)

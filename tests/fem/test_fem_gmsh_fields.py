@@ -26,7 +26,7 @@ from skfem import (
 from fem.assembly import FastAssembler, SkfemAssembler
 from fem.boundary import RigidPlaten, Support
 from fem.forms import traction_load
-from fem.mesh import cylinder_mesh, element_of, quadrature_order
+from fem.mesh import cylinder_mesh, element_of, quadrature_order, quadrature_points
 from fem.meshfile import check_groups, read_mesh
 from fem.output import VTKSeries, cell_fields, nodal_displacement, vtk_geometry
 from fem.solver import NewtonSolver, Problem
@@ -208,7 +208,9 @@ def test_element_and_quadrature_of_each_mesh():
             quadrature_order(quad, bad)
     from skfem import MeshLine
 
-    with pytest.raises(ValueError, match="quadrilateral or triangle meshes; got a MeshLine1"):
+    assert quadrature_points(tri) == 6 and quadrature_points(quad) == 9
+    assert quadrature_points(tri, 2) == 3 and quadrature_points(quad, 6) == 16
+    with pytest.raises(ValueError, match="quadrilaterals or triangles is needed; got MeshLine1"):
         element_of(MeshLine())
 
 
