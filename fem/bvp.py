@@ -26,7 +26,7 @@ import numpy as np
 from skfem import Basis, ElementVector
 
 from .forms import volume_weights
-from .mesh import element_of
+from .mesh import element_of, quadrature_order
 from .solver import Committed, NewtonSolver, Problem, StepReport
 
 __all__ = ["STEP_UNITS", "BoundaryValueProblem", "vector_basis"]
@@ -35,10 +35,11 @@ __all__ = ["STEP_UNITS", "BoundaryValueProblem", "vector_basis"]
 STEP_UNITS = {"newton_iterations": "-", "cuts": "-"}
 
 
-def vector_basis(mesh, intorder: int) -> Basis:
+def vector_basis(mesh, intorder: int | None = None) -> Basis:
     """The displacement basis (u_r, u_z) of a mesh: quadratic elements of its kind
-    (:func:`fem.mesh.element_of`)."""
-    return Basis(mesh, ElementVector(element_of(mesh)), intorder=intorder)
+    (:func:`fem.mesh.element_of`) at the quadrature order of :func:`fem.mesh.quadrature_order`."""
+    order = quadrature_order(mesh, intorder)
+    return Basis(mesh, ElementVector(element_of(mesh)), intorder=order)
 
 
 class BoundaryValueProblem:
