@@ -114,7 +114,8 @@ nr = 8                  # elements along r
 nz = 6                  # elements along z
 distortion = 0.0        # random shift of interior nodes, fraction of the element size
 seed = 0
-intorder = 4            # Gauss order (3 x 3 points per quadrilateral)
+intorder = 4            # Gauss order (3 x 3 points per quadrilateral; 6 points per triangle)
+file = ""               # a gmsh mesh instead (.msh; groups axis, ring, base, top): docs/meshes.md
 
 [boundary]
 wall = "smooth"         # "smooth" | "rough" (bonded: no slip on the ring) | "coulomb"
@@ -197,15 +198,21 @@ class OedometerConfig:
     measured_csv: str = ""
     measured_gradations: tuple = ()  # ((sigma_v in Pa, csv path, unit or None), ...)
     kind: str = "oedometer"
+    mesh_file: str = ""  # a gmsh mesh of the ring (fem.oedometer.ring_mesh), "" for the built-in
 
     @property
     def elements(self) -> int:
         """The number of elements of the problem's mesh."""
+        if self.mesh_file:
+            return int(_file_mesh(self.mesh_file).t.shape[1])
         return self.nr * self.nz
 
     @property
     def dofs(self) -> int:
-        """The number of DOFs: quadratic quadrilaterals, two components."""
+        """The number of DOFs: quadratic elements, two components."""
+        if self.mesh_file:
+            m = _file_mesh(self.mesh_file)
+            return 2 * (m.p.shape[1] + m.facets.shape[1] + (m.t.shape[1] if m.t.shape[0] == 4 else 0))
         return 2 * (2 * self.nr + 1) * (2 * self.nz + 1)
 
     @property
@@ -270,8 +277,13 @@ def _mesh(m: Section) -> dict:
         "distortion": m.number("distortion", lo=0.0, hi=0.3, lo_closed=True, hi_closed=False),
         "seed": m.integer("seed", 0),
         "intorder": m.integer("intorder", 2),
+        "mesh_file": m.pop("file"),
     }
     m.done()
+    if not isinstance(out["mesh_file"], str):
+        raise ValueError(f"mesh.file must be a file path (a string); got {out['mesh_file']!r}")
+    if out["mesh_file"] and not out["mesh_file"].lower().endswith(".msh"):
+        raise ValueError(f"mesh.file must name a gmsh .msh file; got {out['mesh_file']!r}")
     return out
 
 
@@ -354,3 +366,10 @@ def _spacing_default(name: str, base: dict, table: dict) -> dict:
     if name == "loading" and control is not None and not control.seated and "spacing" not in table:
         return {**base, "spacing": "linear"}
     return base
+
+
+def _file_mesh(path: str):
+    """The gmsh mesh of ``mesh.file`` (:func:`fem.meshfile.read_mesh`)."""
+    from .meshfile import read_mesh
+
+    return read_mesh(path)

@@ -167,6 +167,7 @@ class FootingConfig:
     raw: dict
     measured_csv: str = ""
     measured_gradations: tuple = ()
+    mesh_file: str = ""  # (its structured mesh only, for now)
 
     @property
     def elements(self) -> int:

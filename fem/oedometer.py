@@ -256,12 +256,37 @@ def programme(t0: float, targets, steps, spacing: str = "linear") -> np.ndarray:
     return np.array(values)
 
 
+#: The physical groups of a gmsh mesh of the ring, and the oedometer's names of them.
+RING_GROUPS = {"axis": "inner", "ring": "outer", "base": "bottom", "top": "top"}
+
+
+def ring_mesh(path, radius: float, height: float, tol: float = 1e-9):
+    """The oedometer's mesh from a gmsh ``.msh`` file (:func:`fem.meshfile.read_mesh`) whose
+    physical lines ``axis``, ``ring``, ``base`` and ``top`` bound the section r in [0, R],
+    z in [0, H] of ``geometry.radius`` and ``geometry.height``; a ValueError names the file,
+    a missing group or a size that is not the geometry's."""
+    from .meshfile import check_groups, read_mesh
+
+    mesh = read_mesh(path)
+    check_groups(mesh, boundaries=tuple(RING_GROUPS), source=f"mesh.file {str(path)!r}")
+    R, H = float(mesh.p[0].max()), float(mesh.p[1].max() - mesh.p[1].min())
+    for key, want, got in (("radius", radius, R), ("height", height, H)):
+        if abs(got - want) > tol * max(want, got):
+            raise ValueError(
+                f"mesh.file {str(path)!r} has {key} {got!r} m; geometry.{key} = {want!r} m"
+            )
+    return mesh.with_boundaries({RING_GROUPS[k]: mesh.boundaries[k] for k in RING_GROUPS})
+
+
 def build(config=None) -> Oedometer:
     """The :class:`Oedometer` of a configuration (path, TOML text, dict or None)."""
     cfg = _config.load(config)
-    mesh = cylinder_mesh(
-        cfg.radius, cfg.height, cfg.nr, cfg.nz, distortion=cfg.distortion, seed=cfg.seed
-    )
+    if cfg.mesh_file:
+        mesh = ring_mesh(cfg.mesh_file, cfg.radius, cfg.height)
+    else:
+        mesh = cylinder_mesh(
+            cfg.radius, cfg.height, cfg.nr, cfg.nz, distortion=cfg.distortion, seed=cfg.seed
+        )
     mat, init = make_material(cfg)
     oed = Oedometer(
         mesh,

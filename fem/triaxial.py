@@ -184,6 +184,7 @@ class TriaxialConfig:
     raw: dict
     measured_csv: str = ""
     measured_gradations: tuple = ()
+    mesh_file: str = ""  # (its structured mesh only, for now)
 
     @property
     def elements(self) -> int:

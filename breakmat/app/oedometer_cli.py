@@ -111,15 +111,18 @@ def _resume_config(out: Path) -> Path:
 
 
 def _with_measured_path(cfg, config_path):
-    """Make the relative paths of ``[measured]`` absolute, taken from the config file's folder."""
-    if not cfg.measured_csv and not cfg.measured_gradations:
-        return cfg
+    """Make the relative paths of ``[measured]`` and of ``[mesh] file`` absolute, taken from
+    the config file's folder."""
     base = config_path.parent if config_path is not None else Path.cwd()
 
     def absolute(name):
         p = Path(name).expanduser()
         return str((p if p.is_absolute() else base / p).resolve())
 
+    if cfg.mesh_file:
+        cfg = cfg.replace(mesh={"file": absolute(cfg.mesh_file)})
+    if not cfg.measured_csv and not cfg.measured_gradations:
+        return cfg
     grads = [dict(g) for g in cfg.raw["measured"]["gradation"]]
     for g in grads:
         g["csv"] = absolute(g["csv"])
