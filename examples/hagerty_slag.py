@@ -79,7 +79,8 @@ import numpy as np
 
 import breakmat as bm
 from breakmat import driver
-from breakmat.models.shen_liu_2019.gradation import Gradation, einav_breakage, hardin_breakage
+from breakmat.models.shen_liu_2019.gradation import Gradation
+from breakmat.models.shen_liu_2019.relative_breakage import einav_breakage, hardin_breakage
 
 
 class Assumptions(NamedTuple):

@@ -156,7 +156,7 @@ class BoundaryTerm(Protocol):
     columns : tuple of Column
         The response columns the term reports (module docstring; empty for none).
     absorbs : int
-        The term's level (:meth:`fem.solver.Problem.term_forces`): 0 for a term whose force
+        The term's level (:meth:`fem.problem.Problem.term_forces`): 0 for a term whose force
         does not hold a constraint row; a term of a higher level replaces rows by constraints
         and takes the forces of the lower levels on its DOFs into account (1: a frictional
         wall, which holds against a pressure; 2: a rigid platen, which holds against the

@@ -139,7 +139,7 @@ class BoundaryValueProblem:
 
     def forces(self, c: Committed) -> list:
         """Every term's force (N,) at the committed solution ``c`` (None for a term without
-        one), :meth:`fem.solver.Problem.term_forces`."""
+        one), :meth:`fem.problem.Problem.term_forces`."""
         k = np.zeros(self.basis.N)  # the constraint rows' scale: their gaps are closed at c
         out = self.problem.term_forces(c.u, c.t, c.boundary, c.f_int, k)
         return [b.f for b in out]

@@ -14,10 +14,7 @@ from breakmat import registry
 from breakmat.io.toml import Section, check_length, check_stress, loads, merge, read_config_text
 from breakmat.io.toml import to_toml as _to_toml
 
-from .assembly import ASSEMBLY
-from .linalg import LINEAR_SOLVERS
-from .solver import MAX_RTOL
-from .update_pool import check_processes
+from .solver import check_options
 
 
 def read_source(source) -> dict:
@@ -78,21 +75,12 @@ def merge_config(default: dict, user: dict, also=None) -> dict:
 
 
 def solver_section(s: Section) -> dict:
-    solver = {
-        "rtol": s.number("rtol", lo=0.0, lo_closed=True, hi=MAX_RTOL),
-        "atol": s.number("atol", lo=0.0, lo_closed=True),
-        "max_iter": s.integer("max_iter", 1),
-        "max_cuts": s.integer("max_cuts", 0),
-        "max_stall": s.integer("max_stall", 1),
-        "line_search": s.integer("line_search", 0),
-        "linear": s.choice("linear", tuple(LINEAR_SOLVERS)),
-        "assembly": s.choice("assembly", ASSEMBLY),
-        "processes": check_processes(s.pop("processes"), "solver.processes"),
-    }
+    """The ``[solver]`` table: the options of :class:`fem.solver.NewtonOptions` a config gives,
+    checked by :func:`fem.solver.check_options`."""
+    names = ("rtol", "atol", "max_iter", "max_cuts", "max_stall", "line_search", "linear")
+    solver = {k: s.pop(k) for k in (*names, "assembly", "processes")}
     s.done()
-    if solver["rtol"] == 0 and solver["atol"] == 0:
-        raise ValueError("solver.rtol and solver.atol cannot both be 0")
-    return solver
+    return check_options(solver, "solver.")
 
 
 def output_section(o: Section) -> dict:

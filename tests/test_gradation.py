@@ -15,11 +15,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.integrate import quad
 
-from breakmat.models.shen_liu_2019.gradation import (
-    Gradation,
-    SieveFit,
+from breakmat.models.shen_liu_2019.gradation import Gradation, SieveFit, fit_sieve
+from breakmat.models.shen_liu_2019.relative_breakage import (
     einav_breakage,
-    fit_sieve,
     hardin_breakage,
     relative_breakage,
 )

@@ -146,7 +146,7 @@ def test_first_below_equals_the_first_node_at_or_below_the_bound():
     """PathRoots.first_below (exponential search over the range-minimum table) against its
     definition: the first node k >= first with Q_k <= q (N if none), on real paths and on bounds
     below, between and above the path's Q, with starts beyond the table and nan bounds."""
-    from breakmat.models.shen_liu_2019.yield_roots import PathRoots
+    from breakmat.models.shen_liu_2019.path_roots import PathRoots
 
     rng = np.random.default_rng(7)
     mat = material()
@@ -170,7 +170,8 @@ def test_first_below_equals_the_first_node_at_or_below_the_bound():
 def test_grid_locate_equals_binary_search():
     """PathRoots.locate (grid cell, then node by node) equals BreakagePath.locate on every
     path: random coordinates, the nodes themselves, their neighbouring floats, the ends, nan."""
-    from breakmat.models.shen_liu_2019.yield_roots import PathRoots, clip_to_path
+    from breakmat.models.shen_liu_2019.path_roots import PathRoots
+    from breakmat.models.shen_liu_2019.yield_roots import clip_to_path
 
     rng = np.random.default_rng(8)
     mat = material()

@@ -22,7 +22,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from .. import driver
-from ..driver import Table
+from ..contract import MaterialError
+from ..driver import DriverError, Table
 
 if TYPE_CHECKING:
     from ..io.pointconfig import PointConfig
@@ -151,6 +152,30 @@ def stitch(tables: list):
         cols[k] = np.concatenate(pieces)
     cols["step"] = np.arange(cols["step"].size)
     return Table(cols, tables[0].units, tables[0].cumulative)
+
+
+class SegmentFailed(Exception):
+    """A path segment of a point run raised; ``index`` is its number (from 1), ``cause`` the error."""
+
+    def __init__(self, index: int, cause: Exception):
+        super().__init__(f"path segment {index}: {cause}")
+        self.index, self.cause = index, cause
+
+
+def run(cfg: PointConfig, wrap=iter):
+    """The stitched driver Table of a point config: its material built, its path segments run
+    one after the other (through ``wrap``, e.g. a progress bar), each from the state the previous
+    one ended in. A driver, material or value error of a segment is raised as
+    :class:`SegmentFailed` naming it."""
+    mat, state = build_material(cfg)
+    tables = []
+    for seg in wrap(segments(cfg)):
+        try:
+            table, state = seg(mat, state)
+        except (DriverError, MaterialError, ValueError) as exc:
+            raise SegmentFailed(len(tables) + 1, exc) from exc
+        tables.append(table)
+    return stitch(tables)
 
 
 def loading_branch(stress) -> int:

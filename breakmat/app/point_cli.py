@@ -96,30 +96,25 @@ def _run_point(cfg, progress: bool):
     from ..driver import DriverError
     from . import point
 
-    mat, state = point.build_material(cfg)
-    segs = point.segments(cfg)
-    tables = []
-    try:
-        bar = tqdm(
+    def bar(segs):
+        return tqdm(
             segs,
             desc=f"{cfg.kind} ({cfg.n_steps} steps per segment)",
             unit="segment",
             file=sys.stderr,
             disable=None if progress else True,
         )
-        for seg in bar:
-            table, state = seg(mat, state)
-            tables.append(table)
-    except (DriverError, MaterialError) as exc:
-        raise RunFailed(
-            f"the run failed in path segment {len(tables) + 1}: {exc}; nothing written"
-        ) from exc
-    except ValueError as exc:
+
+    try:
+        table = point.run(cfg, bar)
+    except point.SegmentFailed as failed:
+        exc, k = failed.cause, failed.index
+        if isinstance(exc, (DriverError, MaterialError)):
+            raise RunFailed(f"the run failed in path segment {k}: {exc}; nothing written") from exc
         raise ValueError(
-            f"the run failed in path segment {len(tables) + 1} for [material] {cfg.material} and "
+            f"the run failed in path segment {k} for [material] {cfg.material} and "
             f"[{cfg.spec.initial_section or 'material'}] {cfg.fields}: {exc}"
         ) from exc
-    table = point.stitch(tables)
     bad = np.flatnonzero(table["e"] <= 0) if "e" in table else np.zeros(0, int)
     if bad.size:
         k = int(bad[0])

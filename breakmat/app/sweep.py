@@ -119,12 +119,10 @@ def _point_run(base: dict, overrides: dict):
 
     cfg = load_point(_apply(base, overrides))
     row = _summary(cfg.model, cfg.material, [cfg.fields])
-    mat, state = point.build_material(cfg)
-    tables = []
-    for seg in point.segments(cfg):
-        table, state = seg(mat, state)
-        tables.append(table)
-    table = point.stitch(tables)
+    try:
+        table = point.run(cfg)
+    except point.SegmentFailed as failed:
+        raise failed.cause from None
     row.update(_final(table), sigma_v_final_Pa=table["sigma_v"][-1])
     return row, table
 

@@ -136,3 +136,23 @@ def test_bad_options():
         NewtonOptions(rtol=float("nan"))
     with pytest.raises(ValueError, match="both be 0"):
         NewtonOptions(rtol=0.0, atol=0.0)
+    with pytest.raises(ValueError, match=r"forcing must be < 1; got 1.0"):
+        NewtonOptions(forcing=1.0)
+    with pytest.raises(ValueError, match=r"forcing must be > 0; got 0"):
+        NewtonOptions(forcing=0)
+
+
+@pytest.mark.parametrize(
+    "options",
+    [{"max_cuts": -1}, {"rtol": 1.0}, {"linear": "lu"}, {"processes": 0}, {"atol": -1.0}],
+)
+def test_options_checked_once(options):
+    """A config's [solver] table and NewtonOptions give the same message, the config's with
+    the table's name in front: one check for both."""
+    from fem import config
+
+    with pytest.raises(ValueError) as direct:
+        NewtonOptions(**options)
+    with pytest.raises(ValueError) as from_config:
+        config.load({"solver": options})
+    assert str(from_config.value) == "solver." + str(direct.value)

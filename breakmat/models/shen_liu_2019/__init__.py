@@ -22,9 +22,7 @@ from .errors import BreakageError
 from .gradation import (
     Gradation,
     SieveFit,
-    einav_breakage,
     fit_sieve,
-    hardin_breakage,
     mass_passing,
     number_density,
     number_density_coefficient,
@@ -33,6 +31,7 @@ from .gradation import (
 from .material import BreakageState, ShenLiu2019
 from .micro import coordination_number, eta, hertz_omega, theta, theta_1
 from .params import Parameters
+from .relative_breakage import einav_breakage, hardin_breakage
 
 __all__ = [
     "BreakageError",

@@ -4,7 +4,7 @@ the Newton iteration of :mod:`breakmat.models.shen_liu_2019.compaction_step`.
 A segment of :mod:`breakmat.models.shen_liu_2019.compaction` with both exponents :math:`k = \tfrac25\tau` (the
 coefficients of the isotropic axis and the oedometric ray, and of a crushing jump) and the
 trapezoidal weight of the Hertz increment, :math:`\beta = \tfrac12(E/\eta_a + 1/\eta)`, is the
-walk of :class:`breakmat.models.shen_liu_2019.yield_roots.PathRoots` on a transformed path. With
+walk of :class:`breakmat.models.shen_liu_2019.path_roots.PathRoots` on a transformed path. With
 :math:`E = (\eta/\eta_a)^k`,
 
 .. math:: Z_v = E\,\big(Z_{v,a} + \Delta h\,\eta_a^k\,\tfrac12(\hat\eta_a^{-1} + \hat\eta^{-1})\big),
@@ -34,7 +34,7 @@ import numpy as np
 
 from .breakage import BreakagePath
 from .compaction import RADIAL, moments
-from .yield_roots import PathRoots
+from .path_roots import PathRoots
 
 
 def transformed_path(path: BreakagePath, tau: float) -> BreakagePath:
@@ -76,7 +76,7 @@ class CompactionRoots:
         """Per point ``idx`` of the segment ``seg`` (:class:`breakmat.models.shen_liu_2019.compaction.Segment`), the
         first t > t0 where the yield of the transformed segment crosses down through 0,
         phi(t0) = ``phi0`` >= 0, ``start0`` the interval holding t0: the dict of
-        :meth:`breakmat.models.shen_liu_2019.yield_roots.PathRoots.walk`."""
+        :meth:`breakmat.models.shen_liu_2019.path_roots.PathRoots.walk`."""
         k, tau = self.k, self.tau
         ra = seg.eta_a[idx] / self.path.eta[0]
         fk = ra**k

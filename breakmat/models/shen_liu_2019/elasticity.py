@@ -95,9 +95,10 @@ def hertz_terms(x):
     return h, hp, beta, dbeta
 
 
-def hertz_beta(x):
-    """beta(x) = h(x)/x with beta(0) = 1, and beta'(x); series for |x| < 1e-4."""
-    return hertz_terms(np.asarray(x, dtype=float))[2:]
+def hertz_vector(strain):
+    """The Hertz strain H = beta(eps_v) eps (engineering shear), (..., ncomp)."""
+    strain = np.asarray(strain, dtype=float)
+    return hertz_terms(-strain[..., :3].sum(-1))[2][..., None] * strain
 
 
 def hertz_strain(strain, layout: Layout):

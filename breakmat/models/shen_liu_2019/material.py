@@ -45,20 +45,18 @@ from .compaction import CompactionLaw
 from .compaction_roots import CompactionRoots
 from .elasticity import (
     HertzPotential,
-    hertz_terms,
+    hertz_vector,
     potential_cm,
     shear_ratio,
     yield_shear_term,
 )
 from .errors import BreakageError
-from .gradation import relative_breakage
 from .micro import theta_1
 from .params import Parameters
+from .path_roots import PathRoots
+from .relative_breakage import relative_breakage
 from .state import BreakageState, flatten
 from .validate import check_initial_gradation
-from .yield_roots import (
-    PathRoots,
-)
 
 
 class ShenLiu2019:
@@ -393,7 +391,7 @@ class ShenLiu2019:
         return roots
 
     def _path_roots(self, path: BreakagePath) -> PathRoots:
-        """The root tables of ``path`` (:class:`.yield_roots.PathRoots`), built once."""
+        """The root tables of ``path`` (:class:`.path_roots.PathRoots`), built once."""
         roots = self._roots.get(id(path))
         if roots is None:
             roots = self._roots[id(path)] = PathRoots(path)
@@ -401,7 +399,7 @@ class ShenLiu2019:
 
     def relative_breakage(self, state: BreakageState):
         """Einav's (D_u = 2.6) and Hardin's (0.074 mm cutoff) relative breakage against the initial
-        gradation, per point (:func:`.gradation.relative_breakage`; Hardin's is 0 for
+        gradation, per point (:func:`.relative_breakage.relative_breakage`; Hardin's is 0 for
         grains below the cutoff)."""
         r = self.params.r_max
         cutoff = 0.074e-3 if 2 * r > 0.074e-3 else None
@@ -528,7 +526,7 @@ class ShenLiu2019:
         they are exact sums over every update between the two states (cut steps included).
         """
         s0, s1 = self.stress(state0), self.stress(state1)
-        H0, H1 = (_hertz(st.strain) for st in (state0, state1))
+        H0, H1 = (hertz_vector(st.strain) for st in (state0, state1))
         return {
             "work_H": 0.5 * ((s0 + s1) * (H1 - H0)).sum(-1),
             "released": state1.released - state0.released,
@@ -543,12 +541,6 @@ class ShenLiu2019:
                 }
             ),
         }
-
-
-def _hertz(strain):
-    """The Hertz strain H = beta(eps_v) eps (engineering shear), (..., ncomp)."""
-    strain = np.asarray(strain, dtype=float)
-    return hertz_terms(-strain[..., :3].sum(-1))[2][..., None] * strain
 
 
 __all__ = ["ShenLiu2019", "BreakageState"]

@@ -86,41 +86,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from .breakage import BreakagePath
+from .cm_algebra import _dot, _plain, _subset, matmul, matvec  # noqa: F401 (rm.matvec, rm.matmul)
+from .cone import cone_return  # noqa: F401 (rm.cone_return)
 from .elasticity import dev_tensor, hertz_terms, zv_rho2
+from .step_energy import _Moved, _path_s, gradation_into, psi, surface_energy  # noqa: F401
 from .yield_roots import clip_to_path, cubic, cubic_value, onset_fraction, onset_phi0
-
-
-def _subset(idx, n):
-    """``idx`` (sorted unique indices into n points), or ``slice(None)`` if it holds them all."""
-    return slice(None) if idx.size == n else idx
-
-
-def _dot(x, y):
-    """Inner product of component-major tensors given by their tensor components (normal
-    components once, shear ones twice), (ncomp, m) -> (m,)."""
-    out = x[0] * y[0] + x[1] * y[1] + x[2] * y[2]
-    for k in range(3, x.shape[0]):
-        out = out + 2.0 * x[k] * y[k]
-    return out
-
-
-def _plain(x, y):
-    """Contraction of a covector with a vector, component by component, (ncomp, m) -> (m,)."""
-    return (x * y).sum(0)
-
-
-def matvec(C, u):
-    """C u per point for component-major C (ncomp, ncomp, m) and u (ncomp, m), summed in a
-    fixed order (the result does not depend on m, unlike a BLAS or einsum reduction)."""
-    out = C[:, 0] * u[0]
-    for j in range(1, u.shape[0]):
-        out += C[:, j] * u[j]
-    return out
-
-
-def matmul(C, R):
-    """C R per point for component-major matrices (ncomp, ncomp, m), fixed summation order."""
-    return np.stack([matvec(C, R[:, k]) for k in range(R.shape[1])], axis=1)
 
 
 def _dev(X):
@@ -232,72 +202,6 @@ class _Landing:
     lnQ_ja: np.ndarray
 
 
-def _locate_near(path: BreakagePath, tc, guess):
-    """``path.locate(tc)`` for path coordinates ``tc`` inside the path, given a ``guess`` of
-    the intervals that is mostly right (checked per point; located afresh where it is not)."""
-    tn = path.t
-    ok = tn.take(guess) <= tc
-    ok &= (tn.take(guess + 1) > tc) | (guess == tn.size - 2)
-    if ok.all():
-        return guess
-    bad = np.flatnonzero(~ok)
-    i = guess.copy()
-    i[bad] = path.locate(tc[bad])
-    return i
-
-
-def _path_s(path: BreakagePath, t, guess=None):
-    """The dimensionless specific surface s at path coordinates ``t`` (Hermite pieces);
-    ``guess``: the intervals of ``t``, mostly right (:func:`_locate_near`)."""
-    tc = clip_to_path(path, t)
-    i = path.locate(tc) if guess is None else _locate_near(path, tc, guess)
-    return cubic_value(path.cubics["s"], i, tc - path.t.take(i))
-
-
-@dataclass
-class _Moved:
-    """The points of a block whose path coordinate moved in the step: indices (or a slice
-    where all did) ``idx`` and their number ``size``, and for them the new path coordinate
-    clipped to the path ``tc``, its interval ``i`` from the return mapping and the offset ``u``
-    in it."""
-
-    idx: np.ndarray | slice
-    size: int
-    tc: np.ndarray | None = None
-    i: np.ndarray | None = None
-    u: np.ndarray | None = None
-
-
-def gradation_into(path: BreakagePath, lam_o, D_o, t_o, t_n, lam_n, D_n, i_new) -> _Moved:
-    """lam_min and D at the new path coordinates ``t_o`` (intervals ``i_new``; None: no point
-    moved), the start's values where t did not move; returns the points that moved."""
-    if i_new is None:
-        moved = _Moved(np.zeros(0, dtype=int), 0)
-    else:
-        mv = np.flatnonzero(t_o != t_n)
-        moved = _Moved(_subset(mv, t_n.size), mv.size)
-    if moved.size < t_n.size:
-        lam_o[...] = lam_n
-        D_o[...] = D_n
-    if moved.size:
-        idx = moved.idx
-        im = i_new[idx]
-        tc = clip_to_path(path, t_o[idx])
-        um = tc - path.t.take(im)
-        lam_o[idx] = np.exp(cubic_value(path.cubics["L"], im, um))
-        D_o[idx] = cubic_value(path.cubics["D"], im, um)
-        moved.tc, moved.i, moved.u = tc, im, um
-    return moved
-
-
-def psi(mat, Z, zv_r2=None):
-    """Psi(Z) of component-major ``Z`` (ncomp, k); 0 where Z_v <= 0. ``zv_r2``:
-    :func:`~.elasticity.zv_rho2` of ``Z`` if the caller has it."""
-    Zv, r2, pos = zv_rho2(Z) if zv_r2 is None else zv_r2
-    b = mat.law.b
-    return mat.law.A * np.where(pos, Zv, 0.0) ** 2.5 * (1.0 + 2.0 * b * r2 + b * r2 * r2)
-
-
 def step_energies(mat, path, tr: _Trial, brk, Ztr, Z, sig, ret, t_n, moved, zr, out):
     """The step's released energy, shear dissipation and surface energy per point (THEORY 8)
     into the three arrays ``out``; ``moved`` are the points whose
@@ -320,22 +224,6 @@ def step_energies(mat, path, tr: _Trial, brk, Ztr, Z, sig, ret, t_n, moved, zr, 
     eta_n, eta_j, eta1 = tr.eta_n[mv], brk.eta_j[mv], eta_1[mv]
     rel_o[mv] = -psi_s * (eta_j - eta_n) - 0.5 * (psi_s + psi_1) * (eta1 - eta_j)
     surf_o[mv] = surface_energy(mat, path, tr, brk, moved)
-
-
-def surface_energy(mat, path, tr: _Trial, brk, moved):
-    """The step's surface energy (the c G_f dS term of the yield (41), THEORY 8) of the points
-    ``moved``."""
-    mv = moved.idx
-    cub_s = path.cubics["s"]
-    s_n = cubic_value(cub_s, tr.i_n[mv], tr.u_n[mv])
-    s_j = _path_s(path, brk.t_j[mv], brk.i_j[mv])
-    i_1 = _locate_near(path, moved.tc, moved.i)
-    u_1 = moved.u if i_1 is moved.i else moved.tc - path.t.take(i_1)
-    s_1 = cubic_value(cub_s, i_1, u_1)
-    hp_s = brk.hp_s[mv]
-    P = mat.params
-    k = P.G_f / (P.r_max * (1.0 + P.e0))
-    return k * ((s_j - s_n) * hp_s + 0.5 * (s_1 - s_j) * (hp_s + tr.hp[mv]))
 
 
 def yield_gradient(mat, Z, zv_r2=None):
@@ -407,38 +295,6 @@ def dZ(mat, tr: _Trial, b: _Breaking | None):
             gt[:, mv] = -kg / phi_t
         terms.append((y, gt))
     return Z, A, u, terms, zr
-
-
-def cone_return(mat, Z, zv_r2=None):
-    """The radial return of THEORY 6 at fixed Z_v: dev Z -> (rho_M/rho) dev Z where
-    rho > rho_M (and Z_v > 0). Returns Z, the returned points, dZ/dZ_trial there,
-    (ncomp, ncomp, k): m (x) m/3 + s P_dev - (s/Z_v) delta (x) (m + d/(rho^2 Z_v)),
-    s = rho_M/rho, delta = dev Z (engineering shear), d its tensor components, and
-    :func:`~.elasticity.zv_rho2` of the returned Z. ``zv_r2``: that of ``Z`` if
-    the caller has it."""
-    Zv, r2, pos = zr = zv_rho2(Z) if zv_r2 is None else zv_r2
-    ret = np.flatnonzero(pos & (r2 > mat.r2_max))
-    if not ret.size:
-        return Z, ret, None, zr
-    nc = Z.shape[0]
-    Zr, zv, q2 = Z[:, ret], Zv[ret], r2[ret]
-    s = np.sqrt(mat.r2_max / q2)
-    delta = Zr.copy()
-    delta[:3] += zv / 3.0
-    Z = Z.copy()
-    Z[:, ret] = s * delta
-    Z[:3, ret] -= zv / 3.0
-    d = delta.copy()
-    d[3:] *= 0.5
-    cov = d / (q2 * zv)
-    cov[:3] += 1.0
-    Rp = -(s / zv * delta)[:, None] * cov[None]
-    Rp[:3, :3] += 1.0 / 3.0 + s * (np.eye(3) - 1.0 / 3.0)[:, :, None]
-    for k in range(3, nc):
-        Rp[k, k] += s
-    Zv, r2, pos = Zv.copy(), r2.copy(), pos.copy()
-    Zv[ret], r2[ret], pos[ret] = zv_rho2(Z[:, ret])
-    return Z, ret, Rp, (Zv, r2, pos)
 
 
 def trial(mat, path: BreakagePath, eps, strain_n, Z_n, t_n) -> _Trial:
@@ -694,7 +550,7 @@ def hardening(mat, path, tr: _Trial, a, ia, ons: _Onset, land, t_o, sat_o, b, wh
 
 
 def walk(mat, path: BreakagePath, points, where, t0, eta0, Zv_n, dh, c0, phi0, start0, shear):
-    """:meth:`.yield_roots.PathRoots.walk` on the block's ``points`` with this
+    """:meth:`.path_roots.PathRoots.walk` on the block's ``points`` with this
     material's tolerances and yield shear term (its root tables are built once per path);
     records the points that do not converge (:func:`check`)."""
     roots = mat._path_roots(path)
