@@ -182,7 +182,9 @@ def test_host_io_and_core_import_no_model_even_transitively():
         n for n in known if _top(n) == "fem" or (n.startswith("breakmat") and not _is_app(n))
     ]
     checked = [n for n in checked if not _is_model(n)]
-    assert "breakmat.registry" in checked and "fem.config" in checked and "breakmat.io.toml" in checked
+    assert (
+        "breakmat.registry" in checked and "fem.config" in checked and "breakmat.io.toml" in checked
+    )
     for name in checked:
         reached = sorted(m for m in _closure(name, graph, known) if _is_model(m))
         assert reached == [], (name, reached)
@@ -213,3 +215,42 @@ def test_fem_imports_no_app_module_and_not_the_package():
             assert not _is_app(dep), (name, dep)
             if dep == "breakmat":  # the package re-exports the model lazily
                 raise AssertionError(f"{name} imports the breakmat package; import a module")
+
+
+#: The size rules of the library and the host (issue 26): lines per module, lines of code per
+#: function (its docstring, blank lines and comments aside).
+MAX_MODULE_LINES, MAX_FUNCTION_LINES = 600, 80
+
+
+def _code_lines(node, lines) -> int:
+    first = node.body[0]
+    doc = (
+        range(first.lineno, first.end_lineno + 1)
+        if isinstance(first, ast.Expr)
+        and isinstance(getattr(first, "value", None), ast.Constant)
+        and isinstance(first.value.value, str)
+        else range(0)
+    )
+    return sum(
+        1
+        for i in range(node.lineno, node.end_lineno + 1)
+        if i not in doc and lines[i - 1].strip() and not lines[i - 1].strip().startswith("#")
+    )
+
+
+def test_modules_and_functions_are_short():
+    """No module of breakmat/ or fem/ over 600 lines, no function over 80 lines of code."""
+    root = Path(breakmat.__file__).parent.parent
+    long_modules, long_functions = [], []
+    for p in sorted([*(root / "breakmat").rglob("*.py"), *(root / "fem").rglob("*.py")]):
+        src = p.read_text()
+        lines = src.splitlines()
+        if len(lines) > MAX_MODULE_LINES:
+            long_modules.append(f"{p.relative_to(root)}: {len(lines)} lines")
+        for node in ast.walk(ast.parse(src)):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                n = _code_lines(node, lines)
+                if n > MAX_FUNCTION_LINES:
+                    long_functions.append(f"{p.relative_to(root)}:{node.lineno} {node.name}: {n}")
+    assert not long_modules, long_modules
+    assert not long_functions, long_functions
