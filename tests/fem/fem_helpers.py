@@ -122,3 +122,17 @@ class SlowerElsewhere:
         if os.getpid() != self.home:
             time.sleep(self.delay * strain.shape[0])
         return self.lin.update(strain, state)
+
+
+def fe_config(kind: str | None = None, *, mesh=None, vtu: bool = False, **tables) -> dict:
+    """The user config of an FE test run: the tables given by name (``boundary={...}``,
+    ``loading={...}``, ``solver={...}``, ...), ``mesh`` as ``(nr, nz)`` or a table, the problem's
+    ``kind`` when not the oedometer, and no VTU unless ``vtu``; the rest is the problem's
+    default config. A table given as ``output={...}`` is merged with the VTU switch."""
+    cfg = {name: dict(table) for name, table in tables.items()}
+    if kind is not None:
+        cfg["problem"] = {"kind": kind}
+    if mesh is not None:
+        cfg["mesh"] = {"nr": mesh[0], "nz": mesh[1]} if isinstance(mesh, tuple) else dict(mesh)
+    cfg["output"] = {"vtu": vtu, **cfg.get("output", {})}
+    return cfg

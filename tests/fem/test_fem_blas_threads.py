@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from fem_helpers import fe_config
 from threadpoolctl import ThreadpoolController
 
 from fem import config
@@ -24,8 +25,12 @@ def _record_during_solves(oed, controller):
     solve = linear.solve
 
     def recording(A, b, atol):
-        seen.append((_counts(controller.select(internal_api="openblas")),
-                     _counts(controller.select(internal_api="mkl"))))
+        seen.append(
+            (
+                _counts(controller.select(internal_api="openblas")),
+                _counts(controller.select(internal_api="mkl")),
+            )
+        )
         return solve(A, b, atol)
 
     linear.solve = recording
@@ -33,12 +38,11 @@ def _record_during_solves(oed, controller):
 
 
 def _oedometer():
-    user = {
-        "mesh": {"nr": 3, "nz": 2},
-        "loading": {"targets": [20e6], "steps": [2]},
-        "solver": {"linear": "superlu-reuse-run"},
-        "output": {"vtu": False},
-    }
+    user = fe_config(
+        mesh=(3, 2),
+        loading={"targets": [20e6], "steps": [2]},
+        solver={"linear": "superlu-reuse-run"},
+    )
     return build(config.load(user))
 
 

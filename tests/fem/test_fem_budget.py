@@ -4,6 +4,7 @@ for the machine or with too many steps is refused naming the keys, unless --forc
 from __future__ import annotations
 
 import pytest
+from fem_helpers import fe_config
 
 from breakmat.app import cli
 from fem import budget, config
@@ -22,9 +23,7 @@ def test_disk_estimate_matches_what_a_run_writes(tmp_path):
 def test_disk_estimate_with_the_checkpoint_matches_what_a_run_writes(tmp_path):
     """The checkpoint (the command line's runs always keep one) is counted once; on a mesh
     where it dominates the output the estimate still holds."""
-    cfg = config.load(
-        {"mesh": {"nr": 20, "nz": 20}, "loading": {"steps": [2, 1]}, "output": {"vtu": False}}
-    )
+    cfg = config.load(fe_config(mesh=(20, 20), loading={"steps": [2, 1]}))
     est = budget.estimate(cfg, checkpoint=True)
     res = run(cfg, tmp_path, progress=False, checkpoint=True)
     written = sum(p.stat().st_size for p in tmp_path.glob("oedometer*"))

@@ -10,6 +10,7 @@ import json
 
 import numpy as np
 import pytest
+from fem_helpers import fe_config
 
 from breakmat.app import cli
 from breakmat.io import toml
@@ -17,7 +18,7 @@ from fem import config
 from fem.run import run
 from fem.solver import NewtonOptions, NewtonSolver
 
-SMALL = {"mesh": {"nr": 3, "nz": 3}, "output": {"vtu": False}}
+SMALL = fe_config(mesh=(3, 3))
 LINEAR_SEATED = {"model": "linear_elastic", "E": 1e8, "nu": 0.3, "p0": 1e5}
 
 

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from fem_helpers import fe_config
 
 from fem import problems
 from fem.run import run
@@ -16,15 +17,14 @@ E, NU, A = 50e6, 0.3, 0.1
 
 def _elastic(size: float, nr_footing: int, nr: int, nz: int, grading: float = 1.2):
     cfg = problems.load(
-        {
-            "problem": {"kind": "footing"},
-            "material": {"model": "linear_elastic", "E": E, "nu": NU, "p0": 0.0},
-            "geometry": {"footing_radius": A, "layer_radius": size * A, "layer_depth": size * A},
-            "mesh": {"nr_footing": nr_footing, "nr": nr, "nz": nz, "grading": grading},
-            "loading": {"control": "force", "targets": [1e5], "steps": [1]},
-            "output": {"vtu": False},
-            "solver": {"processes": 1},
-        }
+        fe_config(
+            "footing",
+            material={"model": "linear_elastic", "E": E, "nu": NU, "p0": 0.0},
+            geometry={"footing_radius": A, "layer_radius": size * A, "layer_depth": size * A},
+            mesh={"nr_footing": nr_footing, "nr": nr, "nz": nz, "grading": grading},
+            loading={"control": "force", "targets": [1e5], "steps": [1]},
+            solver={"processes": 1},
+        )
     )
     t = run(cfg, None, progress=False).table
     P, s = t["F_footing"][-1], t["settlement"][-1]
@@ -48,12 +48,11 @@ def test_the_rigid_punch_on_a_large_layer():
 @pytest.mark.slow
 def test_the_default_crushable_layer_breaks_under_the_footing():
     cfg = problems.load(
-        {
-            "problem": {"kind": "footing"},
-            "loading": {"targets": [0.01, 0.009], "steps": [10, 2]},
-            "mesh": {"nr_footing": 6, "nr": 10, "nz": 12},
-            "output": {"vtu": False},
-        }
+        fe_config(
+            "footing",
+            loading={"targets": [0.01, 0.009], "steps": [10, 2]},
+            mesh={"nr_footing": 6, "nr": 10, "nz": 12},
+        )
     )
     res = run(cfg, None, progress=False)
     t = res.table

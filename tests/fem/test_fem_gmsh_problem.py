@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from fem_helpers import fe_config
 
 from breakmat.app import cli
 from breakmat.io.csvdata import read_columns
@@ -15,12 +16,11 @@ from fem.oedometer import build
 from fem.run import run
 
 MESHES = Path(__file__).resolve().parents[2] / "examples" / "meshes"
-RUN = {
-    "boundary": {"wall": "coulomb", "wall_friction": 0.2},
-    "loading": {"control": "force", "targets": [60e6], "steps": [4]},
-    "output": {"vtu": False},
-    "solver": {"processes": 1},
-}
+RUN = fe_config(
+    boundary={"wall": "coulomb", "wall_friction": 0.2},
+    loading={"control": "force", "targets": [60e6], "steps": [4]},
+    solver={"processes": 1},
+)
 
 
 def _table(mesh: dict):
@@ -51,6 +51,23 @@ def test_a_mesh_of_another_size_or_without_the_groups_is_refused():
 def test_the_cli_takes_the_mesh_file_relative_to_the_config(tmp_path):
     (tmp_path / "ring.msh").write_bytes((MESHES / "ring_quad9.msh").read_bytes())
     conf = tmp_path / "c.toml"
-    conf.write_text('[mesh]\nfile = "ring.msh"\n[loading]\ntargets = [1e6]\nsteps = [2]\n[output]\nvtu = false\n')
-    assert cli.main(["-q", "oedometer", str(conf), "--out", str(tmp_path / "o"), "--no-progress", "--no-plots"]) == 0
-    assert read_columns(tmp_path / "o" / "oedometer.csv")["sigma_v_platen"][-1] == pytest.approx(1e6)
+    conf.write_text(
+        '[mesh]\nfile = "ring.msh"\n[loading]\ntargets = [1e6]\nsteps = [2]\n[output]\nvtu = false\n'
+    )
+    assert (
+        cli.main(
+            [
+                "-q",
+                "oedometer",
+                str(conf),
+                "--out",
+                str(tmp_path / "o"),
+                "--no-progress",
+                "--no-plots",
+            ]
+        )
+        == 0
+    )
+    assert read_columns(tmp_path / "o" / "oedometer.csv")["sigma_v_platen"][-1] == pytest.approx(
+        1e6
+    )

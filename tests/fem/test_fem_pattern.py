@@ -4,7 +4,7 @@ per pattern done once on a frictional ring, whose boundary terms come and go wit
 import numpy as np
 import pytest
 import scipy.sparse as sp
-from fem_helpers import installed
+from fem_helpers import fe_config, installed
 
 import fem.direct as direct
 import fem.linalg as linalg
@@ -116,13 +116,12 @@ def test_a_frictional_ring_keeps_one_pattern_for_the_run(monkeypatch, linear):
     monkeypatch.setattr(linalg.Condensation, "_build", counting_build)
     monkeypatch.setattr(direct, "fill_ordering", counting_order)
     monkeypatch.setattr(direct.Pardiso, "_call", counting_call)
-    cfg = {
-        "mesh": {"nr": 6, "nz": 6},
-        "boundary": {"wall": "coulomb", "wall_friction": 0.2},
-        "loading": {"steps": [8, 3]},
-        "solver": {"linear": linear},
-        "output": {"vtu": False},
-    }
+    cfg = fe_config(
+        mesh=(6, 6),
+        boundary={"wall": "coulomb", "wall_friction": 0.2},
+        loading={"steps": [8, 3]},
+        solver={"linear": linear},
+    )
     res = run(cfg, None, progress=False)
     slips = [r for r in res.reports if r.iterations > 0]
     assert len(slips) == 11

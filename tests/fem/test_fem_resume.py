@@ -12,7 +12,7 @@ import time
 import meshio
 import numpy as np
 import pytest
-from fem_helpers import installed, interrupt_after
+from fem_helpers import fe_config, installed, interrupt_after
 
 from breakmat.app.oedometer_cli import main as cli_main
 from breakmat.io.stamp import leading_comments
@@ -222,13 +222,12 @@ def test_resume_with_the_factorisation_kept_across_steps_is_bitwise(tmp_path, mo
     ``"auto"`` is recorded as the back end it stands for."""
     from fem.linalg import ReusedFactorisation, auto_linear_solver
 
-    cfg = {
-        "mesh": {"nr": 6, "nz": 6},
-        "loading": {"steps": [6, 3]},
-        "boundary": {"wall": "coulomb", "wall_friction": 0.2},
-        "solver": {"linear": linear},
-        "output": {"vtu": False},
-    }
+    cfg = fe_config(
+        mesh=(6, 6),
+        loading={"steps": [6, 3]},
+        boundary={"wall": "coulomb", "wall_friction": 0.2},
+        solver={"linear": linear},
+    )
     ref = run(cfg, tmp_path / "ref", progress=False)
     out = tmp_path / "run"
     with pytest.raises(KeyboardInterrupt):

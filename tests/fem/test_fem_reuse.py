@@ -10,7 +10,7 @@ import sys
 import numpy as np
 import pytest
 import scipy.sparse as sp
-from fem_helpers import CubicVolumetric, interrupt_after
+from fem_helpers import CubicVolumetric, fe_config, interrupt_after
 
 from breakmat.models.shen_liu_2019.errors import BreakageError
 from fem import config
@@ -34,13 +34,12 @@ SAME = 1e-9
 
 def breaking_run(linear: str, wall: str):
     """The default slag config on a 4 x 3 mesh, loaded in 8 steps to 100 MPa (into breakage)."""
-    user = {
-        "mesh": {"nr": 4, "nz": 3, "distortion": 0.1},
-        "boundary": {"wall": wall},
-        "loading": {"targets": [100e6], "steps": [8]},
-        "solver": {"linear": linear},
-        "output": {"vtu": False},
-    }
+    user = fe_config(
+        mesh={"nr": 4, "nz": 3, "distortion": 0.1},
+        boundary={"wall": wall},
+        loading={"targets": [100e6], "steps": [8]},
+        solver={"linear": linear},
+    )
     if wall == "rough":
         user["material"] = {"p0": 1e5}  # seated: no tension at the top corner
     oed = build(config.load(user))

@@ -7,19 +7,19 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from fem_helpers import fe_config
 
 from breakmat import driver, registry
 from fem import problems
 from fem.run import run
 
 N_C, N_S, EPS = 5, 10, 0.05
-BASE = {
-    "problem": {"kind": "triaxial"},
-    "mesh": {"nr": 2, "nz": 4},
-    "loading": {"consolidation_steps": N_C, "targets": [EPS], "steps": [N_S]},
-    "output": {"vtu": False},
-    "solver": {"processes": 1},
-}
+BASE = fe_config(
+    "triaxial",
+    mesh=(2, 4),
+    loading={"consolidation_steps": N_C, "targets": [EPS], "steps": [N_S]},
+    solver={"processes": 1},
+)
 
 
 def _driver_path(cfg):
@@ -54,7 +54,9 @@ def test_smooth_ends_follow_the_point_driver(cell_pressure, breaks):
     # the cell pressure and the stage
     assert t["sigma_c"][N_C:] == pytest.approx(cell_pressure, rel=1e-14)
     np.testing.assert_array_equal(t["stage"], [0.0] * (N_C + 1) + [1.0] * N_S)
-    np.testing.assert_allclose(t["eps_a"][N_C:] - t["eps_a"][N_C], np.linspace(0, EPS, N_S + 1), atol=1e-14)
+    np.testing.assert_allclose(
+        t["eps_a"][N_C:] - t["eps_a"][N_C], np.linspace(0, EPS, N_S + 1), atol=1e-14
+    )
     # homogeneous: the lateral face moves by eps_rr R, eps_rr = (eps_a - eps_v) / 2
     np.testing.assert_allclose(t["bulge"], (t["eps_a"] - t["eps_v"]) / 2, rtol=0, atol=1e-12)
     # statics: the platen's force is the base's

@@ -15,7 +15,7 @@ import sys
 
 import numpy as np
 import pytest
-from fem_helpers import linear
+from fem_helpers import fe_config, linear
 
 from fem import tuning
 from fem.update_pool import UpdatePool
@@ -176,12 +176,11 @@ def _spy_on_run(monkeypatch):
     return seen
 
 
-TINY = {
-    "material": {"model": "linear_elastic", "E": 80e6, "nu": 0.3},
-    "mesh": {"nr": 2, "nz": 2},
-    "loading": {"control": "displacement", "targets": [0.01], "steps": [2], "spacing": "linear"},
-    "output": {"vtu": False},
-}
+TINY = fe_config(
+    material={"model": "linear_elastic", "E": 80e6, "nu": 0.3},
+    mesh=(2, 2),
+    loading={"control": "displacement", "targets": [0.01], "steps": [2], "spacing": "linear"},
+)
 
 
 def test_breakmat_oedometer_runs_inside_the_tuning(tmp_path, monkeypatch, capsys):

@@ -10,7 +10,7 @@ import sys
 
 import numpy as np
 import pytest
-from fem_helpers import BrittleLinear, SlowerElsewhere, linear
+from fem_helpers import BrittleLinear, SlowerElsewhere, fe_config, linear
 
 from breakmat.contract import MaterialError
 from fem import config
@@ -227,11 +227,7 @@ def test_bad_processes_name_the_value(bad):
 
 def test_an_oedometer_on_two_processes_is_the_serial_run_bit_for_bit():
     """Newton on a breaking oedometer: the same iterates, the same answer."""
-    user = {
-        "mesh": {"nr": 4, "nz": 3},
-        "loading": {"targets": [120e6, 20e6], "steps": [4, 2]},
-        "output": {"vtu": False},
-    }
+    user = fe_config(mesh=(4, 3), loading={"targets": [120e6, 20e6], "steps": [4, 2]})
     runs = []
     for processes in (1, 2):
         cfg = config.load({**user, "solver": {"processes": processes}})
