@@ -31,6 +31,10 @@ from .solver import Committed, NewtonSolver, Problem, StepReport
 
 __all__ = ["STEP_UNITS", "BoundaryValueProblem", "vector_basis"]
 
+#: The largest out-of-balance force of a seated state, relative to its forces (round-off is
+#: about 1e-15 of them; regions seated at different stresses give 1e-2 and more).
+SEATED_RTOL = 1e-8
+
 #: The Newton statistics of each step, after every other column of a response.
 STEP_UNITS = {"newton_iterations": "-", "cuts": "-"}
 
@@ -96,7 +100,23 @@ class BoundaryValueProblem:
         t0 = self.initial_control(c)
         if t0 != 0.0:
             c = Committed(t0, c.u, c.state, c.stress, c.tangent, c.f_int, c.boundary)
+        self._check_seated(c)
         return c
+
+    def _check_seated(self, c: Committed) -> None:
+        """A seated state out of equilibrium (by more than :data:`SEATED_RTOL` of its forces)
+        is refused: e.g. regions whose materials seat at different vertical stresses, one
+        above the other."""
+        res, scale = self.solver.out_of_balance(c)
+        if res > SEATED_RTOL * scale:
+            sz, sr = -c.stress[..., 1], -c.stress[..., 0]
+            raise ValueError(
+                f"the seated state is not in equilibrium: out-of-balance force {res:.4g} N, "
+                f"{res / scale:.3g} of its forces; the seating stresses differ from point to "
+                f"point (-sigma_zz from {sz.min():.6g} to {sz.max():.6g} Pa, -sigma_rr from "
+                f"{sr.min():.6g} to {sr.max():.6g} Pa): give the regions' materials seating "
+                "stresses (p0, k0) whose tractions agree across their interfaces"
+            )
 
     def programme(self, t0: float) -> np.ndarray:
         """The control values of the steps from the seated value ``t0``."""
@@ -225,7 +245,8 @@ class BoundaryValueProblem:
         The quadrature points are binned by z into ``nbins`` slabs of equal height (default
         :meth:`depth_slabs`); each column is the volume mean (weights 2 pi r dx) over a slab:
         ``z`` (the slab's centre, m), ``sigma_v`` (-sigma_zz, Pa, compression positive) and
-        every output field of the material.
+        every output field of the material (a field some regions' materials do not have: its
+        mean over the slab's points that have it, NaN in a slab of none).
         """
         nbins = self.depth_slabs() if nbins is None else nbins
         z0 = float(self.mesh.p[1].min())
@@ -236,5 +257,14 @@ class BoundaryValueProblem:
         fields = {"sigma_v": -c.stress[..., 1], **self.fields(c)}
         out = {"z": z0 + (np.arange(nbins) + 0.5) * self.height / nbins}
         for name, v in fields.items():
-            out[name] = np.bincount(k, wv * np.asarray(v, dtype=float).ravel(), nbins) / vol
+            v = np.asarray(v, dtype=float).ravel()
+            defined = np.isfinite(v)
+            if defined.all():
+                out[name] = np.bincount(k, wv * v, nbins) / vol
+            else:  # a field of some regions' materials: the mean over its points (NaN: none)
+                wd = np.where(defined, wv, 0.0)
+                with np.errstate(invalid="ignore", divide="ignore"):
+                    out[name] = np.bincount(k, wd * np.where(defined, v, 0.0), nbins) / (
+                        np.bincount(k, wd, nbins)
+                    )
         return out

@@ -32,6 +32,13 @@ Schema (SI units)::
                 layers = [{z_top = ..., lam_min = ..., D = ...}, ...] bottom first, z_top in m
                 increasing, the last one >= geometry.height; an element belongs to the first
                 layer whose z_top lies above its centroid. Not used by linear_elastic.
+    [[region]]  (optional, any number; fem.sections.regions_section) a part of the mesh with a
+                material of its own: group = a physical surface of mesh.file, or z_top (m,
+                bottom first, as layers) on the built-in mesh; name (optional); material =
+                {model = ..., parameters} (the keys not given are [material]'s when the model
+                is the same); the model's initial section, e.g. gradation = {lam_min, D}
+                (the keys not given are the top-level section's). The regions cover the mesh,
+                seat in equilibrium (fem.bvp) and exclude [gradation] layers; docs/meshes.md
     [loading]   control = "pressure" (a flexible platen; targets: vertical platen stress, Pa,
                 compression positive, in [0, 1e10] as every stress of a config,
                 breakmat.io.toml.MAX_STRESS) | "force" (a rigid platen under force control, as
@@ -88,6 +95,7 @@ from .sections import (
     merge_config,
     output_section,
     read_source,
+    sections_of,
     solver_section,
     to_toml,
 )
@@ -199,6 +207,7 @@ class OedometerConfig:
     measured_gradations: tuple = ()  # ((sigma_v in Pa, csv path, unit or None), ...)
     kind: str = "oedometer"
     mesh_file: str = ""  # a gmsh mesh of the ring (fem.oedometer.ring_mesh), "" for the built-in
+    regions: tuple = ()  # fem.sections.Region, one per [[region]] table
 
     @property
     def elements(self) -> int:
@@ -242,12 +251,14 @@ def from_dict(user: dict) -> OedometerConfig:
     if not isinstance(user, dict):
         raise ValueError(f"config must be a table; got {user!r}")
     raw = merge_config(default_dict(), user, also=_spacing_default)
-    sec = {name: Section(name, table) for name, table in raw.items()}
+    sec = sections_of(raw)
     kind = sec.pop("problem").choice("kind", ("oedometer",))
     geometry = _geometry(sec.pop("geometry"))
     mesh = _mesh(sec.pop("mesh"))
     boundary = _boundary(sec.pop("boundary"))
-    model, material, layers = material_section(raw, sec, geometry["height"], default_dict())
+    model, material, layers, regions = material_section(
+        raw, sec, geometry["height"], default_dict(), mesh["mesh_file"]
+    )
     return OedometerConfig(
         **geometry,
         **mesh,
@@ -255,6 +266,7 @@ def from_dict(user: dict) -> OedometerConfig:
         model=model,
         material=material,
         layers=layers,
+        regions=regions,
         **_loading(sec.pop("loading")),
         solver=solver_section(sec.pop("solver")),
         **output_section(sec.pop("output")),

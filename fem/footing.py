@@ -51,6 +51,7 @@ from .sections import (
     merge_config,
     output_section,
     read_source,
+    sections_of,
     solver_section,
 )
 from .solver import Committed, NewtonOptions
@@ -168,6 +169,7 @@ class FootingConfig:
     measured_csv: str = ""
     measured_gradations: tuple = ()
     mesh_file: str = ""  # (its structured mesh only, for now)
+    regions: tuple = ()  # fem.sections.Region, one per [[region]] table
 
     @property
     def elements(self) -> int:
@@ -200,7 +202,7 @@ def from_dict(user: dict) -> FootingConfig:
         raise ValueError(f"config must be a table; got {user!r}")
     default = default_dict()
     raw = merge_config(default, user)
-    sec = {name: Section(name, table) for name, table in raw.items()}
+    sec = sections_of(raw)
     kind = sec.pop("problem").choice("kind", ("footing",))
     g = sec.pop("geometry")
     names = ("footing_radius", "layer_radius", "layer_depth")
@@ -225,7 +227,7 @@ def from_dict(user: dict) -> FootingConfig:
         )
     base = b.choice("base", ("bonded", "smooth"))
     b.done()
-    model, material, layers = material_section(raw, sec, geometry["layer_depth"], default)
+    model, material, layers, regions = material_section(raw, sec, geometry["layer_depth"], default)
     loading = _loading(sec.pop("loading"), geometry["layer_depth"])
     return FootingConfig(
         kind=kind,
@@ -237,6 +239,7 @@ def from_dict(user: dict) -> FootingConfig:
         model=model,
         material=material,
         layers=layers,
+        regions=regions,
         **loading,
         solver=solver_section(sec.pop("solver")),
         **output_section(sec.pop("output")),

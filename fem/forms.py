@@ -83,6 +83,19 @@ def volume_weights(basis) -> np.ndarray:
     return TWO_PI * basis.global_coordinates()[0] * basis.dx
 
 
+def volume_mean(w: np.ndarray, v) -> float:
+    """The volume mean of the field ``v`` at the quadrature points of weights ``w``, over the
+    points where it is defined (finite: a region's material may not have it); NaN where it
+    is defined nowhere."""
+    v = np.asarray(v, dtype=float)
+    defined = np.isfinite(v)
+    if defined.all():
+        return float(np.sum(w * v) / np.sum(w))
+    if not defined.any():
+        return float("nan")
+    return float(np.sum(w[defined] * v[defined]) / np.sum(w[defined]))
+
+
 @LinearForm
 def _facet_area(v, w):
     return (v[0] + v[1]) * (TWO_PI * np.asarray(w.x)[0])

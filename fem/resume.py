@@ -55,6 +55,10 @@ def _config_difference(there: dict, here: dict, ignore=("measured",)) -> str:
         if sec in ignore:
             continue
         a, b = there.get(sec, {}), here.get(sec, {})
+        if isinstance(a, list) or isinstance(b, list):  # e.g. the [[region]] tables, whole
+            if a != b:
+                return f"{sec} = {a!r} there, {b!r} here"
+            continue
         for key in sorted(set(a) | set(b)):
             if (sec, key) in ANSWER_NEUTRAL:
                 continue

@@ -32,6 +32,7 @@ from breakmat.io.stamp import stamp
 from breakmat.io.table import header_cells, read_table
 
 from . import problems
+from .forms import volume_mean
 from .oedometer import Oedometer
 from .output import (
     ResponseCSV,
@@ -334,7 +335,7 @@ class _Recorder:
             "cuts": 0 if report is None else report.cuts,
         }
         for k, v in fields.items():
-            row[f"mean_{k}"] = float(np.sum(w * v) / np.sum(w))
+            row[f"mean_{k}"] = volume_mean(w, v)
         row.update(self._energies(c))
         for k in self.columns:
             self.table[k].append(row[k])

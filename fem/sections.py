@@ -6,6 +6,7 @@ sections, ``[material]`` and its initial fields (uniform or by layers), ``[solve
 
 from __future__ import annotations
 
+import copy
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -71,7 +72,18 @@ def merge_config(default: dict, user: dict, also=None) -> dict:
         base = _base_of(name, base, table)
         return base if also is None else also(name, base, table)
 
-    return merge(default, user, optional=(section,) if section else (), base_of=base_of)
+    user = dict(user)
+    regions = user.pop(REGION, None)
+    out = merge(default, user, optional=(section,) if section else (), base_of=base_of)
+    if regions is not None:  # the user's [[region]] tables replace any of the default's
+        out[REGION] = copy.deepcopy(regions)
+    return out
+
+
+def sections_of(raw: dict) -> dict:
+    """The :class:`~breakmat.io.toml.Section` of each table of a merged config (its
+    ``[[region]]`` list aside: :func:`material_section` reads it)."""
+    return {name: Section(name, table) for name, table in raw.items() if name != REGION}
 
 
 def solver_section(s: Section) -> dict:
@@ -130,10 +142,20 @@ def _measured_gradations(items) -> tuple:
     return tuple(out)
 
 
-def material_section(raw: dict, sec: dict, height: float, default: dict) -> tuple[str, dict, tuple]:
-    """``(model, parameters, layers)``: the ``[material]`` table and the material's initial
-    section, validated by the material's own spec (:mod:`breakmat.registry`); ``default`` is
-    the problem's default config (its initial section is dropped for a model without it)."""
+def material_section(
+    raw: dict, sec: dict, height: float, default: dict, mesh_file: str = ""
+) -> tuple[str, dict, tuple, tuple]:
+    """``(model, parameters, layers, regions)``: the ``[material]`` table and the material's
+    initial section, validated by the material's own spec (:mod:`breakmat.registry`), and the
+    ``[[region]]`` tables (:func:`regions_section`); ``default`` is the problem's default
+    config (its initial section is dropped for a model without it), ``mesh_file`` the
+    problem's gmsh mesh ("" for a built-in one)."""
+    model, material, layers = _material(raw, sec, height, default)
+    regions = regions_section(raw, model, layers, height, mesh_file)
+    return model, material, layers, regions
+
+
+def _material(raw: dict, sec: dict, height: float, default: dict) -> tuple[str, dict, tuple]:
     table = sec.pop("material").table
     model = table.pop("model", None)
     spec = registry.get(model)
@@ -153,6 +175,114 @@ def material_section(raw: dict, sec: dict, height: float, default: dict) -> tupl
     else:
         layers = (Layer(height, spec.initial_fields(table, name)),)
     return model, material, layers
+
+
+#: The name of a config's list of region tables (``[[region]]``).
+REGION = "region"
+
+
+@dataclass(frozen=True)
+class Region:
+    """A region of the mesh with a material of its own (:mod:`fem.regions`).
+
+    ``name`` names it in messages and output; its elements are those of the mesh file's
+    physical surface ``group``, or on a built-in mesh those with centroid z below ``z_top``
+    (m) and above the region below's (bottom first, as :class:`Layer`). ``model`` and
+    ``material`` are its material (a registered model and its parameters), ``fields`` its
+    uniform initial fields."""
+
+    name: str
+    model: str
+    material: dict
+    fields: dict
+    group: str = ""
+    z_top: float | None = None
+
+
+def regions_section(
+    raw: dict, model: str, layers: tuple, height: float, mesh_file: str
+) -> tuple:
+    """The ``[[region]]`` tables of a merged config, validated (empty without them).
+
+    Each table gives ``group`` (a physical surface of ``mesh.file``) or ``z_top`` (a built-in
+    mesh: the top of the region, m, bottom first, the last reaching the height); ``name``
+    (optional; the group, else ``region_<i>``); ``material``, a table of a model and its
+    parameters (the keys it does not give are ``[material]``'s when its model is the same;
+    of another model it gives its own, as ``[material]`` of that model would); and the table
+    of its model's initial section (for
+    shen_liu_2019 ``gradation``: lam_min, D; the keys it does not give are the top-level
+    section's when the model is the same). All regions give ``group`` or all ``z_top``.
+    """
+    items = raw.get(REGION, [])
+    if not isinstance(items, list) or not all(isinstance(t, dict) for t in items):
+        raise ValueError(f"[[region]] must be a list of tables; got {items!r}")
+    initial = registry.get(model).initial_section
+    if items and (len(layers) > 1 or "layers" in raw.get(initial or "", {})):
+        raise ValueError(
+            "give the initial fields either by layers or by [[region]] tables, not both"
+        )
+    regions = [_region(raw, model, i, t, mesh_file) for i, t in enumerate(items)]
+    names = [r.name for r in regions]
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        raise ValueError(f"[[region]] names {twice} more than one region")
+    tops = [r.z_top for r in regions if r.z_top is not None]
+    if tops and len(tops) != len(regions):
+        raise ValueError("[[region]]: give every region a group or every region a z_top")
+    for i in range(1, len(tops)):
+        if tops[i] <= tops[i - 1]:
+            raise ValueError(
+                f"region[{i}].z_top must exceed the region below's ({tops[i - 1]!r} m); "
+                f"got {tops[i]!r}"
+            )
+    if tops and tops[-1] < height:
+        raise ValueError(
+            f"region[{len(tops) - 1}].z_top must reach the mesh's height {height!r} m; got "
+            f"{tops[-1]!r}"
+        )
+    return tuple(regions)
+
+
+def _region(raw: dict, model: str, i: int, table: dict, mesh_file: str) -> Region:
+    where = f"region[{i}]"
+    t = Section(where, dict(table))
+    group = t.pop("group", required=False)
+    z_top = t.pop("z_top", required=False)
+    if (group is None) == (z_top is None):
+        raise ValueError(f"{where} needs group (a physical surface of mesh.file) or z_top, one")
+    if group is not None:
+        if not isinstance(group, str) or not group:
+            raise ValueError(f"{where}.group must be the name of a physical surface; got {group!r}")
+        if not mesh_file:
+            raise ValueError(
+                f"{where}.group = {group!r} names a physical surface of a mesh file, and the "
+                "problem's mesh is built in (mesh.file is not set): give z_top instead"
+            )
+    else:
+        z_top = check_length(z_top, f"{where}.z_top")
+    name = t.pop("name", required=False)
+    name = (group or f"region_{i}") if name is None else name
+    if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9_.-]+", name):
+        raise ValueError(
+            f"{where}.name must be a word of letters, digits, '_', '.', '-'; got {name!r}"
+        )
+    mat = t.pop("material", required=False) or {}
+    if not isinstance(mat, dict):
+        raise ValueError(f"{where}.material must be a table; got {mat!r}")
+    own = mat.get("model", model)
+    spec = registry.get(own)
+    base = {k: v for k, v in raw["material"].items() if k != "model"} if own == model else {}
+    own_keys = {k: v for k, v in mat.items() if k != "model"}
+    params = spec.parameters({**base, **own_keys}, f"{where}.material")
+    fields = {}
+    if spec.initial_section is not None:
+        top = raw.get(spec.initial_section, {}) if own == model else {}
+        given = t.pop(spec.initial_section, required=False) or {}
+        if not isinstance(given, dict):
+            raise ValueError(f"{where}.{spec.initial_section} must be a table; got {given!r}")
+        fields = spec.initial_fields({**top, **given}, f"{where}.{spec.initial_section}")
+    t.done()
+    return Region(name, own, params, fields, group or "", z_top)
 
 
 def layers_section(spec, name: str, value, height: float) -> tuple:

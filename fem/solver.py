@@ -405,6 +405,14 @@ class NewtonSolver:
         self.force_floor = float(np.linalg.norm(f_int))
         return Committed(float(t0), u, state0, stress, tangent, f_int, p.initial_boundary_state())
 
+    def out_of_balance(self, c: Committed) -> tuple[float, float]:
+        """The free-DOF residual norm of the committed solution ``c`` and its force scale
+        max(|f_int|, |f_ext|), N."""
+        kdiag = self.assembler.stiffness(c.tangent).diagonal()
+        f_ext, _, _, _ = self.problem.boundary(c.u, c.t, c.boundary, c.f_int, kdiag)
+        res = float(np.linalg.norm((f_ext - c.f_int)[self.problem.free]))
+        return res, float(max(np.linalg.norm(c.f_int), np.linalg.norm(f_ext)))
+
     def tolerance(self, scale: float) -> float:
         """The largest free-DOF residual norm of a converged iterate at the force scale
         ``scale``, N: rtol times the scale, at least :attr:`force_floor`, plus atol."""

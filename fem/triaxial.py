@@ -57,6 +57,7 @@ from .sections import (
     merge_config,
     output_section,
     read_source,
+    sections_of,
     solver_section,
 )
 from .solver import Committed, NewtonOptions
@@ -185,6 +186,7 @@ class TriaxialConfig:
     measured_csv: str = ""
     measured_gradations: tuple = ()
     mesh_file: str = ""  # (its structured mesh only, for now)
+    regions: tuple = ()  # fem.sections.Region, one per [[region]] table
 
     @property
     def elements(self) -> int:
@@ -219,7 +221,7 @@ def from_dict(user: dict) -> TriaxialConfig:
         raise ValueError(f"config must be a table; got {user!r}")
     default = default_dict()
     raw = merge_config(default, user)
-    sec = {name: Section(name, table) for name, table in raw.items()}
+    sec = sections_of(raw)
     kind = sec.pop("problem").choice("kind", ("triaxial",))
     g = sec.pop("geometry")
     geometry = {k: check_length(g.pop(k), f"geometry.{k}") for k in ("radius", "height")}
@@ -236,7 +238,7 @@ def from_dict(user: dict) -> TriaxialConfig:
     if not isinstance(on_top, bool):
         raise ValueError(f"boundary.cell_on_top must be true or false; got {on_top!r}")
     b.done()
-    model, material, layers = material_section(raw, sec, geometry["height"], default)
+    model, material, layers, regions = material_section(raw, sec, geometry["height"], default)
     loading = _loading(sec.pop("loading"))
     return TriaxialConfig(
         kind=kind,
@@ -248,6 +250,7 @@ def from_dict(user: dict) -> TriaxialConfig:
         model=model,
         material=material,
         layers=layers,
+        regions=regions,
         **loading,
         solver=solver_section(sec.pop("solver")),
         **output_section(sec.pop("output")),

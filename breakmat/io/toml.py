@@ -216,10 +216,14 @@ def to_toml(raw: dict, inline_tables: bool = False) -> str:
     """Serialise a config dict (tables of scalars, lists and tables) to TOML text.
 
     A non-empty list of tables is written as ``[[section.key]]`` tables after its section, or
-    with ``inline_tables`` as an inline array (``key = [{...}, ...]``).
+    with ``inline_tables`` as an inline array (``key = [{...}, ...]``). A top-level list of
+    tables (e.g. ``[[region]]``) is written last, as ``[[name]]`` tables whose own tables are
+    inline.
     """
     lines = []
     for sec, table in raw.items():
+        if _is_table_list(table):
+            continue
         arrays = {} if inline_tables else {k: v for k, v in table.items() if _is_table_list(v)}
         lines.append(f"[{sec}]")
         for key, val in table.items():
@@ -229,6 +233,12 @@ def to_toml(raw: dict, inline_tables: bool = False) -> str:
         for key, items in arrays.items():
             for item in items:
                 lines.append(f"[[{sec}.{key}]]")
+                lines += [f"{k} = {toml_value(v)}" for k, v in item.items()]
+                lines.append("")
+    for sec, items in raw.items():
+        if _is_table_list(items):
+            for item in items:
+                lines.append(f"[[{sec}]]")
                 lines += [f"{k} = {toml_value(v)}" for k, v in item.items()]
                 lines.append("")
     return "\n".join(lines)

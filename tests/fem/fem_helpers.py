@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 import pytest
 
@@ -128,8 +130,9 @@ def fe_config(kind: str | None = None, *, mesh=None, vtu: bool = False, **tables
     """The user config of an FE test run: the tables given by name (``boundary={...}``,
     ``loading={...}``, ``solver={...}``, ...), ``mesh`` as ``(nr, nz)`` or a table, the problem's
     ``kind`` when not the oedometer, and no VTU unless ``vtu``; the rest is the problem's
-    default config. A table given as ``output={...}`` is merged with the VTU switch."""
-    cfg = {name: dict(table) for name, table in tables.items()}
+    default config. A table given as ``output={...}`` is merged with the VTU switch;
+    ``region=[...]`` gives the ``[[region]]`` tables."""
+    cfg = copy.deepcopy(tables)
     if kind is not None:
         cfg["problem"] = {"kind": kind}
     if mesh is not None:
