@@ -2,7 +2,8 @@
 
 Every problem is a :class:`fem.bvp.BoundaryValueProblem` built from a config of its own
 schema: the oedometer (:mod:`fem.config`, :mod:`fem.oedometer`; the default), the triaxial
-test (:mod:`fem.triaxial`) and the footing (:mod:`fem.footing`). :func:`load` reads any of
+test (:mod:`fem.triaxial`), the footing (:mod:`fem.footing`) and any problem on a gmsh mesh
+with its conditions by physical group (:mod:`fem.mesh_config`, :mod:`fem.mesh_problem`). :func:`load` reads any of
 them, :func:`build` makes its problem, and :func:`fem.run.run` runs it.
 
 Adding a problem
@@ -28,6 +29,7 @@ PROBLEMS = {
     "oedometer": ("fem.config", "fem.oedometer"),
     "triaxial": ("fem.triaxial", "fem.triaxial"),
     "footing": ("fem.footing", "fem.footing"),
+    "mesh": ("fem.mesh_config", "fem.mesh_problem"),
 }
 DEFAULT_KIND = "oedometer"
 

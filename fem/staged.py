@@ -82,10 +82,18 @@ class Schedule:
 class ScheduledLoad(TermDefaults):
     """The given load ``schedule(t) * unit_force`` (module docstring)."""
 
-    def __init__(self, name: str, unit_force, schedule: Callable[[float], float], columns=()):
+    def __init__(
+        self,
+        name: str,
+        unit_force,
+        schedule: Callable[[float], float],
+        columns=(),
+        control_unit: str | None = None,
+    ):
         self.name, self.schedule = name, schedule
         self.unit_force = np.asarray(unit_force, dtype=float)
         self.columns = tuple(columns)
+        self.control_unit = control_unit  # "-": a load that the load parameter drives
 
     def load(self, t: float) -> np.ndarray:
         return self.schedule(t) * self.unit_force

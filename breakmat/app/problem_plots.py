@@ -1,4 +1,5 @@
-"""Figures of the triaxial and footing problems (``breakmat triaxial``, ``breakmat footing``):
+"""Figures of the triaxial, footing and mesh problems (``breakmat triaxial``, ``breakmat
+footing``, ``breakmat solve``):
 from the response table, and a picture of a field on the mesh (matplotlib on the r-z section,
 no ParaView needed). The oedometer's figures are :mod:`breakmat.app.oedometer_plots`.
 
@@ -8,16 +9,26 @@ no ParaView needed). The oedometer's figures are :mod:`breakmat.app.oedometer_pl
   displacement against height at the last step (:func:`barrel_figure`);
 - footing: ``<basename>_load_settlement.png``, the mean bearing stress against settlement
   over the footing's radius (:func:`load_settlement_figure`); ``<basename>_field_D.png``, D
-  (or another field) under the footing at the last step (:func:`field_figure`).
+  (or another field) under the footing at the last step (:func:`field_figure`);
+- mesh: with a platen ``<basename>_load_settlement.png`` (:func:`platen_figure`), and
+  ``<basename>_field_D.png`` on the whole mesh at the last step.
 """
 
 from __future__ import annotations
+
+from pathlib import Path
 
 import numpy as np
 
 from .figkit import colours, save, subplots
 
-__all__ = ["barrel_figure", "field_figure", "load_settlement_figure", "triaxial_figure"]
+__all__ = [
+    "barrel_figure",
+    "field_figure",
+    "load_settlement_figure",
+    "platen_figure",
+    "triaxial_figure",
+]
 
 
 def triaxial_figure(table, M=None, title: str = "triaxial test"):
@@ -77,6 +88,18 @@ def load_settlement_figure(table, radius: float, title: str = "footing"):
     return fig
 
 
+def platen_figure(table, title: str = "platen"):
+    """The platen's mean bearing stress (MPa) against its settlement (mm)."""
+    t = {k: np.asarray(v, dtype=float) for k, v in table.items()}
+    fig, ax = subplots(figsize=(6.0, 4.4), layout="constrained")
+    ax.plot(1e3 * t["settlement"], t["bearing"] / 1e6, "k-o", ms=2.5)
+    ax.set_xlabel("settlement of the platen (mm)")
+    ax.set_ylabel("mean bearing stress F / A (MPa)")
+    ax.set_title(f"{title}: load-settlement")
+    ax.grid(True, alpha=0.3)
+    return fig
+
+
 def field_figure(problem, c, field: str = "D", window=None, title: str = ""):
     """The element means of an output field of a committed solution ``c`` on the problem's
     mesh (r-z section, mm), clipped to ``window`` = (r_max, depth below the top) in m."""
@@ -124,5 +147,16 @@ def problem_figures(kind: str, result, out, basename: str, dpi: int = 120) -> li
         field = spec.gradation.fields[-1] if spec.gradation is not None else "p"
         a = cfg.footing_radius
         fig = field_figure(problem, final, field, window=(min(4 * a, cfg.layer_radius), min(4 * a, cfg.layer_depth)))
+        paths.append(save(fig, out / f"{basename}_field_{field}.png", dpi))
+    elif kind == "mesh":
+        if "bearing" in table:
+            fig = platen_figure(table, Path(cfg.mesh_file).name)
+            paths.append(save(fig, out / f"{basename}_load_settlement.png", dpi))
+        field = spec.gradation.fields[-1] if spec.gradation is not None else "p"
+        p = problem.mesh.p
+        r = problem.platen_radius  # the picture around the platen, where the breakage is
+        size = (float(p[0].max()), float(p[1].max() - p[1].min()))
+        window = None if r is None else (min(4 * r, size[0]), min(4 * r, size[1]))
+        fig = field_figure(problem, final, field, window=window)
         paths.append(save(fig, out / f"{basename}_field_{field}.png", dpi))
     return paths
