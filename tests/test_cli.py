@@ -315,7 +315,7 @@ def test_figures_coarse(tmp_path, capsys):
     out = tmp_path / "fig"
     assert main(["figures", "--coarse", "--out", str(out), "--no-progress"]) == 0
     pngs = sorted(out.glob("fig*.png"))
-    assert len(pngs) == 6
+    assert len(pngs) == 7
     for p in pngs:
         assert_png(p)
     assert "Fig. 3a" in capsys.readouterr().out

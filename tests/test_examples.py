@@ -49,12 +49,28 @@ def figures(tmp_path_factory):
     return module, module.main(outdir, coarse=True), outdir
 
 
-def test_paper_figures_write_six_pngs(figures):
+def test_paper_figures_write_seven_pngs(figures):
     _, out, outdir = figures
-    assert set(out["files"]) == {"fig2", "fig3a", "fig4", "fig5", "fig6", "fig7"}
+    assert set(out["files"]) == {"fig2", "fig3a", "fig4", "fig5", "fig6", "fig7", "fig7c"}
     for path in out["files"].values():
         assert Path(path).parent == outdir
         assert_png(Path(path))
+
+
+def test_fig7_compaction_knee_steepens_with_omega(figures):
+    """Fig. 7' (THEORY section 10): the coupling angle leaves the onset of breakage where it is
+    (the yield surface does not depend on omega) and steepens the compression index past it."""
+    _, out, _ = figures
+    onsets = out["compaction_onsets"]
+    assert set(onsets) == {0.0, 45.0, 60.0, 70.0}
+    p0 = onsets[0.0]
+    assert p0 is not None and 1e6 < p0 < 1e9
+    for p in onsets.values():
+        assert p == pytest.approx(p0, rel=1e-12)
+    knee = [out["compaction_knee"][om] for om in sorted(onsets)]
+    assert all(b > a for a, b in zip(knee[:-1], knee[1:], strict=True)), knee
+    # tan^2(70) = 7.5: the knee at 70 degrees is well above the paper's (omega = 0)
+    assert knee[-1] > 1.5 * knee[0], knee
 
 
 def test_fig2_modulus_slope_one_third(figures):

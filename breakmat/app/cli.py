@@ -126,9 +126,10 @@ def _figures(argv) -> int:
         "breakmat figures",
         "Recompute the analogues of the paper's Figs. 2-7 (bulk modulus [Pa] against mean\n"
         "stress [Pa], eta map, size effect of sigma_f [Pa] against r_max [m], sigma_f against D,\n"
-        "gradation under K0 compression to sigma_v = 690 MPa, compression curve to 5 GPa)\n"
-        "with breakmat.app.figures. About 11 s of CPU time (7 s coarse); the wall time grows\n"
-        "with the machine's load (13-23 s on 2 busy cores).",
+        "gradation under K0 compression to sigma_v = 690 MPa, compression curve to 5 GPa,\n"
+        "and its knee with plastic compaction at several coupling angles) with\n"
+        "breakmat.app.figures. About 17 s of CPU time (9 s coarse); the wall time grows with\n"
+        "the machine's load.",
     )
     ap.add_argument(
         "--out", default="figures_out", metavar="DIR", help="output folder (default: %(default)s)"

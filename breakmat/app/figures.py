@@ -16,14 +16,16 @@ Objectives
               more slowly                                     ``D_rises_ever_more_slowly``
     Fig. 7    e - log sigma_m: elastic, breakage and          ``regimes`` (mean-stress ranges)
               pseudo-elastic regimes
+    Fig. 7'   (beyond the paper) Fig. 7 with plastic          ``compaction_onsets`` (one for
+              compaction at omega = 0, 45, 60, 70 degrees     every omega), ``compaction_knee``
+              (THEORY 10): a knee where crushing starts       (the index past the onset)
     ========  ==============================================  ================================
 
 Run time
-    ``breakmat figures [--out DIR]`` (or ``examples/paper_figures.py``): about 11 s of CPU
-    time (``coarse=False``; 10.5-11.6 s measured); the coarse setting of the tests takes about
-    7 s (7.0-7.8 s). The wall time grows with the machine's load: 13-23 s (coarse 11-15 s) on
-    a 2-core machine running two other jobs. About half of it is spent in the driver runs of
-    Figs. 6 and 7, the rest in plotting. Importing the module computes nothing.
+    ``breakmat figures [--out DIR]`` (or ``examples/paper_figures.py``): about 17 s of CPU
+    time (``coarse=False``); the coarse setting of the tests takes about 9 s. The wall time
+    grows with the machine's load. About half of it is spent in the driver runs of Figs. 6, 7
+    and 7', the rest in plotting. Importing the module computes nothing.
 """
 
 from __future__ import annotations
@@ -34,19 +36,29 @@ from pathlib import Path
 
 from .paper_data import (
     COARSE,
+    COMPACTION_OMEGAS,
     FULL,
     fig2_data,
     fig3_data,
     fig4_data,
     fig5_data,
     fig6_data,
+    fig7_compaction_data,
     fig7_data,
     loglog_slope,
 )
-from .paper_plots import plot_fig2, plot_fig3, plot_fig4, plot_fig5, plot_fig6, plot_fig7
+from .paper_plots import (
+    plot_fig2,
+    plot_fig3,
+    plot_fig4,
+    plot_fig5,
+    plot_fig6,
+    plot_fig7,
+    plot_fig7_compaction,
+)
 
-#: The data and plot functions :func:`make_figures` calls (6 of each): the ticks of ``tick``.
-STAGES = 12
+#: The data and plot functions :func:`make_figures` calls (7 of each): the ticks of ``tick``.
+STAGES = 14
 
 #: File names of the figures in the output folder.
 FILES = {
@@ -56,6 +68,7 @@ FILES = {
     "fig5": "fig5_breakage_stress.png",
     "fig6": "fig6_gradation.png",
     "fig7": "fig7_compression_curve.png",
+    "fig7c": "fig7_compaction.png",
 }
 
 
@@ -69,8 +82,8 @@ def make_figures(outdir, coarse: bool = False, tick=None) -> dict:
     is called after each of the :data:`STAGES` data and plot functions (a progress bar).
     """
 
-    def stage(f, *args):
-        out = f(*args)
+    def stage(f, *args, **kw):
+        out = f(*args, **kw)
         if tick is not None:
             tick()
         return out
@@ -85,6 +98,7 @@ def make_figures(outdir, coarse: bool = False, tick=None) -> dict:
     d5 = stage(fig5_data, res.n_D)
     d6 = stage(fig6_data, res.n_steps_fig6)
     d7 = stage(fig7_data, res.n_steps_fig7)
+    d7c = stage(fig7_compaction_data, res.n_steps_fig7 // 2, COMPACTION_OMEGAS)
     files = {k: outdir / name for k, name in FILES.items()}
     stage(plot_fig2, d2, d6, files["fig2"], res.dpi)
     stage(plot_fig3, d3, files["fig3a"], res.dpi)
@@ -92,7 +106,9 @@ def make_figures(outdir, coarse: bool = False, tick=None) -> dict:
     stage(plot_fig5, d5, files["fig5"], res.dpi)
     stage(plot_fig6, d6, files["fig6"], res.dpi)
     stage(plot_fig7, d7, files["fig7"], res.dpi)
+    stage(plot_fig7_compaction, d7c, files["fig7c"], res.dpi)
     out = _checks(d2, d3, d4, d5, d6, d7)
+    out.update(_compaction_checks(d7c))
     out["files"] = files
     out["seconds"] = time.perf_counter() - t0
     return out
@@ -122,6 +138,19 @@ def _checks(d2, d3, d4, d5, d6, d7) -> dict:
     }
 
 
+def _compaction_checks(d7c) -> dict:
+    """The onset of breakage per coupling angle (mean stress, Pa) and the compression index
+    just past it (the mean over the decade of stress above the onset)."""
+    knee = {}
+    for om, r in d7c.items():
+        p0, x, cc = r["onset_p"], r["p_mid"], r["compression_index"]
+        knee[om] = float(cc[(x > p0) & (x < 10 * p0)].mean()) if p0 is not None else None
+    return {
+        "compaction_onsets": {om: r["onset_p"] for om, r in d7c.items()},
+        "compaction_knee": knee,
+    }
+
+
 def paper_figures(outdir, coarse: bool = False, progress: bool = True):
     """:func:`make_figures` with a progress bar on stderr (a terminal only); (result, report)."""
     bar = None
@@ -147,8 +176,7 @@ def report(out: dict) -> str:
         f"Fig. 5  sigma_f rises with D at every Lam: {out['sigma_f_monotone_in_D']}; "
         "rises as Lam falls (Lam from 1e-3 to 0.8) at D = "
         + ", ".join(
-            f"{d:g}: {'yes' if ok else 'no'}"
-            for d, ok in out["sigma_f_rises_as_lam_falls"].items()
+            f"{d:g}: {'yes' if ok else 'no'}" for d, ok in out["sigma_f_rises_as_lam_falls"].items()
         ),
         f"Fig. 6  breakage from sigma_v ~ {out['onset_sigma_v'] / 1e6:.0f} MPa; D at "
         + ", ".join(f"{s / 1e6:g}: {d:.3f}" for s, d in out["D_levels"].items())
@@ -159,6 +187,10 @@ def report(out: dict) -> str:
             f"{k} {v[0] / 1e6:.3g}-{v[1] / 1e6:.4g}" if v else f"{k} none"
             for k, v in out["regimes"].items()
         ),
+        "Fig. 7' compression index in the decade past the onset of crushing ("
+        + ", ".join(f"{p / 1e6:.3g}" for p in sorted(set(out["compaction_onsets"].values())))
+        + " MPa): "
+        + ", ".join(f"omega {om:g}: {v:.3f}" for om, v in out["compaction_knee"].items()),
         f"{out['seconds']:.1f} s",
     ]
     return "\n".join(lines)

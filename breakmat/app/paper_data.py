@@ -308,3 +308,34 @@ def fig7_data(
         "regimes": compression_regimes(table, pseudo_rate),
         "pseudo_rate": pseudo_rate,
     }
+
+
+#: Coupling angles of the Fig. 7 analogue with plastic compaction (THEORY 10), degrees.
+COMPACTION_OMEGAS = (0.0, 45.0, 60.0, 70.0)
+
+
+def fig7_compaction_data(
+    n_steps: int,
+    omegas=COMPACTION_OMEGAS,
+    params=PARAMS,
+    gradation=GRADATION,
+    sigma_v_max=5e9,
+):
+    """The K0 run of Fig. 7 at each coupling angle ``omegas`` (THEORY 10, beyond the paper),
+    all on the same steps: per omega its table, the compression index per step and the mean
+    stress at which breakage starts (the start of the first step in which D rises)."""
+    import dataclasses
+
+    out = {}
+    for om in omegas:
+        mat_params = dataclasses.replace(params, coupling_angle=om)
+        table, _ = k0_run(mat_params, gradation, [sigma_v_max], n_steps)
+        p = table["p"]
+        breaking = np.flatnonzero(np.diff(table["D"]) > 0)
+        out[om] = {
+            "table": table,
+            "p_mid": np.sqrt(p[1:] * p[:-1]),
+            "compression_index": -np.diff(table["e"]) / np.diff(np.log10(p)),
+            "onset_p": float(p[breaking[0]]) if breaking.size else None,
+        }
+    return out

@@ -250,3 +250,27 @@ def plot_fig7(d7, path, dpi):
     b.set_xlim(1e-3, t["p"][-1] / 1e6)
     b.legend(fontsize=8, loc="upper left")
     _save(fig, path, dpi)
+
+
+def plot_fig7_compaction(d, path, dpi):
+    """Fig. 7 at several coupling angles: e against log sigma_m, and the compression index
+    (the knee at the onset of crushing, the same for every omega)."""
+    fig, (a, b) = subplots(
+        2, 1, figsize=(6.8, 6.6), sharex=True, gridspec_kw={"height_ratios": [3, 2]}
+    )
+    for om, r in d.items():
+        t = r["table"]
+        line = a.semilogx(t["p"][1:] / 1e6, t["e"][1:], lw=1.4, label=rf"$\omega$ = {om:g}$^\circ$")
+        b.semilogx(r["p_mid"] / 1e6, r["compression_index"], lw=1.2, color=line[0].get_color())
+    onset = next(iter(d.values()))["onset_p"]
+    for ax in (a, b):
+        if onset is not None:
+            ax.axvline(onset / 1e6, color="grey", ls=":", lw=1)
+        ax.grid(True, which="both", alpha=0.3)
+    a.set_ylabel("void ratio e")
+    a.set_title("Fig. 7 with plastic compaction (THEORY 10, K$_0$ path)")
+    a.legend(fontsize=8, title="coupling angle", title_fontsize=8)
+    b.set_xlabel(r"mean stress $\sigma_m$ (MPa)")
+    b.set_ylabel(r"$-de/d\log_{10}\sigma_m$")
+    b.set_xlim(1e-3, next(iter(d.values()))["table"]["p"][-1] / 1e6)
+    _save(fig, path, dpi)

@@ -146,7 +146,12 @@ def problem_figures(kind: str, result, out, basename: str, dpi: int = 120) -> li
         paths.append(save(fig, out / f"{basename}_load_settlement.png", dpi))
         field = spec.gradation.fields[-1] if spec.gradation is not None else "p"
         a = cfg.footing_radius
-        fig = field_figure(problem, final, field, window=(min(4 * a, cfg.layer_radius), min(4 * a, cfg.layer_depth)))
+        fig = field_figure(
+            problem,
+            final,
+            field,
+            window=(min(4 * a, cfg.layer_radius), min(4 * a, cfg.layer_depth)),
+        )
         paths.append(save(fig, out / f"{basename}_field_{field}.png", dpi))
     elif kind == "mesh":
         if "bearing" in table:
