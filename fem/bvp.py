@@ -239,23 +239,36 @@ class BoundaryValueProblem:
         """The number of slabs of :meth:`depth_profile` (10 unless a problem says otherwise)."""
         return 10
 
+    def depth_edges(self) -> np.ndarray | None:
+        """The heights (m, increasing) that bound :meth:`depth_profile`'s slabs, where a problem's
+        element rows are not of equal height (a graded mesh); None: equal slabs."""
+        return None
+
     def depth_profile(self, c: Committed, nbins: int | None = None) -> dict:
         """Horizontal-slab means of a committed solution against height.
 
         The quadrature points are binned by z into ``nbins`` slabs of equal height (default
-        :meth:`depth_slabs`); each column is the volume mean (weights 2 pi r dx) over a slab:
+        :meth:`depth_slabs`), or into the slabs between :meth:`depth_edges` where a problem
+        gives them and ``nbins`` is not given; each column is the volume mean (weights 2 pi r dx) over a slab:
         ``z`` (the slab's centre, m), ``sigma_v`` (-sigma_zz, Pa, compression positive) and
         every output field of the material (a field some regions' materials do not have: its
         mean over the slab's points that have it, NaN in a slab of none).
         """
-        nbins = self.depth_slabs() if nbins is None else nbins
+        edges = self.depth_edges() if nbins is None else None
         z0 = float(self.mesh.p[1].min())
-        z = self.z_points - z0
-        k = np.clip((z / self.height * nbins).astype(int), 0, nbins - 1).ravel()
+        if edges is None:
+            nbins = self.depth_slabs() if nbins is None else nbins
+            z = self.z_points - z0
+            k = np.clip((z / self.height * nbins).astype(int), 0, nbins - 1).ravel()
+            centres = z0 + (np.arange(nbins) + 0.5) * self.height / nbins
+        else:
+            nbins = edges.size - 1
+            k = np.clip(np.searchsorted(edges, self.z_points.ravel()) - 1, 0, nbins - 1)
+            centres = 0.5 * (edges[1:] + edges[:-1])
         wv = self.weights.ravel()
         vol = np.bincount(k, wv, minlength=nbins)
         fields = {"sigma_v": -c.stress[..., 1], **self.fields(c)}
-        out = {"z": z0 + (np.arange(nbins) + 0.5) * self.height / nbins}
+        out = {"z": centres}
         for name, v in fields.items():
             v = np.asarray(v, dtype=float).ravel()
             defined = np.isfinite(v)

@@ -218,6 +218,7 @@ def from_dict(user: dict) -> FootingConfig:
     mesh["grading"] = m.number("grading", lo=1.0, hi=2.0, lo_closed=True)
     mesh["intorder"] = m.integer("intorder", 2)
     m.done()
+    _check_grading(mesh)
     b = sec.pop("boundary")
     contact = b.choice("contact", tuple(TOP_CONTACTS))
     mu = b.number("contact_friction", lo=0.0, lo_closed=True, hi=MAX_FRICTION)
@@ -271,6 +272,25 @@ def _loading(ld: Section, depth: float) -> dict:
             raise ValueError(f"loading.steps[{i}] must be an integer >= 1; got {n!r}")
     ld.done()
     return {"control": control, "targets": tuple(targets), "steps": tuple(steps)}
+
+
+MAX_SIZE_RATIO = 1e3
+"""The largest ratio of the last to the first element of a graded line (``grading ** (n - 1)``):
+beyond it the elements' aspect ratios defeat the mapping of the facet quadrature."""
+
+
+def _check_grading(mesh: dict) -> None:
+    q = mesh["grading"]
+    for key in ("nr_footing", "nr", "nz"):
+        n = mesh[key]
+        if q ** (n - 1) > MAX_SIZE_RATIO:
+            fit = MAX_SIZE_RATIO ** (1.0 / (n - 1))
+            raise ValueError(
+                f"mesh.grading = {q!r} over mesh.{key} = {n} elements makes the last element "
+                f"{q ** (n - 1):.3g} times the first (at most {MAX_SIZE_RATIO:g}); refine with a "
+                f"smaller grading (at most {fit:.4f} for {n} elements; the default's sizes are "
+                f"kept by grading ** (1 / refinement factor))"
+            )
 
 
 def _graded(length: float, n: int, ratio: float, towards_end: bool) -> np.ndarray:
@@ -406,6 +426,10 @@ class Footing(BoundaryValueProblem):
 
     def depth_slabs(self) -> int:
         return self.cfg.nz
+
+    def depth_edges(self) -> np.ndarray:
+        """The graded element rows: one slab each."""
+        return _graded(self.cfg.layer_depth, self.cfg.nz, self.cfg.grading, True)
 
     def summary(self, table: dict) -> str:
         """The steps, iterations and cuts, and the peak bearing stress."""

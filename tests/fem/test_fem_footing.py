@@ -60,3 +60,39 @@ def test_the_default_crushable_layer_breaks_under_the_footing():
     np.testing.assert_allclose(t["F_footing"] + t["F_surcharge"], t["F_base"], rtol=1e-8)
     D = np.asarray(res.final.state.D)
     assert D.max() > 1.5 and np.median(D) == pytest.approx(1.0, abs=1e-6)  # a zone
+
+
+def test_an_over_graded_mesh_is_refused_by_name():
+    """The default grading over five times the default's elements makes the last element of
+    the depth 1.15 ** 99 = 1.02e6 times the first (the facet quadrature's inverse mapping fails on
+    such elements): refused, naming the keys and the grading that would do."""
+    cfg = fe_config("footing", mesh={"nr_footing": 8, "nr": 16, "nz": 100})
+    with pytest.raises(ValueError, match=r"mesh.grading = 1.15 over mesh.nz = 100 elements .*"
+                       r"1.02e\+06 times the first \(at most 1000\).*at most 1.0723 for 100"):
+        problems.load(cfg)
+    problems.load(fe_config("footing", mesh={"nr_footing": 8, "nr": 16, "nz": 100, "grading": 1.07}))
+
+
+def test_depth_profile_one_slab_per_graded_row():
+    """The footing's slabs are its element rows (graded towards the surface), so none is empty:
+    every mean finite, and the slab means weighted by the slabs' volumes give the layer's mean."""
+    cfg = problems.load(
+        fe_config(
+            "footing",
+            material={"model": "linear_elastic", "E": E, "nu": NU, "p0": 0.0},
+            mesh={"nr_footing": 4, "nr": 8, "nz": 30, "grading": 1.2},
+            loading={"control": "force", "targets": [1e5], "steps": [1]},
+            solver={"processes": 1},
+        )
+    )
+    res = run(cfg, None, progress=False)
+    ft = res.oedometer
+    prof = ft.depth_profile(res.final)
+    assert prof["z"].shape == (30,) and np.all(np.diff(prof["z"]) > 0)
+    assert np.all(np.isfinite(prof["sigma_v"]))
+    w, zq = ft.weights.ravel(), ft.z_points.ravel()
+    sv = -np.asarray(res.final.stress)[..., 1].ravel()
+    nodes = np.unique(ft.mesh.p[1])
+    vol = np.array([w[(zq > lo) & (zq < hi)].sum() for lo, hi in zip(nodes[:-1], nodes[1:], strict=True)])
+    assert np.all((prof["z"] > nodes[:-1]) & (prof["z"] < nodes[1:]))
+    assert np.sum(vol * prof["sigma_v"]) / vol.sum() == pytest.approx(np.sum(w * sv) / w.sum(), rel=1e-12)
