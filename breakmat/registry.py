@@ -154,6 +154,11 @@ class MaterialSpec(Protocol):
         The optional grain-size capability (module docstring).
     calibration : Calibration or None
         The optional ``breakmat calibrate`` capability (module docstring).
+    summary_columns : tuple of str
+        The keys of :meth:`summary`, in order (the columns a sweep's summary gives them).
+    final_fields : tuple of str
+        Output fields whose value at the last step (a point run's, an FE run's specimen mean) a
+        sweep's summary reports, as ``<field>_final``.
     """
 
     name: str
@@ -163,6 +168,8 @@ class MaterialSpec(Protocol):
     seatings: tuple[str, ...]
     gradation: GradationCurve | None
     calibration: Calibration | None
+    summary_columns: tuple[str, ...]
+    final_fields: tuple[str, ...]
 
     def parameters(self, table: Mapping[str, Any], where: str) -> dict:
         """The validated parameters of the ``[material]`` table (without ``model``); a

@@ -88,7 +88,31 @@ def test_sweep_of_the_toy_model(toy, tmp_path):
     assert [r["status"] for r in res.rows] == ["ok", "ok"]
     for r in res.rows:
         assert r["sigma_v_final_Pa"] == pytest.approx(1e5, rel=1e-12)
-        assert np.isnan(r["D_final"]) and np.isnan(r["sigma_f_Pa"])  # no such fields
+        assert r["n_final"] == pytest.approx(r["porosity.n"], rel=1e-14)  # its final_fields
+    # the toy's columns, not the Shen-Liu model's
+    assert res.columns == ["run", "porosity.n", "n_final", "sigma_v_final_Pa", "time_s", "status"]
     eps = [read_columns(tmp_path / "runs" / f"run_{i:04d}.csv")["eps_v"][-1] for i in (0, 1)]
     M = [toy.oedometric_modulus(n) for n in (0.2, 0.5)]
     np.testing.assert_allclose(eps, [1e5 / m for m in M], rtol=1e-9)
+
+
+def test_a_study_of_two_models_has_the_columns_of_both(toy, tmp_path):
+    """Each model's summary columns, once, in the models' order; NaN where a row's model has
+    none (and in a failed run's row)."""
+    study = {
+        "sweep": {
+            "kind": "point",
+            "mode": "grid",
+            "parameters": {"material.model": ["toy_porous", "shen_liu_2019"]},
+        },
+        "base": {**TOY, "path": {"kind": "oedometer", "targets": [1e5], "n_steps": 2}},
+    }
+    res = sweep.run_sweep(study, tmp_path, serial=True)
+    assert res.columns == [
+        "run", "material.model", "n_final", "sigma_f_Pa", "D_final", "e_final",
+        "sigma_v_final_Pa", "time_s", "status",
+    ]
+    toy_row, sl_row = res.rows
+    assert toy_row["status"] == "ok" and toy_row["n_final"] == pytest.approx(N, rel=1e-14)
+    assert np.isnan(toy_row["sigma_f_Pa"]) and np.isnan(toy_row["D_final"])
+    assert sl_row["status"] != "ok" and np.isnan(sl_row["n_final"])  # [porosity] is not its

@@ -48,7 +48,10 @@ def test_serial_grid_of_point_runs(tmp_path):
     assert f[2] / f[0] == pytest.approx(4.0**0.6, rel=1e-12)
     rows = sweep.read_summary(tmp_path / "summary.csv")  # the stamp line is skipped
     assert (tmp_path / "summary.csv").read_text().startswith("# breakmat ")
-    assert list(rows[0]) == ["run", "material.G_f", "gradation.D", *sweep.RESULT_COLUMNS]
+    assert list(rows[0]) == [
+        "run", "material.G_f", "gradation.D", "sigma_f_Pa", "D_final", "e_final",
+        "sigma_v_final_Pa", "time_s", "status",
+    ]
     assert [float(r["sigma_f_Pa"]) for r in rows] == list(f)
     assert sorted(p.name for p in (tmp_path / "runs").iterdir()) == [
         f"run_{i:04d}.csv" for i in range(4)

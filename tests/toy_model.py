@@ -93,6 +93,8 @@ class PorousSpec:
     seatings = ("k0", "isotropic")
     gradation = None
     calibration = None
+    summary_columns = ()
+    final_fields = ("n",)
 
     def parameters(self, table, where="material"):
         sec = Section(where, dict(table))

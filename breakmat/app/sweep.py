@@ -26,12 +26,14 @@ key, e.g. ``"material.G_f"``, ``"gradation.D"``, ``"mesh.nr"`` or ``"loading.tar
 
 Output in the study folder
     - ``summary.csv``: one row per run, in run order: ``run``, the parameters (dotted keys),
-      the material's summary figures (:meth:`breakmat.registry.MaterialSpec.summary`; for the
-      Shen-Liu model ``sigma_f_Pa``, the breakage stress (47) of the run's parameters and
-      initial gradation at e = e0, the smallest over the layers of an FE run; NaN for a model
-      without it), ``D_final`` and ``e_final`` (the output fields D and e at the last step,
-      specimen means for FE runs; NaN for a material without them),
-      ``sigma_v_final_Pa``, ``time_s`` (wall time of the run) and ``status`` (``ok`` or the
+      the model's columns (:func:`~breakmat.app.sweep_config.result_columns`): its summary
+      figures (:attr:`breakmat.registry.MaterialSpec.summary_columns`; for the Shen-Liu model
+      ``sigma_f_Pa``, the breakage stress (47) of the run's parameters and initial gradation
+      at e = e0, the smallest over the layers of an FE run) and ``<field>_final`` of its
+      :attr:`~breakmat.registry.MaterialSpec.final_fields` (the output field at the last step,
+      the specimen mean for FE runs; for the Shen-Liu model ``D_final`` and ``e_final``); a
+      study whose runs have several models has each model's columns, NaN in the rows of the
+      others (and in a failed run's). Then ``sigma_v_final_Pa``, ``time_s`` (wall time of the run) and ``status`` (``ok`` or the
       error). It is rewritten atomically after every completed run, so an interrupted study
       keeps what it finished.
     - ``runs/run_NNNN.csv``: the table of each successful run (the driver's table for a
@@ -77,12 +79,12 @@ import numpy as np
 from ..io.runfolder import FolderInUse
 from ..io.table import TableFile, read_table, write_table
 from .sweep_config import (  # noqa: F401 (the study's API, re-exported)
+    COMMON_COLUMNS,
     EXAMPLE_OEDOMETER_TOML,
     EXAMPLE_POINT_TOML,
     KINDS,
     MAX_RUNS,
     MODES,
-    RESULT_COLUMNS,
     SweepConfig,
     _apply,
     _check_no_unlisted_study,
@@ -91,6 +93,8 @@ from .sweep_config import (  # noqa: F401 (the study's API, re-exported)
     check_scheduler,
     check_size,
     load_config,
+    result_columns,
+    study_models,
 )
 
 
@@ -101,14 +105,12 @@ def _summary(model: str, material: dict, fields: list) -> dict:
     return registry.get(model).summary(material, fields)
 
 
-def _final(table, prefix: str = "") -> dict:
-    """``D_final`` and ``e_final``: the last values of the columns ``D`` and ``e`` (with
-    ``prefix``, e.g. the FE means ``mean_D``); NaN for a material without them."""
-    nan = float("nan")
-    return {
-        f"{k}_final": float(table[prefix + k][-1]) if prefix + k in table else nan
-        for k in ("D", "e")
-    }
+def _final(table, model: str, prefix: str = "") -> dict:
+    """``<field>_final`` of the model's :attr:`~breakmat.registry.MaterialSpec.final_fields`:
+    the last values of those columns (with ``prefix``, e.g. the FE means ``mean_D``)."""
+    from .. import registry
+
+    return {f"{k}_final": float(table[prefix + k][-1]) for k in registry.get(model).final_fields}
 
 
 def _point_run(base: dict, overrides: dict):
@@ -123,7 +125,7 @@ def _point_run(base: dict, overrides: dict):
         table = point.run(cfg)
     except point.SegmentFailed as failed:
         raise failed.cause from None
-    row.update(_final(table), sigma_v_final_Pa=table["sigma_v"][-1])
+    row.update(_final(table, cfg.model), sigma_v_final_Pa=table["sigma_v"][-1])
     return row, table
 
 
@@ -139,14 +141,15 @@ def _oedometer_run(base: dict, overrides: dict):
     with process_tuning():  # the process settings of an FE run, as `breakmat oedometer`'s
         res = run(cfg, None, progress=False)
     t = res.table
-    row.update(_final(t, "mean_"), sigma_v_final_Pa=t["sigma_v_platen"][-1])
+    row.update(_final(t, cfg.model, "mean_"), sigma_v_final_Pa=t["sigma_v_platen"][-1])
     return row, Table(t, res.units, cumulative=())
 
 
 def run_one(kind: str, base: dict, overrides: dict, threads: int | None = None):
     """One run of a study: ``(row, table)``; never raises (a failure is the row's status).
 
-    ``row`` holds the result columns (:data:`RESULT_COLUMNS`), ``table`` the run's table (None
+    ``row`` holds the result columns (:func:`~.sweep_config.result_columns`: those of the
+    model that the run's material has; a failed run's :data:`COMMON_COLUMNS`), ``table`` the run's table (None
     when the run failed). This is the function the Dask workers call, with ``threads`` = 1:
     the FE assembly of the run then uses one thread (:func:`fem.assembly.default_threads_override`),
     so that the worker processes, one per core, do not oversubscribe the cores. None keeps the
@@ -157,7 +160,7 @@ def run_one(kind: str, base: dict, overrides: dict, threads: int | None = None):
     from fem.assembly import default_threads_override
 
     start = time.perf_counter()
-    row = {c: float("nan") for c in RESULT_COLUMNS[:-1]}
+    row = {c: float("nan") for c in COMMON_COLUMNS[:-1]}
     table = None
     try:
         runner = _point_run if kind == "point" else _oedometer_run
@@ -253,7 +256,7 @@ def _dask(tasks, scheduler, n_workers):
             try:
                 yield i, fut.result()
             except Exception as exc:  # the worker died or the result could not come back
-                row = {c: float("nan") for c in RESULT_COLUMNS[:-1]}
+                row = {c: float("nan") for c in COMMON_COLUMNS[:-1]}
                 row["status"] = f"dask: {_error_text(exc)}"
                 yield i, (row, None)
     finally:
@@ -320,7 +323,7 @@ def run_sweep(
     size = check_size(cfg, samples, out, None if scheduler else workers, force)
     _check_no_unlisted_study(out)
     tasks = [(cfg.kind, cfg.base, s) for s in samples]
-    columns = ["run", *cfg.parameters, *RESULT_COLUMNS]
+    columns = ["run", *cfg.parameters, *result_columns(study_models(cfg, samples))]
     backend, results = _backend(tasks, use_dask, scheduler, n_workers)
     say = report if report is not None else (lambda line: None)
     with RunFolder(out, "breakmat sweep", overwrite=overwrite, resumable=False) as folder:
@@ -383,7 +386,8 @@ def _collect(results, samples, out: Path, columns, progress, stamp: str, folder,
         bar = tqdm(total=len(samples), desc="sweep", unit="run", disable=None)  # a terminal only
     try:
         for i, (res, table) in results:
-            rows[i] = {"run": i, **samples[i], **res}
+            nan = dict.fromkeys(columns[1 + len(samples[i]) : -1], float("nan"))
+            rows[i] = {"run": i, **samples[i], **nan, **res}
             if table is not None:
                 (out / "runs").mkdir(exist_ok=True)
                 _write_table(out / "runs" / _run_name(i), table, stamp)
@@ -427,8 +431,9 @@ def build_parser(prog: str = "breakmat sweep") -> argparse.ArgumentParser:
         description="Parameter study: material-point or FE oedometer runs over a grid or random "
         "samples of parameters, on Dask or serially. The study TOML has [sweep] (kind, mode, "
         "n_samples, seed, [sweep.parameters]) and [base]; see --print-example-config. Results: "
-        "DIR/summary.csv (breakage stress sigma_f_Pa [Pa], D_final [-], e_final [-], "
-        "sigma_v_final_Pa [Pa], time_s [s], status) and DIR/runs/run_NNNN.csv; DIR is the "
+        "DIR/summary.csv (the model's figures, for shen_liu_2019 the breakage stress "
+        "sigma_f_Pa [Pa], D_final [-] and e_final [-]; then sigma_v_final_Pa [Pa], time_s [s], "
+        "status) and DIR/runs/run_NNNN.csv; DIR is the "
         "study's (a lock and a manifest, as breakmat oedometer's: --overwrite to replace an "
         "earlier study's files). The number of runs is printed before they start and the "
         f"estimated time after the first; more than {MAX_RUNS:,} runs needs --force.",

@@ -16,7 +16,8 @@ from ..io.toml import loads, read_config_text
 
 KINDS = ("point", "oedometer")
 MODES = ("grid", "random")
-RESULT_COLUMNS = ("sigma_f_Pa", "D_final", "e_final", "sigma_v_final_Pa", "time_s", "status")
+#: The result columns of every run, after the model's (:func:`result_columns`).
+COMMON_COLUMNS = ("sigma_v_final_Pa", "time_s", "status")
 EXAMPLE_POINT_TOML = """\
 # breakmat sweep: material-point oedometer runs (SI units)
 [sweep]
@@ -401,3 +402,30 @@ def _duration(seconds: float) -> str:
     if seconds < 7200:
         return f"{seconds / 60:.3g} min"
     return f"{seconds / 3600:.3g} h"
+
+
+def study_models(cfg: SweepConfig, samples: list[dict]) -> list[str]:
+    """The material models of a study's runs, each once, in run order (a sample may set
+    ``material.model``)."""
+    from .. import registry
+
+    base = cfg.base.get("material", {}).get("model", registry.DEFAULT_MODEL)
+    models = [s.get("material.model", base) for s in samples] or [base]
+    return list(dict.fromkeys(models))
+
+
+def result_columns(models) -> tuple[str, ...]:
+    """The summary's result columns for runs of ``models``: each model's
+    :attr:`~breakmat.registry.MaterialSpec.summary_columns` and ``<field>_final`` of its
+    :attr:`~breakmat.registry.MaterialSpec.final_fields` (each column once, in the models'
+    order), then :data:`COMMON_COLUMNS`. A model that is not registered adds none (its runs
+    fail, by name)."""
+    from .. import registry
+
+    cols: list[str] = []
+    for name in models:
+        if name not in registry.names():
+            continue
+        spec = registry.get(name)
+        cols += [*spec.summary_columns, *(f"{f}_final" for f in spec.final_fields)]
+    return (*dict.fromkeys(cols), *COMMON_COLUMNS)

@@ -199,6 +199,8 @@ p0 = 1e3                # Pa, seating mean stress (an oedometric state)
     seatings = ("k0", "isotropic")
     gradation = None
     calibration = None
+    summary_columns = ()
+    final_fields = ()
 
     def parameters(self, table, where: str = "material") -> dict:
         sec = Section(where, table)

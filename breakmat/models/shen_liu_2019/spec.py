@@ -71,6 +71,8 @@ class ShenLiu2019Spec:
     seatings = ("k0", "isotropic")
     gradation = GRADATION
     calibration = CALIBRATION
+    summary_columns = ("sigma_f_Pa",)
+    final_fields = ("D", "e")
 
     def parameters(self, table, where: str = "material") -> dict:
         sec = Section(where, table)
