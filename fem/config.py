@@ -213,15 +213,14 @@ class OedometerConfig:
     def elements(self) -> int:
         """The number of elements of the problem's mesh."""
         if self.mesh_file:
-            return int(_file_mesh(self.mesh_file).t.shape[1])
+            return _file_mesh_size(self.mesh_file)[0]
         return self.nr * self.nz
 
     @property
     def dofs(self) -> int:
         """The number of DOFs: quadratic elements, two components."""
         if self.mesh_file:
-            m = _file_mesh(self.mesh_file)
-            return 2 * (m.p.shape[1] + m.facets.shape[1] + (m.t.shape[1] if m.t.shape[0] == 4 else 0))
+            return _file_mesh_size(self.mesh_file)[1]
         return 2 * (2 * self.nr + 1) * (2 * self.nz + 1)
 
     @property
@@ -289,13 +288,9 @@ def _mesh(m: Section) -> dict:
         "distortion": m.number("distortion", lo=0.0, hi=0.3, lo_closed=True, hi_closed=False),
         "seed": m.integer("seed", 0),
         "intorder": m.integer("intorder", 2),
-        "mesh_file": m.pop("file"),
+        "mesh_file": _mesh_file_key(m.pop("file")),
     }
     m.done()
-    if not isinstance(out["mesh_file"], str):
-        raise ValueError(f"mesh.file must be a file path (a string); got {out['mesh_file']!r}")
-    if out["mesh_file"] and not out["mesh_file"].lower().endswith(".msh"):
-        raise ValueError(f"mesh.file must name a gmsh .msh file; got {out['mesh_file']!r}")
     return out
 
 
@@ -380,8 +375,15 @@ def _spacing_default(name: str, base: dict, table: dict) -> dict:
     return base
 
 
-def _file_mesh(path: str):
-    """The gmsh mesh of ``mesh.file`` (:func:`fem.meshfile.read_mesh`)."""
-    from .meshfile import read_mesh
+def _file_mesh_size(path: str) -> tuple[int, int]:
+    """(elements, DOFs) of the gmsh mesh of ``mesh.file`` (:func:`fem.meshfile.file_mesh_size`)."""
+    from .meshfile import file_mesh_size
 
-    return read_mesh(path)
+    return file_mesh_size(path)
+
+
+def _mesh_file_key(value, required: bool = False, kind: str = "") -> str:
+    """:func:`fem.meshfile.mesh_file_key` (meshio is imported only where a mesh is read)."""
+    from .meshfile import mesh_file_key
+
+    return mesh_file_key(value, required, kind)

@@ -29,12 +29,11 @@ from __future__ import annotations
 
 import copy
 from dataclasses import dataclass
-from pathlib import Path
 
 from breakmat import registry
 from breakmat.io.toml import Section, check_number, check_stress, loads
 
-from .config import MAX_FRICTION
+from .config import MAX_FRICTION, _file_mesh_size, _mesh_file_key
 from .sections import (
     material_section,
     merge_config,
@@ -156,14 +155,12 @@ class MeshConfig:
     @property
     def elements(self) -> int:
         """The number of elements of the mesh."""
-        return int(_file_mesh(self.mesh_file).t.shape[1])
+        return _file_mesh_size(self.mesh_file)[0]
 
     @property
     def dofs(self) -> int:
         """The number of DOFs: quadratic elements, two components."""
-        m = _file_mesh(self.mesh_file)
-        quad = m.t.shape[0] == 4
-        return 2 * (m.p.shape[1] + m.facets.shape[1] + (m.t.shape[1] if quad else 0))
+        return _file_mesh_size(self.mesh_file)[1]
 
     @property
     def total_steps(self) -> int:
@@ -202,12 +199,7 @@ def from_dict(user: dict) -> MeshConfig:
     mesh_file = m.pop("file")
     intorder = m.integer("intorder", 2)
     m.done()
-    if not isinstance(mesh_file, str) or not mesh_file:
-        raise ValueError(
-            f'mesh.file must name the gmsh mesh (.msh) of problem.kind = "mesh"; got {mesh_file!r}'
-        )
-    if not mesh_file.lower().endswith(".msh"):
-        raise ValueError(f"mesh.file must name a gmsh .msh file; got {mesh_file!r}")
+    mesh_file = _mesh_file_key(mesh_file, required=True, kind="mesh")
     conditions = conditions_section(raw[BOUNDARY])
     by_height = [r for r in raw.get("region", []) if isinstance(r, dict) and "z_top" in r]
     model, material, layers, regions = (
@@ -317,8 +309,3 @@ def _loading(ld: Section, conditions: tuple) -> dict:
     ld.done()
     return {"control": control, "targets": tuple(targets), "steps": tuple(steps)}
 
-
-def _file_mesh(path: str):
-    from .meshfile import read_mesh
-
-    return read_mesh(Path(path))

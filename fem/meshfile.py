@@ -345,3 +345,38 @@ def region_index(mesh, regions, source: str = "the mesh") -> np.ndarray:
             f"{sorted(mesh.subdomains or {})}"
         )
     return index
+
+
+def mesh_file_key(value, required: bool = False, kind: str = "") -> str:
+    """The validated ``[mesh] file`` value: a path to a ``.msh`` file, or "" for the problem's
+    built-in mesh (a ValueError if ``required``, naming ``kind``, the problem kind)."""
+    if not isinstance(value, str) or (required and not value):
+        need = f' of problem.kind = "{kind}"' if kind else ""
+        raise ValueError(f"mesh.file must name the gmsh mesh (.msh){need}; got {value!r}")
+    if value and not value.lower().endswith(".msh"):
+        raise ValueError(f"mesh.file must name a gmsh .msh file; got {value!r}")
+    return value
+
+
+def file_mesh_size(path) -> tuple[int, int]:
+    """``(elements, DOFs)`` of the mesh of a ``.msh`` file: quadratic elements, two
+    components (a quad9 element has a centre node, a triangle6 none)."""
+    m = read_mesh(path)
+    centres = m.t.shape[1] if m.t.shape[0] == 4 else 0
+    return int(m.t.shape[1]), 2 * int(m.nvertices + m.facets.shape[1] + centres)
+
+
+def cylinder_section(path, groups: dict, radius: float, height: float, tol: float = 1e-9):
+    """The mesh of a ``.msh`` file whose physical lines (the keys of ``groups``) bound the
+    section r in [0, R], z in [0, H] of ``geometry.radius`` and ``geometry.height``, with its
+    boundaries renamed to the values of ``groups`` (a problem's own names); a ValueError names
+    the file, a missing group or a size that is not the geometry's."""
+    mesh = read_mesh(path)
+    check_groups(mesh, boundaries=tuple(groups), source=f"mesh.file {str(path)!r}")
+    R, H = float(mesh.p[0].max()), float(mesh.p[1].max() - mesh.p[1].min())
+    for key, want, got in (("radius", radius, R), ("height", height, H)):
+        if abs(got - want) > tol * max(want, got):
+            raise ValueError(
+                f"mesh.file {str(path)!r} has {key} {got!r} m; geometry.{key} = {want!r} m"
+            )
+    return mesh.with_boundaries({groups[k]: mesh.boundaries[k] for k in groups})

@@ -265,17 +265,9 @@ def ring_mesh(path, radius: float, height: float, tol: float = 1e-9):
     physical lines ``axis``, ``ring``, ``base`` and ``top`` bound the section r in [0, R],
     z in [0, H] of ``geometry.radius`` and ``geometry.height``; a ValueError names the file,
     a missing group or a size that is not the geometry's."""
-    from .meshfile import check_groups, read_mesh
+    from .meshfile import cylinder_section
 
-    mesh = read_mesh(path)
-    check_groups(mesh, boundaries=tuple(RING_GROUPS), source=f"mesh.file {str(path)!r}")
-    R, H = float(mesh.p[0].max()), float(mesh.p[1].max() - mesh.p[1].min())
-    for key, want, got in (("radius", radius, R), ("height", height, H)):
-        if abs(got - want) > tol * max(want, got):
-            raise ValueError(
-                f"mesh.file {str(path)!r} has {key} {got!r} m; geometry.{key} = {want!r} m"
-            )
-    return mesh.with_boundaries({RING_GROUPS[k]: mesh.boundaries[k] for k in RING_GROUPS})
+    return cylinder_section(path, RING_GROUPS, radius, height, tol)
 
 
 def build(config=None) -> Oedometer:

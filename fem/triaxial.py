@@ -10,6 +10,12 @@ Geometry and boundary conditions (r in [0, R], z in [0, H], tension positive)
     - top z = H: a rigid platen (:class:`fem.staged.StagedPlaten`, one settlement), whose
       contact with the soil is that of the ends.
 
+Mesh
+    The built-in structured mesh of ``[mesh] nr`` x ``nz`` quad9 elements, or a gmsh mesh
+    (``[mesh] file``, ``docs/meshes.md``) of the section, P2 triangles or quad9, whose physical
+    curves ``axis``, ``side``, ``base`` and ``top`` are the four faces above
+    (``examples/meshes/triaxial.msh``); its physical surfaces may carry ``[[region]]`` tables.
+
 Programme (the load parameter t: step k is t = k, :mod:`fem.staged`)
     1. isotropic consolidation, ``consolidation_steps`` steps: the cell pressure goes from the
        seating mean stress to ``cell_pressure`` geometrically, the platen's force is
@@ -48,7 +54,7 @@ from breakmat.io.toml import Section, check_length
 
 from .boundary import Column, Support
 from .bvp import BoundaryValueProblem, vector_basis
-from .config import MAX_FRICTION
+from .config import MAX_FRICTION, _file_mesh_size, _mesh_file_key
 from .forms import TWO_PI, facet_areas, normal_pressure_load
 from .materials import make_material
 from .mesh import cylinder_mesh
@@ -82,6 +88,7 @@ height = 0.100          # m
 nr = 4                  # elements along r
 nz = 12                 # elements along z
 intorder = 4            # Gauss order (3 x 3 points per quadrilateral)
+file = ""               # a gmsh mesh instead (.msh; groups axis, side, base, top): docs/meshes.md
 
 [boundary]
 ends = "smooth"         # platen-soil and base-soil contact: "smooth" | "bonded" | "coulomb"
@@ -185,17 +192,21 @@ class TriaxialConfig:
     raw: dict
     measured_csv: str = ""
     measured_gradations: tuple = ()
-    mesh_file: str = ""  # (its structured mesh only, for now)
+    mesh_file: str = ""  # a gmsh mesh of the specimen (SPECIMEN_GROUPS), "" for the built-in
     regions: tuple = ()  # fem.sections.Region, one per [[region]] table
 
     @property
     def elements(self) -> int:
         """The number of elements of the problem's mesh."""
+        if self.mesh_file:
+            return _file_mesh_size(self.mesh_file)[0]
         return self.nr * self.nz
 
     @property
     def dofs(self) -> int:
-        """The number of DOFs: quadratic quadrilaterals, two components."""
+        """The number of DOFs: quadratic elements, two components."""
+        if self.mesh_file:
+            return _file_mesh_size(self.mesh_file)[1]
         return 2 * (2 * self.nr + 1) * (2 * self.nz + 1)
 
     @property
@@ -228,6 +239,7 @@ def from_dict(user: dict) -> TriaxialConfig:
     g.done()
     m = sec.pop("mesh")
     mesh = {"nr": m.integer("nr", 1), "nz": m.integer("nz", 1), "intorder": m.integer("intorder", 2)}
+    mesh["mesh_file"] = _mesh_file_key(m.pop("file"))
     m.done()
     b = sec.pop("boundary")
     ends = b.choice("ends", tuple(TOP_CONTACTS))
@@ -238,7 +250,9 @@ def from_dict(user: dict) -> TriaxialConfig:
     if not isinstance(on_top, bool):
         raise ValueError(f"boundary.cell_on_top must be true or false; got {on_top!r}")
     b.done()
-    model, material, layers, regions = material_section(raw, sec, geometry["height"], default)
+    model, material, layers, regions = material_section(
+        raw, sec, geometry["height"], default, mesh["mesh_file"]
+    )
     loading = _loading(sec.pop("loading"))
     return TriaxialConfig(
         kind=kind,
@@ -291,6 +305,20 @@ def _loading(ld: Section) -> dict:
     }
 
 
+#: The physical groups of a gmsh mesh of the specimen, and the triaxial's names of them.
+SPECIMEN_GROUPS = {"axis": "inner", "side": "outer", "base": "bottom", "top": "top"}
+
+
+def specimen_mesh(cfg: TriaxialConfig):
+    """The specimen's mesh: the built-in structured one (``nr`` x ``nz``), or that of
+    ``mesh.file`` with the groups of :data:`SPECIMEN_GROUPS` (the section of the geometry)."""
+    if not cfg.mesh_file:
+        return cylinder_mesh(cfg.radius, cfg.height, cfg.nr, cfg.nz)
+    from .meshfile import cylinder_section
+
+    return cylinder_section(cfg.mesh_file, SPECIMEN_GROUPS, cfg.radius, cfg.height)
+
+
 def _segments(start: float, targets, steps) -> np.ndarray:
     """Linear steps from ``start`` through the targets, ``steps[i]`` in segment i."""
     out, a = [], start
@@ -307,7 +335,7 @@ class Triaxial(BoundaryValueProblem):
     OWN_UNITS = OWN_UNITS
 
     def __init__(self, cfg: TriaxialConfig, material, state0=None):
-        mesh = cylinder_mesh(cfg.radius, cfg.height, cfg.nr, cfg.nz)
+        mesh = specimen_mesh(cfg)
         self.cfg, self.radius = cfg, cfg.radius
         self.area = np.pi * cfg.radius**2
         b = vector_basis(mesh, cfg.intorder)
@@ -439,7 +467,8 @@ class Triaxial(BoundaryValueProblem):
         return {**super().depth_units(), "u_r_face": "m"}
 
     def depth_slabs(self) -> int:
-        return self.cfg.nz
+        """The mesh's element rows (``config.nz``), or 10 on a gmsh mesh."""
+        return 10 if self.cfg.mesh_file else self.cfg.nz
 
     def depth_profile(self, c: Committed, nbins: int | None = None) -> dict:
         """The slab means (:meth:`fem.bvp.BoundaryValueProblem.depth_profile`) and the lateral

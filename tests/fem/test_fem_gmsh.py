@@ -25,6 +25,7 @@ SHIPPED = {
     "ring_quad9": (MeshQuad2, 221, ("axis", "base", "ring", "top"), ("soil",), R, H),
     "ring_tri6": (MeshTri2, 311, ("axis", "base", "ring", "top"), ("soil",), R, H),
     "triaxial": (MeshQuad2, 451, ("axis", "base", "side", "top"), ("soil",), R, 0.1),
+    "triaxial_tri6": (MeshTri2, 373, ("axis", "base", "side", "top"), ("soil",), R, 0.1),
     "footing": (MeshTri2, 372, ("axis", "bottom", "far", "footing", "free"), ("soil",), L, L),
     "footing_layered": (
         MeshTri2,
@@ -402,3 +403,16 @@ def test_make_with_numbers_refines_and_leaves_the_signals_alone(tmp_path):
     mesh = read_mesh(module.make(MESHES / "ring_quad9.geo", tmp_path / "r.msh", {"NR": 4, "NZ": 3}))
     assert mesh.nelements == 12 and mesh.doflocs.shape[1] == 9 * 7
     assert _sigpipe_ignored() == ignored and signal.getsignal(signal.SIGINT) is sigint
+
+
+@pytest.mark.parametrize("name", sorted(SHIPPED))
+def test_the_size_estimate_is_the_basis_size(name):
+    """The elements and DOFs a config reports for its mesh file (the run's size estimate)
+    are those of the vector P2 / Q2 basis the host builds on it."""
+    from skfem import ElementVector
+
+    from fem.meshfile import file_mesh_size
+
+    mesh = read_mesh(MESHES / f"{name}.msh")
+    basis = Basis(mesh, ElementVector(element_of(mesh)))
+    assert file_mesh_size(MESHES / f"{name}.msh") == (mesh.nelements, basis.N)

@@ -5,6 +5,8 @@ ends the specimen barrels; statics hold at every step."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from fem_helpers import fe_config
@@ -12,6 +14,8 @@ from fem_helpers import fe_config
 from breakmat import driver, registry
 from fem import problems
 from fem.run import run
+
+MESHES = Path(__file__).resolve().parents[2] / "examples" / "meshes"
 
 N_C, N_S, EPS = 5, 10, 0.05
 BASE = fe_config(
@@ -82,3 +86,49 @@ def test_force_control_of_the_deviator():
     t = run(problems.load({**BASE, "loading": loading}), None, progress=False).table
     np.testing.assert_allclose(t["q"][-4:], np.linspace(2.5e6, 10e6, 4), rtol=1e-9)
     assert t["F_piston"][-1] == pytest.approx(10e6 * np.pi * 0.025**2, rel=1e-9)
+
+
+def test_a_gmsh_specimen_of_quad9_is_the_builtin_mesh():
+    """examples/meshes/triaxial.msh has the nodes of the built-in 5 x 20 mesh: with bonded
+    ends (a barrelling, inhomogeneous specimen) every step's response is the built-in mesh's
+    to rounding (the two number their nodes differently)."""
+    kw = {
+        "boundary": {"ends": "bonded"},
+        "loading": {"consolidation_steps": 3, "targets": [EPS], "steps": [4]},
+        "solver": {"processes": 1},
+    }
+    a = run(problems.load(fe_config("triaxial", mesh=(5, 20), **kw)), None, progress=False)
+    cfg = problems.load(fe_config("triaxial", mesh={"file": str(MESHES / "triaxial.msh")}, **kw))
+    assert (cfg.elements, cfg.dofs) == (100, 2 * 451)
+    b = run(cfg, None, progress=False)
+    assert b.table["bulge"][-1] > 1.5 * (b.table["eps_a"][-1] - b.table["eps_v"][-1]) / 2
+    for k in ("q", "p", "eps_v", "bulge", "F_platen", "F_base", "mean_D"):
+        scale = np.max(np.abs(a.table[k]))
+        np.testing.assert_allclose(b.table[k], a.table[k], rtol=0, atol=1e-12 * scale, err_msg=k)
+
+
+def test_a_gmsh_specimen_of_triangles_follows_the_point_driver():
+    """Smooth ends on the unstructured P2 triangles of triaxial_tri6.msh: still homogeneous,
+    so every step is the point driver's (as on the built-in mesh), breakage included."""
+    cfg = problems.load(
+        {**BASE, "mesh": {"file": str(MESHES / "triaxial_tri6.msh")}}
+    )
+    t = run(cfg, None, progress=False).table
+    ref = _driver_path(cfg)
+    level = np.maximum(ref["p"], 1.0)
+    np.testing.assert_array_less(np.abs(t["p_mean"] - ref["p"]) / level, 1e-9)
+    np.testing.assert_array_less(np.abs(np.abs(t["q_mean"]) - ref["q"]) / level, 1e-9)
+    np.testing.assert_allclose(t["mean_D"], ref["D"], rtol=0, atol=1e-9)
+    assert t["mean_D"][-1] > 1.5
+    np.testing.assert_allclose(t["F_platen"], t["F_base"], rtol=1e-9)
+
+
+def test_a_gmsh_specimen_must_be_the_geometry_and_name_its_faces(tmp_path):
+    ring = str(MESHES / "ring_quad9.msh")  # the oedometer ring: its lateral face is "ring"
+    with pytest.raises(ValueError, match=r"ring_quad9.msh' has no boundary 'side'"):
+        problems.build(fe_config("triaxial", mesh={"file": ring}))
+    tri = str(MESHES / "triaxial.msh")
+    with pytest.raises(ValueError, match=r"triaxial.msh' has height 0.1 m; geometry.height = 0.2 m"):
+        problems.build(fe_config("triaxial", mesh={"file": tri}, geometry={"height": 0.2}))
+    with pytest.raises(ValueError, match=r"mesh.file must name a gmsh .msh file; got 'a.vtu'"):
+        problems.load(fe_config("triaxial", mesh={"file": "a.vtu"}))
