@@ -90,6 +90,7 @@ from breakmat import registry
 from breakmat.io.toml import Section, check_length, check_stress, loads
 
 from .sections import (
+    SOLVER_TOML,
     material_section,
     measured_section,
     merge_config,
@@ -97,6 +98,7 @@ from .sections import (
     read_source,
     sections_of,
     solver_section,
+    steps_section,
     to_toml,
 )
 from .walls import BASE_CONTACTS, PLATENS, TOP_CONTACTS, WALLS
@@ -140,17 +142,7 @@ targets = [690e6, 1e6]  # load to 690 MPa, unload to 1 MPa
 steps = [40, 20]
 spacing = "geometric"   # "linear" | "geometric" (control = "displacement": "linear")
 
-[solver]
-rtol = 1e-10
-atol = 0.0              # N
-max_iter = 25
-max_cuts = 8            # halvings of a step's increment before giving up
-max_stall = 4           # iterations without a new smallest residual before an attempt fails
-line_search = 8         # halvings of a Newton correction until the residual falls (0: none)
-linear = "auto"         # a name of fem.linalg.LINEAR_SOLVERS (breakmat oedometer --help)
-assembly = "fast"       # "fast" (precomputed B operator) | "skfem" (scikit-fem forms)
-processes = "auto"      # material update on this many processes ("auto": the cores, at most 2)
-
+{solver}
 [output]
 basename = "oedometer"
 vtu = true
@@ -172,7 +164,9 @@ def default_toml() -> str:
     """The embedded default config: :data:`PROBLEM_TOML` with the default model's sections
     (:attr:`breakmat.registry.MaterialSpec.default_config`; for the Shen-Liu model the
     calibrated slag)."""
-    return PROBLEM_TOML.format(material=registry.get(registry.DEFAULT_MODEL).default_config)
+    return PROBLEM_TOML.format(
+        material=registry.get(registry.DEFAULT_MODEL).default_config, solver=SOLVER_TOML
+    )
 
 
 @dataclass(frozen=True)
@@ -325,17 +319,7 @@ def _loading(ld: Section) -> dict:
             check_stress(t, f"loading.targets[{i}]", zero=True)
         if not platen.admits(t):
             raise ValueError(f"loading.targets[{i}] {platen.target_rule}; got {t!r}")
-    steps = ld.pop("steps")
-    if isinstance(steps, int) and not isinstance(steps, bool):
-        steps = [steps] * len(targets)
-    if not isinstance(steps, list) or len(steps) != len(targets):
-        raise ValueError(
-            f"loading.steps must be an integer or a list of {len(targets)} integers (one per "
-            f"target); got {steps!r}"
-        )
-    for i, n in enumerate(steps):
-        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-            raise ValueError(f"loading.steps[{i}] must be an integer >= 1; got {n!r}")
+    steps = steps_section(ld, targets)
     spacing = ld.choice("spacing", ("linear", "geometric"))
     ld.done()
     if spacing == "geometric":

@@ -47,15 +47,17 @@ from .config import MAX_FRICTION
 from .forms import facet_areas, normal_pressure_load
 from .materials import make_material
 from .sections import (
+    SOLVER_TOML,
     material_section,
     merge_config,
     output_section,
     read_source,
     sections_of,
     solver_section,
+    steps_section,
 )
 from .solver import Committed, NewtonOptions
-from .staged import Schedule, ScheduledLoad, StagedPlaten
+from .staged import Schedule, ScheduledLoad, StagedPlaten, schedule_values
 from .walls import TOP_CONTACTS, CellDofs
 
 __all__ = ["Footing", "FootingConfig", "build", "default_toml", "footing_mesh", "load"]
@@ -90,17 +92,7 @@ control = "displacement"   # "displacement" (targets: settlement, m) | "force" (
 targets = [0.02, 0.018]    # m: to failure, then back
 steps = [40, 10]
 
-[solver]
-rtol = 1e-10
-atol = 0.0              # N
-max_iter = 25
-max_cuts = 8
-max_stall = 4
-line_search = 8
-linear = "auto"
-assembly = "fast"
-processes = "auto"
-
+{solver}
 [output]
 basename = "footing"
 vtu = true
@@ -133,7 +125,7 @@ def default_toml() -> str:
         else line
         for line in material.splitlines()
     ) + "\n"
-    return PROBLEM_TOML.format(material=material)
+    return PROBLEM_TOML.format(material=material, solver=SOLVER_TOML)
 
 
 def default_dict() -> dict:
@@ -259,17 +251,7 @@ def _loading(ld: Section, depth: float) -> dict:
             )
         if control == "force":
             check_stress(t, f"loading.targets[{i}] (mean bearing stress)")
-    steps = ld.pop("steps")
-    if isinstance(steps, int) and not isinstance(steps, bool):
-        steps = [steps] * len(targets)
-    if not isinstance(steps, list) or len(steps) != len(targets):
-        raise ValueError(
-            f"loading.steps must be an integer or a list of {len(targets)} integers (one per "
-            f"target); got {steps!r}"
-        )
-    for i, n in enumerate(steps):
-        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-            raise ValueError(f"loading.steps[{i}] must be an integer >= 1; got {n!r}")
+    steps = steps_section(ld, targets)
     ld.done()
     return {"control": control, "targets": tuple(targets), "steps": tuple(steps)}
 
@@ -320,14 +302,6 @@ def footing_mesh(cfg: FootingConfig) -> MeshQuad:
             "free": lambda x: (np.abs(x[1] - Lz) < tol) & (x[0] >= a - tol),
         }
     )
-
-
-def _segments(start: float, targets, steps) -> np.ndarray:
-    out, a = [start], start
-    for b, n in zip(targets, steps, strict=True):
-        out.append(np.linspace(a, b, n + 1)[1:])
-        a = b
-    return np.concatenate([np.atleast_1d(x) for x in out])
 
 
 class Footing(BoundaryValueProblem):
@@ -411,9 +385,9 @@ class Footing(BoundaryValueProblem):
         if cfg.control == "displacement":
             modes = ("force",) + ("displacement",) * n
             self.force = Schedule(np.full(n + 1, F0), modes)
-            self.settlement = Schedule(_segments(0.0, cfg.targets, cfg.steps))
+            self.settlement = Schedule(schedule_values(0.0, cfg.targets, cfg.steps))
         else:
-            bearing = _segments(F0 / self.area, cfg.targets, cfg.steps)
+            bearing = schedule_values(F0 / self.area, cfg.targets, cfg.steps)
             self.force = Schedule(bearing * self.area, ("force",) * (n + 1))
             self.settlement = Schedule(np.zeros(n + 1))
         return 0.0

@@ -35,12 +35,14 @@ from breakmat.io.toml import Section, check_number, check_stress, loads
 
 from .config import MAX_FRICTION, _file_mesh_size, _mesh_file_key
 from .sections import (
+    SOLVER_TOML,
     material_section,
     merge_config,
     output_section,
     read_source,
     sections_of,
     solver_section,
+    steps_section,
 )
 
 __all__ = ["BOUNDARY", "Condition", "MeshConfig", "default_toml", "from_dict", "load"]
@@ -69,17 +71,7 @@ control = "displacement"   # "displacement" (the platen's settlement, m) | "forc
 targets = [0.01]
 steps = [20]
 
-[solver]
-rtol = 1e-10
-atol = 0.0              # N
-max_iter = 25
-max_cuts = 8
-max_stall = 4
-line_search = 8
-linear = "auto"
-assembly = "fast"
-processes = "auto"
-
+{solver}
 [output]
 basename = "mesh"
 vtu = true
@@ -110,7 +102,9 @@ vtu = true
 
 def default_toml() -> str:
     """The embedded default config (its ``[[boundary]]`` tables are the user's to give)."""
-    return PROBLEM_TOML.format(material=registry.get(registry.DEFAULT_MODEL).default_config)
+    return PROBLEM_TOML.format(
+        material=registry.get(registry.DEFAULT_MODEL).default_config, solver=SOLVER_TOML
+    )
 
 
 def default_dict() -> dict:
@@ -295,17 +289,7 @@ def _loading(ld: Section, conditions: tuple) -> dict:
     for i, v in enumerate(targets):
         if control != "displacement":
             check_stress(v, f"loading.targets[{i}]", zero=True)
-    steps = ld.pop("steps")
-    if isinstance(steps, int) and not isinstance(steps, bool):
-        steps = [steps] * len(targets)
-    if not isinstance(steps, list) or len(steps) != len(targets):
-        raise ValueError(
-            f"loading.steps must be an integer or a list of {len(targets)} integers (one per "
-            f"target); got {steps!r}"
-        )
-    for i, n in enumerate(steps):
-        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-            raise ValueError(f"loading.steps[{i}] must be an integer >= 1; got {n!r}")
+    steps = steps_section(ld, targets)
     ld.done()
     return {"control": control, "targets": tuple(targets), "steps": tuple(steps)}
 

@@ -49,19 +49,11 @@ from .mesh import quadrature_order
 from .mesh_config import MeshConfig, load
 from .meshfile import check_groups, read_mesh
 from .solver import Committed, NewtonOptions
-from .staged import Schedule, ScheduledLoad, StagedPlaten
+from .staged import Schedule, ScheduledLoad, StagedPlaten, schedule_values
 
 __all__ = ["MeshProblem", "build"]
 
 _NONE = np.zeros(0, dtype=np.int64)
-
-
-def _segments(start: float, targets, steps) -> np.ndarray:
-    out, a = [start], start
-    for b, n in zip(targets, steps, strict=True):
-        out.append(np.linspace(a, b, n + 1)[1:])
-        a = b
-    return np.concatenate([np.atleast_1d(x) for x in out])
 
 
 class _Face:
@@ -234,7 +226,7 @@ class MeshProblem(BoundaryValueProblem):
             unit, start = self._seated_pressure(cond, c)
             if cond.load and cfg.control == "pressure":  # uniform, from its seated mean
                 unit = self._unit_pressure(cond.group)
-                values = _segments(start, cfg.targets, cfg.steps)
+                values = schedule_values(start, cfg.targets, cfg.steps)
             else:
                 values = np.ones(n + 1)
             unit[self.platen_z] = 0.0  # the platen takes its nodes' share of the pressure
@@ -243,9 +235,9 @@ class MeshProblem(BoundaryValueProblem):
             F0 = -float(c.f_int[self.platen_z].sum()) + 0.0
             if cfg.control == "displacement":
                 self.force = Schedule(np.full(n + 1, F0), ("force",) + ("displacement",) * n)
-                self.settlement = Schedule(_segments(0.0, cfg.targets, cfg.steps))
+                self.settlement = Schedule(schedule_values(0.0, cfg.targets, cfg.steps))
             elif cfg.control == "force":
-                stress = _segments(F0 / self.platen_area, cfg.targets, cfg.steps)
+                stress = schedule_values(F0 / self.platen_area, cfg.targets, cfg.steps)
                 self.force = Schedule(stress * self.platen_area, ("force",) * (n + 1))
                 self.settlement = Schedule(np.zeros(n + 1))
             else:

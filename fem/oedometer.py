@@ -69,6 +69,7 @@ from .forms import TWO_PI, facet_areas, normal_pressure_load
 from .materials import layer_fields, make_material
 from .mesh import cylinder_mesh
 from .solver import Committed, NewtonOptions
+from .staged import programme  # noqa: F401 (fem.oedometer.programme, as before)
 from .walls import PLATENS, CellDofs, Contact, cell_terms, check_names
 
 #: The columns of the oedometer's global response (module docstring) in CSV order: the step,
@@ -230,30 +231,6 @@ class Oedometer(BoundaryValueProblem):
         return self.config.nz if self.config is not None else 10
 
 
-def programme(t0: float, targets, steps, spacing: str = "linear") -> np.ndarray:
-    """Control values of the steps: each segment (previous target -> target) in equal steps.
-
-    ``spacing="geometric"`` spaces each segment's values geometrically (ends must be > 0).
-    """
-    values, start = [], float(t0)
-    if len(targets) != len(steps):
-        raise ValueError(f"targets and steps must have the same length; got {targets}, {steps}")
-    for i, (end, n) in enumerate(zip(targets, steps, strict=True)):
-        if spacing == "geometric":
-            if not (start > 0 and end > 0):
-                raise ValueError(
-                    f"geometric spacing needs positive segment ends; segment {i} goes "
-                    f"{start!r} -> {end!r}"
-                )
-            seg = np.geomspace(start, end, n + 1)[1:]
-        elif spacing == "linear":
-            seg = np.linspace(start, end, n + 1)[1:]
-        else:
-            raise ValueError(f"spacing must be 'linear' or 'geometric'; got {spacing!r}")
-        seg[-1] = end
-        values.extend(seg)
-        start = float(end)
-    return np.array(values)
 
 
 #: The physical groups of a gmsh mesh of the ring, and the oedometer's names of them.

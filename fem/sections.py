@@ -17,6 +17,20 @@ from breakmat.io.toml import to_toml as _to_toml
 
 from .solver import check_options
 
+#: The ``[solver]`` table of every problem's default config (:func:`solver_section`).
+SOLVER_TOML = """\
+[solver]
+rtol = 1e-10
+atol = 0.0              # N
+max_iter = 25
+max_cuts = 8            # halvings of a step's increment before giving up
+max_stall = 4           # iterations without a new smallest residual before an attempt fails
+line_search = 8         # halvings of a Newton correction until the residual falls (0: none)
+linear = "auto"         # a name of fem.linalg.LINEAR_SOLVERS (breakmat oedometer --help)
+assembly = "fast"       # "fast" (precomputed B operator) | "skfem" (scikit-fem forms)
+processes = "auto"      # material update on this many processes ("auto": the cores, at most 2)
+"""
+
 
 def read_source(source) -> dict:
     """The tables of a config given as a TOML file path, TOML text, a dict, or None (``{}``)."""
@@ -84,6 +98,22 @@ def sections_of(raw: dict) -> dict:
     """The :class:`~breakmat.io.toml.Section` of each table of a merged config (its
     ``[[region]]`` list aside: :func:`material_section` reads it)."""
     return {name: Section(name, table) for name, table in raw.items() if name != REGION}
+
+
+def steps_section(ld: Section, targets) -> tuple:
+    """``loading.steps``: an integer (each segment's) or one integer >= 1 per target."""
+    steps = ld.pop("steps")
+    if isinstance(steps, int) and not isinstance(steps, bool):
+        steps = [steps] * len(targets)
+    if not isinstance(steps, list) or len(steps) != len(targets):
+        raise ValueError(
+            f"loading.steps must be an integer or a list of {len(targets)} integers (one per "
+            f"target); got {steps!r}"
+        )
+    for i, n in enumerate(steps):
+        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+            raise ValueError(f"loading.steps[{i}] must be an integer >= 1; got {n!r}")
+    return tuple(steps)
 
 
 def solver_section(s: Section) -> dict:

@@ -167,3 +167,35 @@ class StagedPlaten(TermDefaults):
 
     def __repr__(self) -> str:
         return f"StagedPlaten({self.name!r}, {len(self.top)} DOFs)"
+
+
+def programme(t0: float, targets, steps, spacing: str = "linear") -> np.ndarray:
+    """Control values of the steps: each segment (previous target -> target) in equal steps.
+
+    ``spacing="geometric"`` spaces each segment's values geometrically (ends must be > 0).
+    """
+    values, start = [], float(t0)
+    if len(targets) != len(steps):
+        raise ValueError(f"targets and steps must have the same length; got {targets}, {steps}")
+    for i, (end, n) in enumerate(zip(targets, steps, strict=True)):
+        if spacing == "geometric":
+            if not (start > 0 and end > 0):
+                raise ValueError(
+                    f"geometric spacing needs positive segment ends; segment {i} goes "
+                    f"{start!r} -> {end!r}"
+                )
+            seg = np.geomspace(start, end, n + 1)[1:]
+        elif spacing == "linear":
+            seg = np.linspace(start, end, n + 1)[1:]
+        else:
+            raise ValueError(f"spacing must be 'linear' or 'geometric'; got {spacing!r}")
+        seg[-1] = end
+        values.extend(seg)
+        start = float(end)
+    return np.array(values)
+
+
+def schedule_values(start: float, targets, steps) -> np.ndarray:
+    """A :class:`Schedule`'s values: ``start``, then :func:`programme`'s linear steps from it
+    through ``targets``."""
+    return np.r_[float(start), programme(start, targets, steps)]

@@ -59,15 +59,17 @@ from .forms import TWO_PI, facet_areas, normal_pressure_load
 from .materials import make_material
 from .mesh import cylinder_mesh
 from .sections import (
+    SOLVER_TOML,
     material_section,
     merge_config,
     output_section,
     read_source,
     sections_of,
     solver_section,
+    steps_section,
 )
 from .solver import Committed, NewtonOptions
-from .staged import Schedule, ScheduledLoad, StagedPlaten
+from .staged import Schedule, ScheduledLoad, StagedPlaten, programme
 from .walls import BASE_CONTACTS, TOP_CONTACTS, CellDofs
 
 __all__ = ["Triaxial", "TriaxialConfig", "build", "default_toml", "from_dict", "load"]
@@ -104,17 +106,7 @@ control = "displacement"   # "displacement" (targets: axial strain since the sta
 targets = [0.15]        # load to 15 % axial strain
 steps = [30]            # steps per target
 
-[solver]
-rtol = 1e-10
-atol = 0.0              # N
-max_iter = 25
-max_cuts = 8
-max_stall = 4
-line_search = 8
-linear = "auto"
-assembly = "fast"
-processes = "auto"
-
+{solver}
 [output]
 basename = "triaxial"
 vtu = true
@@ -156,7 +148,9 @@ OWN_UNITS = {
 
 def default_toml() -> str:
     """The embedded default config of the triaxial test (the default material's sections)."""
-    return PROBLEM_TOML.format(material=registry.get(registry.DEFAULT_MODEL).default_config)
+    return PROBLEM_TOML.format(
+        material=registry.get(registry.DEFAULT_MODEL).default_config, solver=SOLVER_TOML
+    )
 
 
 def default_dict() -> dict:
@@ -284,17 +278,7 @@ def _loading(ld: Section) -> dict:
             raise ValueError(f"loading.targets[{i}] (axial strain) must lie in (-1, 1); got {t!r}")
         if control == "force" and not -1e10 <= t <= 1e10:
             raise ValueError(f"loading.targets[{i}] (deviator stress, Pa) must lie in [-1e10, 1e10]; got {t!r}")
-    steps = ld.pop("steps")
-    if isinstance(steps, int) and not isinstance(steps, bool):
-        steps = [steps] * len(targets)
-    if not isinstance(steps, list) or len(steps) != len(targets):
-        raise ValueError(
-            f"loading.steps must be an integer or a list of {len(targets)} integers (one per "
-            f"target); got {steps!r}"
-        )
-    for i, n in enumerate(steps):
-        if isinstance(n, bool) or not isinstance(n, int) or n < 1:
-            raise ValueError(f"loading.steps[{i}] must be an integer >= 1; got {n!r}")
+    steps = steps_section(ld, targets)
     ld.done()
     return {
         "cell_pressure": sigma_c,
@@ -317,15 +301,6 @@ def specimen_mesh(cfg: TriaxialConfig):
     from .meshfile import cylinder_section
 
     return cylinder_section(cfg.mesh_file, SPECIMEN_GROUPS, cfg.radius, cfg.height)
-
-
-def _segments(start: float, targets, steps) -> np.ndarray:
-    """Linear steps from ``start`` through the targets, ``steps[i]`` in segment i."""
-    out, a = [], start
-    for b, n in zip(targets, steps, strict=True):
-        out.append(np.linspace(a, b, n + 1)[1:])
-        a = b
-    return np.concatenate(out)
 
 
 class Triaxial(BoundaryValueProblem):
@@ -412,7 +387,7 @@ class Triaxial(BoundaryValueProblem):
         n_s = int(sum(cfg.steps))
         sigma_c = np.concatenate([sc, np.full(n_s, cfg.cell_pressure)])
         stage = np.concatenate([np.zeros(n_c + 1), np.ones(n_s)])
-        shear = _segments(0.0, cfg.targets, cfg.steps)
+        shear = programme(0.0, cfg.targets, cfg.steps)
         if cfg.control == "displacement":
             force = np.concatenate([sc * A, np.zeros(n_s)])
             settle = np.concatenate([np.zeros(n_c + 1), shear * cfg.height])
