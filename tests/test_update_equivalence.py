@@ -1,9 +1,10 @@
 """ShenLiu2019.update against the code it was optimised from (issue 27): the same results, to
 1e-14 of each field's largest magnitude, on every branch.
 
-The reference is the ``breakmat`` of git revision :data:`REFERENCE` (the main the faster update
-started from), extracted with ``git archive`` into a temporary directory and imported as a
-package of its own, as ``tests/benchmarks/bench_update.py --against`` does. The test is skipped
+The reference is the Shen-Liu model of git revision :data:`REFERENCE` (the main the faster
+update started from), extracted with ``git archive`` into a temporary directory and imported as
+a package of its own (``tests/revision.py``, which ``tests/benchmarks/bench_update.py --against``
+uses too). The test is skipped
 (with its reason) where git or that revision is not there, e.g. in a source tarball.
 
 Populations of points with several initial gradations (a hardening path, a softening start
@@ -20,23 +21,16 @@ tension; compaction with coupling_angle > 0).
 from __future__ import annotations
 
 import dataclasses
-import importlib
-import io
-import re
-import shutil
-import subprocess
 import sys
-import tarfile
-from pathlib import Path
 
 import numpy as np
 import pytest
+from revision import import_revision
 
 import breakmat as bm
 
 #: the revision whose update is the reference (main at the start of issue 27's update work)
 REFERENCE = "5c69843"
-ROOT = Path(__file__).resolve().parents[1]
 #: the largest difference allowed, relative to the largest magnitude of the compared field
 RTOL = 1e-14
 
@@ -86,33 +80,6 @@ CASES = {
         ("onset", "on_yield", "sliding", "compaction"),
     ),  # fmt: skip
 }
-
-
-def import_revision(rev: str, into: Path):
-    """The Shen-Liu model package of git revision ``rev`` (``breakmat_<rev>.models.shen_liu_2019``
-    of ``breakmat`` extracted as the package ``breakmat_<rev>`` under ``into``; imported
-    directly, since ``breakmat``'s lazy names import ``breakmat.models``, this tree's); None
-    (with the reason) where git or the revision is not available."""
-    if shutil.which("git") is None:
-        return None, "git is not installed"
-    proc = subprocess.run(
-        ["git", "-C", str(ROOT), "archive", "--format=tar", rev, "breakmat"],
-        capture_output=True,
-    )
-    if proc.returncode != 0:
-        return None, f"git archive {rev} failed: {proc.stderr.decode(errors='replace').strip()}"
-    name = "breakmat_" + re.sub(r"\W", "_", rev)
-    with tarfile.open(fileobj=io.BytesIO(proc.stdout)) as tar:
-        for member in tar.getmembers():
-            member.name = name + member.name[len("breakmat") :]
-            tar.extract(member, into, filter="data")
-    sys.path.insert(0, str(into))
-    try:
-        model = importlib.import_module(name + ".models.shen_liu_2019")
-        assert Path(model.__file__).is_relative_to(into)
-        return model, ""
-    finally:
-        sys.path.remove(str(into))
 
 
 @pytest.fixture(scope="module")

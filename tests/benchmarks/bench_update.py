@@ -19,10 +19,13 @@ other jobs on the machine), their ratio (targets: >= 1e6 points/s breaking, brea
 <= 3) and the tracemalloc peak per point of one breaking call (target <= 1 kB/point; it counts
 numpy's buffers, including the inputs' copies and the outputs).
 
-``--against=REV,...`` times the ``breakmat`` of other git revisions in the same run: each is
+``--against=REV,...`` times the Shen-Liu model of other git revisions in the same run: each is
 extracted with ``git archive`` into a temporary directory as a package of its own
-(``breakmat_<rev>``), set up the same way, and timed in turn with this tree's code, every call
-alternating with the others. ``--against=4eb1cc9`` is the last commit before the potential law
+(``breakmat_<rev>``; ``tests/revision.py``, which imports ``breakmat_<rev>.models.shen_liu_2019``
+directly where the revision has it: before issue 27 the bench took ``breakmat_<rev>``'s lazy
+``ShenLiu2019``, which for every revision since the models moved, a209d83, is this tree's), set
+up the same way, and timed in turn with this tree's code, every call alternating with the
+others. ``--against=4eb1cc9`` is the last commit before the potential law
 (the secant stress-from-Z law, no cone). ``--profile`` adds a cProfile of one breaking call of
 this tree's code (top functions by own time). ``--omega=DEG,...`` times this tree's code also
 with ``coupling_angle`` = DEG (plastic compaction, THEORY 10), in the same run and on the same
@@ -33,12 +36,8 @@ from __future__ import annotations
 
 import cProfile
 import dataclasses
-import importlib
 import pstats
-import re
-import subprocess
 import sys
-import tarfile
 import tempfile
 import time
 import tracemalloc
@@ -50,6 +49,8 @@ import breakmat
 
 SLAG = dict(E=94.79e9, nu=0.09, G_f=77.91, c_s=3.0, r_max=0.85e-3, e0=0.8, k0=0.4, p0=1e3)
 ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "tests"))
+import revision  # noqa: E402 (tests/revision.py)
 
 
 def best_of(calls, repeat=5):
@@ -103,26 +104,13 @@ def setup(n, seed=0, package=breakmat, omega=0.0):
 
 
 def import_revision(rev, into):
-    """``breakmat`` of git revision ``rev`` imported as the package ``breakmat_<rev>`` from the
-    directory ``into`` (the revision's files, extracted with ``git archive``)."""
-    name = "breakmat_" + re.sub(r"\W", "_", rev)
-    archive = subprocess.run(
-        ["git", "-C", str(ROOT), "archive", "--format=tar", rev, "breakmat"],
-        check=True,
-        capture_output=True,
-    ).stdout
-    target = Path(into) / name
-    with tempfile.TemporaryFile() as f:
-        f.write(archive)
-        f.seek(0)
-        with tarfile.open(fileobj=f) as tar:
-            for member in tar.getmembers():
-                member.name = name + member.name[len("breakmat") :]
-                tar.extract(member, into, filter="data")
-    assert target.is_dir()
-    if str(into) not in sys.path:
-        sys.path.insert(0, str(into))
-    return importlib.import_module(name)
+    """The Shen-Liu model of git revision ``rev`` (``tests/revision.py``: its ``breakmat``
+    extracted with ``git archive`` into ``into`` as the package ``breakmat_<rev>``, and of that
+    the module that holds ``ShenLiu2019``)."""
+    module, why = revision.import_revision(rev, into)
+    if module is None:
+        raise SystemExit(f"--against={rev}: {why}")
+    return module
 
 
 def peak_memory(fn, n):
