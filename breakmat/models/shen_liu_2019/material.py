@@ -277,10 +277,18 @@ class ShenLiu2019:
                 f"{self.max_iter} iterations, residual {max(f[1] for f in failed):.3e}",
             )
         sig, tangent, Z, t_new, saturated, lam_new, D_new, rel, shear, surf = out[:10]
+        # the totals: the step's increments (arrays of this call) plus the start's, in place
+        rel += st.released
+        shear += st.dissipated_shear
+        surf += st.surface
         H_p, comp = state.H_p, state.dissipated_compaction
         if self.compaction is not None:
-            comp = comp + out[10].reshape(shape)
-            H_p = H_p + out[11].reshape(shape + (nc,))
+            comp = out[10]
+            comp += st.dissipated_compaction
+            comp = comp.reshape(shape)
+            H_p = out[11]
+            H_p += st.H_p
+            H_p = H_p.reshape(shape + (nc,))
         new = BreakageState(
             Z=Z.reshape(shape + (nc,)),
             strain=eps.reshape(shape + (nc,)).copy(),
@@ -292,9 +300,9 @@ class ShenLiu2019:
             path_id=state.path_id,
             saturated=saturated.reshape(shape),
             ultimate=state.ultimate,
-            released=state.released + rel.reshape(shape),
-            dissipated_shear=state.dissipated_shear + shear.reshape(shape),
-            surface=state.surface + surf.reshape(shape),
+            released=rel.reshape(shape),
+            dissipated_shear=shear.reshape(shape),
+            surface=surf.reshape(shape),
             H_p=H_p,
             dissipated_compaction=comp,
         )

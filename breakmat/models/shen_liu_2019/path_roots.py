@@ -288,11 +288,25 @@ class PathRoots:
         valid = k <= N - 1
         every = bool(valid.all())
         kc = k if every else np.minimum(k, N - 1)
-        w = 0.5 * (w0 + self.inv_eta[kc])
+        # in place: w = (w0 + 1/eta_k)/2, Z_v = Zv_n + dh w, rho^2 = (a0 + w (2 a1 + a2 w))/Z_v^2,
+        # phi = ln Q_k + (5/2) ln Z_v + G - c0
+        w = self.inv_eta.take(kc)
+        w += w0
+        w *= 0.5
         with np.errstate(divide="ignore", invalid="ignore"):
-            Zv = Zv_n + dh * w
-            G = gterm((a0 + w * (2.0 * a1 + a2 * w)) / (Zv * Zv), derivative=False)[0]
-            ph = self.lnQ[kc] + 2.5 * np.log(Zv) + G - c0
+            Zv = dh * w
+            Zv += Zv_n
+            r2 = a2 * w
+            r2 += 2.0 * a1
+            r2 *= w
+            r2 += a0
+            r2 /= Zv * Zv
+            G = gterm(r2, derivative=False)[0]
+            ph = np.log(Zv)
+            ph *= 2.5
+            ph += self.lnQ.take(kc)
+            ph += G
+            ph -= c0
         bad = ~(Zv > 0) | ~(G > -np.inf)
         if bad.any():
             ph[bad] = -np.inf

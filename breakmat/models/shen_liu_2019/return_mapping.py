@@ -319,12 +319,21 @@ def trial(mat, path: BreakagePath, eps, strain_n, Z_n, t_n) -> _Trial:
     Q_n, Qt_n = cubic(path.cubics["Q"], i_n, u_n)
     H = beta * E
     Hn = beta_n * En
-    Ztr = Zn + (H - Hn) / eta_n
-    Zv_tr = Zv_n + dh / eta_n
+    Ztr = H - Hn  # Z_n + (H - H_n)/eta_n, in place
+    Ztr /= eta_n
+    Ztr += Zn
+    Zv_tr = dh / eta_n
+    Zv_tr += Zv_n
     with np.errstate(divide="ignore", invalid="ignore"):
-        r2_tr = _dot(*(2 * (_dev(Ztr),))) / (Zv_tr * Zv_tr)
+        d = _dev(Ztr)
+        r2_tr = _dot(d, d)
+        r2_tr /= Zv_tr * Zv_tr
         lnQ_n = np.log(Q_n)
-        phi_tr = lnQ_n + 2.5 * np.log(Zv_tr) + mat._G(r2_tr, derivative=False)[0] - c0
+        phi_tr = np.log(Zv_tr)  # ln Q_n + (5/2) ln Z_v + G - c0, in place
+        phi_tr *= 2.5
+        phi_tr += lnQ_n
+        phi_tr += mat._G(r2_tr, derivative=False)[0]
+        phi_tr -= c0
     return _Trial(
         E=E,
         En=En,
