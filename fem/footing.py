@@ -6,7 +6,11 @@ Geometry (r in [0, L_r], z in [0, L_z], the footing on the top z = L_z, r <= a)
     structured mesh (:func:`footing_mesh`) is graded towards the footing's edge (r = a on the
     top), where the contact stress is singular: ``nr_footing`` elements under the footing,
     ``nr`` beyond it, ``nz`` over the depth, each size ``grading`` times its neighbour's away
-    from the edge.
+    from the edge. Refining k times with the default's sizes kept takes ``k`` times the
+    elements and ``grading ** (1 / k)``; a line whose last element would be more than
+    :data:`MAX_SIZE_RATIO` times its first is refused. On meshes finer than the default the
+    programme to failure can stall in Newton at the footing's edge (``docs/performance.md``,
+    "The footing to failure on refined meshes").
 
 Boundary conditions (tension positive)
     - axis r = 0: u_r = 0; far side r = L_r: u_r = 0 (smooth); bottom z = 0: u = 0 (``base``:
