@@ -15,6 +15,8 @@ DOFs (:class:`Condensation`). Back ends (:data:`LINEAR_SOLVERS`, chosen by ``[so
   ``"mumps-reuse-run"``, :class:`ReusedFactorisation`): a kept factorisation of an earlier
   tangent preconditions GMRES (:func:`fgmres`) on the exact current tangent, across Newton
   iterations and steps, refactorised when GMRES slows down or a step is cut;
+  ``"<direct>-recycle-run"`` (``"superlu-recycle-run"``, ``"pardiso-recycle-run"``): the same,
+  GMRES starting from the direction of the last solution (``recycle``);
   ``"<direct>-reuse"``: the same, with a new factorisation at every step's predictor;
 - ``"amg"``: pyamg smoothed aggregation as preconditioner of CG or GMRES.
 
@@ -155,7 +157,9 @@ def _hopeless(its: int, k: int, atol: float, r0: float, rk: float, maxiter: int)
     return its + (math.log(atol) - math.log(rk)) / rate > maxiter
 
 
-def fgmres(A, b: np.ndarray, precondition, atol: float, maxiter: int = 40, work=None):
+def fgmres(
+    A, b: np.ndarray, precondition, atol: float, maxiter: int = 40, work=None, directions=()
+):
     r"""Right-preconditioned (flexible) GMRES for :math:`A\,x = b` from :math:`x_0 = 0`.
 
     With :math:`z_j = M^{-1} v_j` (``precondition``) the Arnoldi process builds
@@ -170,33 +174,46 @@ def fgmres(A, b: np.ndarray, precondition, atol: float, maxiter: int = 40, work=
     residual)``: ``residual`` :math:`= \|b - A\,x\|`, which exceeds ``atol`` only when it gave
     up or ``maxiter`` iterations did not reach it.
 
-    ``work`` (float64, at least ``(2 maxiter + 1, b.size)``, C-contiguous) holds the bases
+    ``directions`` (a sequence of (n,) arrays, e.g. earlier solutions) are the first
+    :math:`z_j` of the first cycle, orthonormalised, in place of :math:`M^{-1} v_j`: each costs
+    a product with :math:`A`, no ``precondition``; the cycle goes on preconditioning from
+    :math:`v_{k}` (flexible GMRES takes any :math:`z_j`), and the iterations returned count
+    the ``precondition`` calls only. Without them the iteration is the plain one.
+
+    ``work`` (float64, at least ``(2 (maxiter + len(directions)) + 1, b.size)``, C-contiguous)
+    holds the bases
     :math:`V` and :math:`Z`; a caller that solves many systems of one size passes the same
     array every time (:class:`ReusedFactorisation` does), without it every call takes new
     memory for them.
     """
     n = b.size
+    directions = _independent(directions)
+    rows = 2 * (maxiter + len(directions)) + 1
     if work is None:
-        work = np.empty((2 * maxiter + 1, n))  # pages touched when used
-    elif work.dtype != np.float64 or work.shape[0] < 2 * maxiter + 1 or work.shape[1] != n:
-        raise ValueError(f"fgmres: work must be float64 of shape ({2 * maxiter + 1}, {n})")
+        work = np.empty((rows, n))  # pages touched when used
+    elif work.dtype != np.float64 or work.shape[0] < rows or work.shape[1] != n:
+        raise ValueError(f"fgmres: work must be float64 of shape ({rows}, {n})")
     x = np.zeros_like(b)
     r = b
     res = float(np.linalg.norm(r))
     if not math.isfinite(res):
         return x, 0, res  # nothing to iterate on; the caller sees residual > atol
-    its, hopeless = 0, False
+    its, hopeless, seeds = 0, False, directions
     while res > atol and its < maxiter and not hopeless:
-        m = maxiter - its
+        m = maxiter - its + len(seeds)
         V, Z = work[: m + 1], work[m + 1 : 2 * m + 1]
         V[0] = r / res
         R = np.zeros((m + 1, m))  # the rotated Hessenberg matrix (upper triangular part)
         cs, sn = np.zeros(m), np.zeros(m)
         g = np.zeros(m + 1)
         g[0] = res
-        k = 0
+        k = subs = 0
         for j in range(m):
-            Z[j] = precondition(V[j])
+            if j < len(seeds):
+                Z[j] = seeds[j]  # a given direction: a product with A, no substitution
+            else:
+                Z[j] = precondition(V[j])
+                subs += 1
             w = A @ Z[j]
             Vm = V[: j + 1]
             h = Vm @ w
@@ -219,16 +236,37 @@ def fgmres(A, b: np.ndarray, precondition, atol: float, maxiter: int = 40, work=
             k = j + 1
             if abs(g[j + 1]) <= atol or hn == 0.0:
                 break
-            if k >= 3 and _hopeless(its + k, k, atol, g[0], abs(g[j + 1]), maxiter):
+            # from the cycle's residual (g[0] = cs_0 res: the rule of unseeded cycles as it was)
+            r0 = res if seeds else g[0]
+            if subs >= 3 and _hopeless(its + subs, subs, atol, r0, abs(g[j + 1]), maxiter):
                 hopeless = True  # at this rate the tolerance lies beyond maxiter
                 break
             V[j + 1] = w / hn
-        its += k
+        its += subs
+        seeds = ()  # a restarted cycle preconditions from its first vector
         y = solve_triangular(R[:k, :k], g[:k])
         x = x + y @ Z[:k]
         r = b - A @ x
         res = float(np.linalg.norm(r))
     return x, its, res
+
+
+def _independent(directions, drop: float = 1e-8):
+    """The given directions of :func:`fgmres` (a sequence of (n,) arrays), orthonormalised
+    (modified Gram-Schmidt); one whose part independent of those before it is below ``drop``
+    of its norm is left out."""
+    out = []
+    for d in directions:
+        d = np.array(d, dtype=float)
+        nd = float(np.linalg.norm(d))
+        if not (nd > 0 and math.isfinite(nd)):
+            continue
+        for q in out:
+            d -= (q @ d) * q
+        nq = float(np.linalg.norm(d))
+        if nq > drop * nd:
+            out.append(d / nq)
+    return out
 
 
 class ReusedFactorisation(LinearSolverDefaults):
@@ -282,6 +320,14 @@ class ReusedFactorisation(LinearSolverDefaults):
     predictor's and close to the step's later ones (``docs/performance.md``, "fem.linalg and
     fem.ordering: the figures behind their choices").
 
+    With ``recycle`` = k > 0 (the ``"*-recycle-run"`` back ends: :data:`RECYCLE`) the last k
+    solutions are GMRES's first directions (:func:`fgmres`, ``directions``) before the kept
+    factorisation preconditions: where a correction has the shape of the last one (a
+    homogeneous specimen, whose corrections are uniform strains) GMRES then needs no
+    substitution at all. They are dropped with the factorisation by :meth:`reset` and kept by
+    the checkpoint (:meth:`kept`). They change the Krylov space, so the answer differs from the
+    ``"*-reuse-run"`` one within the tolerance of the solve.
+
     ``factorisations`` counts the factorisations; ``iterations`` holds the GMRES iterations
     of every solve (0: a direct solve after a new factorisation); ``seconds`` the wall time
     spent in factorisations with their direct solves (``"factorise"``) and in GMRES
@@ -306,6 +352,7 @@ class ReusedFactorisation(LinearSolverDefaults):
         refactor_time: float | None = None,
         refactor_budget: int | None = None,
         min_rtol: float = 1e-12,
+        recycle: int = 0,
     ):
         if not isinstance(direct, DirectSolver):
             raise TypeError(f"{direct!r} is not a fem.linear.DirectSolver (it cannot factorise)")
@@ -322,6 +369,7 @@ class ReusedFactorisation(LinearSolverDefaults):
         self.iterations: list[int] = []
         self.seconds = {"factorise": 0.0, "gmres": 0.0}
         self._work = None  # GMRES's bases, kept from solve to solve (fgmres)
+        self.recycle = recycle
         self.reset()
 
     def reset(self):
@@ -332,24 +380,28 @@ class ReusedFactorisation(LinearSolverDefaults):
         self._due = False  # refactorise at the next solve that is not a predictor
         self._predictor = False
         self._t_factor = np.inf
+        self._recent: list[np.ndarray] = []  # the last solutions, GMRES's first directions
         self.direct.reset()
 
     def kept(self) -> dict:
         """What a checkpoint needs to restore the kept factorisation: with ``across_steps`` and a
         factorisation kept, ``{"name": ..., "tangent": ..., "since": ..., "due": ...}`` (the
         entries of the factorised matrix in the pattern's order, the GMRES iterations since it
-        was factorised, and whether a refactorisation waits for the next corrector); else
-        empty. A resumed run factorises the same matrix
+        was factorised, and whether a refactorisation waits for the next corrector; with
+        ``recycle``, ``"directions"``: the last solutions, (k, n)); else empty. A resumed run factorises the same matrix
         with the same ordering, so its preconditioner, and its answer, are those of the
         uninterrupted run bit for bit."""
         if not self.across_steps or self._factor is None or self._kept_data is None:
             return {}
-        return {
+        kept = {
             "name": np.array(self.name),
             "tangent": self._kept_data,
             "since": np.array(self._since),
             "due": np.array(self._due),
         }
+        if self._recent:  # (k, n): the last solutions, oldest first
+            kept["directions"] = np.array(self._recent)
+        return kept
 
     def restore(self, kept: dict) -> None:
         """Take a checkpoint's :meth:`kept` arrays: the next solve factorises that matrix (of
@@ -361,6 +413,8 @@ class ReusedFactorisation(LinearSolverDefaults):
             spent = self.refactor_budget is not None and since > self.refactor_budget
             due = bool(kept.get("due", spent))
             self._pending = (np.asarray(kept["tangent"], dtype=float), since, due)
+            if self.recycle > 0 and "directions" in kept:
+                self._recent = [np.array(d, dtype=float) for d in kept["directions"]]
 
     def new_step(self):
         """A new step (attempt) starts: without ``across_steps``, drop the kept factorisation;
@@ -384,10 +438,11 @@ class ReusedFactorisation(LinearSolverDefaults):
             t0 = time.perf_counter()
             tol = max(atol, self.min_rtol * float(np.linalg.norm(b)))
             precondition = self._factor.precondition
-            shape = (2 * self.max_iter + 1, b.size)
+            seeds = self._recent[::-1]
+            shape = (2 * (self.max_iter + len(seeds)) + 1, b.size)
             if self._work is None or self._work.shape != shape:
                 self._work = np.empty(shape)
-            x, its, res = fgmres(A, b, precondition, tol, self.max_iter, self._work)
+            x, its, res = fgmres(A, b, precondition, tol, self.max_iter, self._work, seeds)
             elapsed = time.perf_counter() - t0
             self.seconds["gmres"] += elapsed
             if res <= tol:
@@ -399,6 +454,7 @@ class ReusedFactorisation(LinearSolverDefaults):
                 spent = self.refactor_budget is not None and self._since > self.refactor_budget
                 # once due, it stays due through a predictor (it waits for the next solve)
                 self._due = self._due or its > self.refactor_iterations or slow or spent
+                self._remember(x)
                 return x
         t0 = time.perf_counter()
         self._factorize(A)
@@ -406,7 +462,13 @@ class ReusedFactorisation(LinearSolverDefaults):
         self._t_factor = time.perf_counter() - t0
         self.seconds["factorise"] += self._t_factor
         self.iterations.append(0)
+        self._remember(x)
         return x
+
+    def _remember(self, x: np.ndarray) -> None:
+        """Keep ``x`` among the last ``recycle`` solutions (none without ``recycle``)."""
+        if self.recycle > 0:
+            self._recent = [*self._recent, x.copy()][-self.recycle :]
 
     def _factorize(self, A: csr_matrix) -> None:
         self._factor = self.direct.factorize(A)
@@ -422,7 +484,7 @@ REFACTOR_BUDGET = SuperLU.refactor[1]
 (``Pardiso.refactor``: 12), and a ``*-reuse`` one refactorises at every step instead."""
 
 
-def _reused(direct, across_steps=False):
+def _reused(direct, across_steps=False, recycle=0):
     def make():
         iterations, budget = direct.refactor
         return ReusedFactorisation(
@@ -430,10 +492,15 @@ def _reused(direct, across_steps=False):
             across_steps,
             refactor_iterations=iterations,
             refactor_budget=budget if across_steps else None,
+            recycle=recycle,
         )
 
     return make
 
+
+RECYCLE = 1
+"""Solutions a ``*-recycle-run`` back end keeps as GMRES's first directions (see
+:class:`ReusedFactorisation`, ``recycle``)."""
 
 AUTO_ORDER = ("pardiso-reuse-run", "superlu-reuse-run")
 """What ``"auto"`` takes: the first of these whose package is installed. pypardiso (MKL) is a
@@ -453,10 +520,12 @@ def _auto():
 LINEAR_SOLVERS = {
     "auto": _auto,
     "superlu-reuse-run": _reused(SuperLU, across_steps=True),
+    "superlu-recycle-run": _reused(SuperLU, across_steps=True, recycle=RECYCLE),
     "superlu-reuse": _reused(SuperLU),
     "superlu": SuperLU,
     "pardiso-reuse": _reused(Pardiso),
     "pardiso-reuse-run": _reused(Pardiso, across_steps=True),
+    "pardiso-recycle-run": _reused(Pardiso, across_steps=True, recycle=RECYCLE),
     "pardiso": Pardiso,
     "mumps-reuse": _reused(Mumps),
     "mumps-reuse-run": _reused(Mumps, across_steps=True),

@@ -211,6 +211,7 @@ def test_killed_subprocess_resumes(tmp_path):
     [
         "superlu-reuse-run",
         installed("pardiso-reuse-run"),
+        installed("pardiso-recycle-run"),
         "auto",
     ],
 )
