@@ -358,7 +358,8 @@ class ReusedFactorisation(LinearSolverDefaults):
             raise TypeError(f"{direct!r} is not a fem.linear.DirectSolver (it cannot factorise)")
         self.direct = direct
         self.across_steps = across_steps
-        self.name = f"{direct.name}-reuse" + ("-run" if across_steps else "")
+        kind = "recycle" if recycle > 0 else "reuse"
+        self.name = f"{direct.name}-{kind}" + ("-run" if across_steps else "")
         self.max_iter = max_iter
         self.refactor_iterations = refactor_iterations
         self.refactor_time = refactor_time

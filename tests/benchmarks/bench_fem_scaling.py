@@ -41,8 +41,11 @@ part of the solve spent in GMRES (the cost per iteration once factorisations are
 long run), the largest difference of the final displacement from fresh SuperLU's, the
 machine's speed beside the row (``reference_us``, :func:`machine_reference`: microseconds per
 point of a serial material update with the same inputs for every row of a case, measured after
-the row) and the calling process's page faults per iteration (memory taken from the system,
-zeroed page by page). This machine's speed changes by more than the differences measured
+the row), the time of a fixed computation that runs none of this project's code
+(``machine_ms``, :func:`fixed_reference`: a scipy SuperLU factorisation and solve of a fixed
+Laplacian, sparse and dense products, a sort; measured after the row, so that runs on
+different days compare by it) and the calling process's page faults per iteration (memory taken
+from the system, zeroed page by page). This machine's speed changes by more than the differences measured
 here, so two runs' rows compare only beside their references. The
 material update runs on ``[solver] processes`` processes (:mod:`fem.update_pool`), and numpy's
 OpenBLAS on one thread during the Newton steps, as in any FE run (:func:`fem.tuning.one_blas_thread`;
@@ -94,6 +97,7 @@ PRELOAD = 27201885.32691603  # Pa: the default programme's step just before brea
 MEASURED = 3  # steps of the default programme after PRELOAD
 GOALS = [(80e3, 300.0), (200e3, 800.0)]  # (DOFs, ms per iteration): issue 13
 REFERENCE_ELEMENTS = 2000  # of machine_reference: 18,000 points, about 50 ms per update
+FIXED_GRID = 100  # of fixed_reference: a 100 x 100 Laplacian, about 0.2 s in all
 DEFAULT = auto_linear_solver()  # what the default linear = "auto" stands for here
 
 
@@ -173,6 +177,37 @@ def machine_reference(oed, c_from, c_to, elements: int = REFERENCE_ELEMENTS, rep
         oed.material.update(strain, state)
         best = min(best, time.perf_counter() - t0)
     return 1e6 * best / strain[..., 0].size
+
+
+def fixed_reference(grid: int = FIXED_GRID, repeats: int = 3) -> float:
+    """Milliseconds of a fixed computation that does not run this project's code (the best of
+    ``repeats``): scipy's SuperLU (COLAMD) factorisation of the 5-point Laplacian on a ``grid``
+    x ``grid`` grid (10,000 unknowns), one solve with it and 20 products with the matrix, then
+    a 400 x 400 product of dense matrices (numpy's BLAS) and a sort of 10^6 numbers. The same
+    inputs on every call and every day: beside a row it tells how fast the machine ran then,
+    whatever the code under test does (``reference_us``, :func:`machine_reference`, times the
+    code's own material update). It depends on the scipy and numpy builds, which a run's
+    header prints."""
+    import scipy.sparse as sp
+    from scipy.sparse.linalg import splu
+
+    one = sp.diags([-1.0, 2.0, -1.0], [-1, 0, 1], shape=(grid, grid))
+    eye = sp.identity(grid)
+    A = sp.csc_matrix(sp.kron(one, eye) + sp.kron(eye, one))
+    b = np.linspace(-1.0, 1.0, A.shape[0])
+    rng = np.random.default_rng(12345)
+    M = rng.standard_normal((400, 400))
+    v = rng.standard_normal(1_000_000)
+    best = np.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        x = splu(A, permc_spec="COLAMD").solve(b)
+        for _ in range(20):
+            x = A @ x
+        M @ M
+        np.sort(v)
+        best = min(best, time.perf_counter() - t0)
+    return 1e3 * best
 
 
 def _ordering_seconds(lin) -> float:
@@ -319,7 +354,14 @@ def main(argv=None):
     sizes = [int(s) for s in args.sizes.split(",") if s]
     walls = [w for w in args.walls.split(",") if w]
     rows = []
+    import scipy
+
     print(f"load average before: {os.getloadavg()}", flush=True)
+    print(
+        f"numpy {np.__version__}, scipy {scipy.__version__}; fixed reference "
+        f"(machine_ms, fixed_reference) now: {fixed_reference():.1f} ms",
+        flush=True,
+    )
     print(
         f"{'wall':6s} {'n':>4s} {'DOFs':>7s} {'linear':>14s} {'update':>7s} {'assem':>6s} "
         f"{'solve':>7s} {'iter':>7s} {'its/st':>6s} {'fact':>4s} {'kryl':>5s} {'gmres':>6s}"
@@ -365,6 +407,7 @@ def main(argv=None):
                     s.assembler = base.assembler  # one operator in memory; same threads
                     c_end, m = measure(oed, s, c_pre, measured)
                     m["reference_us"] = machine_reference(oed, c_pre, c_end)
+                    m["machine_ms"] = fixed_reference()
                     finals[name] = c_end.u
                     rows.append(row_of(wall, n, oed, name, rnd, m, s.linear))
                     oed.solver = base
@@ -456,6 +499,7 @@ def row_of(wall, n, oed, name, rnd, m, lin) -> dict:
         "dD": m["dD"],
         "du_rel_superlu": np.nan,  # filled in when every solver of the size has run
         "reference_us": m.get("reference_us", np.nan),  # machine_reference, after the row
+        "machine_ms": m.get("machine_ms", np.nan),  # fixed_reference, after the row
         "faults_per_iteration": m.get("faults", np.nan),
     }
     print(
@@ -465,6 +509,7 @@ def row_of(wall, n, oed, name, rnd, m, lin) -> dict:
         f"{row['krylov_per_solve']:5.2f} {row['gmres_ms']:6.1f}  "
         f"cuts {m['cuts']}, mean dD {m['dD']:.3f}, "
         f"ordering {row['ordering_s']:.2f} s, reference {row['reference_us']:.2f} us/point, "
+        f"machine {row['machine_ms']:.1f} ms, "
         f"{row['faults_per_iteration']:.0f} page faults per iteration",
         flush=True,
     )
