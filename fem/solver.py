@@ -152,7 +152,10 @@ class NewtonOptions:
         pypardiso is installed, else ``"superlu-reuse-run"``; ``"superlu-reuse-run"``,
         ``"pardiso-reuse-run"`` or ``"mumps-reuse-run"`` keep a factorisation of an earlier
         tangent as the preconditioner of GMRES on the exact tangent, across iterations and
-        steps (:class:`~fem.linalg.ReusedFactorisation`); ``"*-reuse"`` factorise the
+        steps (:class:`~fem.linalg.ReusedFactorisation`); ``"superlu-recycle-run"`` and
+        ``"pardiso-recycle-run"`` do the same with GMRES starting from the last solution's
+        direction (no substitution where a correction has the last one's shape, as on a
+        homogeneous specimen); ``"*-reuse"`` factorise the
         predictor's tangent of every step; ``"superlu"``, ``"pardiso"``, ``"mumps"`` and
         ``"umfpack"`` factorise every tangent afresh; ``"amg"`` is pyamg-preconditioned
         Krylov. All give the same answer to the Newton tolerance.
