@@ -5,7 +5,7 @@ ring, what its wall rows have to do with them (nothing), and GMRES's first direc
 The Coulomb ring's GMRES iterations come from the material's tangent, which changes from point
 to point as breakage spreads, not from its stick/slip rows: a kept factorisation whose wall
 rows are those of the current tangent needs as many iterations as the kept one itself
-(``docs/performance.md``, "The Coulomb ring's GMRES iterations").
+(``docs/performance.md``, "fem.linalg: the Coulomb ring's GMRES iterations").
 """
 
 from __future__ import annotations
