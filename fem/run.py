@@ -111,6 +111,7 @@ def run(
     on_step: Callable[[int, Committed, Oedometer], None] | None = None,
     *,
     checkpoint: bool = False,
+    checkpoint_every: int = 1,
     resume: bool = False,
     overwrite: bool = False,
     folder: RunFolder | None = None,
@@ -136,6 +137,13 @@ def run(
         material state of the last step (:func:`fem.output.write_checkpoint`), overwritten
         after every step. It is written after the step's VTU, PVD and CSV, so its step is the
         last committed one.
+    checkpoint_every : int
+        Write the checkpoint after every ``checkpoint_every``-th step only (and after step 0
+        and the programme's last step); default 1. A run interrupted between two checkpoints
+        resumes from the earlier one and computes the steps after it again, with the same
+        result bit for bit: k saves the checkpoint's writing at k - 1 of every k steps and
+        costs at most k - 1 steps computed twice after an interruption (the figures:
+        ``docs/performance.md``, "fem.run: the checkpoint every k steps").
     resume : bool
         Continue the run in ``out_dir`` from its checkpoint (implies ``checkpoint``). The
         config must equal the one the run wrote there (``<basename>.toml``; the ``[measured]``
@@ -160,7 +168,7 @@ def run(
     ------
     fem.solver.StepCutLimitError
         When a step fails after the allowed cuts; everything up to the last converged step is
-        already on disk (and in the checkpoint).
+        already on disk (and in the checkpoint with ``checkpoint_every = 1``).
     ValueError
         Bad config; ``resume`` without a matching run in ``out_dir``; ``out_dir`` holds an
         earlier run's files and neither ``overwrite`` nor ``resume`` is given.
@@ -171,6 +179,9 @@ def run(
     if resume and out_dir is None:
         raise ValueError("resume needs the output folder of the interrupted run (out_dir)")
     checkpoint = checkpoint or resume
+    integer = isinstance(checkpoint_every, int) and not isinstance(checkpoint_every, bool)
+    if not integer or checkpoint_every < 1:
+        raise ValueError(f"checkpoint_every must be an integer >= 1; got {checkpoint_every!r}")
     if checkpoint and out_dir is None:
         raise ValueError("checkpoint needs an output folder (out_dir)")
     oed = problems.build(cfg)
@@ -182,6 +193,7 @@ def run(
                 RunFolder(out_dir, "fem.run", overwrite=overwrite, resume=resume)
             )
         rec = _Recorder(oed, c, t_values, on_step, folder, command_line)
+        rec.checkpoint_every = checkpoint_every
         start = 0
         if out_dir is not None:
             c, start = rec.open(Path(out_dir), checkpoint, resume, c)
@@ -240,6 +252,7 @@ class _Recorder:
         self.files: dict = {}
         self.csv = self.series = None
         self.checkpoint = False
+        self.checkpoint_every = 1  # steps between checkpoints (run's checkpoint_every)
         self.config_toml = to_toml(self.cfg.raw)
         self.w = oed.weights
 
@@ -362,7 +375,8 @@ class _Recorder:
             self.digests[depth.name] = file_digest(depth)
             self.csv.append(row)
             self.digests["csv"] = text_digest(self.csv.data_text())  # not the stamps
-        if self.checkpoint:
+        every, last = self.checkpoint_every, len(self.t_values)
+        if self.checkpoint and (step % every == 0 or step == last):
             kept = self.oed.solver.linear.kept()
             write_checkpoint(
                 self.files["checkpoint"],
@@ -434,5 +448,3 @@ def _steps(oed, c, t_values, start, rec: _Recorder, progress: bool):
         if bar is not None:
             bar.close()
     return c, reports
-
-

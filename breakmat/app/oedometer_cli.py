@@ -5,7 +5,8 @@ The ``breakmat`` command (:mod:`breakmat.app.cli`) hooks them in with :func:`mai
 the problem of the command, None for ``solve``).
 
 Besides the files of :func:`fem.run.run` (CSV, VTU/PVD, Newton log, merged TOML) the command
-keeps a checkpoint ``<basename>_checkpoint.npz`` after every step, so that an interrupted run
+keeps a checkpoint ``<basename>_checkpoint.npz`` after every step (every K-th with
+``--checkpoint-every K``), so that an interrupted run
 (Ctrl-C, ``kill``) continues with ``--resume``, and at the end it writes the PNGs of
 :func:`breakmat.app.oedometer_plots.response_figures`. With ``[measured] csv = "..."`` in the
 config the measured void ratios are drawn over the prediction, the RMS error of e is printed
@@ -74,6 +75,15 @@ def build_parser(prog: str = "breakmat oedometer", kind: str | None = "oedometer
         action="store_true",
         help="run even when the estimated memory or disk exceeds this machine, or the run has "
         "more steps than the limit (the estimate is printed before every run)",
+    )
+    ap.add_argument(
+        "--checkpoint-every",
+        type=int,
+        default=1,
+        metavar="K",
+        help="write the checkpoint after every K-th step only (and the last): an interrupted "
+        "run resumes from it and computes the steps after it again, bit for bit the same "
+        "(default: %(default)s)",
     )
     ap.add_argument("--no-plots", action="store_true", help="do not write the PNG figures")
     ap.add_argument(
@@ -236,6 +246,7 @@ def _run(cfg, out: Path, args, folder, command_line=None):
             out,
             progress=progress,
             checkpoint=True,
+            checkpoint_every=args.checkpoint_every,
             resume=args.resume,
             folder=folder,
             command_line=command_line,

@@ -161,6 +161,10 @@ def test_cli_resume_without_config_file(tmp_path, capsys):
     assert len(_rows(out / "oedometer.csv")) == 6
     assert cli_main([str(cfg), "--out", str(out), "--resume", "--no-progress"]) == 0
     assert "nothing left to run" in capsys.readouterr().out
+    every = tmp_path / "every"  # --checkpoint-every: the last step's checkpoint is written
+    argv = [str(cfg), "--out", str(every), "--checkpoint-every", "4", "--no-plots"]
+    assert cli_main([*argv, "--no-progress"]) == 0
+    assert int(read_checkpoint(every / "oedometer_checkpoint.npz")["step"]) == 5
 
 
 def test_killed_subprocess_resumes(tmp_path):
@@ -250,3 +254,47 @@ def test_resume_with_the_factorisation_kept_across_steps_is_bitwise(tmp_path, mo
     np.testing.assert_allclose(
         other.final.u, ref.final.u, rtol=0, atol=1e-9 * abs(ref.final.u).max()
     )
+
+
+def test_checkpoint_every_k_steps_resumes_bitwise(tmp_path, monkeypatch):
+    """``checkpoint_every = 3``: the checkpoint is written after steps 0, 3, 6, ... and the last
+    only; a run interrupted after step 5 resumes from step 3's, computes steps 4 and 5 again and
+    ends bit for bit as the uninterrupted run (the CSV's rows too), with the kept factorisation
+    of a ``*-reuse-run`` back end across the interruption."""
+    fem_run = sys.modules["fem.run"]  # the module (fem.run is also fem's function run)
+    cfg = fe_config(
+        mesh=(4, 4),
+        loading={"steps": [6, 3]},
+        boundary={"wall": "coulomb", "wall_friction": 0.2},
+        solver={"linear": "superlu-reuse-run"},
+    )
+    ref = run(cfg, tmp_path / "ref", progress=False, checkpoint=True)
+    written = []
+    write = fem_run.write_checkpoint
+
+    def counting(path, step, *args, **kwargs):
+        written.append(step)
+        return write(path, step, *args, **kwargs)
+
+    monkeypatch.setattr(fem_run, "write_checkpoint", counting)
+    out = tmp_path / "run"
+    with pytest.raises(KeyboardInterrupt):
+        run(
+            cfg,
+            out,
+            progress=False,
+            checkpoint_every=3,
+            on_step=interrupt_after(5),
+            checkpoint=True,
+        )
+    assert written == [0, 3]
+    assert int(read_checkpoint(out / "oedometer_checkpoint.npz")["step"]) == 3
+    written.clear()
+    res = run(cfg, out, progress=False, resume=True, checkpoint_every=3)
+    assert res.resumed_from == 3 and written == [6, 9]  # 9: the programme's last step
+    np.testing.assert_array_equal(res.final.u, ref.final.u)
+    assert _data_lines(out / "oedometer.csv") == _data_lines(ref.files["csv"])
+    assert [int(r["step"]) for r in _rows(out / "oedometer.csv")] == list(range(10))
+    for bad in (0, -1, 1.5, True):
+        with pytest.raises(ValueError, match="checkpoint_every"):
+            run(cfg, None, progress=False, checkpoint_every=bad)
