@@ -27,7 +27,11 @@ directly where the revision has it: before issue 27 the bench took ``breakmat_<r
 up the same way, and timed in turn with this tree's code, every call alternating with the
 others. ``--against=4eb1cc9`` is the last commit before the potential law
 (the secant stress-from-Z law, no cone). ``--profile`` adds a cProfile of one breaking call of
-this tree's code (top functions by own time). ``--omega=DEG,...`` times this tree's code also
+this tree's code (top functions by own time). ``--tuned`` runs inside
+:func:`fem.tuning.process_tuning`, the process settings ``breakmat oedometer`` runs its FE host
+with (the heap kept, so the outputs' pages are not faulted in again at every call: without it
+the elastic step at 200k points spends about a quarter of its time in page faults,
+``docs/performance.md``). ``--omega=DEG,...`` times this tree's code also
 with ``coupling_angle`` = DEG (plastic compaction, THEORY 10), in the same run and on the same
 loading (each its own state on its breakage path), its rows labelled ``omega=DEG``.
 """
@@ -175,12 +179,18 @@ def main(n=1_000_000, profile=False, repeat=5, against=(), omegas=()):
 
 
 if __name__ == "__main__":
+    from contextlib import nullcontext
+
     args = [a for a in sys.argv[1:] if not a.startswith("--")]
     opts = dict(a[2:].split("=", 1) for a in sys.argv[1:] if a.startswith("--") and "=" in a)
-    main(
-        int(args[0]) if args else 1_000_000,
-        profile="--profile" in sys.argv,
-        repeat=int(opts.get("repeat", 5)),
-        against=[r for r in opts.get("against", "").split(",") if r],
-        omegas=[float(x) for x in opts.get("omega", "").split(",") if x],
-    )
+    if "--tuned" in sys.argv:
+        from fem.tuning import process_tuning
+    print("process: " + ("fem.tuning.process_tuning (as breakmat oedometer)" if "--tuned" in sys.argv else "as started"))
+    with process_tuning() if "--tuned" in sys.argv else nullcontext():
+        main(
+            int(args[0]) if args else 1_000_000,
+            profile="--profile" in sys.argv,
+            repeat=int(opts.get("repeat", 5)),
+            against=[r for r in opts.get("against", "").split(",") if r],
+            omegas=[float(x) for x in opts.get("omega", "").split(",") if x],
+        )
