@@ -169,8 +169,27 @@ def default_toml() -> str:
     )
 
 
+class CylinderMeshSize:
+    """``elements`` and ``dofs`` of a config whose mesh is the built-in ``nr`` x ``nz`` quad9
+    cylinder or the gmsh mesh of ``mesh_file`` (the oedometer's, the triaxial's)."""
+
+    @property
+    def elements(self) -> int:
+        """The number of elements of the problem's mesh."""
+        if self.mesh_file:
+            return _file_mesh_size(self.mesh_file)[0]
+        return self.nr * self.nz
+
+    @property
+    def dofs(self) -> int:
+        """The number of DOFs: quadratic elements, two components."""
+        if self.mesh_file:
+            return _file_mesh_size(self.mesh_file)[1]
+        return 2 * (2 * self.nr + 1) * (2 * self.nz + 1)
+
+
 @dataclass(frozen=True)
-class OedometerConfig:
+class OedometerConfig(CylinderMeshSize):
     """A validated oedometer configuration (see the module docstring for the schema)."""
 
     radius: float
@@ -202,20 +221,6 @@ class OedometerConfig:
     kind: str = "oedometer"
     mesh_file: str = ""  # a gmsh mesh of the ring (fem.oedometer.ring_mesh), "" for the built-in
     regions: tuple = ()  # fem.sections.Region, one per [[region]] table
-
-    @property
-    def elements(self) -> int:
-        """The number of elements of the problem's mesh."""
-        if self.mesh_file:
-            return _file_mesh_size(self.mesh_file)[0]
-        return self.nr * self.nz
-
-    @property
-    def dofs(self) -> int:
-        """The number of DOFs: quadratic elements, two components."""
-        if self.mesh_file:
-            return _file_mesh_size(self.mesh_file)[1]
-        return 2 * (2 * self.nr + 1) * (2 * self.nz + 1)
 
     @property
     def total_steps(self) -> int:

@@ -54,7 +54,7 @@ from breakmat.io.toml import Section, check_length
 
 from .boundary import Column, Support
 from .bvp import BoundaryValueProblem, vector_basis
-from .config import MAX_FRICTION, _file_mesh_size, _mesh_file_key
+from .config import MAX_FRICTION, CylinderMeshSize, _mesh_file_key
 from .forms import TWO_PI, facet_areas, normal_pressure_load
 from .materials import make_material
 from .mesh import cylinder_mesh
@@ -160,7 +160,7 @@ def default_dict() -> dict:
 
 
 @dataclass(frozen=True)
-class TriaxialConfig:
+class TriaxialConfig(CylinderMeshSize):
     """A validated triaxial config (the module docstring and :data:`PROBLEM_TOML`)."""
 
     kind: str
@@ -188,20 +188,6 @@ class TriaxialConfig:
     measured_gradations: tuple = ()
     mesh_file: str = ""  # a gmsh mesh of the specimen (SPECIMEN_GROUPS), "" for the built-in
     regions: tuple = ()  # fem.sections.Region, one per [[region]] table
-
-    @property
-    def elements(self) -> int:
-        """The number of elements of the problem's mesh."""
-        if self.mesh_file:
-            return _file_mesh_size(self.mesh_file)[0]
-        return self.nr * self.nz
-
-    @property
-    def dofs(self) -> int:
-        """The number of DOFs: quadratic elements, two components."""
-        if self.mesh_file:
-            return _file_mesh_size(self.mesh_file)[1]
-        return 2 * (2 * self.nr + 1) * (2 * self.nz + 1)
 
     @property
     def total_steps(self) -> int:

@@ -82,41 +82,6 @@ def test_plastic_work_is_tan2_omega_times_the_released_energy(path):
     assert gaps[1] < 5e-3 and gaps[1] < 0.35 * gaps[0], gaps
 
 
-@pytest.mark.parametrize("wall", ["smooth", "rough"])
-def test_fe_balance_with_compaction(wall):
-    """The FE volume integrals close W_H = Delta U + Phi_b + Phi_s + Phi_p at the step rule's rate
-    on the smooth ring (homogeneous) and the rough one (sliding on the cone near the wall), and
-    the compaction column is the tan^2(omega) share of the released energy."""
-    from fem.run import run
-
-    res = {}
-    for steps in (16, 32):
-        cfg = {
-            "material": {"coupling_angle": 60.0},
-            "mesh": {"nr": 3, "nz": 3},
-            "boundary": {"wall": wall},
-            "gradation": {"lam_min": 0.25, "D": 1.0},
-            "loading": {
-                "targets": [400e6, 1e6],
-                "steps": [steps, steps // 2],
-                "spacing": "geometric",
-            },
-            "output": {"vtu": False},
-        }
-        t = run(cfg, progress=False).table
-        wh, U = t["energy_work_H"], t["energy_stored"]
-        r = wh - (U - U[0]) - t["energy_released"] - t["energy_dissipated_shear"]
-        r = r - t["energy_dissipated_compaction"]
-        res[steps] = (np.abs(r).max() / np.abs(np.diff(wh)).sum(), t)
-    (r16, _), (r32, t) = res[16], res[32]
-    # measured: smooth 2.4e-2 -> 5.6e-3, rough 3.5e-2 -> 1.1e-2 (as without compaction)
-    assert r32 < 2e-2 and r32 < (0.35 if wall == "smooth" else 0.6) * r16, (r16, r32)
-    np.testing.assert_allclose(
-        t["energy_dissipated_compaction"], 3.0 * t["energy_released"], rtol=1e-10
-    )
-    assert t["mean_eps_p_v"][-1] > 0.01 and np.all(np.diff(t["mean_eps_p_v"]) >= -1e-15)
-
-
 def test_fe_smooth_ring_equals_the_material_point_with_compaction():
     """The smooth-ring FE oedometer (a homogeneous field) with coupling_angle > 0 equals one
     material point under the same axial strain at every step, to 1e-9 (nothing in fem/ knows

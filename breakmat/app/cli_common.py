@@ -62,3 +62,14 @@ def _schema(start: str, end: str | None = None) -> str:
 
     text = pointconfig.__doc__.split(start)[1]
     return text if end is None else text.split(end)[0]
+
+
+def add_overwrite(ap) -> None:
+    """The ``--overwrite`` flag of a command that owns its ``--out`` folder
+    (:class:`breakmat.io.runfolder.RunFolder`)."""
+    ap.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="--out holds an earlier run's files: remove exactly those (the folder's manifest) "
+        "and run anew",
+    )

@@ -28,6 +28,7 @@ from pathlib import Path
 
 from .. import registry
 from ..io.runfolder import RunFolder, output_folder
+from .cli_common import add_overwrite
 
 #: What each problem's command runs, for its --help.
 DESCRIPTIONS = {
@@ -64,12 +65,7 @@ def build_parser(prog: str = "breakmat oedometer", kind: str | None = "oedometer
         help="continue the interrupted run in --out from its last committed step (the config "
         "must match the one saved there)",
     )
-    ap.add_argument(
-        "--overwrite",
-        action="store_true",
-        help="--out holds an earlier run's files: remove exactly those (the folder's manifest) "
-        "and run anew",
-    )
+    add_overwrite(ap)
     ap.add_argument(
         "--force",
         action="store_true",

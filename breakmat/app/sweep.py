@@ -78,6 +78,7 @@ import numpy as np
 
 from ..io.runfolder import FolderInUse
 from ..io.table import TableFile, read_table, write_table
+from .cli_common import add_overwrite
 from .sweep_config import (  # noqa: F401 (the study's API, re-exported)
     COMMON_COLUMNS,
     EXAMPLE_OEDOMETER_TOML,
@@ -461,12 +462,7 @@ def build_parser(prog: str = "breakmat sweep") -> argparse.ArgumentParser:
         action="store_true",
         help="run in this process without Dask (the default when Dask is not installed)",
     )
-    ap.add_argument(
-        "--overwrite",
-        action="store_true",
-        help="--out holds an earlier run's files: remove exactly those (the folder's manifest) "
-        "and run anew",
-    )
+    add_overwrite(ap)
     ap.add_argument(
         "--force",
         action="store_true",

@@ -122,17 +122,7 @@ def breaking(mat, path, tr, a, t_n, t_o, sat_o, where, alpha_tol=1e-8) -> Compac
     start's rate of ln eta (:func:`_start_rate`)."""
     m = t_n.size
     ia = rm._subset(a, m)
-    b = rm._Breaking(
-        alpha=np.ones(m),
-        t_j=t_n.copy(),
-        i_j=tr.i_n.copy(),
-        eta_j=tr.eta_n.copy(),
-        eta_new=tr.eta_n.copy(),
-        i_new=tr.i_n.copy(),
-        moving=np.zeros(m, dtype=bool),
-        wt=np.zeros(m),
-        Qt_Q=np.zeros(m),
-    )
+    b = rm._Breaking.at_trial(t_n, tr)
     ons = rm.onset_point(mat, tr, a, ia, b)
     law = mat.compaction
     pts = a if isinstance(ia, np.ndarray) else np.arange(m)

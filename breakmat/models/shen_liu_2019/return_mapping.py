@@ -171,6 +171,23 @@ class _Breaking:
     dbeta_s: np.ndarray | None = None
     hp_s: np.ndarray | None = None
 
+    @classmethod
+    def at_trial(cls, t_n: np.ndarray, tr: _Trial) -> _Breaking:
+        """The values of the elastic trial for every point (alpha = 1, no jump, not moving),
+        which steps 1-3 overwrite where a point breaks."""
+        m = t_n.size
+        return cls(
+            alpha=np.ones(m),
+            t_j=t_n.copy(),
+            i_j=tr.i_n.copy(),
+            eta_j=tr.eta_n.copy(),
+            eta_new=tr.eta_n.copy(),
+            i_new=tr.i_n.copy(),
+            moving=np.zeros(m, dtype=bool),
+            wt=np.zeros(m),
+            Qt_Q=np.zeros(m),
+        )
+
 
 @dataclass
 class _Onset:
@@ -372,17 +389,7 @@ def breaking(mat, path: BreakagePath, tr: _Trial, a, t_n, t_o, sat_o, where) -> 
     at the trial); writes t and the saturation flags of those points into ``t_o``, ``sat_o``."""
     m = t_n.size
     ia = _subset(a, m)  # a slice where every point is active (views, no gathers)
-    b = _Breaking(
-        alpha=np.ones(m),
-        t_j=t_n.copy(),
-        i_j=tr.i_n.copy(),
-        eta_j=tr.eta_n.copy(),
-        eta_new=tr.eta_n.copy(),
-        i_new=tr.i_n.copy(),
-        moving=np.zeros(m, dtype=bool),
-        wt=np.zeros(m),
-        Qt_Q=np.zeros(m),
-    )
+    b = _Breaking.at_trial(t_n, tr)
     ons = onset_point(mat, tr, a, ia, b)
     land = crushing_jump(mat, path, tr, a, ia, ons, t_n, t_o, sat_o, b, where)
     hardening(mat, path, tr, a, ia, ons, land, t_o, sat_o, b, where)
