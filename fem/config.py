@@ -90,11 +90,11 @@ from breakmat import registry
 from breakmat.io.toml import Section, check_length, check_stress, loads
 
 from .sections import (
-    SOLVER_TOML,
     material_section,
     measured_section,
     merge_config,
     output_section,
+    problem_toml,
     read_source,
     sections_of,
     solver_section,
@@ -164,9 +164,7 @@ def default_toml() -> str:
     """The embedded default config: :data:`PROBLEM_TOML` with the default model's sections
     (:attr:`breakmat.registry.MaterialSpec.default_config`; for the Shen-Liu model the
     calibrated slag)."""
-    return PROBLEM_TOML.format(
-        material=registry.get(registry.DEFAULT_MODEL).default_config, solver=SOLVER_TOML
-    )
+    return problem_toml(PROBLEM_TOML)
 
 
 class CylinderMeshSize:

@@ -51,10 +51,10 @@ from .config import MAX_FRICTION
 from .forms import facet_areas, normal_pressure_load
 from .materials import make_material
 from .sections import (
-    SOLVER_TOML,
     material_section,
     merge_config,
     output_section,
+    problem_toml,
     read_source,
     sections_of,
     solver_section,
@@ -129,7 +129,7 @@ def default_toml() -> str:
         else line
         for line in material.splitlines()
     ) + "\n"
-    return PROBLEM_TOML.format(material=material, solver=SOLVER_TOML)
+    return problem_toml(PROBLEM_TOML, material)
 
 
 def default_dict() -> dict:

@@ -30,15 +30,14 @@ from __future__ import annotations
 import copy
 from dataclasses import dataclass
 
-from breakmat import registry
 from breakmat.io.toml import Section, check_number, check_stress, loads
 
 from .config import MAX_FRICTION, _file_mesh_size, _mesh_file_key
 from .sections import (
-    SOLVER_TOML,
     material_section,
     merge_config,
     output_section,
+    problem_toml,
     read_source,
     sections_of,
     solver_section,
@@ -102,9 +101,7 @@ vtu = true
 
 def default_toml() -> str:
     """The embedded default config (its ``[[boundary]]`` tables are the user's to give)."""
-    return PROBLEM_TOML.format(
-        material=registry.get(registry.DEFAULT_MODEL).default_config, solver=SOLVER_TOML
-    )
+    return problem_toml(PROBLEM_TOML)
 
 
 def default_dict() -> dict:

@@ -32,6 +32,14 @@ processes = "auto"      # material update on this many processes ("auto": the co
 """
 
 
+def problem_toml(template: str, material: str | None = None) -> str:
+    """A problem's embedded default config: its ``template`` with ``{material}`` the default
+    model's sections (or ``material``) and ``{solver}`` :data:`SOLVER_TOML`."""
+    if material is None:
+        material = registry.get(registry.DEFAULT_MODEL).default_config
+    return template.format(material=material, solver=SOLVER_TOML)
+
+
 def read_source(source) -> dict:
     """The tables of a config given as a TOML file path, TOML text, a dict, or None (``{}``)."""
     if source is None:

@@ -49,7 +49,6 @@ from dataclasses import dataclass
 import numpy as np
 from skfem import FacetBasis
 
-from breakmat import registry
 from breakmat.io.toml import Section, check_length
 
 from .boundary import Column, Support
@@ -59,10 +58,10 @@ from .forms import TWO_PI, facet_areas, normal_pressure_load
 from .materials import make_material
 from .mesh import cylinder_mesh
 from .sections import (
-    SOLVER_TOML,
     material_section,
     merge_config,
     output_section,
+    problem_toml,
     read_source,
     sections_of,
     solver_section,
@@ -148,9 +147,7 @@ OWN_UNITS = {
 
 def default_toml() -> str:
     """The embedded default config of the triaxial test (the default material's sections)."""
-    return PROBLEM_TOML.format(
-        material=registry.get(registry.DEFAULT_MODEL).default_config, solver=SOLVER_TOML
-    )
+    return problem_toml(PROBLEM_TOML)
 
 
 def default_dict() -> dict:
