@@ -173,20 +173,12 @@ class _Breaking:
 
     @classmethod
     def at_trial(cls, t_n: np.ndarray, tr: _Trial) -> _Breaking:
-        """The values of the elastic trial for every point (alpha = 1, no jump, not moving),
-        which steps 1-3 overwrite where a point breaks."""
-        m = t_n.size
-        return cls(
-            alpha=np.ones(m),
-            t_j=t_n.copy(),
-            i_j=tr.i_n.copy(),
-            eta_j=tr.eta_n.copy(),
-            eta_new=tr.eta_n.copy(),
-            i_new=tr.i_n.copy(),
-            moving=np.zeros(m, dtype=bool),
-            wt=np.zeros(m),
-            Qt_Q=np.zeros(m),
-        )
+        """The elastic trial's values (alpha = 1, no jump, not moving) at every point, which
+        steps 1-3 overwrite where a point breaks."""
+        m, i, eta = t_n.size, tr.i_n, tr.eta_n
+        return cls(alpha=np.ones(m), t_j=t_n.copy(), i_j=i.copy(), eta_j=eta.copy(),
+                   eta_new=eta.copy(), i_new=i.copy(), moving=np.zeros(m, dtype=bool),
+                   wt=np.zeros(m), Qt_Q=np.zeros(m))  # fmt: skip
 
 
 @dataclass
