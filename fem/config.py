@@ -51,6 +51,8 @@ Schema (SI units)::
                 the default, but "linear" under displacement control, which starts at 0)
     [solver]    rtol (in [0, 1e-3]), atol (N, >= 0), max_iter (>= 1), max_cuts (>= 0),
                 max_stall (>= 1), line_search (halvings of a correction, >= 0; 0: none);
+                continuation (pseudo-transient corrections after a stall, >= 0; 0: none;
+                fem.continuation), continuation_mu (their first damping, in (0, 1e6]);
                 linear = the linear solver, a name of
                 fem.linalg.LINEAR_SOLVERS: "auto" (default: "pardiso-reuse-run" where
                 pypardiso is installed, else "superlu-reuse-run") | "superlu-reuse-run" (a

@@ -101,6 +101,8 @@ class OedometerResult:
 def _attempt_line(step: int, a) -> str:
     res = " ".join(f"{r:.3e}" for r in a.residuals)
     tail = f"  # {a.error}" if a.error else ""
+    if a.continued and not a.error:
+        tail = f"  # the last {a.continued} by continuation (fem.continuation)"
     return f"{step} {a.t_start!r} {a.t_end!r} {a.converged} {a.scale:.3e} [{res}]{tail}\n"
 
 
@@ -283,7 +285,8 @@ class _Recorder:
             )
             files["newton_log"].write_text(
                 "# Newton attempts per step: step, t_start, t_end, converged, force scale (N), "
-                "free-DOF residual norms (N); error if failed\n"
+                "free-DOF residual norms (N); error if failed, or the corrections of a "
+                "continuation\n"
             )
             if cfg.vtu:
                 self.series = VTKSeries(out, cfg.basename, self.oed.basis, units=self.vtu_units)

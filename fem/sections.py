@@ -29,6 +29,8 @@ line_search = 8         # halvings of a Newton correction until the residual fal
 linear = "auto"         # a name of fem.linalg.LINEAR_SOLVERS (breakmat oedometer --help)
 assembly = "fast"       # "fast" (precomputed B operator) | "skfem" (scikit-fem forms)
 processes = "auto"      # material update on this many processes ("auto": the cores, at most 2)
+continuation = 150      # pseudo-transient corrections after Newton stalls (0: none; fem.continuation)
+continuation_mu = 1e-2  # their first pseudo-time damping, relative to the tangent's diagonal
 """
 
 
@@ -128,6 +130,7 @@ def solver_section(s: Section) -> dict:
     """The ``[solver]`` table: the options of :class:`fem.solver.NewtonOptions` a config gives,
     checked by :func:`fem.solver.check_options`."""
     names = ("rtol", "atol", "max_iter", "max_cuts", "max_stall", "line_search", "linear")
+    names += ("continuation", "continuation_mu")
     solver = {k: s.pop(k) for k in (*names, "assembly", "processes")}
     s.done()
     return check_options(solver, "solver.")

@@ -69,7 +69,8 @@ Commit, revert and step cutting
     After convergence :math:`S_{n+1} = S_k` is
     committed. A material :class:`~breakmat.contract.MaterialError`, a non-finite residual, a
     singular tangent, ``max_stall`` iterations in a row without a new smallest residual or
-    ``max_iter`` iterations without convergence make the attempt fail: the
+    ``max_iter`` iterations without convergence make the attempt fail (a stall after the
+    pseudo-transient continuation of :mod:`fem.continuation`, when ``continuation`` > 0): the
     committed solution is kept untouched, the increment is halved and the step tried again, up to
     ``max_cuts`` halvings per step, after which :class:`StepCutLimitError` is raised. The halved
     increment is kept for the rest of the step.
@@ -80,21 +81,22 @@ from __future__ import annotations
 import logging
 import math
 import time
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from breakmat.contract import MaterialError
-from breakmat.io.toml import check_number
 
-from .assembly import ASSEMBLY, make_assembler
-from .linalg import DEFAULT_LINEAR_SOLVER, LINEAR_SOLVERS, linear_solver, solve_condensed
+from .assembly import make_assembler
+from .continuation import continue_attempt
+from .linalg import linear_solver, solve_condensed
 from .linear import NewtonFailure
+from .newton_options import MAX_RTOL, NewtonOptions, check_options  # noqa: F401 (re-exported)
 from .problem import Problem
 from .sparsity import Condensation, KeptPattern
 from .tuning import one_blas_thread
-from .update_pool import UpdatePool, check_processes
+from .update_pool import UpdatePool
 
 logger = logging.getLogger(__name__)
 
@@ -114,115 +116,6 @@ class StepCutLimitError(RuntimeError):
         super().__init__(message)
         self.committed = committed
         self.attempts = attempts
-
-
-#: The largest rtol (:class:`NewtonOptions`): beyond it Newton stops before it converges
-#: (3 x 3 mesh, 20 MPa in 5 steps: rtol 0.1 ends 3.6 % off the axial strain, 1e-3 4e-4 off).
-MAX_RTOL = 1e-3
-
-
-@dataclass(frozen=True)
-class NewtonOptions:
-    r"""Tolerances and limits of the global Newton solver.
-
-    Attributes
-    ----------
-    rtol : float
-        Relative tolerance on the free-DOF residual norm, in [0, :data:`MAX_RTOL`], against
-        the force scale max(|f_int|, |f_ext|, f_0) over all DOFs. The floor f_0
-        (:attr:`NewtonSolver.force_floor`) is |f_int| of the initial solution: for the
-        oedometer the seating stress on the cell's boundary, a force of the problem, not of
-        the load. Without it a step that unloads to zero cannot converge: the scale goes to
-        zero with the load, while the internal force (stresses of the seating's size that
-        cancel) keeps their rounding (3 x 3 mesh, 20 MPa to 0: residual 5e-17 N, tolerance
-        7e-27 N). It binds only below the seating's forces; the default run never reaches it
-        and converges bit for bit as without it (``tests/fem/test_fem_edges.py``).
-    atol : float
-        Absolute tolerance on the residual norm, N.
-    max_iter : int
-        Newton iterations (linear solves after the predictor) allowed per attempt.
-    max_cuts : int
-        Halvings of the increment allowed per step before giving up.
-    max_stall : int
-        An attempt fails early when this many iterations in a row bring no residual below the
-        best one so far (divergence or a cycle, e.g. across a kink of the material response).
-    linear : str
-        Linear solver of the Newton corrections, a name of :data:`LINEAR_SOLVERS`
-        (:func:`linear_solver`): ``"auto"`` (the default) is ``"pardiso-reuse-run"`` where
-        pypardiso is installed, else ``"superlu-reuse-run"``; ``"superlu-reuse-run"``,
-        ``"pardiso-reuse-run"`` or ``"mumps-reuse-run"`` keep a factorisation of an earlier
-        tangent as the preconditioner of GMRES on the exact tangent, across iterations and
-        steps (:class:`~fem.linalg.ReusedFactorisation`); ``"superlu-recycle-run"`` and
-        ``"pardiso-recycle-run"`` do the same with GMRES starting from the last solution's
-        direction (no substitution where a correction has the last one's shape, as on a
-        homogeneous specimen); ``"*-reuse"`` factorise the
-        predictor's tangent of every step; ``"superlu"``, ``"pardiso"``, ``"mumps"`` and
-        ``"umfpack"`` factorise every tangent afresh; ``"amg"`` is pyamg-preconditioned
-        Krylov. All give the same answer to the Newton tolerance.
-    assembly : {"fast", "skfem"}
-        Assembly path (:mod:`fem.forms`): precomputed strain-displacement operator, or
-        scikit-fem's form assembly; both give the same matrices to round-off.
-    line_search : int
-        Halvings of a correction allowed when the full step does not decrease the residual
-        norm (module docstring, Line search); 0 takes every full Newton step.
-    processes : int or "auto"
-        Processes of the material update (:class:`~fem.update_pool.UpdatePool`): the points
-        are cut into that many chunks, one updated in the calling process and the others in
-        worker processes, for the same result bit for bit; ``"auto"`` (the default) takes
-        :func:`~fem.assembly.default_threads` (``BREAKMAT_NUM_THREADS``, else
-        ``min(2, os.cpu_count())``; 1 in the worker processes of a parallel sweep). An update of
-        fewer than :data:`~fem.update_pool.MIN_POINTS` points always runs serially.
-    forcing : float
-        Largest relative residual :math:`\eta_{max}` an iterative linear solve may leave, before
-        the back end's factor (1 for ``"amg"``, 0.01 for ``"*-reuse"``; see the module
-        docstring); direct solvers ignore it. With 0.1 the inexact early corrections of a
-        large breaking step stall where exact Newton converges
-        (``tests/fem/test_fem_solvers.py``); 1e-3 follows exact Newton.
-    """
-
-    rtol: float = 1e-10
-    atol: float = 0.0
-    max_iter: int = 25
-    max_cuts: int = 8
-    max_stall: int = 4
-    linear: str = DEFAULT_LINEAR_SOLVER
-    assembly: str = "fast"
-    forcing: float = 1e-3
-    line_search: int = 8
-    processes: int | str = "auto"
-
-    def __post_init__(self):
-        check_options({f.name: getattr(self, f.name) for f in fields(self)})
-
-
-#: The integer options of :class:`NewtonOptions` and their least values.
-_INTEGER_OPTIONS = {"max_iter": 1, "max_cuts": 0, "max_stall": 1, "line_search": 0}
-
-
-def check_options(values: dict, where: str = "") -> dict:
-    """``values`` (fields of :class:`NewtonOptions`, any of them) checked, with the tolerances as
-    floats; a ValueError names the first bad one as ``where`` + its name (``"solver."`` for
-    a config's ``[solver]`` table). The one check of the options, the config's and the class's."""
-    out = dict(values)
-    for name, hi in (("rtol", MAX_RTOL), ("atol", None)):
-        if name in values:
-            out[name] = check_number(values[name], where + name, lo=0.0, lo_closed=True, hi=hi)
-    if out.get("rtol") == 0 and out.get("atol") == 0:
-        raise ValueError(f"{where}rtol and {where}atol cannot both be 0")
-    for name, lo in _INTEGER_OPTIONS.items():
-        v = values.get(name, lo)
-        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < lo:
-            raise ValueError(f"{where}{name} must be an integer >= {lo}; got {v!r}")
-    if "forcing" in values:
-        out["forcing"] = check_number(
-            values["forcing"], where + "forcing", lo=0.0, hi=1.0, hi_closed=False
-        )
-    for name, options in (("linear", LINEAR_SOLVERS), ("assembly", ASSEMBLY)):
-        if name in values and (not isinstance(values[name], str) or values[name] not in options):
-            raise ValueError(f"{where}{name} must be one of {list(options)}; got {values[name]!r}")
-    if "processes" in values:
-        check_processes(values["processes"], where + "processes")
-    return out
 
 
 #: c of the sufficient decrease of the line search (module docstring, Line search)
@@ -284,7 +177,8 @@ class AttemptLog:
 
     ``residuals`` are the free-DOF residual norms (N) after the predictor and after each
     correction; ``scale`` is the force scale of the convergence test (N); ``error`` is empty
-    when the attempt converged; ``backtracks`` counts the halvings of the line search.
+    when the attempt converged; ``backtracks`` counts the halvings of the line search,
+    ``continued`` the corrections of the pseudo-transient continuation (:mod:`fem.continuation`).
     """
 
     t_start: float
@@ -293,6 +187,7 @@ class AttemptLog:
     scale: float = 0.0
     error: str = ""
     backtracks: int = 0
+    continued: int = 0
 
     @property
     def converged(self) -> bool:
@@ -457,6 +352,7 @@ class NewtonSolver:
             K0,
         )
         it = self._iterate(u, t, committed, kdiag)
+        kept = (u, it)  # the iterate of the smallest residual so far
         for k in range(1, opt.max_iter + 1):
             res = it.res
             scale = float(max(np.linalg.norm(it.f_int), np.linalg.norm(it.f_ext)))
@@ -465,16 +361,18 @@ class NewtonSolver:
             if not math.isfinite(res):
                 raise NewtonFailure(f"non-finite residual at iteration {k}", log.residuals)
             if res <= self.tolerance(scale):
-                return Committed(
-                    float(t), u, it.trial, it.stress, it.tangent, it.f_int, it.bc_trial
-                )
+                return _committed(t, u, it)
+            if res <= kept[1].res:
+                kept = (u, it)
             best = int(np.argmin(log.residuals))
             if len(log.residuals) - 1 - best >= opt.max_stall:
-                raise NewtonFailure(
+                why = (
                     f"stalled: {opt.max_stall} iterations without decrease below the best "
-                    f"residual {log.residuals[best]:.3e} N (iteration {best + 1})",
-                    log.residuals,
+                    f"residual {log.residuals[best]:.3e} N (iteration {best + 1})"
                 )
+                if not opt.continuation:
+                    raise NewtonFailure(why, log.residuals)
+                return _committed(t, *continue_attempt(self, *kept, t, committed, log, kdiag, why))
             if k == opt.max_iter:
                 break
             tol = self.tolerance(scale)
@@ -576,6 +474,11 @@ class NewtonSolver:
             )
             committed = new
         return committed, report
+
+
+def _committed(t: float, u: np.ndarray, it: _Iterate) -> Committed:
+    """The converged iterate ``(u, it)`` at control value ``t`` as a :class:`Committed`."""
+    return Committed(float(t), u, it.trial, it.stress, it.tangent, it.f_int, it.bc_trial)
 
 
 def _fmt(values) -> str:

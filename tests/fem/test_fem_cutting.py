@@ -102,12 +102,21 @@ class WrongTangent:
 
 
 def test_newton_divergence_is_a_failure():
-    oed = _oedometer(WrongTangent(), control="pressure", max_cuts=1, max_iter=50, line_search=0)
+    opts = dict(control="pressure", max_cuts=1, max_iter=50, line_search=0)
+    oed = _oedometer(WrongTangent(), continuation=0, **opts)
     with pytest.raises(StepCutLimitError, match="stalled") as info:
         oed.advance(oed.initial(), 1e5)
     a = info.value.attempts
     assert len(a) == 2 and all(len(x.residuals) == 5 for x in a)  # max_stall = 4: early exit
     assert a[0].residuals[-1] > 50 * a[0].residuals[0]
+    # with the continuation (the default) the stall goes on from the best iterate; with a
+    # tangent 100x too soft it does not converge either, and the attempt fails, saying so
+    oed = _oedometer(WrongTangent(), **opts)
+    with pytest.raises(StepCutLimitError, match="stalled.*; continuation") as info:
+        oed.advance(oed.initial(), 1e5)
+    a = info.value.attempts
+    assert len(a) == 2 and all(x.continued > 0 for x in a)
+    assert all(len(x.residuals) == 5 + x.continued for x in a)
 
 
 def test_line_search_damps_an_overshooting_newton_step():
