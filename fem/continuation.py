@@ -58,10 +58,11 @@ REJECT, MU_MAX = 10.0, 1e8
 
 
 def continue_attempt(solver, u, it, t: float, committed, log, kdiag, stalled: str):
-    """Pseudo-transient continuation (module docstring) of ``solver``'s attempt to ``t`` from
-    the iterate ``(u, it)`` at which Newton stalled (``stalled``: why, for the error);
-    appends its residuals to ``log`` and counts them in ``log.continued``. Returns the
-    converged ``(u, it)``; raises :class:`~fem.linear.NewtonFailure`."""
+    """Pseudo-transient continuation (module docstring, The method) of ``solver``'s attempt
+    to ``t`` from the iterate ``(u, it)`` of the smallest residual of a Newton attempt that
+    stalled (``stalled``: why, for the error); appends its residuals to ``log`` and counts
+    them in ``log.continued``. Returns the converged ``(u, it)``; raises
+    :class:`~fem.linear.NewtonFailure`."""
     opt, p = solver.options, solver.problem
     mu, start = opt.continuation_mu, it.res
     for _ in range(opt.continuation):

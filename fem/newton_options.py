@@ -69,7 +69,7 @@ class NewtonOptions:
         scikit-fem's form assembly; both give the same matrices to round-off.
     line_search : int
         Halvings of a correction allowed when the full step does not decrease the residual
-        norm (module docstring, Line search); 0 takes every full Newton step.
+        norm (:mod:`fem.solver`, Line search); 0 takes every full Newton step.
     processes : int or "auto"
         Processes of the material update (:class:`~fem.update_pool.UpdatePool`): the points
         are cut into that many chunks, one updated in the calling process and the others in
