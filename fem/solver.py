@@ -352,7 +352,7 @@ class NewtonSolver:
             K0,
         )
         it = self._iterate(u, t, committed, kdiag)
-        kept = (u, it)  # the iterate of the smallest residual so far
+        best_u, best_res = u, it.res  # the iterate of the smallest residual so far
         for k in range(1, opt.max_iter + 1):
             res = it.res
             scale = float(max(np.linalg.norm(it.f_int), np.linalg.norm(it.f_ext)))
@@ -362,8 +362,8 @@ class NewtonSolver:
                 raise NewtonFailure(f"non-finite residual at iteration {k}", log.residuals)
             if res <= self.tolerance(scale):
                 return _committed(t, u, it)
-            if res <= kept[1].res:
-                kept = (u, it)
+            if res <= best_res:
+                best_u, best_res = u, res
             best = int(np.argmin(log.residuals))
             if len(log.residuals) - 1 - best >= opt.max_stall:
                 why = (
@@ -372,7 +372,10 @@ class NewtonSolver:
                 )
                 if not opt.continuation:
                     raise NewtonFailure(why, log.residuals)
-                return _committed(t, *continue_attempt(self, *kept, t, committed, log, kdiag, why))
+                # from the best iterate, evaluated again (no iterate's arrays kept meanwhile)
+                it = it if best_u is u else self._iterate(best_u, t, committed, kdiag)
+                u, it = continue_attempt(self, best_u, it, t, committed, log, kdiag, why)
+                return _committed(t, u, it)
             if k == opt.max_iter:
                 break
             tol = self.tolerance(scale)
