@@ -3,7 +3,8 @@
 :func:`run` builds the problem of a configuration (:func:`fem.oedometer.build`), advances it
 through the steps of :func:`fem.oedometer.programme` and records every committed step: the
 global response table (:meth:`fem.oedometer.Oedometer.response_units`, the volume means ``mean_<field>``
-of the material's output fields and the energy integrals ``energy_<term>``), and in an output
+of the material's output fields, ``non_elliptic`` and the energy integrals ``energy_<term>``),
+and in an output
 folder the CSV, the VTU/PVD series, the Newton log and a checkpoint, from which an interrupted
 run resumes.
 
@@ -14,6 +15,12 @@ The CSV starts with the provenance stamp of the run (``# breakmat <version>, git
 ``energy_work [J]``) and one row per step. The table of :class:`OedometerResult` has the same
 names without the units, as :func:`breakmat.io.csvdata.read_columns` reads the CSV back, and
 the units in :attr:`OedometerResult.units`.
+
+Loss of ellipticity
+    ``non_elliptic`` is the volume fraction of the body whose committed tangent has lost
+    ellipticity (:func:`breakmat.localisation.ellipticity` at most 0: a shear band can form
+    there, and the rate problem has no unique, mesh-converging solution); the VTU's cell field
+    ``ellipticity`` is that indicator's smallest value over each element's Gauss points.
 """
 
 from __future__ import annotations
@@ -30,6 +37,7 @@ from breakmat.io.atomic import atomic_write_text
 from breakmat.io.runfolder import RunFolder
 from breakmat.io.stamp import stamp
 from breakmat.io.table import header_cells, read_table
+from breakmat.localisation import ellipticity
 
 from . import problems
 from .forms import volume_mean
@@ -239,6 +247,7 @@ class _Recorder:
         self.units = {
             **oed.response_units(),
             **{f"mean_{k}": field_units[k] for k in fields0},
+            "non_elliptic": "-",
             **{f"energy_{k}": "J" for k in self.energies},
         }
         self.columns = list(self.units)
@@ -246,6 +255,7 @@ class _Recorder:
             **field_units,
             **self.units,
             **oed.WALL_UNITS,
+            "ellipticity": "-",
             "load": self.units["control"],
         }
         self.depth_units = oed.depth_units()
@@ -352,6 +362,8 @@ class _Recorder:
         }
         for k, v in fields.items():
             row[f"mean_{k}"] = volume_mean(w, v)
+        chi = ellipticity(c.tangent)  # breakmat.localisation: <= 0 where a band can form
+        row["non_elliptic"] = volume_mean(w, chi <= 0)
         row.update(self._energies(c))
         for k in self.columns:
             self.table[k].append(row[k])
@@ -363,7 +375,7 @@ class _Recorder:
                 step,
                 float(step),
                 {"displacement": nodal_displacement(c.u), **oed.wall_point_data(c)},
-                cell_fields(oed.basis, c.stress, fields),
+                {**cell_fields(oed.basis, c.stress, fields), "ellipticity": chi.min(axis=1)},
                 {"load": row["control"], **response},
             )
             self.digests[vtu.name] = file_digest(vtu)

@@ -43,7 +43,8 @@ def test_files_read_back(tmp_path):
     energy = ["energy_work [J]", "energy_stored [J]"]
     units = res.units
     response = [f"{k} [{units[k]}]" for k in (*RESPONSE_ORDER, *STEP_UNITS)]
-    assert list(rows[0]) == response + ["mean_p [Pa]", "mean_q [Pa]", "mean_K [Pa]"] + energy
+    means = ["mean_p [Pa]", "mean_q [Pa]", "mean_K [Pa]"]
+    assert list(rows[0]) == response + means + ["non_elliptic [-]"] + energy
     assert list(rows[0])[:5] == [
         "step [-]",
         "control [Pa]",
@@ -55,6 +56,8 @@ def test_files_read_back(tmp_path):
     assert [int(r["step"]) for r in rows] == list(range(nsteps + 1))
     for key in ("sigma_v_platen", "axial_strain", "sigma_h_ring"):
         np.testing.assert_array_equal([float(r[key]) for r in rows], res.table[key])
+    # an isotropic linear material is elliptic everywhere (breakmat.localisation)
+    assert [float(r["non_elliptic"]) for r in rows] == [0.0] * len(rows)
     assert float(rows[3]["sigma_v_platen"]) == pytest.approx(1e6)
     assert float(rows[-1]["sigma_v_platen"]) == pytest.approx(1.5e6)
 
@@ -71,6 +74,7 @@ def test_files_read_back(tmp_path):
         assert u.shape == (len(m.points), 3) and np.all(u[:, 2] == 0)
         for k in ("sigma_rr", "sigma_zz", "sigma_tt", "sigma_rz", "p", "q", "K"):
             assert m.cell_data[k][0].shape == (oed.basis.nelems,)
+        np.testing.assert_allclose(m.cell_data["ellipticity"][0], 1.0, rtol=1e-12)
         # homogeneous: sigma_zz = -platen stress in every cell
         np.testing.assert_allclose(
             m.cell_data["sigma_zz"][0], -res.table["sigma_v_platen"][int(step)], rtol=1e-9

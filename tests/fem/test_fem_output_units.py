@@ -65,11 +65,13 @@ def test_every_column_of_the_fe_csv_is_named_with_its_unit(tmp_path):
         "sigma_v_mean [Pa]",
         "lateral_ratio [-]",
     ]
-    # the material's fields with the units of its output_units, the energies in J
-    assert header[-5:] == [
+    # the material's fields with the units of its output_units, the fraction that has lost
+    # ellipticity, the energies in J
+    assert header[-6:] == [
         "mean_p [Pa]",
         "mean_q [Pa]",
         "mean_K [Pa]",
+        "non_elliptic [-]",
         "energy_work [J]",
         "energy_stored [J]",
     ]
