@@ -96,16 +96,35 @@ def acoustic_determinants(tangent, layout: str = "axisymmetric", n=None) -> np.n
     a = np.arange(d * d)  # the pair (i, l) at a = i*d + l, the pair (j, k) at a = j*d + k
     rows = V[(a // d)[:, None], (a // d)[None, :]]  # V_ij
     cols = V[(a % d)[None, :], (a % d)[:, None]]  # V_kl
+    if d == 2:  # det Q(n) is a quartic form in (n_r, n_z): five coefficients per point
+        powers = np.stack([n[:, 0] ** (4 - k) * n[:, 1] ** k for k in range(5)])
     for lo in range(0, D.shape[0], _BLOCK):
         C = D[lo : lo + _BLOCK][:, rows, cols]  # (m, (il), (jk))
         m = C.shape[0]
+        if d == 2:
+            out[lo : lo + m] = _quartic(C) @ powers
+            continue
         # one matrix product for the block: (m (jk), (il)) @ ((il), normals)
         Q = (C.transpose(0, 2, 1).reshape(m * d * d, d * d) @ nn.T).reshape(m, d * d, -1)
-        if d == 2:
-            out[lo : lo + m] = Q[:, 0] * Q[:, 3] - Q[:, 1] * Q[:, 2]
-        else:
-            out[lo : lo + m] = np.linalg.det(np.moveaxis(Q, 1, -1).reshape(m, -1, d, d))
+        out[lo : lo + m] = np.linalg.det(np.moveaxis(Q, 1, -1).reshape(m, -1, d, d))
     return out.reshape(lead + (n.shape[0],))
+
+
+def _quartic(C) -> np.ndarray:
+    r"""The coefficients (m, 5) of :math:`\det Q(n) = \sum_k c_k n_r^{4-k} n_z^k` in 2-D from
+    ``C`` (m, (il), (jk)): :math:`Q = n_r^2 A + n_r n_z B + n_z^2 E` with :math:`A = C_{(rr)}`,
+    :math:`B = C_{(rz)} + C_{(zr)}`, :math:`E = C_{(zz)}`, and
+    :math:`\det(X + Y) = \det X + \det Y + t(X, Y)`,
+    :math:`t(X, Y) = X_{00} Y_{11} + Y_{00} X_{11} - X_{01} Y_{10} - Y_{01} X_{10}`."""
+    A, B, E = C[:, 0], C[:, 1] + C[:, 2], C[:, 3]
+
+    def det(X):
+        return X[:, 0] * X[:, 3] - X[:, 1] * X[:, 2]
+
+    def t(X, Y):
+        return X[:, 0] * Y[:, 3] + Y[:, 0] * X[:, 3] - X[:, 1] * Y[:, 2] - Y[:, 1] * X[:, 2]
+
+    return np.stack([det(A), t(A, B), t(A, E) + det(B), t(B, E), det(E)], axis=1)
 
 
 def ellipticity(tangent, layout: str = "axisymmetric", n_normals: int = 180) -> np.ndarray:

@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..localisation import ellipticity
 from .figkit import colours, save, subplots
 
 __all__ = [
@@ -102,7 +103,8 @@ def platen_figure(table, title: str = "platen"):
 
 def field_figure(problem, c, field: str = "D", window=None, title: str = ""):
     """The element means of an output field of a committed solution ``c`` on the problem's
-    mesh (r-z section, mm), clipped to ``window`` = (r_max, depth below the top) in m."""
+    mesh (r-z section, mm), clipped to ``window`` = (r_max, depth below the top) in m; the
+    elements where a point's tangent has lost ellipticity outlined in red."""
     from matplotlib.collections import PolyCollection
 
     from fem.output import element_average
@@ -115,6 +117,19 @@ def field_figure(problem, c, field: str = "D", window=None, title: str = ""):
     fig, ax = subplots(figsize=(6.4, 4.8), layout="constrained")
     pc = PolyCollection(polys, array=values, cmap=colours("viridis"), edgecolors="face")
     ax.add_collection(pc)
+    # the elements with a point whose tangent has lost ellipticity (breakmat.localisation)
+    lost = ellipticity(c.tangent).min(axis=1) <= 0
+    if lost.any():
+        ax.add_collection(
+            PolyCollection(
+                polys[lost],
+                facecolors="none",
+                edgecolors="tab:red",
+                linewidths=0.8,
+                label=f"tangent not elliptic ({int(lost.sum())} elements)",
+            )
+        )
+        ax.legend(loc="lower right", fontsize="small")
     top = 1e3 * float(mesh.p[1].max())
     if window is not None:
         ax.set_xlim(0.0, 1e3 * window[0])

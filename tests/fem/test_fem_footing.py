@@ -67,10 +67,15 @@ def test_an_over_graded_mesh_is_refused_by_name():
     the depth 1.15 ** 99 = 1.02e6 times the first (the facet quadrature's inverse mapping fails on
     such elements): refused, naming the keys and the grading that would do."""
     cfg = fe_config("footing", mesh={"nr_footing": 8, "nr": 16, "nz": 100})
-    with pytest.raises(ValueError, match=r"mesh.grading = 1.15 over mesh.nz = 100 elements .*"
-                       r"1.02e\+06 times the first \(at most 1000\).*at most 1.0723 for 100"):
+    with pytest.raises(
+        ValueError,
+        match=r"mesh.grading = 1.15 over mesh.nz = 100 elements .*"
+        r"1.02e\+06 times the first \(at most 1000\).*at most 1.0723 for 100",
+    ):
         problems.load(cfg)
-    problems.load(fe_config("footing", mesh={"nr_footing": 8, "nr": 16, "nz": 100, "grading": 1.07}))
+    problems.load(
+        fe_config("footing", mesh={"nr_footing": 8, "nr": 16, "nz": 100, "grading": 1.07})
+    )
 
 
 def test_depth_profile_one_slab_per_graded_row():
@@ -93,6 +98,41 @@ def test_depth_profile_one_slab_per_graded_row():
     w, zq = ft.weights.ravel(), ft.z_points.ravel()
     sv = -np.asarray(res.final.stress)[..., 1].ravel()
     nodes = np.unique(ft.mesh.p[1])
-    vol = np.array([w[(zq > lo) & (zq < hi)].sum() for lo, hi in zip(nodes[:-1], nodes[1:], strict=True)])
+    vol = np.array(
+        [w[(zq > lo) & (zq < hi)].sum() for lo, hi in zip(nodes[:-1], nodes[1:], strict=True)]
+    )
     assert np.all((prof["z"] > nodes[:-1]) & (prof["z"] < nodes[1:]))
-    assert np.sum(vol * prof["sigma_v"]) / vol.sum() == pytest.approx(np.sum(w * sv) / w.sum(), rel=1e-12)
+    assert np.sum(vol * prof["sigma_v"]) / vol.sum() == pytest.approx(
+        np.sum(w * sv) / w.sum(), rel=1e-12
+    )
+
+
+def test_the_non_elliptic_zone_starts_at_the_footings_edge():
+    """The cone's sliding tangent loses ellipticity away from triaxial compression
+    (docs/model.md, "Loss of ellipticity on the cone"): under the footing it does so first in
+    the passive zone beside its edge, near the surface, and nowhere at the seated state."""
+    from breakmat.localisation import ellipticity
+
+    cfg = problems.load(
+        fe_config(
+            "footing",
+            loading={"targets": [0.004], "steps": [4]},
+            mesh={"nr_footing": 6, "nr": 10, "nz": 12},
+            solver={"processes": 1},
+        )
+    )
+    res = run(cfg, None, progress=False)
+    frac = res.table["non_elliptic"]
+    assert frac[0] == 0 and frac[1] == 0 and np.all(frac[2:] > 0) and frac[-1] < 0.01
+    chi = ellipticity(res.final.tangent)
+    basis = res.oedometer.basis
+    r, z = basis.mapping.F(basis.quadrature[0])
+    depth = res.oedometer.mesh.p[1].max() - z
+    bad = chi <= 0
+    # the VTU's volume fraction is that of these points (the CSV's column)
+    w = res.oedometer.weights
+    assert frac[-1] == pytest.approx(w[bad].sum() / w.sum(), rel=1e-12)
+    # beside and under the edge, within a footing radius of the surface
+    assert np.all((r[bad] > 0.8 * A) & (r[bad] < 4 * A) & (depth[bad] < A))
+    # the nearest within the elements that touch the edge (a / 6 wide here)
+    assert np.hypot(r[bad] - A, depth[bad]).min() < 0.25 * A

@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from breakmat.localisation import ellipticity
 from fem.mesh import cylinder_mesh
 from fem.oedometer import Oedometer, programme
 
@@ -40,18 +41,19 @@ def paths(request, material):
     oed.state0 = material.initial_state(oed.points_shape, LAM0, D0, seating="k0")
     point = material.initial_state((), LAM0, D0, seating="k0")
     c = oed.initial()
-    fe, mp = [], []
+    fe, mp, chi = [], [], []
     for t in STRAINS:
         c, report = oed.advance(c, float(t))
         assert report.cuts == 0  # same increments as the material point
         s, _, point = material.update(np.array([0.0, -t, 0.0, 0.0]), point)
         fe.append((c.stress, c.state, oed.response(c)))
+        chi.append(float(ellipticity(c.tangent).min()))
         mp.append((s, point))
-    return request.param, fe, mp
+    return request.param, fe, mp, chi
 
 
 def test_every_gauss_point_equals_the_material_point(paths):
-    name, fe, mp = paths
+    name, fe, mp, _ = paths
     worst = {"stress": 0.0, "lam_min": 0.0, "D": 0.0}
     for (s_fe, st_fe, _), (s_mp, st_mp) in zip(fe, mp, strict=True):
         scale = np.max(np.abs(s_mp))
@@ -66,7 +68,7 @@ def test_every_gauss_point_equals_the_material_point(paths):
 
 
 def test_unloading_is_stiffer_and_does_not_break(paths):
-    _, fe, mp = paths
+    _, fe, mp, _ = paths
     sv = np.array([r["sigma_v_platen"] for _, _, r in fe])
     D = np.array([float(st.D) for _, st in mp])
     eps = STRAINS
@@ -85,3 +87,11 @@ def test_unloading_is_stiffer_and_does_not_break(paths):
     # and the FE gradation follows the same
     D_fe = np.array([st.D.mean() for _, st, _ in fe])
     np.testing.assert_allclose(D_fe, D, rtol=1e-12)
+
+
+def test_the_oedometric_path_stays_elliptic_through_breakage(paths):
+    """Breaking and unloading on the oedometric path (q/p = x below M: no sliding) keep every
+    tangent elliptic (breakmat.localisation): the paper's model alone is well posed in the
+    oedometer; the cone's sliding is what loses ellipticity (docs/model.md)."""
+    *_, chi = paths
+    assert min(chi) > 0.5
