@@ -19,7 +19,8 @@ call, e.g. ``oedometer(mat, st, sigma_v=[690e6, 1e6, 690e6], n_steps=40)`` or
 The result is a :class:`Table` (dict of column arrays, one row per converged step or cut substep, row 0 the
 initial state) with :meth:`Table.to_csv`. Its columns: the strain and stress invariants, the
 material's output fields (:attr:`~breakmat.contract.Material.output_units`), the tangent bulk
-modulus ``K_tan``, and the energies per unit volume (J/m^3):
+modulus ``K_tan``, the tangent's ``ellipticity`` (:func:`breakmat.localisation.ellipticity`:
+at most 0 where a shear band can form), and the energies per unit volume (J/m^3):
 
 - ``work``: :math:`\sum\tfrac12(\sigma_n+\sigma_{n+1})\cdot\Delta\varepsilon` (trapezoidal
   in the stress), per unit reference volume;
@@ -42,6 +43,7 @@ from ._validate import as_float_array, first_bad, shown
 from .contract import MaterialError
 from .io.stamp import stamp
 from .io.table import write_table
+from .localisation import ellipticity
 from .tensor import invariants, strain_invariants
 
 #: Units of the driver's own columns; the material's columns carry the units of its
@@ -55,6 +57,7 @@ UNITS = {
     "sigma_v": "Pa",
     "sigma_h": "Pa",
     "K_tan": "Pa",
+    "ellipticity": "-",
     "work": "J/m^3",
     "stored": "J/m^3",
     "newton_iters": "-",
@@ -479,13 +482,10 @@ class _Recorder:
         f = mat.output_fields(st, sig)
         ev, es = strain_invariants(st.strain)
         p, q = invariants(sig)
-        if C is None and "K" in f:  # the initial row: the material's own bulk modulus
-            K_tan = float(f["K"])
-        elif C is None:  # or the tangent of an update to the state's own strain
+        own_K = C is None and "K" in f  # the initial row: the material's own bulk modulus
+        if C is None:  # the initial row: the tangent of an update to the state's own strain
             C = mat.update(st.strain, st)[1]
-            K_tan = float((1.0 - ev) * C[:3, :3].sum() / 9.0)
-        else:
-            K_tan = float((1.0 - ev) * C[:3, :3].sum() / 9.0)
+        K_tan = float(f["K"]) if own_K else float((1.0 - ev) * C[:3, :3].sum() / 9.0)
         lat = [i for i in range(3) if i != lay.axial]
         row = {
             "step": len(self.rows),
@@ -499,6 +499,7 @@ class _Recorder:
         for k in self.fields:
             row[k] = float(f[k])
         row["K_tan"] = K_tan
+        row["ellipticity"] = float(ellipticity(C, lay.name))
         row["stored"] = float(mat.stored_energy(st, sig))
         row["work"] = self.work
         row.update(self.terms)

@@ -165,3 +165,23 @@ def test_a_drucker_prager_law_with_no_dilatancy_loses_ellipticity_where_the_cone
     }
     assert chi[0.0] > 0.2 and chi[0.25] > 0
     assert chi[0.5] < 0 and chi[1.0] < 0
+
+
+def test_the_drivers_table_has_the_tangents_ellipticity():
+    """The point driver's column: elliptic on the oedometric path, lost on the cone in
+    triaxial extension, kept on it in compression (the cases above)."""
+    mat = _slag()
+    st = mat.initial_state(lam_min=0.25, D=1.0, seating="isotropic")
+    tab, st = driver.isotropic(mat, st, 1e6, n_steps=10)
+    assert np.all(tab["ellipticity"] > 0.9) and tab.units["ellipticity"] == "-"
+    comp, _ = driver.triaxial(mat, st, 0.03, n_steps=30)
+    # triaxial extension: the axial strain extends by 3 %, the lateral stresses stay -1 MPa
+    values = np.zeros((30, 4))
+    values[:, 1] = st.strain[1] + np.linspace(0, 0.03, 31)[1:]
+    values[:, 3] = st.strain[3]
+    values[:, [0, 2]] = -1e6
+    ext, _ = driver.mixed(mat, st, "sese", values)
+    assert ext["q"][-1] / ext["p"][-1] == pytest.approx(mat.params.M, rel=1e-6)
+    assert comp["q"][-1] / comp["p"][-1] == pytest.approx(mat.params.M, rel=1e-6)
+    assert comp["ellipticity"][-1] > 0
+    assert ext["ellipticity"][-1] < 0
