@@ -91,22 +91,22 @@ def acoustic_determinants(tangent, layout: str = "axisymmetric", n=None) -> np.n
     lead = D.shape[:-2]
     D = D.reshape(-1, lay.ncomp, lay.ncomp)
     out = np.empty((D.shape[0], n.shape[0]))
-    nn = np.einsum("ai,al->ail", n, n).reshape(len(n), d * d)  # n_i n_l per normal
-    # C_(il)(jk) = D[V_ij, V_kl]: Q(n)_jk = (n_i n_l) C_(il)(jk), one matrix product per point
+    # C_(il)(jk) = D[V_ij, V_kl], so that Q(n)_jk = (n_i n_l) C_(il)(jk)
     a = np.arange(d * d)  # the pair (i, l) at a = i*d + l, the pair (j, k) at a = j*d + k
     rows = V[(a // d)[:, None], (a // d)[None, :]]  # V_ij
     cols = V[(a % d)[None, :], (a % d)[:, None]]  # V_kl
     if d == 2:  # det Q(n) is a quartic form in (n_r, n_z): five coefficients per point
-        powers = np.stack([n[:, 0] ** (4 - k) * n[:, 1] ** k for k in range(5)])
+        basis = np.stack([n[:, 0] ** (4 - k) * n[:, 1] ** k for k in range(5)])
+    else:  # Q(n) itself, one matrix product per block: (m (jk), (il)) @ ((il), normals)
+        basis = np.einsum("ai,al->ail", n, n).reshape(len(n), d * d).T
     for lo in range(0, D.shape[0], _BLOCK):
         C = D[lo : lo + _BLOCK][:, rows, cols]  # (m, (il), (jk))
         m = C.shape[0]
         if d == 2:
-            out[lo : lo + m] = _quartic(C) @ powers
-            continue
-        # one matrix product for the block: (m (jk), (il)) @ ((il), normals)
-        Q = (C.transpose(0, 2, 1).reshape(m * d * d, d * d) @ nn.T).reshape(m, d * d, -1)
-        out[lo : lo + m] = np.linalg.det(np.moveaxis(Q, 1, -1).reshape(m, -1, d, d))
+            out[lo : lo + m] = _quartic(C) @ basis
+        else:
+            Q = (C.transpose(0, 2, 1).reshape(m * d * d, d * d) @ basis).reshape(m, d * d, -1)
+            out[lo : lo + m] = np.linalg.det(np.moveaxis(Q, 1, -1).reshape(m, -1, d, d))
     return out.reshape(lead + (n.shape[0],))
 
 
@@ -133,6 +133,4 @@ def ellipticity(tangent, layout: str = "axisymmetric", n_normals: int = 180) -> 
     where the tangent has lost ellipticity, 0 for a zero tangent."""
     det = acoustic_determinants(tangent, layout, normals(layout, n_normals))
     top = np.abs(det).max(axis=-1)
-    low = det.min(axis=-1)
-    safe = np.where(top > 0, top, 1.0)
-    return np.where(top > 0, low / safe, 0.0)
+    return np.divide(det.min(axis=-1), top, out=np.zeros_like(top), where=top > 0)

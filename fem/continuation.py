@@ -65,8 +65,8 @@ def continue_attempt(solver, u, it, t: float, committed, log, kdiag, stalled: st
     :class:`~fem.linear.NewtonFailure`."""
     opt, p = solver.options, solver.problem
     mu, start = opt.continuation_mu, it.res
+    scale = float(max(np.linalg.norm(it.f_int), np.linalg.norm(it.f_ext)))  # of the iterate
     for _ in range(opt.continuation):
-        scale = float(max(np.linalg.norm(it.f_int), np.linalg.norm(it.f_ext)))
         tol = solver.tolerance(scale)
         K = solver.assembler.stiffness(it.tangent)
         M = sp.diags(mu * np.abs(K.diagonal()))

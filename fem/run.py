@@ -4,9 +4,8 @@
 through the steps of :func:`fem.oedometer.programme` and records every committed step: the
 global response table (:meth:`fem.oedometer.Oedometer.response_units`, the volume means ``mean_<field>``
 of the material's output fields, ``non_elliptic`` and the energy integrals ``energy_<term>``),
-and in an output
-folder the CSV, the VTU/PVD series, the Newton log and a checkpoint, from which an interrupted
-run resumes.
+and in an output folder the CSV, the VTU/PVD series, the Newton log and a checkpoint, from
+which an interrupted run resumes.
 
 The CSV starts with the provenance stamp of the run (``# breakmat <version>, git <revision>,
 <date>, command: ...``, :mod:`breakmat.io.stamp`; a resumed run keeps it and adds a line
